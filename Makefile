@@ -1,0 +1,29 @@
+# Two entry points: `make demo` and `make test`. Both build .venv and make sure a usable libLLVM is present.
+PY      ?= python3
+VENV    := .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+
+.PHONY: demo test lint llvm clean
+
+demo: $(STAMP) llvm
+	$(BIN)/claybench demo
+
+test: $(STAMP) llvm
+	@# pytest exits 5 when it collected no tests: that alone is not a failure.
+	$(BIN)/python -m pytest -q || [ $$? -eq 5 ]
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+llvm:
+	@bash scripts/ensure_llvm.sh
+
+$(STAMP): pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis

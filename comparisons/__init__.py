@@ -1,0 +1,1 @@
+"""Noise and bias of each realtime approximation, measured against the ground truth."""

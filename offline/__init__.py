@@ -1,0 +1,1 @@
+"""Mitsuba 3 ground truth of the same scene file."""

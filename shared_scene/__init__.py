@@ -1,0 +1,11 @@
+"""The scene format both renderers read, and the one definition of the SDF field.
+
+``load``/``save`` and the records live here without Dr.Jit; the field (:mod:`shared_scene.field`,
+:mod:`shared_scene.sdf`) selects the Dr.Jit backend (:mod:`shared_scene.backend`) when first imported.
+"""
+
+from .errors import ClaybenchError, SceneError
+from .io import load, save, to_json
+from .scene import Scene
+
+__all__ = ["ClaybenchError", "Scene", "SceneError", "load", "save", "to_json"]

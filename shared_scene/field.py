@@ -1,0 +1,141 @@
+"""The SDF field of a model: the ordered fold of its edits (DESIGN.md, "The SDF field"), in Dr.Jit.
+
+Starting from ``acc = +inf`` (empty) and a black material, each edit with world distance ``d`` and blend
+radius ``r`` does:
+
+  add       ``w = blend_weight(acc, d, r)``; ``acc = smin(acc, d, r)``; material ← lerp(material, edit, w)
+  subtract  ``acc = smax(acc, -d, r)``; material unchanged
+  paint     ``w = blend_weight(0, d, r)`` (the edit's own soft coverage); material ← lerp(material, edit, w)
+
+with ``smin(a, b, r) = min(a, b) - max(r - |a - b|, 0)² / (4r)`` (r = 0: min), ``smax(a, b, r) = -smin(-a, -b, r)``
+and ``blend_weight(a, b, r) = clamp(0.5 + 0.5 (a - b) / r, 0, 1)`` (r = 0: 1 where b < a, else 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import drjit as dr
+import numpy as np
+
+from .backend import array_module
+from .packing import EditColumns
+from .primitives import OPERATIONS, PARAM_STRIDE, rotation_matrix
+from .sdf import primitive_distance
+
+_m = array_module()
+Float, UInt32, Bool, Array3f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f
+
+ADD, SUBTRACT, PAINT = (OPERATIONS.index(o) for o in ("add", "subtract", "paint"))
+
+
+def smin(a, b, r):
+    """Polynomial smooth minimum ``min(a, b) - max(r - |a - b|, 0)² / (4r)``; the hard min at r = 0."""
+    e = dr.maximum(r - dr.abs(a - b), 0.0)
+    return dr.minimum(a, b) - dr.select(r > 0.0, e * e / (4.0 * r), 0.0)
+
+
+def smax(a, b, r):
+    """``-smin(-a, -b, r)``."""
+    return -smin(-a, -b, r)
+
+
+def blend_weight(a, b, r):
+    """Weight of the new material b against a: ``clamp(0.5 + 0.5 (a - b) / r, 0, 1)``, a step (b < a) at r = 0."""
+    soft = dr.clip(0.5 + 0.5 * (a - b) / r, 0.0, 1.0)
+    return dr.select(r > 0.0, soft, dr.select(b < a, 1.0, 0.0))
+
+
+@dataclass(frozen=True)
+class EditTable:
+    """A model's edit list on the device, one entry per edit (flattened rows for vectors)."""
+
+    count: int
+    primitive: UInt32
+    op: UInt32
+    params: Float  # count × PARAM_STRIDE
+    inv_rotation: Float  # count × 9, world → local, row-major
+    translation: Float  # count × 3
+    scale: Float
+    blend: Float
+    albedo: Float  # count × 3
+    roughness: Float
+
+    @classmethod
+    def from_columns(cls, cols: EditColumns) -> EditTable:
+        def f32(a):
+            return Float(np.ascontiguousarray(a, dtype=np.float32).ravel())
+
+        inv_rotation = np.swapaxes(rotation_matrix(cols.rotation), -1, -2) if len(cols) else np.zeros((0, 3, 3))
+        return cls(
+            count=len(cols),
+            primitive=UInt32(cols.primitive_ids()),
+            op=UInt32(cols.op_ids()),
+            params=f32(cols.params),
+            inv_rotation=f32(inv_rotation),
+            translation=f32(cols.translation),
+            scale=f32(cols.scale),
+            blend=f32(cols.blend),
+            albedo=f32(cols.albedo),
+            roughness=f32(cols.roughness),
+        )
+
+
+@dataclass
+class FieldSample:
+    distance: Float
+    albedo: Array3f
+    roughness: Float
+
+
+def _gather3(buf, k):
+    return Array3f(*(dr.gather(Float, buf, 3 * k + i) for i in range(3)))
+
+
+def edit_distance(table: EditTable, k, p):
+    """World-space signed distance of edit ``k`` (UInt32 per lane) at world point ``p``."""
+    rows = [Array3f(*(dr.gather(Float, table.inv_rotation, 9 * k + 3 * r + c) for c in range(3))) for r in range(3)]
+    scale = dr.gather(Float, table.scale, k)
+    q = p - _gather3(table.translation, k)
+    p_local = Array3f(dr.dot(rows[0], q), dr.dot(rows[1], q), dr.dot(rows[2], q)) / scale
+    prim = dr.gather(UInt32, table.primitive, k)
+    return scale * primitive_distance(prim, p_local, table.params, k * PARAM_STRIDE)
+
+
+def fold(table: EditTable, p, edit_index=None, begin=None, end=None) -> FieldSample:
+    """The field at world points ``p`` (Array3f): fold edits ``begin ≤ i < end`` in order.
+
+    Edit ``i`` of the fold is ``edit_index[i]`` when an index list is given (a per-cell culled list), else ``i``.
+    ``begin``/``end`` default to the whole table and may be per-lane UInt32 arrays.
+    """
+    n = dr.width(p)
+    begin = UInt32(0) if begin is None else UInt32(begin)
+    end = UInt32(table.count if edit_index is None else dr.width(edit_index)) if end is None else UInt32(end)
+
+    def cond(i, acc, albedo, roughness):
+        return i < end
+
+    def body(i, acc, albedo, roughness):
+        k = i if edit_index is None else dr.gather(UInt32, edit_index, i)
+        d = edit_distance(table, k, p)
+        op = dr.gather(UInt32, table.op, k)
+        r = dr.gather(Float, table.blend, k)
+        is_add, is_sub, is_paint = op == ADD, op == SUBTRACT, op == PAINT
+        w = dr.select(is_add, blend_weight(acc, d, r), dr.select(is_paint, blend_weight(0.0, d, r), 0.0))
+        acc = dr.select(is_add, smin(acc, d, r), dr.select(is_sub, smax(acc, -d, r), acc))
+        albedo = dr.lerp(albedo, _gather3(table.albedo, k), w)
+        roughness = dr.lerp(roughness, dr.gather(Float, table.roughness, k), w)
+        return i + 1, acc, albedo, roughness
+
+    init = (dr.full(UInt32, 0, n) + begin, dr.full(Float, dr.inf, n), dr.zeros(Array3f, n), dr.zeros(Float, n))
+    _, acc, albedo, roughness = dr.while_loop(init, cond, body)
+    return FieldSample(acc, albedo, roughness)
+
+
+def evaluate_points(table: EditTable, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Convenience for hosts and tests: the field at (M, 3) points → distance (M,), albedo (M, 3), roughness (M,)."""
+    pts = np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 3)
+    p = Array3f(*(Float(pts[:, i].copy()) for i in range(3)))
+    s = fold(table, p)
+    dr.eval(s.distance, s.albedo, s.roughness)
+    return s.distance.numpy().copy(), np.stack([c.numpy() for c in s.albedo], -1).copy(), s.roughness.numpy().copy()

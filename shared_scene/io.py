@@ -1,0 +1,132 @@
+"""``load`` and ``save`` of scene files; ``load(save(scene))`` equals ``scene`` exactly.
+
+A model's edits live inline or in a ``.npz`` sidecar (``edits_file``, relative to the scene's folder). Both
+paths and an environment map's path must stay inside the scene's folder. Writes go to a temporary name and are
+renamed into place; an existing file is replaced only with ``overwrite=True``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+
+from pydantic import TypeAdapter, ValidationError
+
+from .errors import ClaybenchError, Issue, SceneError, from_validation_error
+from .packing import EditColumns
+from .primitives import Edit
+from .scene import MAX_EDITS_PER_MODEL, Scene, relative_path
+
+_EDITS = TypeAdapter(tuple[Edit, ...])
+
+
+def _inside(folder: Path, relative: str) -> Path | None:
+    """The resolved path of ``relative`` under ``folder``, or None when it escapes (via '..' or a symlink)."""
+    target = (folder / relative).resolve()
+    return target if target.is_relative_to(folder.resolve()) else None
+
+
+def _read_sidecar(file: str, folder: Path, where: str, rel: str) -> list[dict]:
+    path = _inside(folder, rel)
+    if path is None:
+        raise SceneError(file, [Issue(f"{where}.edits_file", "must stay inside the scene file's folder")])
+    if not path.is_file():
+        raise SceneError(file, [Issue(f"{where}.edits_file", f"sidecar {rel!r} not found")])
+    try:
+        cols = EditColumns.load_npz(path)
+    except (ValueError, OSError, EOFError) as exc:
+        raise SceneError(file, [Issue(f"{where}.edits_file", f"sidecar {rel!r} unreadable: {exc}")]) from None
+    if len(cols) > MAX_EDITS_PER_MODEL:
+        raise SceneError(
+            file, [Issue(f"{where}.edits", f"{len(cols)} edits in {rel!r}: at most {MAX_EDITS_PER_MODEL} per model")]
+        )
+    try:
+        return list(_EDITS.validate_python(cols.records()))
+    except ValidationError as exc:
+        raise from_validation_error(f"{file} (sidecar {rel})", exc, prefix=f"{where}.edits") from None
+
+
+def _document(path: Path) -> dict:
+    file = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SceneError(file, [Issue("", "file not found")]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(file, [Issue("", f"cannot read: {exc}")]) from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SceneError(file, [Issue("", f"malformed JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}")]) from None
+    if not isinstance(doc, dict):
+        raise SceneError(file, [Issue("", "must be a JSON object")])
+    return doc
+
+
+def load(path: str | os.PathLike) -> Scene:
+    """Read and validate a scene file (and its sidecars); raises :class:`SceneError` naming file and field."""
+    path = Path(path)
+    file, folder = str(path), path.parent
+    doc = _document(path)
+    models = doc.get("models")
+    if isinstance(models, list):
+        for i, m in enumerate(models):
+            if isinstance(m, dict) and isinstance(m.get("edits_file"), str):
+                if m.get("edits"):
+                    raise SceneError(file, [Issue(f"models[{i}].edits", "give edits or edits_file, not both")])
+                try:
+                    relative_path(m["edits_file"])
+                except ValueError as exc:
+                    raise SceneError(file, [Issue(f"models[{i}].edits_file", str(exc))]) from None
+                m["edits"] = _read_sidecar(file, folder, f"models[{i}]", m["edits_file"])
+    try:
+        scene = Scene.model_validate(doc)
+    except ValidationError as exc:
+        raise from_validation_error(file, exc) from None
+    env = scene.environment
+    if env.type == "envmap":
+        target = _inside(folder, env.path)
+        if target is None:
+            raise SceneError(file, [Issue("environment.path", "must stay inside the scene file's folder")])
+        if not target.is_file():
+            raise SceneError(file, [Issue("environment.path", f"environment map {env.path!r} not found")])
+    return scene
+
+
+def _atomic_write(target: Path, write) -> None:
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def to_json(scene: Scene) -> str:
+    """The scene document; models with ``edits_file`` leave their edits to the sidecar."""
+    doc = scene.model_dump(mode="json")
+    for m_doc, m in zip(doc["models"], scene.models, strict=True):
+        if m.edits_file is not None:
+            del m_doc["edits"]
+    return json.dumps(doc, indent=1) + "\n"
+
+
+def save(scene: Scene, path: str | os.PathLike, overwrite: bool = False) -> list[Path]:
+    """Write the scene file and its sidecars; returns the paths written. Refuses to replace files unless asked."""
+    path = Path(path)
+    sidecars = [(path.parent / m.edits_file, m) for m in scene.models if m.edits_file is not None]
+    targets = [path] + [p for p, _ in sidecars]
+    if not overwrite:
+        existing = [str(p) for p in targets if p.exists()]
+        if existing:
+            raise ClaybenchError(f"{', '.join(existing)}: already exists (pass --overwrite to replace)")
+    text = to_json(scene)
+    for target, model in sidecars:
+        _atomic_write(target, lambda tmp, m=model: EditColumns.from_edits(m.edits).save_npz(tmp))
+    _atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+    return targets
