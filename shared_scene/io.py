@@ -9,12 +9,12 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 
 from pydantic import TypeAdapter, ValidationError
 
-from .errors import ClaybenchError, Issue, SceneError, from_validation_error
+from .errors import Issue, SceneError, from_validation_error
+from .files import atomic_write, refuse_existing
 from .packing import EditColumns
 from .primitives import Edit
 from .scene import MAX_EDITS_PER_MODEL, Scene, relative_path
@@ -59,7 +59,8 @@ def _document(path: Path) -> dict:
     try:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise SceneError(file, [Issue("", f"malformed JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}")]) from None
+        where = f"line {exc.lineno}, column {exc.colno}"
+        raise SceneError(file, [Issue("", f"malformed JSON at {where}: {exc.msg}")]) from None
     if not isinstance(doc, dict):
         raise SceneError(file, [Issue("", "must be a JSON object")])
     return doc
@@ -95,18 +96,6 @@ def load(path: str | os.PathLike) -> Scene:
     return scene
 
 
-def _atomic_write(target: Path, write) -> None:
-    target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    os.close(fd)
-    try:
-        write(Path(tmp))
-        os.replace(tmp, target)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def to_json(scene: Scene) -> str:
     """The scene document; models with ``edits_file`` leave their edits to the sidecar."""
     doc = scene.model_dump(mode="json")
@@ -121,12 +110,9 @@ def save(scene: Scene, path: str | os.PathLike, overwrite: bool = False) -> list
     path = Path(path)
     sidecars = [(path.parent / m.edits_file, m) for m in scene.models if m.edits_file is not None]
     targets = [path] + [p for p, _ in sidecars]
-    if not overwrite:
-        existing = [str(p) for p in targets if p.exists()]
-        if existing:
-            raise ClaybenchError(f"{', '.join(existing)}: already exists (pass --overwrite to replace)")
+    refuse_existing(targets, overwrite)
     text = to_json(scene)
     for target, model in sidecars:
-        _atomic_write(target, lambda tmp, m=model: EditColumns.from_edits(m.edits).save_npz(tmp))
-    _atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+        atomic_write(target, lambda tmp, m=model: EditColumns.from_edits(m.edits).save_npz(tmp))
+    atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
     return targets

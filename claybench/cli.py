@@ -1,0 +1,183 @@
+"""The ``claybench`` command line. It only wires the packages together; errors exit with code 2, no traceback."""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import Progress
+from rich.table import Table
+
+from shared_scene import ClaybenchError, Scene, builtin, load, save
+from shared_scene.backend import BackendUnavailable
+from shared_scene.summary import model_summary, scene_summary
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+out = Console()
+err = Console(stderr=True)
+
+FileArg = Annotated[str, typer.Argument(help="A scene file, or the name of a built-in scene (see `claybench scenes`).")]
+JsonFlag = Annotated[bool, typer.Option("--json", help="Print JSON for scripts instead of tables.")]
+Overwrite = Annotated[bool, typer.Option("--overwrite", help="Replace existing output files.")]
+
+
+def reports_errors(command):
+    """Turn claybench's own errors into one message on stderr and exit code 2."""
+
+    @functools.wraps(command)
+    def wrapper(*args, **kwargs):
+        try:
+            return command(*args, **kwargs)
+        except (ClaybenchError, BackendUnavailable) as exc:
+            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+            raise typer.Exit(2) from None
+
+    return wrapper
+
+
+def open_scene(arg: str) -> Scene:
+    """A scene file path, or a built-in scene's name when no such file exists."""
+    if not Path(arg).exists() and arg in builtin.BUILTINS:
+        return builtin.get(arg)
+    if not Path(arg).exists() and not arg.endswith(".json"):
+        raise ClaybenchError(f"{arg}: no such file, and not a built-in scene ({', '.join(builtin.names())})")
+    return load(arg)
+
+
+def _print_models(scene: Scene) -> None:
+    table = Table(title="models")
+    for col in ("model", "edits", "add/sub/paint", "voxel size", "grid", "voxels"):
+        table.add_column(col, justify="left" if col == "model" else "right")
+    for m in scene.models:
+        s = model_summary(m)
+        ops = s["operations"]
+        table.add_row(
+            s["name"], f"{s['edit_count']:,}",
+            f"{ops.get('add', 0)}/{ops.get('subtract', 0)}/{ops.get('paint', 0)}",
+            f"{s['voxel_size']:.4g} m", "×".join(map(str, s["grid"])), f"{s['voxel_count']:,}",
+        )
+    out.print(table)
+
+
+@app.command()
+@reports_errors
+def validate(file: FileArg) -> None:
+    """Check a scene file (and its sidecars) against the format; exit code 2 names the file and field."""
+    scene = open_scene(file)
+    out.print(f"{file}: valid ({len(scene.models)} models, {scene.edit_count():,} edits, "
+              f"{len(scene.instances)} instances)")
+
+
+@app.command()
+@reports_errors
+def info(file: FileArg, json_: JsonFlag = False) -> None:
+    """Summarize a scene: models, instances, camera, lights, environment, fog."""
+    scene = open_scene(file)
+    summary = scene_summary(scene)
+    if json_:
+        print(json.dumps(summary, indent=1))
+        return
+    _print_models(scene)
+    table = Table(title="scene", show_header=False)
+    cam = summary["camera"]
+    table.add_row("instances", f"{len(scene.instances)} ({sum(i['moving'] for i in summary['instances'])} moving)")
+    table.add_row("camera", f"{cam['type']}, fov_y {cam['fov_y']}°, {cam['resolution'][0]}×{cam['resolution'][1]}")
+    table.add_row("lights", ", ".join(summary["lights"]) or "none")
+    table.add_row("environment", summary["environment"])
+    table.add_row("fog", "none" if scene.fog is None else f"σs {scene.fog.sigma_s} /m, σa {scene.fog.sigma_a} /m")
+    out.print(table)
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON Schema of the scene format (for editor completion)."""
+    print(json.dumps(Scene.model_json_schema(), indent=1))
+
+
+@app.command()
+@reports_errors
+def scenes(json_: JsonFlag = False) -> None:
+    """List the built-in scenes with their sizes."""
+    rows = []
+    with Progress(console=err, transient=True, disable=json_) as progress:
+        task = progress.add_task("building built-in scenes", total=len(builtin.names()))
+        for name in builtin.names():
+            scene = builtin.get(name)
+            rows.append({
+                "name": name,
+                "description": builtin.BUILTINS[name].description,
+                "edit_count": scene.edit_count(),
+                "models": [{"name": m.name, "edit_count": len(m.edits)} for m in scene.models],
+                "instances": len(scene.instances),
+            })
+            progress.advance(task)
+    if json_:
+        print(json.dumps(rows, indent=1))
+        return
+    table = Table(title="built-in scenes")
+    for col in ("name", "edits", "models", "instances", "description"):
+        table.add_column(col, justify="right" if col in ("edits", "instances") else "left")
+    for r in rows:
+        models = ", ".join(f"{m['name']} ({m['edit_count']:,})" for m in r["models"])
+        table.add_row(r["name"], f"{r['edit_count']:,}", models, str(r["instances"]), r["description"])
+    out.print(table)
+
+
+@app.command()
+@reports_errors
+def export(
+    name: Annotated[str, typer.Argument(help="A built-in scene's name.")],
+    out_json: Annotated[Path, typer.Argument(metavar="OUT.json", help="Scene file to write; sidecars go beside it.")],
+    overwrite: Overwrite = False,
+) -> None:
+    """Write a built-in scene as an editable scene file (large edit lists in .npz sidecars beside it)."""
+    if name not in builtin.BUILTINS:
+        raise ClaybenchError(f"{name}: not a built-in scene ({', '.join(builtin.names())})")
+    written = save(builtin.get(name), out_json, overwrite=overwrite)
+    out.print("wrote " + ", ".join(str(p) for p in written))
+
+
+@app.command()
+@reports_errors
+def demo(
+    out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/demo"),
+    overwrite: Overwrite = False,
+) -> None:
+    """The main job on the default scene: validate, summarize, and write PNG slices of its field."""
+    from shared_scene.field import EditTable
+    from shared_scene.files import refuse_existing
+    from shared_scene.imageio import write_png
+    from shared_scene.packing import EditColumns
+    from shared_scene.slices import PLANES, field_slice, slice_image
+
+    scene = builtin.get("default")
+    out.rule("claybench demo: the default scene")
+    _print_models(scene)
+    targets = [(m, plane, out_dir / f"slice_{m.name}_{plane}.png") for m in scene.models for plane in PLANES]
+    refuse_existing([t for _, _, t in targets], overwrite)
+    with Progress(console=err, transient=True) as progress:
+        task = progress.add_task("field slices", total=len(targets))
+        for model in scene.models:
+            start = time.perf_counter()
+            table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+            for m, plane, target in targets:
+                if m is model:
+                    write_png(target, slice_image(field_slice(table, model, plane), model.voxel_pitch()))
+                    progress.advance(task)
+            out.print(f"{model.name}: 3 slices in {time.perf_counter() - start:.2f} s")
+    for _, _, target in targets:
+        out.print(f"wrote {target}")
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,34 @@
+"""Safe output: every file is written under a temporary name and renamed into place, and an existing file is
+replaced only when the caller says so, so a failed or refused write never damages what is already there."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+from .errors import ClaybenchError
+
+
+def refuse_existing(paths: Iterable[Path], overwrite: bool) -> None:
+    """Raise :class:`ClaybenchError` naming the files that exist, unless ``overwrite``."""
+    if overwrite:
+        return
+    existing = [str(p) for p in paths if Path(p).exists()]
+    if existing:
+        raise ClaybenchError(f"{', '.join(existing)}: already exists (pass --overwrite to replace)")
+
+
+def atomic_write(target: Path, write: Callable[[Path], None]) -> None:
+    """Call ``write(tmp)`` on a temporary file beside ``target``, then rename it to ``target``."""
+    target = Path(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    os.close(fd)
+    try:
+        write(Path(tmp))
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
