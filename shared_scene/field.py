@@ -13,6 +13,7 @@ and ``blend_weight(a, b, r) = clamp(0.5 + 0.5 (a - b) / r, 0, 1)`` (r = 0: 1 whe
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import drjit as dr
@@ -92,44 +93,70 @@ def _gather3(buf, k):
     return Array3f(*(dr.gather(Float, buf, 3 * k + i) for i in range(3)))
 
 
-def edit_distance(table: EditTable, k, p):
-    """World-space signed distance of edit ``k`` (UInt32 per lane) at world point ``p``."""
+def edit_distances(table: EditTable, k, points: Sequence) -> tuple:
+    """World-space signed distances of edit ``k`` (UInt32 per lane) at each of ``points`` (Array3f each).
+
+    The edit's transform and parameters are gathered once per lane for all the points, which is what makes
+    several points per lane cheaper than one.
+    """
     rows = [Array3f(*(dr.gather(Float, table.inv_rotation, 9 * k + 3 * r + c) for c in range(3))) for r in range(3)]
     scale = dr.gather(Float, table.scale, k)
-    q = p - _gather3(table.translation, k)
-    p_local = Array3f(dr.dot(rows[0], q), dr.dot(rows[1], q), dr.dot(rows[2], q)) / scale
+    t = _gather3(table.translation, k)
+    local = []
+    for p in points:
+        q = p - t
+        local.append(Array3f(dr.dot(rows[0], q), dr.dot(rows[1], q), dr.dot(rows[2], q)) / scale)
     prim = dr.gather(UInt32, table.primitive, k)
-    return scale * primitive_distance(prim, p_local, table.params, k * PARAM_STRIDE)
+    return tuple(scale * d for d in primitive_distance(prim, tuple(local), table.params, k * PARAM_STRIDE))
 
 
-def fold(table: EditTable, p, edit_index=None, begin=None, end=None) -> FieldSample:
-    """The field at world points ``p`` (Array3f): fold edits ``begin ≤ i < end`` in order.
+def edit_distance(table: EditTable, k, p):
+    """World-space signed distance of edit ``k`` (UInt32 per lane) at world point ``p``."""
+    return edit_distances(table, k, (p,))[0]
 
-    Edit ``i`` of the fold is ``edit_index[i]`` when an index list is given (a per-cell culled list), else ``i``.
-    ``begin``/``end`` default to the whole table and may be per-lane UInt32 arrays.
+
+def fold_points(table: EditTable, points: Sequence, edit_index=None, begin=None, end=None) -> list[FieldSample]:
+    """The field at several world points per lane (each an Array3f), folding the same edits for all of them.
+
+    Edit ``i`` of the fold is ``edit_index[i]`` when an index list is given (a per-cell culled list), else ``i``,
+    for ``begin ≤ i < end``; ``begin``/``end`` default to the whole list and may be per-lane UInt32 arrays.
     """
-    n = dr.width(p)
-    begin = UInt32(0) if begin is None else UInt32(begin)
-    end = UInt32(table.count if edit_index is None else dr.width(edit_index)) if end is None else UInt32(end)
-
-    def cond(i, acc, albedo, roughness):
-        return i < end
+    n = dr.width(points[0])
+    # Opaque bounds: one compiled kernel serves every list length.
+    begin = dr.opaque(UInt32, 0) if begin is None else UInt32(begin)
+    if end is None:
+        end = dr.opaque(UInt32, table.count if edit_index is None else dr.width(edit_index))
 
     def body(i, acc, albedo, roughness):
         k = i if edit_index is None else dr.gather(UInt32, edit_index, i)
-        d = edit_distance(table, k, p)
+        ds = edit_distances(table, k, points)
         op = dr.gather(UInt32, table.op, k)
         r = dr.gather(Float, table.blend, k)
+        colour, rough = _gather3(table.albedo, k), dr.gather(Float, table.roughness, k)
         is_add, is_sub, is_paint = op == ADD, op == SUBTRACT, op == PAINT
-        w = dr.select(is_add, blend_weight(acc, d, r), dr.select(is_paint, blend_weight(0.0, d, r), 0.0))
-        acc = dr.select(is_add, smin(acc, d, r), dr.select(is_sub, smax(acc, -d, r), acc))
-        albedo = dr.lerp(albedo, _gather3(table.albedo, k), w)
-        roughness = dr.lerp(roughness, dr.gather(Float, table.roughness, k), w)
-        return i + 1, acc, albedo, roughness
+        acc, albedo, roughness = list(acc), list(albedo), list(roughness)
+        for j, d in enumerate(ds):
+            a = acc[j]
+            w = dr.select(is_add, blend_weight(a, d, r), dr.select(is_paint, blend_weight(0.0, d, r), 0.0))
+            acc[j] = dr.select(is_add, smin(a, d, r), dr.select(is_sub, smax(a, -d, r), a))
+            albedo[j] = dr.lerp(albedo[j], colour, w)
+            roughness[j] = dr.lerp(roughness[j], rough, w)
+        return i + 1, tuple(acc), tuple(albedo), tuple(roughness)
 
-    init = (dr.full(UInt32, 0, n) + begin, dr.full(Float, dr.inf, n), dr.zeros(Array3f, n), dr.zeros(Float, n))
-    _, acc, albedo, roughness = dr.while_loop(init, cond, body)
-    return FieldSample(acc, albedo, roughness)
+    m = len(points)
+    init = (
+        dr.full(UInt32, 0, n) + begin,
+        tuple(dr.full(Float, dr.inf, n) for _ in range(m)),
+        tuple(dr.zeros(Array3f, n) for _ in range(m)),
+        tuple(dr.zeros(Float, n) for _ in range(m)),
+    )
+    _, acc, albedo, roughness = dr.while_loop(init, lambda i, *_: i < end, body)
+    return [FieldSample(*s) for s in zip(acc, albedo, roughness, strict=True)]
+
+
+def fold(table: EditTable, p, edit_index=None, begin=None, end=None) -> FieldSample:
+    """The field at world points ``p`` (Array3f): :func:`fold_points` with one point per lane."""
+    return fold_points(table, (p,), edit_index, begin, end)[0]
 
 
 def evaluate_points(table: EditTable, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

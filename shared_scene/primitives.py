@@ -218,13 +218,19 @@ class Cone(EditBase):
 
 
 class Torus(EditBase):
-    """Exact torus ``|(|p.xz| - major_radius, p.y)| - minor_radius``."""
+    """Exact ring torus ``|(|p.xz| - major_radius, p.y)| - minor_radius``, minor_radius ≤ major_radius."""
 
     type: Literal["torus"] = "torus"
     major_radius: Positive = 0.4
     minor_radius: Positive = 0.1
     PRIMITIVE_ID: ClassVar[int] = 4
     EXACT: ClassVar[bool] = True
+
+    @model_validator(mode="after")
+    def _ring(self):
+        if self.minor_radius > self.major_radius:
+            raise ValueError("minor_radius: must be <= major_radius (a spindle torus has no exact distance here)")
+        return self
 
     def local_bounds(self):
         r = self.major_radius + self.minor_radius

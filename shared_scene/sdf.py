@@ -107,10 +107,16 @@ def sd_triangular_prism(p, half_width, height, half_depth):
 
 
 def sd_pyramid(p, half_base, height):
-    """Exact square pyramid; Quílez's unit-base form evaluated at ``p / (2 half_base)`` and scaled back."""
+    """Exact square pyramid, in units of the base width ``k = 2 half_base``.
+
+    Below the base plane the nearest point is on the base square. Above it, Quílez's unit-base form gives the
+    distance to the side faces and their edges outside; inside, the convex solid's exact depth is the smallest
+    distance to a face plane, ``max(side, -y)``.
+    """
     k = 2.0 * half_base
     h = height / k
     x, y, z = dr.abs(p.x) / k, p.y / k, dr.abs(p.z) / k
+    below = _len2(_len2(dr.maximum(x - 0.5, 0.0), dr.maximum(z - 0.5, 0.0)), y)
     swap = z > x
     x, z = dr.select(swap, z, x) - 0.5, dr.select(swap, x, z) - 0.5
     m2 = h * h + 0.25
@@ -120,7 +126,9 @@ def sd_pyramid(p, half_base, height):
     a = m2 * (qx + s) * (qx + s) + qy * qy
     b = m2 * (qx + 0.5 * t) * (qx + 0.5 * t) + (qy - m2 * t) * (qy - m2 * t)
     d2 = dr.select(dr.minimum(qy, -qx * m2 - qy * 0.5) > 0.0, 0.0, dr.minimum(a, b))
-    return k * dr.sqrt((d2 + qz * qz) / m2) * dr.sign(dr.maximum(qz, -y))
+    side = dr.sqrt((d2 + qz * qz) / m2) * dr.sign(qz)
+    above = dr.select(side < 0.0, dr.maximum(side, -y), side)
+    return k * dr.select(y <= 0.0, below, above)
 
 
 def sd_round_cone(p, a, b, ra, rb):
@@ -225,7 +233,11 @@ DISTANCE_BY_ID = (
 assert [f.__name__.lstrip("_") for f in DISTANCE_BY_ID] == [c.model_fields["type"].default for c in PRIMITIVES]
 
 
-def primitive_distance(primitive_id, p_local, params, base):
-    """Signed local distance of primitive ``primitive_id`` (UInt32, per lane) with parameters at ``params[base:]``."""
-    targets = [lambda p, b, f=f: f(p, params, b) for f in DISTANCE_BY_ID]  # the buffer is captured, not passed
-    return dr.switch(primitive_id, targets, p_local, base)
+def primitive_distance(primitive_id, points, params, base):
+    """Signed local distances of primitive ``primitive_id`` (UInt32 per lane), parameters at ``params[base:]``,
+    at each local point of ``points`` (a tuple of Array3f): one dispatch for all of them."""
+
+    def target(f):
+        return lambda ps, b: tuple(f(p, params, b) for p in ps)  # the buffer is captured, not passed
+
+    return dr.switch(primitive_id, [target(f) for f in DISTANCE_BY_ID], points, base)

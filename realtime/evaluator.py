@@ -1,0 +1,225 @@
+"""Hierarchical evaluator: an edit list → the field near the surface, in sparse 4³ blocks (DESIGN.md).
+
+The domain is one root cell of ``4^L`` voxels; each level splits every live cell into 4×4×4 children. A cell
+carries the list of edits that can still change the field inside it, as flat arrays (``begin``/``end`` into
+``index``). For a child with centre ``c`` and half-diagonal ``R`` (of the box of every node its blocks will
+sample), every edit and the accumulated field are 1-Lipschitz, so over the box ``d ∈ [d(c) - R, d(c) + R]`` and
+``acc ∈ [a(c) - R, a(c) + R]``, where ``a(c)`` is the fold at the centre. Folding the parent's list in order:
+
+  add       dropped when ``d(c) - a(c) ≥ 2R + r``: then ``smin(acc, d, r) = acc`` and its colour weight is 0;
+            the prefix is dropped when ``a(c) - d(c) > 2R + r``: then ``smin(acc, d, r) = d``, weight 1;
+  subtract  dropped when ``a(c) + d(c) ≥ 2R + r``: then ``smax(acc, -d, r) = acc``;
+  paint     dropped when ``d(c) - R ≥ r``: its coverage is 0 throughout.
+
+Dropped edits leave every later fold step unchanged, so the culled fold equals brute force exactly. A cell whose
+``a(c) - R`` exceeds the band (1.5 voxels) is empty, one whose ``a(c) + R`` is below ``-band`` is full; both stop.
+Leaves are the surviving cells of 4 voxels; their 5³ samples are folded over their own lists.
+Each level is two passes: count (and find the last dominating add), then, after a prefix sum, write the list.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import drjit as dr
+import numpy as np
+
+from shared_scene.backend import array_module
+from shared_scene.field import ADD, PAINT, SUBTRACT, EditTable, edit_distances, fold_points, smax, smin
+from shared_scene.packing import EditColumns
+from shared_scene.scene import Model
+
+from .sparse_field import BLOCK, SAMPLES, SAMPLES_PER_BLOCK, EvalStats, SparseField, node_position
+
+_m = array_module()
+Float, UInt32, Bool, Array3f, Array3u = _m.Float, _m.UInt32, _m.Bool, _m.Array3f, _m.Array3u
+
+BAND_VOXELS = 1.5  # leaves keep blocks within ±1.5 voxels of the surface
+SAFETY = 1e-3  # voxels added to every bound, for float rounding in the centre evaluations
+EMPTY, SURFACE, FULL = 0, 1, 2
+
+
+def grid_for(model: Model, resolution: int | None) -> tuple[np.ndarray, float, tuple[int, int, int], int]:
+    """(origin, voxel size, node dims, root size in voxels) covering the model's bounds with a 2-voxel margin."""
+    lo, hi = model.bounds()
+    if resolution is None:
+        h = model.voxel_pitch((lo, hi))
+    else:
+        h = float(np.max(hi - lo)) / resolution
+    origin = lo - 2.0 * h
+    dims = tuple(int(math.ceil(float(x) / h)) + 5 for x in hi - lo)
+    root = BLOCK
+    while root < max(dims):
+        root *= 4
+    return origin, h, dims, root
+
+
+ROW = 4  # children evaluated per lane: a row along x shares the gathered edit data
+
+
+def _cull_step(table, index, i, acc, centres, radius):
+    """One fold step at a row of child centres: (edit id, keep, dominates, new acc), the last three per child."""
+    k = dr.gather(UInt32, index, i)
+    ds = edit_distances(table, k, centres)
+    op = dr.gather(UInt32, table.op, k)
+    r = dr.gather(Float, table.blend, k)
+    limit = 2.0 * radius + r
+    is_add, is_sub, is_paint = op == ADD, op == SUBTRACT, op == PAINT
+    keep, dominates, new_acc = [], [], []
+    for a, d in zip(acc, ds, strict=True):
+        dominates.append(is_add & (a - d > limit))
+        keep.append(dr.select(is_add, d - a < limit, dr.select(is_sub, a + d < limit, is_paint & (d - radius < r))))
+        new_acc.append(dr.select(is_add, smin(a, d, r), dr.select(is_sub, smax(a, -d, r), a)))
+    return k, keep, dominates, tuple(new_acc)
+
+
+def _count_pass(table, index, begin, end, centres, radius, band):
+    """Per child of the row: (kept count after the last dominating add, position of that add, status)."""
+    n = dr.width(begin)
+
+    def body(i, acc, count, restart):
+        _, keep, dominates, acc = _cull_step(table, index, i, acc, centres, radius)
+        count = tuple(dr.select(dom, 0, c) + dr.select(kp, 1, 0) for c, kp, dom in zip(count, keep, dominates))
+        restart = tuple(dr.select(dom, i, r) for r, dom in zip(restart, dominates))
+        return i + 1, acc, count, restart
+
+    state = (
+        UInt32(begin),
+        tuple(dr.full(Float, dr.inf, n) for _ in centres),
+        tuple(dr.zeros(UInt32, n) for _ in centres),
+        tuple(UInt32(begin) for _ in centres),
+    )
+    _, acc, count, restart = dr.while_loop(state, lambda i, *_: i < end, body)
+    status = [UInt32(dr.select(a - radius > band, EMPTY, dr.select(a + radius < -band, FULL, SURFACE))) for a in acc]
+    return count, restart, status
+
+
+def _write_pass(table, index, begin, end, centres, radius, restart, offset, live, out):
+    """Scatter each live child's kept edit ids, from its last dominating add on, to ``out[offset:]``."""
+
+    def body(i, acc, pos):
+        k, keep, _, acc = _cull_step(table, index, i, acc, centres, radius)
+        new_pos = []
+        for j, kp in enumerate(keep):
+            kp = kp & live[j] & (i >= restart[j])
+            dr.scatter(out, k, offset[j] + pos[j], active=kp)
+            new_pos.append(pos[j] + dr.select(kp, 1, 0))
+        return i + 1, acc, tuple(new_pos)
+
+    n = dr.width(begin)
+    state = (UInt32(begin), tuple(dr.full(Float, dr.inf, n) for _ in centres), tuple(dr.zeros(UInt32, n) for _ in centres))
+    dr.while_loop(state, lambda i, *_: i < end, body)
+
+
+def _split(table, index, cells, begin, end, size, origin, h, dims, band):
+    """One level: the live children (size / 4) of ``cells`` with their culled lists, and the work done."""
+    child_size = size // 4
+    n_lanes = dr.width(cells) * 16
+    lane = dr.arange(UInt32, n_lanes)
+    parent, row = lane // 16, lane % 16
+    base = dr.gather(Array3u, cells, parent) * 4 + Array3u(0, row % 4, row // 4)
+    coords = [base + Array3u(j, 0, 0) for j in range(ROW)]
+    # Box of every node a child's blocks sample: nodes [size·c, size·c + size] (see sparse_field).
+    step = dr.opaque(Float, child_size * h)
+    centres = tuple(origin + (Array3f(c) + 0.5) * step for c in coords)
+    radius = dr.opaque(Float, (0.5 * math.sqrt(3.0) * child_size + SAFETY) * h)
+    p_begin, p_end = dr.gather(UInt32, begin, parent), dr.gather(UInt32, end, parent)
+    count, restart, status = _count_pass(table, index, p_begin, p_end, centres, radius, band)
+    dr.eval(count, restart, status)
+    live = [(st == SURFACE) & dr.all(c * child_size < dims) for st, c in zip(status, coords, strict=True)]
+
+    # Per-child arrays in child order (lane · ROW + j), then compaction of the live ones.
+    child_id = [lane * ROW + j for j in range(ROW)]
+    flat_count = dr.zeros(UInt32, n_lanes * ROW)
+    for j in range(ROW):
+        dr.scatter(flat_count, dr.select(live[j], count[j], 0), child_id[j])
+    flat_offset = dr.prefix_sum(flat_count)
+    total = int(dr.sum(flat_count)[0])
+    out = dr.zeros(UInt32, max(total, 1))
+    offset = [dr.gather(UInt32, flat_offset, child_id[j]) for j in range(ROW)]
+    busy = dr.compress(live[0] | live[1] | live[2] | live[3])
+    pick = lambda x: dr.gather(type(x), x, busy)  # noqa: E731
+    _write_pass(
+        table, index, pick(p_begin), pick(p_end), tuple(pick(c) for c in centres), radius,
+        [pick(r) for r in restart], [pick(o) for o in offset], [pick(lv) for lv in live], out,
+    )
+    flat_live = dr.zeros(Bool, n_lanes * ROW)
+    flat_cells = dr.zeros(Array3u, n_lanes * ROW)
+    for j in range(ROW):
+        dr.scatter(flat_live, live[j], child_id[j])
+        dr.scatter(flat_cells, coords[j], child_id[j])
+    keep = dr.compress(flat_live)
+    new_begin = dr.gather(UInt32, flat_offset, keep)
+    new_end = new_begin + dr.gather(UInt32, flat_count, keep)
+    new_cells = dr.gather(Array3u, flat_cells, keep)
+    dr.eval(out, new_begin, new_end, new_cells)
+    work = int(dr.sum(p_end - p_begin)[0]) * ROW
+    return new_cells, new_begin, new_end, out, work, total
+
+
+def _leaf_samples(table, index, blocks, begin, end, origin, h):
+    """Fold every block's 5³ samples over its own list: one lane per row of 5 samples along x."""
+    n_blocks = dr.width(blocks)
+    lane = dr.arange(UInt32, n_blocks * SAMPLES * SAMPLES)
+    b, row = lane // (SAMPLES * SAMPLES), lane % (SAMPLES * SAMPLES)
+    base = dr.gather(Array3u, blocks, b) * BLOCK + Array3u(0, row % SAMPLES, row // SAMPLES)
+    points = tuple(node_position(origin, h, base + Array3u(x, 0, 0)) for x in range(SAMPLES))
+    samples = fold_points(table, points, edit_index=index, begin=dr.gather(UInt32, begin, b),
+                          end=dr.gather(UInt32, end, b))
+    dr.eval(samples)  # the loop runs once; scattering from inside its kernel would be slower
+    size = n_blocks * SAMPLES_PER_BLOCK
+    distance, albedo, roughness = dr.zeros(Float, size), dr.zeros(Array3f, size), dr.zeros(Float, size)
+    for x, s in enumerate(samples):
+        target = lane * SAMPLES + x
+        dr.scatter(distance, s.distance, target)
+        dr.scatter(albedo, s.albedo, target)
+        dr.scatter(roughness, s.roughness, target)
+    return distance, albedo, roughness
+
+
+def evaluate(model: Model, resolution: int | None = None, table: EditTable | None = None):
+    """The model's field near its surface → (:class:`SparseField`, :class:`EvalStats`).
+
+    ``resolution`` is voxels along the longest side of the bounds (default: the model's own sampling).
+    """
+    table = table or EditTable.from_columns(EditColumns.from_edits(model.edits))
+    origin, h, dims, root = grid_for(model, resolution)
+    origin_v = Array3f(*(float(x) for x in origin))
+    dims_v = Array3u(*(dr.opaque(UInt32, n) for n in dims))
+    band = dr.opaque(Float, (BAND_VOXELS + SAFETY) * h)
+    dr.sync_thread()
+    start_time = time.perf_counter()
+
+    cells = Array3u(UInt32(0), UInt32(0), UInt32(0))
+    begin, end = dr.opaque(UInt32, 0), dr.opaque(UInt32, table.count)
+    index = dr.arange(UInt32, table.count)
+    size, cell_evals, levels = root, 0, []
+    while size > BLOCK and dr.width(cells):
+        cells, begin, end, index, work, entries = _split(table, index, cells, begin, end, size, origin_v, h, dims_v, band)
+        size //= 4
+        cell_evals += work
+        levels.append({"size": size, "live": dr.width(cells), "list_entries": entries})
+    if size != BLOCK:
+        cells, begin, end = dr.zeros(Array3u, 0), dr.zeros(UInt32, 0), dr.zeros(UInt32, 0)
+    n_blocks = dr.width(cells)
+    distance, albedo, roughness = _leaf_samples(table, index, cells, begin, end, origin, h)
+    local = dr.arange(UInt32, n_blocks * SAMPLES_PER_BLOCK) % SAMPLES_PER_BLOCK
+    core = (local % SAMPLES < BLOCK) & ((local // SAMPLES) % SAMPLES < BLOCK) & (local // (SAMPLES * SAMPLES) < BLOCK)
+    voxels = dr.count(core & (dr.abs(distance) <= BAND_VOXELS * h))
+    dr.eval(distance, albedo, roughness, voxels)
+    dr.sync_thread()
+    elapsed = time.perf_counter() - start_time
+    lo, hi = model.bounds()
+    stats = EvalStats(
+        ElementCount=table.count,
+        BlockCount=n_blocks,
+        BlockEvalCount=int(dr.sum(end - begin)[0]) if n_blocks else 0,
+        VoxelCount=int(voxels[0]) if n_blocks else 0,
+        EvaluatorTime=elapsed,
+        Resolution=int(round(float(np.max(hi - lo)) / h)),
+        CellEvalCount=cell_evals,
+        levels=levels,
+    )
+    field = SparseField(origin, h, dims, n_blocks, cells, distance, albedo, roughness, begin, end, index)
+    return field, stats

@@ -1,0 +1,83 @@
+"""The command line: tables and --json, built-in names accepted for FILE, exit code 2 without a traceback."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from typer.testing import CliRunner
+
+from claybench.cli import app
+from shared_scene import builtin, load
+
+runner = CliRunner()
+
+
+def cli(*args):
+    return runner.invoke(app, list(map(str, args)))
+
+
+def test_validate_a_builtin_by_name():
+    r = cli("validate", "tiny")
+    assert r.exit_code == 0 and "valid" in r.output
+
+
+def test_bad_file_exits_2_naming_file_and_field_without_traceback(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"models": [{"name": "m", "resolution": 64, "edits": [{"type": "torus", "minor_radius": 0}]}],
+                               "instances": [{"model": "m"}]}))
+    run = subprocess.run([sys.executable, "-m", "claybench.cli", "validate", str(bad)],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2
+    assert f"{bad}: models[0].edits[0].minor_radius: must be > 0" in run.stderr.replace("\n", "")
+    assert "Traceback" not in run.stderr + run.stdout
+
+
+def test_unknown_name_exits_2():
+    r = cli("info", "no_such_scene")
+    assert r.exit_code == 2 and "not a built-in scene" in r.output
+
+
+def test_info_json_matches_the_scene():
+    r = cli("info", "tiny", "--json")
+    assert r.exit_code == 0
+    summary = json.loads(r.stdout)
+    scene = builtin.get("tiny")
+    assert summary["edit_count"] == scene.edit_count()
+    assert [m["name"] for m in summary["models"]] == [m.name for m in scene.models]
+
+
+def test_scenes_json_lists_every_builtin_with_its_size():
+    r = cli("scenes", "--json")
+    assert r.exit_code == 0
+    rows = {row["name"]: row for row in json.loads(r.stdout)}
+    assert set(rows) == set(builtin.names())
+    for name, row in rows.items():
+        assert row["edit_count"] == builtin.get(name).edit_count()
+
+
+def test_schema_is_a_json_schema_of_the_scene_format():
+    r = cli("schema")
+    schema = json.loads(r.stdout)
+    assert schema["title"] == "Scene" and "models" in schema["properties"]
+    assert "Ellipsoid" in schema["$defs"] and "Stroke" in schema["$defs"]
+
+
+def test_export_writes_an_editable_copy_and_refuses_to_overwrite(tmp_path):
+    target = tmp_path / "head.json"
+    assert cli("export", "head_1k", target).exit_code == 0
+    assert load(target) == builtin.get("head_1k")
+    assert list(tmp_path.glob("*.npz")), "a large model should go to a sidecar"
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    r = cli("export", "head_1k", target)
+    assert r.exit_code == 2 and "already exists" in r.output
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_demo_writes_slices(tmp_path):
+    r = cli("demo", "--out", tmp_path)
+    assert r.exit_code == 0, r.output
+    pngs = sorted(tmp_path.glob("slice_*.png"))
+    assert len(pngs) == 3 * len(builtin.get("default").models)
+    assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite

@@ -1,0 +1,148 @@
+"""The hierarchical evaluator: culled evaluation equals brute force, and no surface voxel is ever missed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from realtime.evaluator import evaluate
+from realtime.sparse_field import BLOCK, SAMPLES
+from shared_scene import builtin
+from shared_scene.backend import array_module
+from shared_scene.field import EditTable, evaluate_points
+from shared_scene.packing import EditColumns
+from shared_scene.primitives import PRIMITIVES, Ellipsoid
+from shared_scene.scene import Model
+
+Array3u, UInt32 = array_module().Array3u, array_module().UInt32
+
+
+@st.composite
+def edit(draw, ops=("add", "subtract", "paint")):
+    cls = draw(st.sampled_from(PRIMITIVES))
+    axis = np.array([draw(st.floats(-1, 1)) for _ in range(3)]) + 1e-3
+    angle = draw(st.floats(0, np.pi))
+    rotation = (float(np.cos(angle / 2)), *map(float, np.sin(angle / 2) * axis / np.linalg.norm(axis)))
+    return cls(
+        op=draw(st.sampled_from(ops)),
+        blend=draw(st.sampled_from([0.0, 0.0, 0.02, 0.1, 0.3])),
+        translation=tuple(draw(st.floats(-0.6, 0.6)) for _ in range(3)),
+        rotation=rotation,
+        scale=draw(st.floats(0.2, 1.0)),
+        albedo=tuple(draw(st.floats(0, 1)) for _ in range(3)),
+        roughness=draw(st.floats(0, 1)),
+    )
+
+
+@st.composite
+def models(draw, max_edits=12):
+    edits = [draw(edit(ops=("add",)))] + draw(st.lists(edit(), min_size=1, max_size=max_edits))
+    return Model(name="random", edits=tuple(edits), resolution=32)
+
+
+def stored_samples(field):
+    nodes = field.sample_nodes()
+    return nodes, positions(field, nodes)
+
+
+def positions(field, nodes: np.ndarray) -> np.ndarray:
+    """Node positions by the evaluator's own formula, so both sides sample the very same float32 points."""
+    p = field.node_position(Array3u(*(UInt32(np.ascontiguousarray(nodes[:, i], dtype=np.uint32)) for i in range(3))))
+    return np.stack([c.numpy() for c in p], -1)
+
+
+def brute(model, points):
+    return evaluate_points(EditTable.from_columns(EditColumns.from_edits(model.edits)), points)
+
+
+def assert_matches_brute_force(model, resolution):
+    field, stats = evaluate(model, resolution)
+    assert stats.BlockCount > 0
+    _, points = stored_samples(field)
+    d, albedo, rough = brute(model, points)
+    np.testing.assert_allclose(field.distance.numpy(), d, atol=1e-5 * field.voxel_size, rtol=1e-5)
+    np.testing.assert_allclose(np.stack([c.numpy() for c in field.albedo], -1), albedo, atol=1e-5)
+    np.testing.assert_allclose(field.roughness.numpy(), rough, atol=1e-5)
+    return field, stats
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models())
+def test_culled_samples_equal_brute_force(model):
+    """Every stored sample (distance, albedo, roughness) equals the whole edit list folded there."""
+    assert_matches_brute_force(model, 32)
+
+
+def sign_change_voxels(distance: np.ndarray) -> set[tuple[int, int, int]]:
+    """Dual voxels (lower-corner node (i, j, k)) whose 8 corner samples are not all of one sign."""
+    neg = distance < 0
+    corners = [neg[i : neg.shape[0] - 1 + i, j : neg.shape[1] - 1 + j, k : neg.shape[2] - 1 + k]
+               for i in (0, 1) for j in (0, 1) for k in (0, 1)]
+    any_neg = np.logical_or.reduce(corners)
+    all_neg = np.logical_and.reduce(corners)
+    return set(map(tuple, np.argwhere(any_neg & ~all_neg)))
+
+
+def dense_sign_changes(model, field):
+    dims = field.dims
+    nodes = np.stack(np.meshgrid(*[np.arange(n) for n in dims], indexing="ij"), -1).reshape(-1, 3)
+    d, _, _ = brute(model, positions(field, nodes))
+    return sign_change_voxels(d.reshape(dims))
+
+
+def sparse_sign_changes(field):
+    nodes, _ = stored_samples(field)
+    d = field.distance.numpy().reshape(-1, SAMPLES, SAMPLES, SAMPLES)  # [block, z, y, x]
+    found = set()
+    blocks = nodes.reshape(-1, SAMPLES**3, 3)[:, 0, :]
+    for b, grid in zip(blocks, d, strict=True):
+        for v in sign_change_voxels(np.transpose(grid, (2, 1, 0))):
+            found.add((b[0] + v[0], b[1] + v[1], b[2] + v[2]))
+    return found
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models(max_edits=8))
+def test_no_surface_voxel_is_missed(model):
+    """The sign-change voxels of the sparse blocks are exactly those of a dense brute-force grid: no holes."""
+    field, _ = evaluate(model, 24)
+    dense = dense_sign_changes(model, field)
+    assert dense, "the model should have a surface"
+    assert sparse_sign_changes(field) == dense
+
+
+def test_builtin_tiny_matches_brute_force_and_culls():
+    model = builtin.get("tiny").models[0]
+    field, stats = assert_matches_brute_force(model, 64)
+    assert stats.BlockEvalCount < stats.ElementCount * stats.BlockCount
+    assert dense_sign_changes(model, field) == sparse_sign_changes(field)
+
+
+def test_far_soft_blend_edit_is_dropped_but_a_reaching_one_is_kept():
+    """An add far outside its blend radius of the surface is culled from nearby blocks; one that reaches
+    the surface only through the blend of the edit after it is kept there."""
+    far = Ellipsoid(radii=(0.05,) * 3, translation=(0.9, 0, 0), blend=0.05)
+    near = Ellipsoid(radii=(0.05,) * 3, translation=(0.0, 0.62, 0), blend=0.3)
+    body = Ellipsoid(radii=(0.5,) * 3, blend=0.3)
+    model = Model(name="m", edits=(far, near, body), resolution=48)
+    field, stats = assert_matches_brute_force(model, 48)
+    index, begin, end = field.edit_index.numpy(), field.edit_begin.numpy(), field.edit_end.numpy()
+    centres = field.origin + (np.stack([c.numpy() for c in field.block], -1) * BLOCK + 2) * field.voxel_size
+    lists = [set(index[b:e]) for b, e in zip(begin, end, strict=True)]
+    near_body_top = [s for s, c in zip(lists, centres, strict=True) if abs(c[0]) < 0.1 and c[1] > 0.45]
+    assert near_body_top and all(1 in s for s in near_body_top)
+    far_from_sphere0 = [s for s, c in zip(lists, centres, strict=True) if c[0] < -0.2]
+    assert far_from_sphere0 and not any(0 in s for s in far_from_sphere0)
+
+
+@pytest.mark.parametrize("resolution", [16, 40])
+def test_stats_are_consistent(resolution):
+    model = builtin.get("tiny").models[0]
+    field, stats = evaluate(model, resolution)
+    assert stats.BlockCount == field.block_count == len(field.edit_begin.numpy())
+    assert stats.BlockEvalCount == int((field.edit_end.numpy() - field.edit_begin.numpy()).sum())
+    assert 0.0 <= stats.CullingEfficiency < 1.0
+    assert stats.TimePerPrimPerBlock == pytest.approx(stats.EvaluatorTime / stats.BlockEvalCount)
+    assert 0 < stats.VoxelCount <= 64 * stats.BlockCount
