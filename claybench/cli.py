@@ -16,7 +16,10 @@ from rich.table import Table
 
 from shared_scene import ClaybenchError, Scene, builtin, load, save
 from shared_scene.backend import BackendUnavailable
+from shared_scene.files import atomic_write, refuse_existing
 from shared_scene.summary import model_summary, scene_summary
+
+from .tables import eval_table
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 out = Console()
@@ -149,9 +152,8 @@ def demo(
     out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/demo"),
     overwrite: Overwrite = False,
 ) -> None:
-    """The main job on the default scene: validate, summarize, and write PNG slices of its field."""
+    """The main job on the default scene: validate, summarize, write PNG slices of its field, run the evaluator."""
     from shared_scene.field import EditTable
-    from shared_scene.files import refuse_existing
     from shared_scene.imageio import write_png
     from shared_scene.packing import EditColumns
     from shared_scene.slices import PLANES, field_slice, slice_image
@@ -159,20 +161,59 @@ def demo(
     scene = builtin.get("default")
     out.rule("claybench demo: the default scene")
     _print_models(scene)
-    targets = [(m, plane, out_dir / f"slice_{m.name}_{plane}.png") for m in scene.models for plane in PLANES]
-    refuse_existing([t for _, _, t in targets], overwrite)
+    def target(model, plane):
+        return out_dir / f"slice_{model.name}_{plane}.png"
+
+    refuse_existing([target(m, plane) for m in scene.models for plane in PLANES], overwrite)
     with Progress(console=err, transient=True) as progress:
-        task = progress.add_task("field slices", total=len(targets))
+        task = progress.add_task("field slices", total=len(scene.models) * len(PLANES))
         for model in scene.models:
             start = time.perf_counter()
             table = EditTable.from_columns(EditColumns.from_edits(model.edits))
-            for m, plane, target in targets:
-                if m is model:
-                    write_png(target, slice_image(field_slice(table, model, plane), model.voxel_pitch()))
-                    progress.advance(task)
-            out.print(f"{model.name}: 3 slices in {time.perf_counter() - start:.2f} s")
-    for _, _, target in targets:
-        out.print(f"wrote {target}")
+            for plane in PLANES:
+                write_png(target(model, plane), slice_image(field_slice(table, model, plane), model.voxel_pitch()))
+                progress.advance(task)
+            out.print(f"{model.name}: {len(PLANES)} slices in {time.perf_counter() - start:.2f} s, "
+                      f"wrote {target(model, 'xy').parent}/slice_{model.name}_*.png")
+    out.print(eval_table(evaluator_rows(scene, None, None), title="evaluator: default scene"))
+
+
+@app.command("eval")
+@reports_errors
+def eval_(
+    file: FileArg,
+    model: Annotated[str | None, typer.Option(help="Model name (default: every model).")] = None,
+    resolution: Annotated[int | None, typer.Option(min=8, max=4096, help="Voxels along the longest side.")] = None,
+    json_path: Annotated[Path | None, typer.Option("--json", help="Also write the rows as JSON here.")] = None,
+    overwrite: Overwrite = False,
+) -> None:
+    """Run the hierarchical evaluator and print the seed's stats table."""
+    scene = open_scene(file)
+    if model is not None and model not in {m.name for m in scene.models}:
+        raise ClaybenchError(f"{file}: no model {model!r} (models: {', '.join(m.name for m in scene.models)})")
+    if json_path is not None:
+        refuse_existing([json_path], overwrite)
+    rows = evaluator_rows(scene, [model] if model else None, resolution)
+    out.print(eval_table(rows, title=f"evaluator: {file}"))
+    if json_path is not None:
+        atomic_write(json_path, lambda tmp: tmp.write_text(json.dumps(rows, indent=1) + "\n"))
+        out.print(f"wrote {json_path}")
+
+
+def evaluator_rows(scene: Scene, names: list[str] | None, resolution: int | None) -> list[dict]:
+    """Evaluate the named models (all by default) with a progress bar; one stats row per model."""
+    from realtime.evaluator import evaluate
+
+    models = [m for m in scene.models if names is None or m.name in names]
+    rows = []
+    with Progress(console=err, transient=True) as progress:
+        task = progress.add_task("evaluating", total=len(models))
+        for m in models:
+            progress.update(task, description=f"evaluating {m.name} ({len(m.edits):,} edits)")
+            _, stats = evaluate(m, resolution)
+            rows.append({"Model": m.name, **stats.row()})
+            progress.advance(task)
+    return rows
 
 
 def main() -> None:

@@ -30,7 +30,7 @@ from shared_scene.field import ADD, PAINT, SUBTRACT, EditTable, edit_distances, 
 from shared_scene.packing import EditColumns
 from shared_scene.scene import Model
 
-from .sparse_field import BLOCK, SAMPLES, SAMPLES_PER_BLOCK, EvalStats, SparseField, node_position
+from .sparse_field import BLOCK, SAMPLES, SAMPLES_PER_BLOCK, EvalStats, SparseField, node_position, sample_coordinates
 
 _m = array_module()
 Float, UInt32, Bool, Array3f, Array3u = _m.Float, _m.UInt32, _m.Bool, _m.Array3f, _m.Array3u
@@ -167,14 +167,12 @@ def _leaf_samples(table, index, blocks, begin, end, origin, h):
     points = tuple(node_position(origin, h, base + Array3u(x, 0, 0)) for x in range(SAMPLES))
     samples = fold_points(table, points, edit_index=index, begin=dr.gather(UInt32, begin, b),
                           end=dr.gather(UInt32, end, b))
-    dr.eval(samples)  # the loop runs once; scattering from inside its kernel would be slower
-    size = n_blocks * SAMPLES_PER_BLOCK
-    distance, albedo, roughness = dr.zeros(Float, size), dr.zeros(Array3f, size), dr.zeros(Float, size)
-    for x, s in enumerate(samples):
-        target = lane * SAMPLES + x
-        dr.scatter(distance, s.distance, target)
-        dr.scatter(albedo, s.albedo, target)
-        dr.scatter(roughness, s.roughness, target)
+    dr.eval([(s.distance, s.albedo, s.roughness) for s in samples])
+    # Plane x of every sample is one lane-ordered array: concatenating the planes gives the x-major layout of
+    # sparse_field without a scatter.
+    distance = dr.concat([s.distance for s in samples])
+    albedo = Array3f(*(dr.concat([s.albedo[c] for s in samples]) for c in range(3)))
+    roughness = dr.concat([s.roughness for s in samples])
     return distance, albedo, roughness
 
 
@@ -204,8 +202,8 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
         cells, begin, end = dr.zeros(Array3u, 0), dr.zeros(UInt32, 0), dr.zeros(UInt32, 0)
     n_blocks = dr.width(cells)
     distance, albedo, roughness = _leaf_samples(table, index, cells, begin, end, origin, h)
-    local = dr.arange(UInt32, n_blocks * SAMPLES_PER_BLOCK) % SAMPLES_PER_BLOCK
-    core = (local % SAMPLES < BLOCK) & ((local // SAMPLES) % SAMPLES < BLOCK) & (local // (SAMPLES * SAMPLES) < BLOCK)
+    x, _, y, z = sample_coordinates(dr.arange(UInt32, n_blocks * SAMPLES_PER_BLOCK), n_blocks)
+    core = (x < BLOCK) & (y < BLOCK) & (z < BLOCK)
     voxels = dr.count(core & (dr.abs(distance) <= BAND_VOXELS * h))
     dr.eval(distance, albedo, roughness, voxels)
     dr.sync_thread()

@@ -3,8 +3,10 @@
 Sampling: node ``n = (i, j, k)`` of the grid sits at ``origin + n · voxel_size``. Leaf block ``b`` owns the 4³
 nodes ``4b + [0, 4)³`` and stores ``SAMPLES³ = 5³`` samples ``4b + [0, 5)³``: its own nodes plus an apron of one
 node on the upper side, so every dual voxel (2×2×2 nodes) with its lower corner in the block, its zero crossing
-and the gradient of its trilinear interpolant can be taken from the block alone. Samples of block ``b`` are at
-``b · 125 + (z · 5 + y) · 5 + x``.
+and the gradient of its trilinear interpolant can be taken from the block alone.
+
+Layout (x-major planes, as the evaluator produces them): sample ``(x, y, z)`` of block ``b`` of ``B`` is at
+``x · 25 B + b · 25 + z · 5 + y``; :func:`sample_index` and :func:`sample_coordinates` are the two directions.
 """
 
 from __future__ import annotations
@@ -44,8 +46,27 @@ class SparseField:
     def sample_nodes(self) -> np.ndarray:
         """(block_count × 125, 3) integer node coordinates of every stored sample, in storage order."""
         blocks = np.stack([c.numpy() for c in self.block], -1).astype(np.int64)
-        local = np.stack(np.meshgrid(*[np.arange(SAMPLES)] * 3, indexing="ij")[::-1], -1).reshape(-1, 3)
-        return (BLOCK * blocks[:, None, :] + local[None, :, :]).reshape(-1, 3)
+        x, b, y, z = sample_coordinates(np.arange(self.block_count * SAMPLES_PER_BLOCK), self.block_count)
+        return BLOCK * blocks[b] + np.stack([x, y, z], -1)
+
+    def block_samples(self, values: np.ndarray) -> np.ndarray:
+        """Stored per-sample values (numpy, storage order) rearranged as [block, z, y, x]."""
+        planes = np.asarray(values).reshape(SAMPLES, self.block_count, SAMPLES, SAMPLES, *np.shape(values)[1:])
+        return np.moveaxis(planes, 0, 3)
+
+
+def sample_index(b, x, y, z, block_count: int):
+    """Storage index of sample (x, y, z) ∈ [0, 5)³ of block ``b``."""
+    rows = SAMPLES * SAMPLES
+    return x * (rows * block_count) + b * rows + z * SAMPLES + y
+
+
+def sample_coordinates(index, block_count: int):
+    """(x, b, y, z) of a storage index: the inverse of :func:`sample_index`."""
+    rows = SAMPLES * SAMPLES
+    x, rest = index // (rows * block_count), index % (rows * block_count)
+    b, row = rest // rows, rest % rows
+    return x, b, row % SAMPLES, row // SAMPLES
 
 
 def node_position(origin: np.ndarray, voxel_size: float, node):

@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from realtime.evaluator import evaluate
-from realtime.sparse_field import BLOCK, SAMPLES
+from realtime.sparse_field import BLOCK
 from shared_scene import builtin
 from shared_scene.backend import array_module
 from shared_scene.field import EditTable, evaluate_points
@@ -94,9 +94,9 @@ def dense_sign_changes(model, field):
 
 def sparse_sign_changes(field):
     nodes, _ = stored_samples(field)
-    d = field.distance.numpy().reshape(-1, SAMPLES, SAMPLES, SAMPLES)  # [block, z, y, x]
+    d = field.block_samples(field.distance.numpy())  # [block, z, y, x]
     found = set()
-    blocks = nodes.reshape(-1, SAMPLES**3, 3)[:, 0, :]
+    blocks = np.stack([c.numpy() for c in field.block], -1).astype(np.int64) * BLOCK
     for b, grid in zip(blocks, d, strict=True):
         for v in sign_change_voxels(np.transpose(grid, (2, 1, 0))):
             found.add((b[0] + v[0], b[1] + v[1], b[2] + v[2]))
