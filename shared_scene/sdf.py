@@ -79,12 +79,14 @@ def sd_markoid(p, radii, powers):
     ``M · (Σ (u_i / M)^E)^{1/E}``, ``u_i = s_i^{e_i/E}``, ``M = max u_i``, so far points do not overflow.
     """
     e_max, e_min = dr.max(powers), dr.min(powers)
-    s = dr.maximum(dr.abs(p) / radii, _TINY)
-    u = dr.exp2(dr.log2(s) * (powers / e_max))
-    m = dr.maximum(dr.max(u), _TINY)
-    g = m * dr.power(dr.sum(dr.power(u / m, e_max)), 1.0 / e_max)
+    log_s = dr.log2(dr.maximum(dr.abs(p) / radii, _TINY))
+    log_u = log_s * (powers / e_max)  # log2 u_i
+    log_m = dr.max(log_u)  # log2 M
+    total = dr.sum(dr.exp2((log_u - log_m) * e_max))  # Σ (u_i / M)^E
+    log_g = log_m + dr.log2(total) / e_max  # log2 H^{1/E}
+    g = dr.exp2(log_g)
     r = dr.min(radii)
-    inside = (dr.power(g, e_max / e_min) - 1.0) * r * (e_min / e_max)
+    inside = (dr.exp2(log_g * (e_max / e_min)) - 1.0) * r * (e_min / e_max)
     return dr.select(g >= 1.0, (g - 1.0) * r, inside)
 
 
@@ -137,21 +139,23 @@ def sd_round_cone(p, a, b, ra, rb):
     l2 = dr.maximum(dr.squared_norm(ba), _TINY)
     rr = ra - rb
     a2 = l2 - rr * rr
+    il2 = 1.0 / l2
     pa = p - a
     y = dr.dot(pa, ba)
     z = y - l2
     x2 = dr.squared_norm(pa * l2 - ba * y)
     y2, z2 = y * y * l2, z * z * l2
     k = dr.sign(rr) * rr * rr * x2
-    il2 = 1.0 / l2
-    d = dr.select(
-        dr.sign(z) * a2 * z2 > k,
-        dr.sqrt(x2 + z2) * il2 - rb,
-        dr.select(dr.sign(y) * a2 * y2 < k, dr.sqrt(x2 + y2) * il2 - ra, (dr.sqrt(x2 * a2 * il2) + y * rr) * il2 - ra),
-    )
+    near_b = dr.sign(z) * a2 * z2 > k
+    near_a = ~near_b & (dr.sign(y) * a2 * y2 < k)
     contained = a2 <= 0.0
     big_c, big_r = dr.select(ra >= rb, a, b), dr.maximum(ra, rb)
-    return dr.select(contained, dr.norm(p - big_c) - big_r, d)
+    # One square root: pick the case's argument first.
+    arg = dr.select(near_b, x2 + z2, dr.select(near_a, x2 + y2, x2 * a2 * il2))
+    arg = dr.select(contained, dr.squared_norm(p - big_c), arg)
+    root = dr.sqrt(arg)
+    d = dr.select(near_b, root * il2 - rb, dr.select(near_a, root * il2 - ra, (root + y * rr) * il2 - ra))
+    return dr.select(contained, root - big_r, d)
 
 
 def bezier(points, t):
