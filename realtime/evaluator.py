@@ -13,7 +13,8 @@ sample), every edit and the accumulated field are 1-Lipschitz, so over the box `
 
 Dropped edits leave every later fold step unchanged, so the culled fold equals brute force exactly. A cell whose
 ``a(c) - R`` exceeds the band (1.5 voxels) is empty, one whose ``a(c) + R`` is below ``-band`` is full; both stop.
-Leaves are the surviving cells of 4 voxels; their 5³ samples are folded over their own lists.
+Leaves are the surviving cells of 4 voxels; their 5³ samples are folded over their own lists and stored as a
+float32 distance and a packed 8-bit material (sRGB albedo, roughness).
 Each level is two passes: count (and find the last dominating add), then, after a prefix sum, write the list.
 """
 
@@ -30,7 +31,7 @@ from shared_scene.field import ADD, PAINT, SUBTRACT, EditTable, edit_distances, 
 from shared_scene.packing import EditColumns
 from shared_scene.scene import Model
 
-from .sparse_field import BLOCK, SAMPLES, SAMPLES_PER_BLOCK, EvalStats, SparseField, node_position, sample_coordinates
+from .sparse_field import BLOCK, SAMPLES, SAMPLES_PER_BLOCK, EvalStats, SparseField, node_position, pack_material, sample_coordinates
 
 _m = array_module()
 Float, UInt32, Bool, Array3f, Array3u = _m.Float, _m.UInt32, _m.Bool, _m.Array3f, _m.Array3u
@@ -158,22 +159,33 @@ def _split(table, index, cells, begin, end, size, origin, h, dims, band):
     return new_cells, new_begin, new_end, out, work, total
 
 
+LEAF_CHUNK = 1 << 16  # blocks folded per kernel launch: bounds the loop's temporaries
+
+
 def _leaf_samples(table, index, blocks, begin, end, origin, h):
-    """Fold every block's 5³ samples over its own list: one lane per row of 5 samples along x."""
+    """Fold every block's 5³ samples over its own list: one lane per row of 5 samples along x.
+
+    Returns (distance, material) in the x-major layout of sparse_field, built chunk by chunk.
+    """
     n_blocks = dr.width(blocks)
-    lane = dr.arange(UInt32, n_blocks * SAMPLES * SAMPLES)
-    b, row = lane // (SAMPLES * SAMPLES), lane % (SAMPLES * SAMPLES)
-    base = dr.gather(Array3u, blocks, b) * BLOCK + Array3u(0, row % SAMPLES, row // SAMPLES)
-    points = tuple(node_position(origin, h, base + Array3u(x, 0, 0)) for x in range(SAMPLES))
-    samples = fold_points(table, points, edit_index=index, begin=dr.gather(UInt32, begin, b),
-                          end=dr.gather(UInt32, end, b))
-    dr.eval([(s.distance, s.albedo, s.roughness) for s in samples])
-    # Plane x of every sample is one lane-ordered array: concatenating the planes gives the x-major layout of
-    # sparse_field without a scatter.
-    distance = dr.concat([s.distance for s in samples])
-    albedo = Array3f(*(dr.concat([s.albedo[c] for s in samples]) for c in range(3)))
-    roughness = dr.concat([s.roughness for s in samples])
-    return distance, albedo, roughness
+    rows = SAMPLES * SAMPLES
+    distance, material = dr.zeros(Float, n_blocks * SAMPLES_PER_BLOCK), dr.zeros(UInt32, n_blocks * SAMPLES_PER_BLOCK)
+    for first in range(0, n_blocks, LEAF_CHUNK):
+        count = min(LEAF_CHUNK, n_blocks - first)
+        lane = dr.arange(UInt32, count * rows) + dr.opaque(UInt32, first * rows)  # global lane = b · 25 + row
+        b, row = lane // rows, lane % rows
+        base = dr.gather(Array3u, blocks, b) * BLOCK + Array3u(0, row % SAMPLES, row // SAMPLES)
+        points = tuple(node_position(origin, h, base + Array3u(x, 0, 0)) for x in range(SAMPLES))
+        samples = fold_points(table, points, edit_index=index, begin=dr.gather(UInt32, begin, b),
+                              end=dr.gather(UInt32, end, b))
+        packed = [pack_material(s.albedo, s.roughness) for s in samples]
+        dr.eval([s.distance for s in samples], packed)  # the loop runs once, then its outputs are placed
+        for x, s in enumerate(samples):
+            target = lane + dr.opaque(UInt32, x * rows * n_blocks)
+            dr.scatter(distance, s.distance, target)
+            dr.scatter(material, packed[x], target)
+        dr.eval(distance, material)
+    return distance, material
 
 
 def evaluate(model: Model, resolution: int | None = None, table: EditTable | None = None):
@@ -201,11 +213,11 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
     if size != BLOCK:
         cells, begin, end = dr.zeros(Array3u, 0), dr.zeros(UInt32, 0), dr.zeros(UInt32, 0)
     n_blocks = dr.width(cells)
-    distance, albedo, roughness = _leaf_samples(table, index, cells, begin, end, origin, h)
+    distance, material = _leaf_samples(table, index, cells, begin, end, origin, h)
     x, _, y, z = sample_coordinates(dr.arange(UInt32, n_blocks * SAMPLES_PER_BLOCK), n_blocks)
     core = (x < BLOCK) & (y < BLOCK) & (z < BLOCK)
     voxels = dr.count(core & (dr.abs(distance) <= BAND_VOXELS * h))
-    dr.eval(distance, albedo, roughness, voxels)
+    dr.eval(voxels)
     dr.sync_thread()
     elapsed = time.perf_counter() - start_time
     lo, hi = model.bounds()
@@ -219,5 +231,5 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
         CellEvalCount=cell_evals,
         levels=levels,
     )
-    field = SparseField(origin, h, dims, n_blocks, cells, distance, albedo, roughness, begin, end, index)
+    field = SparseField(origin, h, dims, n_blocks, cells, distance, material, begin, end, index)
     return field, stats

@@ -19,6 +19,7 @@ import numpy as np
 from shared_scene.backend import array_module
 
 _m = array_module()
+Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
 
 BLOCK = 4  # voxels per block side
 SAMPLES = BLOCK + 1  # samples per block side (the apron adds one)
@@ -33,8 +34,7 @@ class SparseField:
     block_count: int
     block: object  # Array3u: block coordinates (node = 4 · block)
     distance: object  # Float, block_count × SAMPLES_PER_BLOCK
-    albedo: object  # Array3f, same layout
-    roughness: object  # Float, same layout
+    material: object  # UInt32, same layout: pack_material(albedo, roughness)
     edit_begin: object  # UInt32 per block: the block's culled edit list is edit_index[edit_begin:edit_end]
     edit_end: object
     edit_index: object  # UInt32
@@ -55,6 +55,23 @@ class SparseField:
         return np.moveaxis(planes, 0, 3)
 
 
+def pack_material(albedo, roughness):
+    """One UInt32 per sample: sRGB-encoded 8-bit albedo in bits 0-23, linear 8-bit roughness in bits 24-31."""
+
+    def byte(v):
+        return UInt32(dr.round(dr.clip(v, 0.0, 1.0) * 255.0))
+
+    srgb = dr.select(albedo <= 0.0031308, 12.92 * albedo, 1.055 * dr.power(dr.maximum(albedo, 1e-9), 1 / 2.4) - 0.055)
+    return byte(srgb.x) | (byte(srgb.y) << 8) | (byte(srgb.z) << 16) | (byte(roughness) << 24)
+
+
+def unpack_material(material):
+    """(linear albedo Array3f, roughness Float) of :func:`pack_material` words."""
+    srgb = Array3f(*(Float((material >> s) & 0xFF) / 255.0 for s in (0, 8, 16)))
+    albedo = dr.select(srgb <= 0.04045, srgb / 12.92, dr.power((srgb + 0.055) / 1.055, 2.4))
+    return albedo, Float(material >> 24) / 255.0
+
+
 def sample_index(b, x, y, z, block_count: int):
     """Storage index of sample (x, y, z) ∈ [0, 5)³ of block ``b``."""
     rows = SAMPLES * SAMPLES
@@ -71,8 +88,8 @@ def sample_coordinates(index, block_count: int):
 
 def node_position(origin: np.ndarray, voxel_size: float, node):
     """``origin + node · voxel_size`` in float32, with opaque constants so one kernel serves every grid."""
-    o = _m.Array3f(*(dr.opaque(_m.Float, float(x)) for x in origin))
-    return o + _m.Array3f(node) * dr.opaque(_m.Float, voxel_size)
+    o = Array3f(*(dr.opaque(Float, float(x)) for x in origin))
+    return o + Array3f(node) * dr.opaque(Float, voxel_size)
 
 
 @dataclass

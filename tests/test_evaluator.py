@@ -8,7 +8,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from realtime.evaluator import evaluate
-from realtime.sparse_field import BLOCK
+from realtime.sparse_field import BLOCK, pack_material, sample_coordinates, sample_index, unpack_material
 from shared_scene import builtin
 from shared_scene.backend import array_module
 from shared_scene.field import EditTable, evaluate_points
@@ -16,7 +16,8 @@ from shared_scene.packing import EditColumns
 from shared_scene.primitives import PRIMITIVES, Ellipsoid
 from shared_scene.scene import Model
 
-Array3u, UInt32 = array_module().Array3u, array_module().UInt32
+_m = array_module()
+Array3u, Array3f, UInt32, Float = _m.Array3u, _m.Array3f, _m.UInt32, _m.Float
 
 
 @st.composite
@@ -63,8 +64,11 @@ def assert_matches_brute_force(model, resolution):
     _, points = stored_samples(field)
     d, albedo, rough = brute(model, points)
     np.testing.assert_allclose(field.distance.numpy(), d, atol=1e-5 * field.voxel_size, rtol=1e-5)
-    np.testing.assert_allclose(np.stack([c.numpy() for c in field.albedo], -1), albedo, atol=1e-5)
-    np.testing.assert_allclose(field.roughness.numpy(), rough, atol=1e-5)
+    expected = pack_material(Array3f(*(Float(albedo[:, c].copy()) for c in range(3))), Float(rough)).numpy()
+    got = field.material.numpy()
+    per_byte = np.abs(np.stack([(got >> s & 0xFF).astype(int) - (expected >> s & 0xFF) for s in (0, 8, 16, 24)]))
+    assert per_byte.max() <= 1, "material differs by more than one 8-bit step"
+    assert np.mean(got == expected) > 0.999, "materials should agree exactly but for rounding ties"
     return field, stats
 
 
@@ -146,3 +150,23 @@ def test_stats_are_consistent(resolution):
     assert 0.0 <= stats.CullingEfficiency < 1.0
     assert stats.TimePerPrimPerBlock == pytest.approx(stats.EvaluatorTime / stats.BlockEvalCount)
     assert 0 < stats.VoxelCount <= 64 * stats.BlockCount
+
+
+def test_sample_layout_round_trips():
+    """sample_index and sample_coordinates are inverse, and sample_nodes follows the same layout."""
+    n_blocks = 3
+    index = np.arange(n_blocks * 125)
+    x, b, y, z = sample_coordinates(index, n_blocks)
+    assert np.array_equal(sample_index(b, x, y, z, n_blocks), index)
+    assert set(map(tuple, np.stack([x, y, z], -1))) == {(i, j, k) for i in range(5) for j in range(5) for k in range(5)}
+
+
+def test_material_packing_round_trips_within_one_step():
+    rng = np.random.default_rng(3)
+    albedo, rough = rng.uniform(0, 1, (1000, 3)), rng.uniform(0, 1, 1000)
+    packed = pack_material(Array3f(*(Float(albedo[:, c]) for c in range(3))), Float(rough))
+    a2, r2 = unpack_material(packed)
+    srgb = lambda v: np.where(v <= 0.0031308, 12.92 * v, 1.055 * v ** (1 / 2.4) - 0.055)  # noqa: E731
+    back = np.stack([c.numpy() for c in a2], -1)
+    assert np.abs(srgb(back) - srgb(albedo)).max() <= 0.5 / 255 + 1e-6
+    assert np.abs(r2.numpy() - rough).max() <= 0.5 / 255 + 1e-6
