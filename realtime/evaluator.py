@@ -11,7 +11,9 @@ sample), every edit and the accumulated field are 1-Lipschitz, so over the box `
   subtract  dropped when ``a(c) + d(c) ≥ 2R + r``: then ``smax(acc, -d, r) = acc``;
   paint     dropped when ``d(c) - R ≥ r``: its coverage is 0 throughout.
 
-Dropped edits leave every later fold step unchanged, so the culled fold equals brute force exactly. A cell whose
+Dropped edits leave every later fold step unchanged, so the culled fold equals brute force exactly. Within a
+kept stroke, a chord whose distance at the centre exceeds the stroke's by more than 2R cannot be the minimum
+anywhere in the child, so list entries also narrow each stroke's range of chords (field.edit_ref). A cell whose
 ``a(c) - R`` exceeds the band (1.5 voxels) is empty, one whose ``a(c) + R`` is below ``-band`` is full; both stop.
 Leaves are the surviving cells of 4 voxels; their 5³ samples are folded over their own lists and stored as a
 float32 distance and a packed 8-bit material (sRGB albedo, roughness).
@@ -27,7 +29,19 @@ import drjit as dr
 import numpy as np
 
 from shared_scene.backend import array_module
-from shared_scene.field import ADD, PAINT, SUBTRACT, EditTable, edit_distances, fold_points, smax, smin
+from shared_scene.field import (
+    ADD,
+    PAINT,
+    SUBTRACT,
+    EditTable,
+    decode_ref,
+    edit_chord_ranges,
+    edit_distances,
+    edit_ref,
+    fold_points,
+    smax,
+    smin,
+)
 from shared_scene.packing import EditColumns
 from shared_scene.scene import Model
 
@@ -60,9 +74,10 @@ ROW = 4  # children evaluated per lane: a row along x shares the gathered edit d
 
 
 def _cull_step(table, index, i, acc, centres, radius):
-    """One fold step at a row of child centres: (edit id, keep, dominates, new acc), the last three per child."""
-    k = dr.gather(UInt32, index, i)
-    ds = edit_distances(table, k, centres)
+    """One fold step at a row of child centres: (edit id, chords, distances, keep, dominates, new acc), the last
+    four per child."""
+    k, first, last = decode_ref(dr.gather(UInt32, index, i))
+    ds = edit_distances(table, k, centres, (first, last))
     op = dr.gather(UInt32, table.op, k)
     r = dr.gather(Float, table.blend, k)
     limit = 2.0 * radius + r
@@ -72,7 +87,7 @@ def _cull_step(table, index, i, acc, centres, radius):
         dominates.append(is_add & (a - d > limit))
         keep.append(dr.select(is_add, d - a < limit, dr.select(is_sub, a + d < limit, is_paint & (d - radius < r))))
         new_acc.append(dr.select(is_add, smin(a, d, r), dr.select(is_sub, smax(a, -d, r), a)))
-    return k, keep, dominates, tuple(new_acc)
+    return k, (first, last), ds, keep, dominates, tuple(new_acc)
 
 
 def _count_pass(table, index, begin, end, centres, radius, band):
@@ -80,7 +95,7 @@ def _count_pass(table, index, begin, end, centres, radius, band):
     n = dr.width(begin)
 
     def body(i, acc, count, restart):
-        _, keep, dominates, acc = _cull_step(table, index, i, acc, centres, radius)
+        *_, keep, dominates, acc = _cull_step(table, index, i, acc, centres, radius)
         count = tuple(dr.select(dom, 0, c) + dr.select(kp, 1, 0) for c, kp, dom in zip(count, keep, dominates))
         restart = tuple(dr.select(dom, i, r) for r, dom in zip(restart, dominates))
         return i + 1, acc, count, restart
@@ -97,14 +112,16 @@ def _count_pass(table, index, begin, end, centres, radius, band):
 
 
 def _write_pass(table, index, begin, end, centres, radius, restart, offset, live, out):
-    """Scatter each live child's kept edit ids, from its last dominating add on, to ``out[offset:]``."""
+    """Scatter each live child's kept edit references, from its last dominating add on, to ``out[offset:]``,
+    narrowing each stroke to the chords that can be its minimum within the child."""
 
     def body(i, acc, pos):
-        k, keep, _, acc = _cull_step(table, index, i, acc, centres, radius)
+        k, chords, ds, keep, _, acc = _cull_step(table, index, i, acc, centres, radius)
+        firsts, lasts = edit_chord_ranges(table, k, centres, chords, ds, radius)
         new_pos = []
         for j, kp in enumerate(keep):
             kp = kp & live[j] & (i >= restart[j])
-            dr.scatter(out, k, offset[j] + pos[j], active=kp)
+            dr.scatter(out, edit_ref(k, firsts[j], lasts[j]), offset[j] + pos[j], active=kp)
             new_pos.append(pos[j] + dr.select(kp, 1, 0))
         return i + 1, acc, tuple(new_pos)
 
@@ -203,7 +220,7 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
 
     cells = Array3u(UInt32(0), UInt32(0), UInt32(0))
     begin, end = dr.opaque(UInt32, 0), dr.opaque(UInt32, table.count)
-    index = dr.arange(UInt32, table.count)
+    index = edit_ref(dr.arange(UInt32, table.count))
     size, cell_evals, levels = root, 0, []
     while size > BLOCK and dr.width(cells):
         cells, begin, end, index, work, entries = _split(table, index, cells, begin, end, size, origin_v, h, dims_v, band)

@@ -22,7 +22,8 @@ import numpy as np
 from .backend import array_module
 from .packing import EditColumns
 from .primitives import OPERATIONS, PARAM_STRIDE, rotation_matrix
-from .sdf import primitive_distance
+from .scene import MAX_EDITS_PER_MODEL
+from .sdf import STROKE_SEGMENTS, primitive_chord_range, primitive_distance
 
 _m = array_module()
 Float, UInt32, Bool, Array3f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f
@@ -93,12 +94,22 @@ def _gather3(buf, k):
     return Array3f(*(dr.gather(Float, buf, 3 * k + i) for i in range(3)))
 
 
-def edit_distances(table: EditTable, k, points: Sequence) -> tuple:
-    """World-space signed distances of edit ``k`` (UInt32 per lane) at each of ``points`` (Array3f each).
+# A culled list holds edit references: the edit id and the stroke chords ``first ≤ j < last`` it still needs.
+EDIT_BITS = 18
+assert MAX_EDITS_PER_MODEL <= 1 << EDIT_BITS
 
-    The edit's transform and parameters are gathered once per lane for all the points, which is what makes
-    several points per lane cheaper than one.
-    """
+
+def edit_ref(k, first=0, last=STROKE_SEGMENTS):
+    """``k | first << 18 | last << 23`` (UInt32)."""
+    return UInt32(k) | (UInt32(first) << EDIT_BITS) | (UInt32(last) << (EDIT_BITS + 5))
+
+
+def decode_ref(ref):
+    """(edit id, first chord, last chord) of :func:`edit_ref` words."""
+    return ref & ((1 << EDIT_BITS) - 1), (ref >> EDIT_BITS) & 31, ref >> (EDIT_BITS + 5)
+
+
+def _local_points(table: EditTable, k, points: Sequence):
     rows = [Array3f(*(dr.gather(Float, table.inv_rotation, 9 * k + 3 * r + c) for c in range(3))) for r in range(3)]
     scale = dr.gather(Float, table.scale, k)
     t = _gather3(table.translation, k)
@@ -106,8 +117,27 @@ def edit_distances(table: EditTable, k, points: Sequence) -> tuple:
     for p in points:
         q = p - t
         local.append(Array3f(dr.dot(rows[0], q), dr.dot(rows[1], q), dr.dot(rows[2], q)) / scale)
+    return tuple(local), scale
+
+
+def edit_distances(table: EditTable, k, points: Sequence, chords=(0, STROKE_SEGMENTS)) -> tuple:
+    """World-space signed distances of edit ``k`` (UInt32 per lane) at each of ``points`` (Array3f each).
+
+    The edit's transform and parameters are gathered once per lane for all the points, which is what makes
+    several points per lane cheaper than one. ``chords`` limits a stroke to a range of its chords.
+    """
+    local, scale = _local_points(table, k, points)
     prim = dr.gather(UInt32, table.primitive, k)
-    return tuple(scale * d for d in primitive_distance(prim, tuple(local), table.params, k * PARAM_STRIDE))
+    return tuple(scale * d for d in primitive_distance(prim, local, table.params, k * PARAM_STRIDE, chords))
+
+
+def edit_chord_ranges(table: EditTable, k, points: Sequence, chords, distances, radius) -> tuple:
+    """Per point: the stroke chords of edit ``k`` that can matter within ``radius`` (world) of it, given the
+    edit's ``distances`` there (see :func:`shared_scene.sdf.stroke_chord_range`); other edits keep ``chords``."""
+    local, scale = _local_points(table, k, points)
+    prim = dr.gather(UInt32, table.primitive, k)
+    local_d = tuple(d / scale for d in distances)
+    return primitive_chord_range(prim, local, table.params, k * PARAM_STRIDE, chords, local_d, radius / scale)
 
 
 def edit_distance(table: EditTable, k, p):
@@ -118,8 +148,8 @@ def edit_distance(table: EditTable, k, p):
 def fold_points(table: EditTable, points: Sequence, edit_index=None, begin=None, end=None) -> list[FieldSample]:
     """The field at several world points per lane (each an Array3f), folding the same edits for all of them.
 
-    Edit ``i`` of the fold is ``edit_index[i]`` when an index list is given (a per-cell culled list), else ``i``,
-    for ``begin ≤ i < end``; ``begin``/``end`` default to the whole list and may be per-lane UInt32 arrays.
+    Edit ``i`` of the fold is the reference ``edit_index[i]`` (:func:`edit_ref`) when an index list is given (a
+    per-cell culled list), else ``i``, for ``begin ≤ i < end``; ``begin``/``end`` default to the whole list and may be per-lane UInt32 arrays.
     """
     n = dr.width(points[0])
     # Opaque bounds: one compiled kernel serves every list length.
@@ -128,8 +158,12 @@ def fold_points(table: EditTable, points: Sequence, edit_index=None, begin=None,
         end = dr.opaque(UInt32, table.count if edit_index is None else dr.width(edit_index))
 
     def body(i, acc, albedo, roughness):
-        k = i if edit_index is None else dr.gather(UInt32, edit_index, i)
-        ds = edit_distances(table, k, points)
+        if edit_index is None:
+            k, chords = i, (0, STROKE_SEGMENTS)
+        else:
+            k, first, last = decode_ref(dr.gather(UInt32, edit_index, i))
+            chords = (first, last)
+        ds = edit_distances(table, k, points, chords)
         op = dr.gather(UInt32, table.op, k)
         r = dr.gather(Float, table.blend, k)
         colour, rough = _gather3(table.albedo, k), dr.gather(Float, table.roughness, k)

@@ -164,21 +164,50 @@ def bezier(points, t):
     return points[0] * (s * s * s) + points[1] * (3.0 * s * s * t) + points[2] * (3.0 * s * t * t) + points[3] * (t * t * t)
 
 
-def sd_stroke(p, points, r0, r1):
+def stroke_chord(points, r0, r1, j):
+    """Chord ``j`` (UInt32 per lane) of a stroke: end points ``B(j / S)``, ``B((j + 1) / S)`` and their radii."""
+    t0 = Float(j) * (1.0 / STROKE_SEGMENTS)
+    t1 = Float(j + 1) * (1.0 / STROKE_SEGMENTS)
+    return bezier(points, t0), bezier(points, t1), dr.lerp(r0, r1, t0), dr.lerp(r0, r1, t1)
+
+
+def sd_stroke(ps, points, r0, r1, first=0, last=STROKE_SEGMENTS):
     """Exact outside, bound inside: the union of round cones between consecutive samples of the curve.
 
     The stroke is the sphere of radius ``lerp(r0, r1, t)`` swept along the chords joining ``B(k / STROKE_SEGMENTS)``;
     each chord piece is the convex hull of its end balls, i.e. the same sweep with linear centre and radius.
-    A minimum of exact distances is exact outside the union and a bound inside it.
+    A minimum of exact distances is exact outside the union and a bound inside it. Only chords
+    ``first ≤ j < last`` are visited (per lane): the evaluator narrows that range where it proves the others
+    cannot be the minimum. Evaluates every point of ``ps`` (a tuple of Array3f) against each chord once.
     """
-    d = Float(dr.inf)
-    c_prev, r_prev = points[0], r0
-    for k in range(1, STROKE_SEGMENTS + 1):
-        t = k / STROKE_SEGMENTS
-        c, r = bezier(points, t), dr.lerp(r0, r1, t)
-        d = dr.minimum(d, sd_round_cone(p, c_prev, c, r_prev, r))
-        c_prev, r_prev = c, r
-    return d
+
+    def body(j, ds):
+        a, b, ra, rb = stroke_chord(points, r0, r1, j)
+        return j + 1, tuple(dr.minimum(d, sd_round_cone(p, a, b, ra, rb)) for p, d in zip(ps, ds, strict=True))
+
+    n = dr.width(ps[0])
+    state = (dr.zeros(UInt32, n) + UInt32(first), tuple(dr.full(Float, dr.inf, n) for _ in ps))
+    return dr.while_loop(state, lambda j, ds: j < last, body)[1]
+
+
+def stroke_chord_range(ps, points, r0, r1, first, last, distances, radius):
+    """The smallest range of chords that holds, for each point of ``ps``, every chord whose distance can come within
+    ``2 radius`` of the stroke's distance there: over a ball of that radius the others never attain the minimum.
+    Returns ``(first, last)`` per point."""
+
+    def body(j, lo, hi):
+        a, b, ra, rb = stroke_chord(points, r0, r1, j)
+        lo, hi = list(lo), list(hi)
+        for i, (p, d) in enumerate(zip(ps, distances, strict=True)):
+            needed = sd_round_cone(p, a, b, ra, rb) - radius <= d + radius
+            lo[i] = dr.select(needed & (lo[i] > j), j, lo[i])
+            hi[i] = dr.select(needed, j + 1, hi[i])
+        return j + 1, tuple(lo), tuple(hi)
+
+    n = dr.width(ps[0])
+    state = (UInt32(first), tuple(dr.full(UInt32, STROKE_SEGMENTS, n) for _ in ps), tuple(dr.zeros(UInt32, n) for _ in ps))
+    _, lo, hi = dr.while_loop(state, lambda j, *_: j < last, body)
+    return lo, hi
 
 
 def _vec3(params, base, j):
@@ -225,23 +254,44 @@ def _pyramid(p, params, base):
     return sd_pyramid(p, *(_scalar(params, base, j) for j in range(2)))
 
 
-def _stroke(p, params, base):
-    points = [_vec3(params, base, 3 * i) for i in range(4)]
-    return sd_stroke(p, points, _scalar(params, base, 12), _scalar(params, base, 13))
+def _stroke_params(params, base):
+    return [_vec3(params, base, 3 * i) for i in range(4)], _scalar(params, base, 12), _scalar(params, base, 13)
 
 
 # Indexed by PRIMITIVE_ID: each reads its parameters from the packed buffer at ``base`` (see primitives.params).
 DISTANCE_BY_ID = (
-    _ellipsoid, _cuboid, _cylinder, _cone, _torus, _biscuit, _markoid, _triangular_prism, _pyramid, _stroke,
+    _ellipsoid, _cuboid, _cylinder, _cone, _torus, _biscuit, _markoid, _triangular_prism, _pyramid,
 )
-assert [f.__name__.lstrip("_") for f in DISTANCE_BY_ID] == [c.model_fields["type"].default for c in PRIMITIVES]
+STROKE_ID = len(DISTANCE_BY_ID)
+assert [f.__name__.lstrip("_") for f in DISTANCE_BY_ID] + ["stroke"] == [
+    c.model_fields["type"].default for c in PRIMITIVES
+]
 
 
-def primitive_distance(primitive_id, points, params, base):
+def primitive_distance(primitive_id, points, params, base, chords=(0, STROKE_SEGMENTS)):
     """Signed local distances of primitive ``primitive_id`` (UInt32 per lane), parameters at ``params[base:]``,
-    at each local point of ``points`` (a tuple of Array3f): one dispatch for all of them."""
+    at each local point of ``points`` (a tuple of Array3f): one dispatch for all of them. A stroke visits only
+    its chords ``chords[0] ≤ j < chords[1]`` (per lane); other primitives ignore the range."""
 
     def target(f):
-        return lambda ps, b: tuple(f(p, params, b) for p in ps)  # the buffer is captured, not passed
+        return lambda ps, b, first, last: tuple(f(p, params, b) for p in ps)  # the buffer is captured, not passed
 
-    return dr.switch(primitive_id, [target(f) for f in DISTANCE_BY_ID], points, base)
+    def stroke(ps, b, first, last):
+        return sd_stroke(ps, *_stroke_params(params, b), first, last)
+
+    targets = [target(f) for f in DISTANCE_BY_ID] + [stroke]
+    return dr.switch(primitive_id, targets, points, base, UInt32(chords[0]), UInt32(chords[1]))
+
+
+def primitive_chord_range(primitive_id, points, params, base, chords, distances, radius):
+    """Per point, the chord range a stroke needs within ``radius`` (local units) of it; ``chords`` unchanged for
+    other primitives. See :func:`stroke_chord_range`."""
+
+    def other(ps, b, first, last, ds, r):
+        return tuple(first for _ in ps), tuple(last for _ in ps)
+
+    def stroke(ps, b, first, last, ds, r):
+        return stroke_chord_range(ps, *_stroke_params(params, b), first, last, ds, r)
+
+    targets = [other] * len(DISTANCE_BY_ID) + [stroke]
+    return dr.switch(primitive_id, targets, points, base, UInt32(chords[0]), UInt32(chords[1]), distances, radius)

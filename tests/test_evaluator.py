@@ -11,9 +11,9 @@ from realtime.evaluator import evaluate
 from realtime.sparse_field import BLOCK, pack_material, sample_coordinates, sample_index, unpack_material
 from shared_scene import builtin
 from shared_scene.backend import array_module
-from shared_scene.field import EditTable, evaluate_points
+from shared_scene.field import EDIT_BITS, EditTable, evaluate_points
 from shared_scene.packing import EditColumns
-from shared_scene.primitives import PRIMITIVES, Ellipsoid
+from shared_scene.primitives import PRIMITIVES, Ellipsoid, Stroke
 from shared_scene.scene import Model
 
 _m = array_module()
@@ -132,7 +132,8 @@ def test_far_soft_blend_edit_is_dropped_but_a_reaching_one_is_kept():
     body = Ellipsoid(radii=(0.5,) * 3, blend=0.3)
     model = Model(name="m", edits=(far, near, body), resolution=48)
     field, stats = assert_matches_brute_force(model, 48)
-    index, begin, end = field.edit_index.numpy(), field.edit_begin.numpy(), field.edit_end.numpy()
+    index = field.edit_index.numpy() & ((1 << EDIT_BITS) - 1)
+    begin, end = field.edit_begin.numpy(), field.edit_end.numpy()
     centres = field.origin + (np.stack([c.numpy() for c in field.block], -1) * BLOCK + 2) * field.voxel_size
     lists = [set(index[b:e]) for b, e in zip(begin, end, strict=True)]
     near_body_top = [s for s, c in zip(lists, centres, strict=True) if abs(c[0]) < 0.1 and c[1] > 0.45]
@@ -170,3 +171,16 @@ def test_material_packing_round_trips_within_one_step():
     back = np.stack([c.numpy() for c in a2], -1)
     assert np.abs(srgb(back) - srgb(albedo)).max() <= 0.5 / 255 + 1e-6
     assert np.abs(r2.numpy() - rough).max() <= 0.5 / 255 + 1e-6
+
+
+def test_stroke_chords_are_narrowed_without_changing_the_field():
+    """Blocks keep only the chords of a stroke that can be its minimum there, and the field stays exact."""
+    stroke = Stroke(points=((-0.6, 0, 0), (-0.2, 0.5, 0.1), (0.2, -0.5, -0.1), (0.6, 0, 0)), radii=(0.08, 0.03),
+                    blend=0.02)
+    model = Model(name="m", edits=(Ellipsoid(radii=(0.2, 0.2, 0.2), translation=(0, -0.3, 0)), stroke), resolution=128)
+    field, _ = assert_matches_brute_force(model, 128)
+    refs = field.edit_index.numpy()
+    ids, first, last = refs & ((1 << EDIT_BITS) - 1), (refs >> EDIT_BITS) & 31, refs >> (EDIT_BITS + 5)
+    spans = (last - first)[ids == 1]
+    assert spans.size and spans.min() >= 1 and spans.max() <= 16
+    assert np.median(spans) <= 4, "most blocks should need only a few of the 16 chords"
