@@ -11,7 +11,9 @@ Three layers, each usable on its own:
   cloud point lies on the surface (within 1e-9), so ``min |q - s|`` over the cloud is never *below* the true
   distance (up to 1e-9), and it exceeds it by at most the cloud's covering radius, ``<= sqrt(3/2) h`` on a
   smooth patch (the best-aligned line family meets the patch at least every ``h`` in projection, at a slope
-  below sqrt(2)). :data:`COVER` is the stated factor.
+  below sqrt(2)). Creases thinner than the lattice (a cone apex, a prism ridge) are missed by the crossings, so
+  the cloud also holds points every ``h`` along the primitive's sharp edges (:func:`sharp_features`; they are on
+  the surface by definition). :data:`COVER` is the stated factor.
 * ``local_distance(edit, p)`` closed forms and :func:`reference_fold`, the field contract of
   :mod:`shared_scene.field` (smin, smax, blend weights, transform) on top of them. The exact primitives are
   computed generically: solids of revolution as a 2D distance to the meridian polygon (min over its boundary
@@ -203,16 +205,30 @@ def inside(edit, p) -> np.ndarray:
         b, h = s["half_base"], s["height"]
         return (y >= 0.0) & (y <= h) & (np.maximum(np.abs(x), np.abs(z)) <= b * (1.0 - y / h))
     if name == "stroke":
-        return stroke_excess(s, p) <= 0.0
+        return stroke_excess(s, p, membership=True) <= 0.0
     raise ValueError(name)
 
 
-def stroke_excess(s, p):
-    """min over the 16 chords and t of |p - c(t)| - r(t): <= 0 exactly on the union of balls."""
+def stroke_excess(s, p, membership: bool = False):
+    """min over the 16 chords and t of |p - c(t)| - r(t): <= 0 exactly on the union of balls.
+
+    With ``membership`` only the sign is wanted: chords whose padded box misses a point are skipped (their
+    excess there is positive), and such points keep +inf.
+    """
     c, r = stroke_chords(s["points"], s["radii"][0], s["radii"][1])
     out = np.full(len(p), np.inf)
+    cols = [np.ascontiguousarray(p[:, i]) for i in range(3)] if membership else None
     for k in range(STROKE_SEGMENTS):
-        out = np.minimum(out, ball_sweep_excess(p, c[k], c[k + 1], r[k], r[k + 1]))
+        if membership:
+            m = max(r[k], r[k + 1])
+            lo, hi = np.minimum(c[k], c[k + 1]) - m, np.maximum(c[k], c[k + 1]) + m
+            idx = np.nonzero((cols[0] >= lo[0]) & (cols[0] <= hi[0]))[0]
+            for i in (1, 2):
+                v = cols[i][idx]
+                idx = idx[(v >= lo[i]) & (v <= hi[i])]
+            out[idx] = np.minimum(out[idx], ball_sweep_excess(p[idx], c[k], c[k + 1], r[k], r[k + 1]))
+        else:
+            out = np.minimum(out, ball_sweep_excess(p, c[k], c[k + 1], r[k], r[k + 1]))
     return out
 
 
@@ -246,7 +262,8 @@ def local_distance(edit, p) -> np.ndarray:
         return _rect_sd(rho, y, -a, a, -b, b) - r
     if name == "cone":
         rho, h, rb, rt = np.hypot(x, z), s["half_height"], s["radius_bottom"], s["radius_top"]
-        d = np.minimum(np.minimum(_seg2(rho, y, 0.0, -h, rb, -h), _seg2(rho, y, rb, -h, rt, h)), _seg2(rho, y, rt, h, 0.0, h))
+        corners = ((0.0, -h), (rb, -h), (rt, h), (0.0, h))  # the meridian boundary, axis excluded
+        d = np.min([_seg2(rho, y, *corners[i], *corners[i + 1]) for i in range(3)], axis=0)
         return np.where(inside(edit, p), -d, d)
     if name == "torus":
         return np.hypot(np.hypot(x, z) - s["major_radius"], y) - s["minor_radius"]
@@ -304,6 +321,53 @@ def local_box(edit, pad: float = 0.0):
 # --------------------------------------------------------------------------------------------------------------
 
 
+def _polyline_points(segments, h):
+    out = []
+    for a, b in segments:
+        a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+        n = max(int(np.ceil(np.linalg.norm(b - a) / h)), 1)
+        out.append(a + np.linspace(0.0, 1.0, n + 1)[:, None] * (b - a))
+    return np.concatenate(out) if out else np.zeros((0, 3))
+
+
+def _circle(radius, y, h):
+    n = max(int(np.ceil(2 * np.pi * radius / h)), 1)
+    a = np.arange(n) * (2 * np.pi / n)
+    return np.stack([radius * np.cos(a), np.full(n, y), radius * np.sin(a)], -1)
+
+
+def sharp_features(edit, h) -> np.ndarray:
+    """Points every ``h`` along the sharp edges and apices of the primitive (part of its surface by definition).
+
+    Line crossings miss features thinner than the lattice (a cone apex, a prism ridge), so the covering radius
+    of the crossings alone is only valid on smooth patches; these points restore it at the creases.
+    """
+    s = shape(edit)
+    name = edit.type
+    if name == "cuboid" and s["rounding"] == 0:
+        hx, hy, hz = s["half_extents"]
+        corners = [np.array([sx * hx, sy * hy, sz * hz]) for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+        edges = [(a, b) for i, a in enumerate(corners) for b in corners[i + 1 :] if np.sum(a != b) == 1]
+        return _polyline_points(edges, h)
+    if name == "cylinder" and s["rounding"] == 0:
+        return np.concatenate([_circle(s["radius"], y, h) for y in (-s["half_height"], s["half_height"])])
+    if name == "cone":
+        hh = s["half_height"]
+        pts = [
+            _circle(r, y, h) if r > 0 else np.array([[0.0, y, 0.0]])
+            for r, y in ((s["radius_bottom"], -hh), (s["radius_top"], hh))
+        ]
+        return np.concatenate(pts)
+    if name in ("triangular_prism", "pyramid"):
+        poly = _prism(s) if name == "triangular_prism" else _pyramid(s)
+        edges = set()
+        for f in poly.faces:
+            for i in range(len(f)):
+                edges.add(tuple(sorted((f[i], f[(i + 1) % len(f)]))))
+        return _polyline_points([(poly.vertices[i], poly.vertices[j]) for i, j in sorted(edges)], h)
+    return np.zeros((0, 3))
+
+
 class SurfaceCloud:
     """Surface points of a primitive found by bisecting membership changes along three lattices of lines.
 
@@ -343,6 +407,7 @@ class SurfaceCloud:
                     a[same] = m[same]
                     b[~same] = m[~same]
                 pieces.append(0.5 * (a + b))
+        pieces.append(sharp_features(edit, h))
         self.points = np.concatenate(pieces) - self.center  # centred: keeps the dot-product expansion accurate
         self._sq = np.sum(self.points**2, axis=1)
 
