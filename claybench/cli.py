@@ -61,9 +61,12 @@ def _print_models(scene: Scene) -> None:
         s = model_summary(m)
         ops = s["operations"]
         table.add_row(
-            s["name"], f"{s['edit_count']:,}",
+            s["name"],
+            f"{s['edit_count']:,}",
             f"{ops.get('add', 0)}/{ops.get('subtract', 0)}/{ops.get('paint', 0)}",
-            f"{s['voxel_size']:.4g} m", "×".join(map(str, s["grid"])), f"{s['voxel_count']:,}",
+            f"{s['voxel_size']:.4g} m",
+            "×".join(map(str, s["grid"])),
+            f"{s['voxel_count']:,}",
         )
     out.print(table)
 
@@ -73,8 +76,9 @@ def _print_models(scene: Scene) -> None:
 def validate(file: FileArg) -> None:
     """Check a scene file (and its sidecars) against the format; exit code 2 names the file and field."""
     scene = open_scene(file)
-    out.print(f"{file}: valid ({len(scene.models)} models, {scene.edit_count():,} edits, "
-              f"{len(scene.instances)} instances)")
+    out.print(
+        f"{file}: valid ({len(scene.models)} models, {scene.edit_count():,} edits, {len(scene.instances)} instances)"
+    )
 
 
 @app.command()
@@ -112,13 +116,15 @@ def scenes(json_: JsonFlag = False) -> None:
         task = progress.add_task("building built-in scenes", total=len(builtin.names()))
         for name in builtin.names():
             scene = builtin.get(name)
-            rows.append({
-                "name": name,
-                "description": builtin.BUILTINS[name].description,
-                "edit_count": scene.edit_count(),
-                "models": [{"name": m.name, "edit_count": len(m.edits)} for m in scene.models],
-                "instances": len(scene.instances),
-            })
+            rows.append(
+                {
+                    "name": name,
+                    "description": builtin.BUILTINS[name].description,
+                    "edit_count": scene.edit_count(),
+                    "models": [{"name": m.name, "edit_count": len(m.edits)} for m in scene.models],
+                    "instances": len(scene.instances),
+                }
+            )
             progress.advance(task)
     if json_:
         print(json.dumps(rows, indent=1))
@@ -161,6 +167,7 @@ def demo(
     scene = builtin.get("default")
     out.rule("claybench demo: the default scene")
     _print_models(scene)
+
     def target(model, plane):
         return out_dir / f"slice_{model.name}_{plane}.png"
 
@@ -173,8 +180,10 @@ def demo(
             for plane in PLANES:
                 write_png(target(model, plane), slice_image(field_slice(table, model, plane), model.voxel_pitch()))
                 progress.advance(task)
-            out.print(f"{model.name}: {len(PLANES)} slices in {time.perf_counter() - start:.2f} s, "
-                      f"wrote {target(model, 'xy').parent}/slice_{model.name}_*.png")
+            out.print(
+                f"{model.name}: {len(PLANES)} slices in {time.perf_counter() - start:.2f} s, "
+                f"wrote {target(model, 'xy').parent}/slice_{model.name}_*.png"
+            )
     out.print(eval_table(evaluator_rows(scene, None, None), title="evaluator: default scene"))
 
 

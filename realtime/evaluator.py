@@ -45,7 +45,16 @@ from shared_scene.field import (
 from shared_scene.packing import EditColumns
 from shared_scene.scene import Model
 
-from .sparse_field import BLOCK, SAMPLES, SAMPLES_PER_BLOCK, EvalStats, SparseField, node_position, pack_material, sample_coordinates
+from .sparse_field import (
+    BLOCK,
+    SAMPLES,
+    SAMPLES_PER_BLOCK,
+    EvalStats,
+    SparseField,
+    node_position,
+    pack_material,
+    sample_coordinates,
+)
 
 _m = array_module()
 Float, UInt32, Bool, Array3f, Array3u = _m.Float, _m.UInt32, _m.Bool, _m.Array3f, _m.Array3u
@@ -96,8 +105,10 @@ def _count_pass(table, index, begin, end, centres, radius, band):
 
     def body(i, acc, count, restart):
         *_, keep, dominates, acc = _cull_step(table, index, i, acc, centres, radius)
-        count = tuple(dr.select(dom, 0, c) + dr.select(kp, 1, 0) for c, kp, dom in zip(count, keep, dominates))
-        restart = tuple(dr.select(dom, i, r) for r, dom in zip(restart, dominates))
+        count = tuple(
+            dr.select(dom, 0, c) + dr.select(kp, 1, 0) for c, kp, dom in zip(count, keep, dominates, strict=True)
+        )
+        restart = tuple(dr.select(dom, i, r) for r, dom in zip(restart, dominates, strict=True))
         return i + 1, acc, count, restart
 
     state = (
@@ -126,7 +137,11 @@ def _write_pass(table, index, begin, end, centres, radius, restart, offset, live
         return i + 1, acc, tuple(new_pos)
 
     n = dr.width(begin)
-    state = (UInt32(begin), tuple(dr.full(Float, dr.inf, n) for _ in centres), tuple(dr.zeros(UInt32, n) for _ in centres))
+    state = (
+        UInt32(begin),
+        tuple(dr.full(Float, dr.inf, n) for _ in centres),
+        tuple(dr.zeros(UInt32, n) for _ in centres),
+    )
     dr.while_loop(state, lambda i, *_: i < end, body)
 
 
@@ -159,8 +174,16 @@ def _split(table, index, cells, begin, end, size, origin, h, dims, band):
     busy = dr.compress(live[0] | live[1] | live[2] | live[3])
     pick = lambda x: dr.gather(type(x), x, busy)  # noqa: E731
     _write_pass(
-        table, index, pick(p_begin), pick(p_end), tuple(pick(c) for c in centres), radius,
-        [pick(r) for r in restart], [pick(o) for o in offset], [pick(lv) for lv in live], out,
+        table,
+        index,
+        pick(p_begin),
+        pick(p_end),
+        tuple(pick(c) for c in centres),
+        radius,
+        [pick(r) for r in restart],
+        [pick(o) for o in offset],
+        [pick(lv) for lv in live],
+        out,
     )
     flat_live = dr.zeros(Bool, n_lanes * ROW)
     flat_cells = dr.zeros(Array3u, n_lanes * ROW)
@@ -193,8 +216,9 @@ def _leaf_samples(table, index, blocks, begin, end, origin, h):
         b, row = lane // rows, lane % rows
         base = dr.gather(Array3u, blocks, b) * BLOCK + Array3u(0, row % SAMPLES, row // SAMPLES)
         points = tuple(node_position(origin, h, base + Array3u(x, 0, 0)) for x in range(SAMPLES))
-        samples = fold_points(table, points, edit_index=index, begin=dr.gather(UInt32, begin, b),
-                              end=dr.gather(UInt32, end, b))
+        samples = fold_points(
+            table, points, edit_index=index, begin=dr.gather(UInt32, begin, b), end=dr.gather(UInt32, end, b)
+        )
         packed = [pack_material(s.albedo, s.roughness) for s in samples]
         dr.eval([s.distance for s in samples], packed)  # the loop runs once, then its outputs are placed
         for x, s in enumerate(samples):
@@ -223,7 +247,9 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
     index = edit_ref(dr.arange(UInt32, table.count))
     size, cell_evals, levels = root, 0, []
     while size > BLOCK and dr.width(cells):
-        cells, begin, end, index, work, entries = _split(table, index, cells, begin, end, size, origin_v, h, dims_v, band)
+        cells, begin, end, index, work, entries = _split(
+            table, index, cells, begin, end, size, origin_v, h, dims_v, band
+        )
         size //= 4
         cell_evals += work
         levels.append({"size": size, "live": dr.width(cells), "list_entries": entries})

@@ -130,8 +130,10 @@ def verdicts(row: dict) -> list[str]:
         value = row[key]
         ok = value >= target if op == ">=" else value <= target if op == "<=" else value < target
         ratio = value / target
-        out.append(f"{row['Model']}: {key} {value:.4g} {op} {target:.4g} {unit}: "
-                   + ("met" if ok else f"MISSED (x{ratio:.2f} of target)"))
+        out.append(
+            f"{row['Model']}: {key} {value:.4g} {op} {target:.4g} {unit}: "
+            + ("met" if ok else f"MISSED (x{ratio:.2f} of target)")
+        )
     return out
 
 
@@ -139,10 +141,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--resolution", type=int, default=900, help="voxels along the longest side (the seed's ~900)")
     ap.add_argument("--models", nargs="*", default=["head_1k", "mech_10k", "head_50k"])
-    ap.add_argument("--spheres", nargs="*", type=int, default=[100, 1000, 10000],
-                    help="fidget's sphere-fold sizes, evaluated at 512^3")
-    ap.add_argument("--memory-check", action=argparse.BooleanOptionalAction, default=True,
-                    help="also run head_50k at 1024^3 for the peak-memory target")
+    ap.add_argument(
+        "--spheres",
+        nargs="*",
+        type=int,
+        default=[100, 1000, 10000],
+        help="fidget's sphere-fold sizes, evaluated at 512^3",
+    )
+    ap.add_argument(
+        "--memory-check",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="also run head_50k at 1024^3 for the peak-memory target",
+    )
     ap.add_argument("--brute-samples", type=int, default=1 << 14)
     ap.add_argument("--keep-cache", action="store_true", help="use the normal kernel cache (CompileTime ~ 0)")
     ap.add_argument("--json", type=Path)
@@ -163,11 +174,19 @@ def main(argv=None) -> int:
             row["FidgetTime512"] = FIDGET_512_MS[int(name.split("_")[1])] / 1000.0
             row["SpeedupVsFidget"] = row["FidgetTime512"] / row["EvaluatorTime"]
         rows.append(row)
-    extra = (("Resolution", "{}"), ("CompileTime", "{:.2f} s"), ("BruteForceTime", "{:.3g} s*"),
-             ("BruteForceSpeedup", "{:.0f}x"), ("PeakMemoryBytes", "{:,}"), ("FidgetTime512", "{:.3g} s"))
+    extra = (
+        ("Resolution", "{}"),
+        ("CompileTime", "{:.2f} s"),
+        ("BruteForceTime", "{:.3g} s*"),
+        ("BruteForceSpeedup", "{:.0f}x"),
+        ("PeakMemoryBytes", "{:,}"),
+        ("FidgetTime512", "{:.3g} s"),
+    )
     console.print(eval_table(rows, title="evaluator benchmark", extra=extra))
-    console.print(f"* brute force extrapolated from {args.brute_samples:,} random nodes to the dense grid; "
-                  f"fidget: 2-thread 3D render at 512^3 of the same sphere fold (peer-fidget-figures.md)")
+    console.print(
+        f"* brute force extrapolated from {args.brute_samples:,} random nodes to the dense grid; "
+        f"fidget: 2-thread 3D render at 512^3 of the same sphere fold (peer-fidget-figures.md)"
+    )
     for line in (v for row in rows for v in verdicts(row)):
         console.print(line)
     if args.json:

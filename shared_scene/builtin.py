@@ -161,8 +161,16 @@ def _model(name: str, edits: Sequence[EditBase], resolution: int) -> Model:
     return Model(name=name, edits=tuple(edits), edits_file=sidecar, resolution=resolution)
 
 
-def _framing_camera(model: Model, *, yaw: float = 30.0, pitch: float = 12.0, fov_y: float = 35.0,
-                    margin: float = 0.9, resolution=(640, 360), box=None) -> Camera:
+def _framing_camera(
+    model: Model,
+    *,
+    yaw: float = 30.0,
+    pitch: float = 12.0,
+    fov_y: float = 35.0,
+    margin: float = 0.9,
+    resolution=(640, 360),
+    box=None,
+) -> Camera:
     """A pinhole camera looking at ``box`` (default: the model's bounds) from (yaw, pitch) degrees, all in view."""
     lo, hi = (np.asarray(c, dtype=np.float64) for c in (model.bounds() if box is None else box))
     centre = (lo + hi) / 2.0
@@ -170,8 +178,13 @@ def _framing_camera(model: Model, *, yaw: float = 30.0, pitch: float = 12.0, fov
     distance = margin * radius / math.sin(math.radians(fov_y) / 2.0)
     y, p = math.radians(yaw), math.radians(pitch)
     direction = np.array([math.sin(y) * math.cos(p), math.sin(p), math.cos(y) * math.cos(p)])
-    return Camera(position=_tuple(centre + distance * direction), target=_tuple(centre), fov_y=fov_y,
-                  resolution=resolution, far_clip=max(100.0, 10 * distance))
+    return Camera(
+        position=_tuple(centre + distance * direction),
+        target=_tuple(centre),
+        fov_y=fov_y,
+        resolution=resolution,
+        far_clip=max(100.0, 10 * distance),
+    )
 
 
 def _studio_lights() -> tuple:
@@ -205,10 +218,20 @@ def _critter_body() -> list[EditBase]:
         Ellipsoid(radii=(0.14, 0.12, 0.16), translation=(0.0, 0.15, 0.0), **fur),
         Ellipsoid(radii=(0.09, 0.085, 0.085), translation=(0.0, 0.28, 0.10), blend=0.05, **fur),
         Ellipsoid(radii=(0.04, 0.03, 0.035), translation=(0.0, 0.255, 0.18), blend=0.03, **fur),
-        Ellipsoid(radii=(0.025, 0.055, 0.015), translation=(0.05, 0.37, 0.08),
-                  rotation=_quat_axis_angle((0, 0, 1), -20.0), blend=0.02, **fur),
-        Ellipsoid(radii=(0.025, 0.055, 0.015), translation=(-0.05, 0.37, 0.08),
-                  rotation=_quat_axis_angle((0, 0, 1), 20.0), blend=0.02, **fur),
+        Ellipsoid(
+            radii=(0.025, 0.055, 0.015),
+            translation=(0.05, 0.37, 0.08),
+            rotation=_quat_axis_angle((0, 0, 1), -20.0),
+            blend=0.02,
+            **fur,
+        ),
+        Ellipsoid(
+            radii=(0.025, 0.055, 0.015),
+            translation=(-0.05, 0.37, 0.08),
+            rotation=_quat_axis_angle((0, 0, 1), 20.0),
+            blend=0.02,
+            **fur,
+        ),
         Ellipsoid(radii=(0.045, 0.03, 0.06), translation=(0.07, 0.03, 0.05), blend=0.03, **fur),
         Ellipsoid(radii=(0.045, 0.03, 0.06), translation=(-0.07, 0.03, 0.05), blend=0.03, **fur),
     ]
@@ -216,20 +239,45 @@ def _critter_body() -> list[EditBase]:
 
 def _critter_tail() -> list[EditBase]:
     """A curling tail: one tapered stroke."""
-    return [Stroke(points=((0.0, 0.14, -0.13), (0.0, 0.12, -0.24), (0.0, 0.26, -0.28), (0.0, 0.32, -0.20)),
-                   radii=(0.035, 0.012), blend=0.03, albedo=CRITTER_FUR, roughness=0.7)]
+    return [
+        Stroke(
+            points=((0.0, 0.14, -0.13), (0.0, 0.12, -0.24), (0.0, 0.26, -0.28), (0.0, 0.32, -0.20)),
+            radii=(0.035, 0.012),
+            blend=0.03,
+            albedo=CRITTER_FUR,
+            roughness=0.7,
+        )
+    ]
 
 
 def _critter_face() -> list[EditBase]:
     """Carved mouth, painted belly and eyes."""
     return [
         Ellipsoid(op="subtract", radii=(0.03, 0.006, 0.03), translation=(0.0, 0.238, 0.205), blend=0.006),
-        Ellipsoid(op="paint", radii=(0.10, 0.09, 0.09), translation=(0.0, 0.13, 0.10), blend=0.03,
-                  albedo=CRITTER_CREAM, roughness=0.8),
-        Ellipsoid(op="paint", radii=(0.016, 0.016, 0.016), translation=(0.04, 0.30, 0.175), blend=0.004,
-                  albedo=(0.02, 0.02, 0.02), roughness=0.2),
-        Ellipsoid(op="paint", radii=(0.016, 0.016, 0.016), translation=(-0.04, 0.30, 0.175), blend=0.004,
-                  albedo=(0.02, 0.02, 0.02), roughness=0.2),
+        Ellipsoid(
+            op="paint",
+            radii=(0.10, 0.09, 0.09),
+            translation=(0.0, 0.13, 0.10),
+            blend=0.03,
+            albedo=CRITTER_CREAM,
+            roughness=0.8,
+        ),
+        Ellipsoid(
+            op="paint",
+            radii=(0.016, 0.016, 0.016),
+            translation=(0.04, 0.30, 0.175),
+            blend=0.004,
+            albedo=(0.02, 0.02, 0.02),
+            roughness=0.2,
+        ),
+        Ellipsoid(
+            op="paint",
+            radii=(0.016, 0.016, 0.016),
+            translation=(-0.04, 0.30, 0.175),
+            blend=0.004,
+            albedo=(0.02, 0.02, 0.02),
+            roughness=0.2,
+        ),
     ]
 
 
@@ -261,8 +309,14 @@ class _Blob:
     albedo: Vec = tuple(FUR_TAN)
 
     def edit(self) -> Ellipsoid:
-        return Ellipsoid(radii=self.radii, translation=self.centre, rotation=self.rotation, blend=self.blend,
-                         albedo=self.albedo, roughness=0.75)
+        return Ellipsoid(
+            radii=self.radii,
+            translation=self.centre,
+            rotation=self.rotation,
+            blend=self.blend,
+            albedo=self.albedo,
+            roughness=0.75,
+        )
 
 
 def _lion_face_blobs() -> list[_Blob]:
@@ -305,39 +359,100 @@ def _lion_ears() -> list[EditBase]:
     out: list[EditBase] = []
     for c, side in zip(EAR_CENTRES, (1.0, -1.0), strict=True):
         q = _quat_mul(_quat_axis_angle((0, 0, 1), -25.0 * side), _quat_axis_angle((1, 0, 0), -10.0))
-        out.append(Ellipsoid(radii=(0.055, 0.06, 0.025), translation=_tuple(c), rotation=q, blend=0.025,
-                             albedo=tuple(FUR_TAN), roughness=0.75))
-        out.append(Ellipsoid(op="subtract", radii=(0.034, 0.04, 0.02), translation=_tuple(c + (0, -0.005, 0.022)),
-                             rotation=q, blend=0.01))
-        out.append(Ellipsoid(op="paint", radii=(0.03, 0.035, 0.03), translation=_tuple(c + (0, -0.005, 0.015)),
-                             rotation=q, blend=0.01, albedo=(0.35, 0.18, 0.12), roughness=0.8))
+        out.append(
+            Ellipsoid(
+                radii=(0.055, 0.06, 0.025),
+                translation=_tuple(c),
+                rotation=q,
+                blend=0.025,
+                albedo=tuple(FUR_TAN),
+                roughness=0.75,
+            )
+        )
+        out.append(
+            Ellipsoid(
+                op="subtract",
+                radii=(0.034, 0.04, 0.02),
+                translation=_tuple(c + (0, -0.005, 0.022)),
+                rotation=q,
+                blend=0.01,
+            )
+        )
+        out.append(
+            Ellipsoid(
+                op="paint",
+                radii=(0.03, 0.035, 0.03),
+                translation=_tuple(c + (0, -0.005, 0.015)),
+                rotation=q,
+                blend=0.01,
+                albedo=(0.35, 0.18, 0.12),
+                roughness=0.8,
+            )
+        )
     return out
 
 
 def _lion_eye_sockets() -> list[EditBase]:
     """Carve the eye sockets (soft subtracts)."""
-    return [Ellipsoid(op="subtract", radii=(0.04, 0.027, 0.035), translation=_tuple(c), blend=0.012,
-                      rotation=_quat_axis_angle((0, 0, 1), -12.0 * np.sign(c[0])))
-            for c in EYE_CENTRES]
+    return [
+        Ellipsoid(
+            op="subtract",
+            radii=(0.04, 0.027, 0.035),
+            translation=_tuple(c),
+            blend=0.012,
+            rotation=_quat_axis_angle((0, 0, 1), -12.0 * np.sign(c[0])),
+        )
+        for c in EYE_CENTRES
+    ]
 
 
 def _lion_nose_and_mouth() -> list[EditBase]:
     """Nose pad (a downward triangular prism), nostrils, philtrum, mouth line and the slightly open mouth."""
     down = _quat_mul(_quat_axis_angle((0, 0, 1), 180.0), _quat_axis_angle((1, 0, 0), -20.0))
     out: list[EditBase] = [
-        TriangularPrism(half_width=0.042, height=0.042, half_depth=0.022, translation=_tuple(NOSE_TIP - (0, 0, 0.02)),
-                        rotation=down, blend=0.012, albedo=NOSE_DARK, roughness=0.35),
+        TriangularPrism(
+            half_width=0.042,
+            height=0.042,
+            half_depth=0.022,
+            translation=_tuple(NOSE_TIP - (0, 0, 0.02)),
+            rotation=down,
+            blend=0.012,
+            albedo=NOSE_DARK,
+            roughness=0.35,
+        ),
     ]
     for side in (1.0, -1.0):
-        out.append(Ellipsoid(op="subtract", radii=(0.011, 0.006, 0.012), blend=0.003,
-                             translation=_tuple(NOSE_TIP + (0.018 * side, -0.012, 0.004)),
-                             rotation=_quat_axis_angle((0, 0, 1), 25.0 * side)))
-    out.append(Stroke(op="subtract", points=((0.0, -0.03, 0.275), (0.0, -0.045, 0.272), (0.0, -0.06, 0.266),
-                                             (0.0, -0.075, 0.26)), radii=(0.005, 0.005), blend=0.004))
+        out.append(
+            Ellipsoid(
+                op="subtract",
+                radii=(0.011, 0.006, 0.012),
+                blend=0.003,
+                translation=_tuple(NOSE_TIP + (0.018 * side, -0.012, 0.004)),
+                rotation=_quat_axis_angle((0, 0, 1), 25.0 * side),
+            )
+        )
+    out.append(
+        Stroke(
+            op="subtract",
+            points=((0.0, -0.03, 0.275), (0.0, -0.045, 0.272), (0.0, -0.06, 0.266), (0.0, -0.075, 0.26)),
+            radii=(0.005, 0.005),
+            blend=0.004,
+        )
+    )
     for side in (1.0, -1.0):
-        out.append(Stroke(op="subtract", points=((0.0, -0.075, 0.258), (0.04 * side, -0.095, 0.25),
-                                                 (0.07 * side, -0.10, 0.215), (0.085 * side, -0.11, 0.17)),
-                          radii=(0.007, 0.005), blend=0.005))
+        out.append(
+            Stroke(
+                op="subtract",
+                points=(
+                    (0.0, -0.075, 0.258),
+                    (0.04 * side, -0.095, 0.25),
+                    (0.07 * side, -0.10, 0.215),
+                    (0.085 * side, -0.11, 0.17),
+                ),
+                radii=(0.007, 0.005),
+                blend=0.005,
+            )
+        )
     out.append(Ellipsoid(op="subtract", radii=(0.065, 0.013, 0.07), translation=_tuple(MOUTH_CENTRE), blend=0.008))
     return out
 
@@ -346,14 +461,35 @@ def _lion_teeth_and_tongue() -> list[EditBase]:
     """Four fangs (cones pointing down or up) and a tongue in the opened mouth."""
     tooth = dict(albedo=(0.85, 0.80, 0.68), roughness=0.3)
     out: list[EditBase] = [
-        Ellipsoid(radii=(0.045, 0.012, 0.06), translation=_tuple(MOUTH_CENTRE + (0, -0.012, -0.02)), blend=0.004,
-                  albedo=(0.45, 0.09, 0.09), roughness=0.3),
+        Ellipsoid(
+            radii=(0.045, 0.012, 0.06),
+            translation=_tuple(MOUTH_CENTRE + (0, -0.012, -0.02)),
+            blend=0.004,
+            albedo=(0.45, 0.09, 0.09),
+            roughness=0.3,
+        ),
     ]
     for side in (1.0, -1.0):
-        out.append(Cone(radius_bottom=0.0, radius_top=0.009, half_height=0.017, blend=0.002,
-                        translation=_tuple(MOUTH_CENTRE + (0.032 * side, 0.002, 0.035)), **tooth))
-        out.append(Cone(radius_bottom=0.008, radius_top=0.0, half_height=0.013, blend=0.002,
-                        translation=_tuple(MOUTH_CENTRE + (0.036 * side, -0.008, 0.022)), **tooth))
+        out.append(
+            Cone(
+                radius_bottom=0.0,
+                radius_top=0.009,
+                half_height=0.017,
+                blend=0.002,
+                translation=_tuple(MOUTH_CENTRE + (0.032 * side, 0.002, 0.035)),
+                **tooth,
+            )
+        )
+        out.append(
+            Cone(
+                radius_bottom=0.008,
+                radius_top=0.0,
+                half_height=0.013,
+                blend=0.002,
+                translation=_tuple(MOUTH_CENTRE + (0.036 * side, -0.008, 0.022)),
+                **tooth,
+            )
+        )
     return out
 
 
@@ -364,15 +500,43 @@ def _lion_eyes() -> list[EditBase]:
         side = np.sign(c[0])
         look = _unit(np.array([0.3 * side, 0.05, 1.0]))
         ball = c - 0.026 * look
-        out.append(Ellipsoid(radii=(0.026, 0.026, 0.026), translation=_tuple(ball), blend=0.0,
-                             albedo=(0.8, 0.75, 0.6), roughness=0.1))
-        out.append(Torus(major_radius=0.026, minor_radius=0.006, translation=_tuple(ball + 0.014 * look),
-                         rotation=_quat_y_to(look), blend=0.008, albedo=(0.12, 0.06, 0.03), roughness=0.6))
+        out.append(
+            Ellipsoid(
+                radii=(0.026, 0.026, 0.026), translation=_tuple(ball), blend=0.0, albedo=(0.8, 0.75, 0.6), roughness=0.1
+            )
+        )
+        out.append(
+            Torus(
+                major_radius=0.026,
+                minor_radius=0.006,
+                translation=_tuple(ball + 0.014 * look),
+                rotation=_quat_y_to(look),
+                blend=0.008,
+                albedo=(0.12, 0.06, 0.03),
+                roughness=0.6,
+            )
+        )
         front = ball + 0.026 * look
-        out.append(Ellipsoid(op="paint", radii=(0.017, 0.017, 0.017), translation=_tuple(front), blend=0.003,
-                             albedo=(0.65, 0.38, 0.05), roughness=0.05))
-        out.append(Ellipsoid(op="paint", radii=(0.005, 0.011, 0.005), translation=_tuple(front), blend=0.002,
-                             albedo=BLACK, roughness=0.05))
+        out.append(
+            Ellipsoid(
+                op="paint",
+                radii=(0.017, 0.017, 0.017),
+                translation=_tuple(front),
+                blend=0.003,
+                albedo=(0.65, 0.38, 0.05),
+                roughness=0.05,
+            )
+        )
+        out.append(
+            Ellipsoid(
+                op="paint",
+                radii=(0.005, 0.011, 0.005),
+                translation=_tuple(front),
+                blend=0.002,
+                albedo=BLACK,
+                roughness=0.05,
+            )
+        )
     return out
 
 
@@ -380,11 +544,29 @@ def _lion_brows() -> list[EditBase]:
     """Heavy brow ridges over the eyes (strokes) and the muzzle-bridge ridge."""
     out: list[EditBase] = []
     for side in (1.0, -1.0):
-        out.append(Stroke(points=((0.02 * side, 0.10, 0.205), (0.06 * side, 0.115, 0.20), (0.10 * side, 0.115, 0.18),
-                                  (0.125 * side, 0.10, 0.14)), radii=(0.016, 0.01), blend=0.02,
-                          albedo=tuple(FUR_TAN), roughness=0.75))
-    out.append(Stroke(points=((0.0, 0.13, 0.17), (0.0, 0.09, 0.22), (0.0, 0.04, 0.26), (0.0, 0.01, 0.275)),
-                      radii=(0.02, 0.03), blend=0.025, albedo=tuple(FUR_TAN), roughness=0.75))
+        out.append(
+            Stroke(
+                points=(
+                    (0.02 * side, 0.10, 0.205),
+                    (0.06 * side, 0.115, 0.20),
+                    (0.10 * side, 0.115, 0.18),
+                    (0.125 * side, 0.10, 0.14),
+                ),
+                radii=(0.016, 0.01),
+                blend=0.02,
+                albedo=tuple(FUR_TAN),
+                roughness=0.75,
+            )
+        )
+    out.append(
+        Stroke(
+            points=((0.0, 0.13, 0.17), (0.0, 0.09, 0.22), (0.0, 0.04, 0.26), (0.0, 0.01, 0.275)),
+            radii=(0.02, 0.03),
+            blend=0.025,
+            albedo=tuple(FUR_TAN),
+            roughness=0.75,
+        )
+    )
     return out
 
 
@@ -406,33 +588,87 @@ def _lion_whiskers(rng: np.random.Generator) -> list[EditBase]:
                 if col % 2 == 0 or row == 1:
                     length = 0.16 + 0.04 * rng.random()
                     out_dir = _unit(np.array([side * 1.0, -0.1 + 0.12 * (row - 1), 0.35]) + 0.1 * rng.normal(size=3))
-                    whiskers.append([p - 0.004 * n, p + 0.35 * length * out_dir,
-                                     p + 0.7 * length * out_dir + (0, -0.01, 0),
-                                     p + length * out_dir + (0, -0.035, -0.01)])
-    out += _spheres(np.array(dots), np.full(len(dots), 0.0045), op="paint", blend=0.002, albedo=BLACK,
-                    roughness=0.6)
-    out += _strokes(np.array(whiskers), np.tile([0.0035, 0.002], (len(whiskers), 1)), op="add", blend=0.002,
-                    albedo=(0.85, 0.83, 0.80), roughness=0.4)
+                    whiskers.append(
+                        [
+                            p - 0.004 * n,
+                            p + 0.35 * length * out_dir,
+                            p + 0.7 * length * out_dir + (0, -0.01, 0),
+                            p + length * out_dir + (0, -0.035, -0.01),
+                        ]
+                    )
+    out += _spheres(np.array(dots), np.full(len(dots), 0.0045), op="paint", blend=0.002, albedo=BLACK, roughness=0.6)
+    out += _strokes(
+        np.array(whiskers),
+        np.tile([0.0035, 0.002], (len(whiskers), 1)),
+        op="add",
+        blend=0.002,
+        albedo=(0.85, 0.83, 0.80),
+        roughness=0.4,
+    )
     return out
 
 
 def _lion_painted_markings() -> list[EditBase]:
     """Cream muzzle and chin, dark nose leather, dark lip line, tear marks, pale eyebrow spots."""
     out: list[EditBase] = [
-        Ellipsoid(op="paint", radii=(0.11, 0.07, 0.08), translation=(0.0, -0.08, 0.22), blend=0.03,
-                  albedo=MUZZLE_CREAM, roughness=0.8),
-        Ellipsoid(op="paint", radii=(0.045, 0.03, 0.04), translation=_tuple(NOSE_TIP + (0, 0.002, 0)), blend=0.006,
-                  albedo=NOSE_DARK, roughness=0.35),
+        Ellipsoid(
+            op="paint",
+            radii=(0.11, 0.07, 0.08),
+            translation=(0.0, -0.08, 0.22),
+            blend=0.03,
+            albedo=MUZZLE_CREAM,
+            roughness=0.8,
+        ),
+        Ellipsoid(
+            op="paint",
+            radii=(0.045, 0.03, 0.04),
+            translation=_tuple(NOSE_TIP + (0, 0.002, 0)),
+            blend=0.006,
+            albedo=NOSE_DARK,
+            roughness=0.35,
+        ),
     ]
     for side in (1.0, -1.0):
-        out.append(Stroke(op="paint", points=((0.0, -0.075, 0.26), (0.04 * side, -0.095, 0.252),
-                                              (0.07 * side, -0.10, 0.217), (0.086 * side, -0.11, 0.17)),
-                          radii=(0.012, 0.008), blend=0.004, albedo=BLACK, roughness=0.5))
-        out.append(Stroke(op="paint", points=((0.045 * side, 0.055, 0.205), (0.038 * side, 0.035, 0.225),
-                                              (0.036 * side, 0.015, 0.245), (0.035 * side, -0.005, 0.255)),
-                          radii=(0.007, 0.004), blend=0.004, albedo=(0.12, 0.06, 0.03), roughness=0.7))
-        out.append(Ellipsoid(op="paint", radii=(0.018, 0.012, 0.018), translation=(0.06 * side, 0.115, 0.19),
-                             blend=0.008, albedo=MUZZLE_CREAM, roughness=0.8))
+        out.append(
+            Stroke(
+                op="paint",
+                points=(
+                    (0.0, -0.075, 0.26),
+                    (0.04 * side, -0.095, 0.252),
+                    (0.07 * side, -0.10, 0.217),
+                    (0.086 * side, -0.11, 0.17),
+                ),
+                radii=(0.012, 0.008),
+                blend=0.004,
+                albedo=BLACK,
+                roughness=0.5,
+            )
+        )
+        out.append(
+            Stroke(
+                op="paint",
+                points=(
+                    (0.045 * side, 0.055, 0.205),
+                    (0.038 * side, 0.035, 0.225),
+                    (0.036 * side, 0.015, 0.245),
+                    (0.035 * side, -0.005, 0.255),
+                ),
+                radii=(0.007, 0.004),
+                blend=0.004,
+                albedo=(0.12, 0.06, 0.03),
+                roughness=0.7,
+            )
+        )
+        out.append(
+            Ellipsoid(
+                op="paint",
+                radii=(0.018, 0.012, 0.018),
+                translation=(0.06 * side, 0.115, 0.19),
+                blend=0.008,
+                albedo=MUZZLE_CREAM,
+                roughness=0.8,
+            )
+        )
     return out
 
 
@@ -450,8 +686,12 @@ def _inside_union(blobs: Sequence[_Blob], points: np.ndarray, shrink: float = 1.
     return np.linalg.norm(local / (radii[None] * shrink), axis=-1)
 
 
-def _sample_surface(blobs: Sequence[_Blob], n: int, rng: np.random.Generator,
-                    keep: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None):
+def _sample_surface(
+    blobs: Sequence[_Blob],
+    n: int,
+    rng: np.random.Generator,
+    keep: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None,
+):
     """``n`` points and outward normals on the surface of the union of ``blobs`` (area-weighted, vectorised).
 
     A candidate on blob k is kept when it lies outside every other blob and ``keep(points, normals)`` holds.
@@ -542,8 +782,12 @@ def _lion_mane_strands(n: int, clumps: int, rng: np.random.Generator, clump_rng_
 
 def _face_keep(p: np.ndarray, nrm: np.ndarray) -> np.ndarray:
     """Fur and paint stay off the eyes, nose, mouth and ears."""
-    return (_far_from(p, EYE_CENTRES, 0.05) & _far_from(p, NOSE_TIP[None], 0.055)
-            & _far_from(p, MOUTH_CENTRE[None] + (0, 0, 0.03), 0.06) & _far_from(p, EAR_CENTRES, 0.07))
+    return (
+        _far_from(p, EYE_CENTRES, 0.05)
+        & _far_from(p, NOSE_TIP[None], 0.055)
+        & _far_from(p, MOUTH_CENTRE[None] + (0, 0, 0.03), 0.06)
+        & _far_from(p, EAR_CENTRES, 0.07)
+    )
 
 
 def _face_flow(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
@@ -675,16 +919,33 @@ class _MechParts:
 
     def box(self, origin, half, rounding=0.02, rotation=IDENTITY, albedo=ARMOUR, faces="", roughness=0.45):
         frame = _Frame(tuple(origin), rotation)
-        self.structure.append(Cuboid(half_extents=tuple(half), rounding=rounding, translation=tuple(origin),
-                                     rotation=rotation, albedo=albedo, roughness=roughness))
+        self.structure.append(
+            Cuboid(
+                half_extents=tuple(half),
+                rounding=rounding,
+                translation=tuple(origin),
+                rotation=rotation,
+                albedo=albedo,
+                roughness=roughness,
+            )
+        )
         if faces:
             self.panels.append(_Panel(frame, tuple(half), rounding, faces))
         return frame
 
     def cylinder(self, origin, radius, half_height, rotation=IDENTITY, albedo=JOINT, rounding=0.01, bolts=True):
         frame = _Frame(tuple(origin), rotation)
-        self.structure.append(Cylinder(radius=radius, half_height=half_height, rounding=min(rounding, radius),
-                                       translation=tuple(origin), rotation=rotation, albedo=albedo, roughness=0.35))
+        self.structure.append(
+            Cylinder(
+                radius=radius,
+                half_height=half_height,
+                rounding=min(rounding, radius),
+                translation=tuple(origin),
+                rotation=rotation,
+                albedo=albedo,
+                roughness=0.35,
+            )
+        )
         if bolts:
             self.joints.append((frame, radius, half_height))
         return frame
@@ -696,17 +957,37 @@ def _mech_legs(m: _MechParts) -> None:
         x = 0.32 * s
         m.box((x, 0.07, 0.05), (0.13, 0.07, 0.24), rounding=0.03, albedo=ARMOUR_DARK, faces="+x-x+y+z-z")
         wedge = _quat_axis_angle((0, 1, 0), 90.0)  # the triangle stands in the yz plane: a toe ridge
-        m.structure.append(TriangularPrism(half_width=0.07, height=0.10, half_depth=0.12, rotation=wedge,
-                                           translation=(x, 0.05, 0.31), albedo=ARMOUR_DARK, roughness=0.45))
-        m.structure.append(Pyramid(half_base=0.05, height=0.09, translation=(x, 0.06, -0.18),
-                                   rotation=_quat_axis_angle((1, 0, 0), -120.0), albedo=STEEL, roughness=0.3))
+        m.structure.append(
+            TriangularPrism(
+                half_width=0.07,
+                height=0.10,
+                half_depth=0.12,
+                rotation=wedge,
+                translation=(x, 0.05, 0.31),
+                albedo=ARMOUR_DARK,
+                roughness=0.45,
+            )
+        )
+        m.structure.append(
+            Pyramid(
+                half_base=0.05,
+                height=0.09,
+                translation=(x, 0.06, -0.18),
+                rotation=_quat_axis_angle((1, 0, 0), -120.0),
+                albedo=STEEL,
+                roughness=0.3,
+            )
+        )
         m.cylinder((x, 0.18, 0.0), 0.075, 0.10, rotation=Y_TO_X)
         lean = _quat_axis_angle((1, 0, 0), -8.0)
         m.box((x, 0.46, -0.02), (0.09, 0.26, 0.11), rotation=lean, faces="+x-x+z-z")
         m.cylinder((x, 0.44, -0.16), 0.03, 0.2, rotation=lean, albedo=STEEL, bolts=False)  # piston
         m.cylinder((x, 0.74, 0.02), 0.10, 0.11, rotation=Y_TO_X)
-        m.structure.append(Pyramid(half_base=0.07, height=0.09, translation=(x, 0.74, 0.08), rotation=Y_TO_Z,
-                                   albedo=ARMOUR, roughness=0.45))
+        m.structure.append(
+            Pyramid(
+                half_base=0.07, height=0.09, translation=(x, 0.74, 0.08), rotation=Y_TO_Z, albedo=ARMOUR, roughness=0.45
+            )
+        )
         m.box((x, 0.98, -0.03), (0.10, 0.22, 0.12), rotation=_quat_axis_angle((1, 0, 0), 10.0), faces="+x-x+z")
         m.cylinder((0.27 * s, 1.20, 0.0), 0.11, 0.08, rotation=Y_TO_X)
 
@@ -716,16 +997,39 @@ def _mech_torso(m: _MechParts) -> None:
     m.box((0.0, 1.22, 0.0), (0.22, 0.09, 0.15), faces="+z-z+x-x")
     m.cylinder((0.0, 1.33, 0.0), 0.15, 0.06)
     m.box((0.0, 1.60, 0.0), (0.36, 0.24, 0.28), rounding=0.04, faces="+x-x+y+z-z")
-    m.structure.append(TriangularPrism(half_width=0.30, height=0.16, half_depth=0.18, rotation=Y_TO_Z,
-                                       translation=(0.0, 1.56, 0.30), albedo=ARMOUR, roughness=0.45))
-    m.structure.append(Markoid(radii=(0.15, 0.08, 0.10), powers=(4.0, 3.0, 4.0), translation=(0.0, 1.74, 0.27),
-                               albedo=GLASS, roughness=0.05))
+    m.structure.append(
+        TriangularPrism(
+            half_width=0.30,
+            height=0.16,
+            half_depth=0.18,
+            rotation=Y_TO_Z,
+            translation=(0.0, 1.56, 0.30),
+            albedo=ARMOUR,
+            roughness=0.45,
+        )
+    )
+    m.structure.append(
+        Markoid(
+            radii=(0.15, 0.08, 0.10),
+            powers=(4.0, 3.0, 4.0),
+            translation=(0.0, 1.74, 0.27),
+            albedo=GLASS,
+            roughness=0.05,
+        )
+    )
     m.box((0.0, 1.92, 0.04), (0.12, 0.07, 0.12), faces="+x-x+z")
     m.cylinder((0.0, 1.85, 0.04), 0.06, 0.03)  # neck
-    m.detail.append(Cuboid(op="subtract", half_extents=(0.09, 0.012, 0.03), translation=(0.0, 1.93, 0.16),
-                           blend=0.0))
-    m.detail.append(Cylinder(radius=0.018, half_height=0.03, rotation=Y_TO_Z, translation=(0.05, 1.93, 0.14),
-                             albedo=(0.9, 0.05, 0.02), roughness=0.05))
+    m.detail.append(Cuboid(op="subtract", half_extents=(0.09, 0.012, 0.03), translation=(0.0, 1.93, 0.16), blend=0.0))
+    m.detail.append(
+        Cylinder(
+            radius=0.018,
+            half_height=0.03,
+            rotation=Y_TO_Z,
+            translation=(0.05, 1.93, 0.14),
+            albedo=(0.9, 0.05, 0.02),
+            roughness=0.05,
+        )
+    )
 
 
 def _mech_arms(m: _MechParts) -> None:
@@ -733,8 +1037,16 @@ def _mech_arms(m: _MechParts) -> None:
     for s in (1.0, -1.0):
         x = 0.56 * s
         m.cylinder((0.42 * s, 1.72, 0.0), 0.10, 0.07, rotation=Y_TO_X)
-        m.structure.append(Markoid(radii=(0.16, 0.12, 0.20), powers=(6.0, 4.0, 6.0), translation=(x, 1.80, 0.0),
-                                   rotation=_quat_axis_angle((0, 0, 1), -15.0 * s), albedo=ARMOUR, roughness=0.45))
+        m.structure.append(
+            Markoid(
+                radii=(0.16, 0.12, 0.20),
+                powers=(6.0, 4.0, 6.0),
+                translation=(x, 1.80, 0.0),
+                rotation=_quat_axis_angle((0, 0, 1), -15.0 * s),
+                albedo=ARMOUR,
+                roughness=0.45,
+            )
+        )
         m.box((x, 1.50, 0.0), (0.08, 0.17, 0.09), faces="+x-x+z-z")
         m.cylinder((x, 1.31, 0.02), 0.08, 0.09, rotation=Y_TO_X)
         m.box((x, 1.20, 0.16), (0.09, 0.09, 0.20), faces="+x-x+y-y")
@@ -745,16 +1057,41 @@ def _mech_guns(m: _MechParts) -> None:
     for s in (1.0, -1.0):
         x = 0.56 * s
         m.cylinder((x, 1.12, 0.50), 0.045, 0.20, rotation=Y_TO_Z, albedo=JOINT, rounding=0.005, bolts=False)
-        m.structure.append(Cone(radius_bottom=0.065, radius_top=0.05, half_height=0.04, rotation=Y_TO_Z,
-                                translation=(x, 1.12, 0.72), albedo=JOINT, roughness=0.35))
-        m.detail.append(Cylinder(op="subtract", radius=0.024, half_height=0.3, rotation=Y_TO_Z,
-                                 translation=(x, 1.12, 0.60)))
+        m.structure.append(
+            Cone(
+                radius_bottom=0.065,
+                radius_top=0.05,
+                half_height=0.04,
+                rotation=Y_TO_Z,
+                translation=(x, 1.12, 0.72),
+                albedo=JOINT,
+                roughness=0.35,
+            )
+        )
+        m.detail.append(
+            Cylinder(op="subtract", radius=0.024, half_height=0.3, rotation=Y_TO_Z, translation=(x, 1.12, 0.60))
+        )
         for i in range(4):
-            m.detail.append(Torus(major_radius=0.047, minor_radius=0.008, rotation=Y_TO_Z,
-                                  translation=(x, 1.12, 0.34 + 0.07 * i), albedo=STEEL, roughness=0.3))
+            m.detail.append(
+                Torus(
+                    major_radius=0.047,
+                    minor_radius=0.008,
+                    rotation=Y_TO_Z,
+                    translation=(x, 1.12, 0.34 + 0.07 * i),
+                    albedo=STEEL,
+                    roughness=0.3,
+                )
+            )
         for i in range(3):  # cross holes through the muzzle brake
-            m.detail.append(Cylinder(op="subtract", radius=0.008, half_height=0.09, rotation=Y_TO_X,
-                                     translation=(x, 1.12, 0.70 + 0.025 * i)))
+            m.detail.append(
+                Cylinder(
+                    op="subtract",
+                    radius=0.008,
+                    half_height=0.09,
+                    rotation=Y_TO_X,
+                    translation=(x, 1.12, 0.70 + 0.025 * i),
+                )
+            )
 
 
 def _mech_back(m: _MechParts) -> None:
@@ -762,23 +1099,54 @@ def _mech_back(m: _MechParts) -> None:
     m.box((0.0, 1.62, -0.36), (0.26, 0.20, 0.10), faces="+x-x-z+y")
     for s in (1.0, -1.0):
         centre = (0.14 * s, 1.36, -0.40)
-        m.structure.append(Cone(radius_bottom=0.09, radius_top=0.05, half_height=0.08, translation=centre,
-                                albedo=JOINT, roughness=0.3))
-        m.detail.append(Cone(op="subtract", radius_bottom=0.075, radius_top=0.03, half_height=0.08,
-                             translation=(centre[0], centre[1] - 0.02, centre[2])))
+        m.structure.append(
+            Cone(radius_bottom=0.09, radius_top=0.05, half_height=0.08, translation=centre, albedo=JOINT, roughness=0.3)
+        )
+        m.detail.append(
+            Cone(
+                op="subtract",
+                radius_bottom=0.075,
+                radius_top=0.03,
+                half_height=0.08,
+                translation=(centre[0], centre[1] - 0.02, centre[2]),
+            )
+        )
         pod = m.box((0.5 * s, 2.02, -0.06), (0.12, 0.08, 0.14), albedo=ARMOUR_DARK, faces="+x-x+y-z")
         for i in range(3):
             for j in range(2):
                 tube = (-0.07 + 0.07 * i, -0.03 + 0.06 * j, 0.14)
-                m.detail.append(Cylinder(op="subtract", radius=0.022, half_height=0.06, rotation=pod.turn(Y_TO_Z),
-                                         translation=pod.point(tube)))
-                m.detail.append(Cone(radius_bottom=0.018, radius_top=0.0, half_height=0.02,
-                                     rotation=pod.turn(Y_TO_Z), translation=pod.point((tube[0], tube[1], 0.10)),
-                                     albedo=ACCENT, roughness=0.4))
+                m.detail.append(
+                    Cylinder(
+                        op="subtract",
+                        radius=0.022,
+                        half_height=0.06,
+                        rotation=pod.turn(Y_TO_Z),
+                        translation=pod.point(tube),
+                    )
+                )
+                m.detail.append(
+                    Cone(
+                        radius_bottom=0.018,
+                        radius_top=0.0,
+                        half_height=0.02,
+                        rotation=pod.turn(Y_TO_Z),
+                        translation=pod.point((tube[0], tube[1], 0.10)),
+                        albedo=ACCENT,
+                        roughness=0.4,
+                    )
+                )
     m.cylinder((0.2, 2.05, -0.38), 0.008, 0.18, albedo=STEEL, bolts=False)
     m.detail.append(Biscuit(radius=0.03, half_thickness=0.01, translation=(0.2, 1.86, -0.38), albedo=JOINT))
-    m.detail.append(Cone(radius_bottom=0.015, radius_top=0.0, half_height=0.03, translation=(0.2, 2.25, -0.38),
-                         albedo=(0.9, 0.05, 0.02), roughness=0.2))
+    m.detail.append(
+        Cone(
+            radius_bottom=0.015,
+            radius_top=0.0,
+            half_height=0.03,
+            translation=(0.2, 2.25, -0.38),
+            albedo=(0.9, 0.05, 0.02),
+            roughness=0.2,
+        )
+    )
 
 
 @dataclass(frozen=True)
@@ -824,8 +1192,14 @@ class _Face:
 
 
 def _rivet(face: _Face, pu, pv, height=0.0, radius=0.009) -> Biscuit:
-    return Biscuit(radius=radius, half_thickness=radius / 2, translation=face.at(pu, pv, height), rotation=face.out,
-                   albedo=STEEL, roughness=0.3)
+    return Biscuit(
+        radius=radius,
+        half_thickness=radius / 2,
+        translation=face.at(pu, pv, height),
+        rotation=face.out,
+        albedo=STEEL,
+        roughness=0.3,
+    )
 
 
 def _face_grooves(face: _Face, hu, hv, nu, nv) -> list[EditBase]:
@@ -833,11 +1207,23 @@ def _face_grooves(face: _Face, hu, hv, nu, nv) -> list[EditBase]:
     out: list[EditBase] = []
     q = face.frame.rotation
     for i in range(1, nu):
-        out.append(Cuboid(op="subtract", half_extents=face.half(0.004, hv, 0.006), rotation=q,
-                          translation=face.at(-hu + 2 * hu * i / nu, 0.0)))
+        out.append(
+            Cuboid(
+                op="subtract",
+                half_extents=face.half(0.004, hv, 0.006),
+                rotation=q,
+                translation=face.at(-hu + 2 * hu * i / nu, 0.0),
+            )
+        )
     for j in range(1, nv):
-        out.append(Cuboid(op="subtract", half_extents=face.half(hu, 0.004, 0.006), rotation=q,
-                          translation=face.at(0.0, -hv + 2 * hv * j / nv)))
+        out.append(
+            Cuboid(
+                op="subtract",
+                half_extents=face.half(hu, 0.004, 0.006),
+                rotation=q,
+                translation=face.at(0.0, -hv + 2 * hv * j / nv),
+            )
+        )
     return out
 
 
@@ -860,34 +1246,77 @@ def _vent(face, rng, cu, cv, eu, ev) -> list[EditBase]:
     out: list[EditBase] = []
     for k in range(slots):
         t = cv - ev + 2 * ev * (k + 0.5) / slots
-        out.append(Cuboid(op="subtract", half_extents=face.half(eu * 0.8, 0.0055, 0.012),
-                          translation=face.at(cu, t), rotation=face.frame.rotation))
-        out.append(Cuboid(half_extents=face.half(eu * 0.78, 0.0015, 0.004), translation=face.at(cu, t, -0.008),
-                          rotation=face.frame.rotation, albedo=JOINT, roughness=0.4))
+        out.append(
+            Cuboid(
+                op="subtract",
+                half_extents=face.half(eu * 0.8, 0.0055, 0.012),
+                translation=face.at(cu, t),
+                rotation=face.frame.rotation,
+            )
+        )
+        out.append(
+            Cuboid(
+                half_extents=face.half(eu * 0.78, 0.0015, 0.004),
+                translation=face.at(cu, t, -0.008),
+                rotation=face.frame.rotation,
+                albedo=JOINT,
+                roughness=0.4,
+            )
+        )
     return out
 
 
 def _hatch(face, rng, cu, cv, eu, ev) -> list[EditBase]:
     """A raised, rounded access plate with four corner bolts and a recessed handle."""
     q = face.frame.rotation
-    out: list[EditBase] = [Cuboid(half_extents=face.half(eu * 0.85, ev * 0.85, 0.008), rounding=0.004,
-                                  translation=face.at(cu, cv), rotation=q, albedo=ARMOUR, roughness=0.45)]
+    out: list[EditBase] = [
+        Cuboid(
+            half_extents=face.half(eu * 0.85, ev * 0.85, 0.008),
+            rounding=0.004,
+            translation=face.at(cu, cv),
+            rotation=q,
+            albedo=ARMOUR,
+            roughness=0.45,
+        )
+    ]
     for du in (-1, 1):
         for dv in (-1, 1):
             out.append(_rivet(face, cu + du * eu * 0.68, cv + dv * ev * 0.68, 0.008, radius=0.007))
-    out.append(Cuboid(op="subtract", half_extents=face.half(min(0.02, eu * 0.4), 0.005, 0.006),
-                      translation=face.at(cu, cv, 0.008), rotation=q))
+    out.append(
+        Cuboid(
+            op="subtract",
+            half_extents=face.half(min(0.02, eu * 0.4), 0.005, 0.006),
+            translation=face.at(cu, cv, 0.008),
+            rotation=q,
+        )
+    )
     return out
 
 
 def _pipe(face, rng, cu, cv, eu, ev) -> list[EditBase]:
     """A pipe lying on the face, held by torus clamps, with end caps."""
     q = face.along_u
-    out: list[EditBase] = [Cylinder(radius=0.012, half_height=eu * 0.9, translation=face.at(cu, cv, 0.008),
-                                    rotation=q, albedo=STEEL, roughness=0.3, rounding=0.004)]
+    out: list[EditBase] = [
+        Cylinder(
+            radius=0.012,
+            half_height=eu * 0.9,
+            translation=face.at(cu, cv, 0.008),
+            rotation=q,
+            albedo=STEEL,
+            roughness=0.3,
+            rounding=0.004,
+        )
+    ]
     for k in (-1, 0, 1):
-        out.append(Torus(major_radius=0.013, minor_radius=0.005, rotation=q,
-                         translation=face.at(cu + 0.6 * k * eu, cv, 0.008), albedo=JOINT))
+        out.append(
+            Torus(
+                major_radius=0.013,
+                minor_radius=0.005,
+                rotation=q,
+                translation=face.at(cu + 0.6 * k * eu, cv, 0.008),
+                albedo=JOINT,
+            )
+        )
     return out
 
 
@@ -897,9 +1326,18 @@ def _studs(face, rng, cu, cv, eu, ev) -> list[EditBase]:
     out: list[EditBase] = []
     for i in range(n):
         for j in range(n):
-            out.append(Pyramid(half_base=0.011, height=0.012, rotation=face.out, albedo=ARMOUR_DARK, roughness=0.4,
-                               translation=face.at(cu + eu * (2 * (i + 0.5) / n - 1) * 0.8,
-                                                   cv + ev * (2 * (j + 0.5) / n - 1) * 0.8)))
+            out.append(
+                Pyramid(
+                    half_base=0.011,
+                    height=0.012,
+                    rotation=face.out,
+                    albedo=ARMOUR_DARK,
+                    roughness=0.4,
+                    translation=face.at(
+                        cu + eu * (2 * (i + 0.5) / n - 1) * 0.8, cv + ev * (2 * (j + 0.5) / n - 1) * 0.8
+                    ),
+                )
+            )
     return out
 
 
@@ -913,14 +1351,40 @@ def _kitbash(face, rng, cu, cv, eu, ev) -> list[EditBase]:
         kind = rng.integers(0, 3)
         if kind == 0:
             h = 0.005 + 0.015 * rng.random()
-            out.append(Cuboid(half_extents=face.half(size, size * (0.5 + rng.random()), h), rounding=0.002,
-                              translation=face.at(pu, pv, h * 0.5), rotation=q, albedo=ARMOUR_DARK, roughness=0.5))
+            out.append(
+                Cuboid(
+                    half_extents=face.half(size, size * (0.5 + rng.random()), h),
+                    rounding=0.002,
+                    translation=face.at(pu, pv, h * 0.5),
+                    rotation=q,
+                    albedo=ARMOUR_DARK,
+                    roughness=0.5,
+                )
+            )
         elif kind == 1:
-            out.append(Cylinder(radius=size * 0.7, half_height=0.008 + 0.01 * rng.random(), rounding=0.002,
-                                translation=face.at(pu, pv), rotation=face.out, albedo=JOINT, roughness=0.35))
+            out.append(
+                Cylinder(
+                    radius=size * 0.7,
+                    half_height=0.008 + 0.01 * rng.random(),
+                    rounding=0.002,
+                    translation=face.at(pu, pv),
+                    rotation=face.out,
+                    albedo=JOINT,
+                    roughness=0.35,
+                )
+            )
         else:
-            out.append(Cone(radius_bottom=size * 0.6, radius_top=size * 0.25, half_height=0.012,
-                            translation=face.at(pu, pv, 0.008), rotation=face.out, albedo=STEEL, roughness=0.3))
+            out.append(
+                Cone(
+                    radius_bottom=size * 0.6,
+                    radius_top=size * 0.25,
+                    half_height=0.012,
+                    translation=face.at(pu, pv, 0.008),
+                    rotation=face.out,
+                    albedo=STEEL,
+                    roughness=0.3,
+                )
+            )
     return out
 
 
@@ -930,29 +1394,58 @@ def _engraving(face, rng, cu, cv, eu, ev) -> list[EditBase]:
     out: list[EditBase] = []
     for k in range(n):
         w = 0.003 + 0.004 * rng.random()
-        out.append(Cuboid(op="subtract", half_extents=face.half(w, 0.007, 0.003), rotation=face.frame.rotation,
-                          translation=face.at(cu - eu * 0.7 + 1.4 * eu * (k + 0.5) / n, cv)))
+        out.append(
+            Cuboid(
+                op="subtract",
+                half_extents=face.half(w, 0.007, 0.003),
+                rotation=face.frame.rotation,
+                translation=face.at(cu - eu * 0.7 + 1.4 * eu * (k + 0.5) / n, cv),
+            )
+        )
     return out
 
 
 def _accent(face, rng, cu, cv, eu, ev) -> list[EditBase]:
     """A panel painted in the accent colour."""
-    return [Cuboid(op="paint", half_extents=face.half(eu, ev, 0.03), translation=face.at(cu, cv),
-                   rotation=face.frame.rotation, albedo=ACCENT, roughness=0.4)]
+    return [
+        Cuboid(
+            op="paint",
+            half_extents=face.half(eu, ev, 0.03),
+            translation=face.at(cu, cv),
+            rotation=face.frame.rotation,
+            albedo=ACCENT,
+            roughness=0.4,
+        )
+    ]
 
 
 def _hazard(face, rng, cu, cv, eu, ev) -> list[EditBase]:
     """Yellow and black diagonal hazard stripes painted along the panel's lower edge."""
     band = min(ev, 0.03)
-    out: list[EditBase] = [Cuboid(op="paint", half_extents=face.half(eu, band, 0.03),
-                                  translation=face.at(cu, cv - ev + band), rotation=face.frame.rotation,
-                                  albedo=HAZARD_YELLOW, roughness=0.4)]
+    out: list[EditBase] = [
+        Cuboid(
+            op="paint",
+            half_extents=face.half(eu, band, 0.03),
+            translation=face.at(cu, cv - ev + band),
+            rotation=face.frame.rotation,
+            albedo=HAZARD_YELLOW,
+            roughness=0.4,
+        )
+    ]
     bars = max(2, int(eu / band))
     spin = face.frame.turn(_quat_axis_angle(face.normal, 45.0))
     for k in range(bars):
         t = -eu + 2 * eu * (k + 0.5) / bars
-        out.append(Cuboid(op="paint", half_extents=face.half(0.008 * math.sqrt(2), band * 0.7, 0.03),
-                          translation=face.at(cu + t, cv - ev + band), rotation=spin, albedo=BLACK, roughness=0.4))
+        out.append(
+            Cuboid(
+                op="paint",
+                half_extents=face.half(0.008 * math.sqrt(2), band * 0.7, 0.03),
+                translation=face.at(cu + t, cv - ev + band),
+                rotation=spin,
+                albedo=BLACK,
+                roughness=0.4,
+            )
+        )
     return out
 
 
@@ -961,11 +1454,23 @@ def _trim(face, rng, cu, cv, eu, ev) -> list[EditBase]:
     q = face.frame.rotation
     t = 0.004
     out: list[EditBase] = [
-        Cuboid(half_extents=face.half(eu, t, t), translation=face.at(cu, cv + dv * (ev - t)), rotation=q,
-               albedo=ARMOUR_DARK, roughness=0.45) for dv in (-1, 1)
+        Cuboid(
+            half_extents=face.half(eu, t, t),
+            translation=face.at(cu, cv + dv * (ev - t)),
+            rotation=q,
+            albedo=ARMOUR_DARK,
+            roughness=0.45,
+        )
+        for dv in (-1, 1)
     ] + [
-        Cuboid(half_extents=face.half(t, ev, t), translation=face.at(cu + du * (eu - t), cv), rotation=q,
-               albedo=ARMOUR_DARK, roughness=0.45) for du in (-1, 1)
+        Cuboid(
+            half_extents=face.half(t, ev, t),
+            translation=face.at(cu + du * (eu - t), cv),
+            rotation=q,
+            albedo=ARMOUR_DARK,
+            roughness=0.45,
+        )
+        for du in (-1, 1)
     ]
     out += [_rivet(face, cu + du * (eu - t), cv + dv * (ev - t), t, radius=0.006) for du in (-1, 1) for dv in (-1, 1)]
     return out
@@ -979,6 +1484,7 @@ _FEATURE_CDF = np.cumsum(_FEATURE_ODDS)[:-1] / np.sum(_FEATURE_ODDS)
 def _mech_armour_plates(m: _MechParts) -> None:
     """Add-on armour: hip skirt plates, shin guards, thigh and torso side plates, back fuel tanks, a searchlight
     and two hoses from the backpack to the arms."""
+
     def tilt(axis, deg):
         return _quat_axis_angle(axis, deg)
 
@@ -987,17 +1493,33 @@ def _mech_armour_plates(m: _MechParts) -> None:
     for s in (1.0, -1.0):
         out = "+x" if s > 0 else "-x"
         m.box((0.25 * s, 1.12, 0.0), (0.02, 0.10, 0.13), rotation=tilt((0, 0, 1), 12.0 * s), faces=out)
-        m.box((0.32 * s, 0.50, 0.11), (0.08, 0.18, 0.025), rotation=tilt((1, 0, 0), -8.0), faces="+z",
-              albedo=ARMOUR_DARK)
+        m.box(
+            (0.32 * s, 0.50, 0.11), (0.08, 0.18, 0.025), rotation=tilt((1, 0, 0), -8.0), faces="+z", albedo=ARMOUR_DARK
+        )
         m.box((0.42 * s, 0.98, -0.03), (0.02, 0.16, 0.10), faces=out)
         m.box((0.38 * s, 1.55, 0.0), (0.03, 0.18, 0.22), faces=out + "+z")
         tank = m.cylinder((0.33 * s, 1.62, -0.40), 0.06, 0.16, albedo=STEEL, rounding=0.03, bolts=False)
         for k in (-1, 0, 1):
-            m.detail.append(Torus(major_radius=0.061, minor_radius=0.007, translation=tank.point((0, 0.1 * k, 0)),
-                                  albedo=JOINT, roughness=0.35))
+            m.detail.append(
+                Torus(
+                    major_radius=0.061,
+                    minor_radius=0.007,
+                    translation=tank.point((0, 0.1 * k, 0)),
+                    albedo=JOINT,
+                    roughness=0.35,
+                )
+            )
     light = m.cylinder((0.26, 1.88, 0.20), 0.035, 0.04, rotation=Y_TO_Z, albedo=JOINT, bolts=False)
-    m.detail.append(Biscuit(radius=0.03, half_thickness=0.008, translation=light.point((0.0, 0.04, 0.0)),
-                            rotation=Y_TO_Z, albedo=(0.95, 0.95, 0.85), roughness=0.05))
+    m.detail.append(
+        Biscuit(
+            radius=0.03,
+            half_thickness=0.008,
+            translation=light.point((0.0, 0.04, 0.0)),
+            rotation=Y_TO_Z,
+            albedo=(0.95, 0.95, 0.85),
+            roughness=0.05,
+        )
+    )
 
 
 def _bezier(points: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -1022,18 +1544,45 @@ def _mech_conduits(m: _MechParts) -> None:
             m.structure.append(Stroke(points=_tuple_points(ctrl), radii=(0.013, 0.013), albedo=JOINT, roughness=0.6))
             pos, tan = _bezier(ctrl, np.linspace(0.04, 0.96, 28))
             for q, c in zip(_quats_y_to(tan).tolist(), pos.tolist(), strict=True):
-                m.detail.append(Torus(major_radius=0.014, minor_radius=0.0045, translation=c, rotation=q,
-                                      albedo=ARMOUR_DARK, roughness=0.5))
-        belt = np.array(((0.30 * s, 1.40, -0.25), (0.48 * s, 1.30, -0.22), (0.62 * s, 1.12, -0.10),
-                         (0.60 * s, 1.10, 0.06)))
+                m.detail.append(
+                    Torus(
+                        major_radius=0.014,
+                        minor_radius=0.0045,
+                        translation=c,
+                        rotation=q,
+                        albedo=ARMOUR_DARK,
+                        roughness=0.5,
+                    )
+                )
+        belt = np.array(
+            ((0.30 * s, 1.40, -0.25), (0.48 * s, 1.30, -0.22), (0.62 * s, 1.12, -0.10), (0.60 * s, 1.10, 0.06))
+        )
         pos, tan = _bezier(belt, np.linspace(0.02, 0.98, 30))
         side = _unit(np.cross(tan, np.array([0.0, 1.0, 0.0])) + 1e-9)
         for q, c in zip(_quats_y_to(side).tolist(), pos.tolist(), strict=True):
-            m.detail.append(Cylinder(radius=0.008, half_height=0.018, rounding=0.002, translation=c, rotation=q,
-                                     albedo=(0.7, 0.5, 0.15), roughness=0.25))
+            m.detail.append(
+                Cylinder(
+                    radius=0.008,
+                    half_height=0.018,
+                    rounding=0.002,
+                    translation=c,
+                    rotation=q,
+                    albedo=(0.7, 0.5, 0.15),
+                    roughness=0.25,
+                )
+            )
             tip = np.add(c, 0.026 * np.asarray(_quat_y_axis(q)))
-            m.detail.append(Cone(radius_bottom=0.008, radius_top=0.0, half_height=0.008, translation=_tuple(tip),
-                                 rotation=q, albedo=(0.6, 0.35, 0.12), roughness=0.25))
+            m.detail.append(
+                Cone(
+                    radius_bottom=0.008,
+                    radius_top=0.0,
+                    half_height=0.008,
+                    translation=_tuple(tip),
+                    rotation=q,
+                    albedo=(0.6, 0.35, 0.12),
+                    roughness=0.25,
+                )
+            )
 
 
 def _quat_y_axis(q: Sequence[float]) -> Vec:
@@ -1049,22 +1598,50 @@ def _tuple_points(ctrl: np.ndarray):
 def _mech_radiator_and_hands(m: _MechParts) -> None:
     """Cooling fins on the backpack and three-fingered claws under the cannons (knuckle cylinders, phalanges)."""
     for k in range(16):
-        m.detail.append(Cuboid(half_extents=(0.004, 0.07, 0.035), translation=(-0.15 + 0.02 * k, 1.72, -0.48),
-                               albedo=STEEL, roughness=0.35))
+        m.detail.append(
+            Cuboid(
+                half_extents=(0.004, 0.07, 0.035),
+                translation=(-0.15 + 0.02 * k, 1.72, -0.48),
+                albedo=STEEL,
+                roughness=0.35,
+            )
+        )
     for s in (1.0, -1.0):
         wrist = _Frame((0.56 * s, 1.08, 0.26))
-        m.structure.append(Cuboid(half_extents=(0.06, 0.03, 0.05), rounding=0.01, translation=wrist.origin,
-                                  albedo=ARMOUR_DARK, roughness=0.45))
+        m.structure.append(
+            Cuboid(
+                half_extents=(0.06, 0.03, 0.05),
+                rounding=0.01,
+                translation=wrist.origin,
+                albedo=ARMOUR_DARK,
+                roughness=0.45,
+            )
+        )
         for f in range(3):
             base = np.array([-0.035 + 0.035 * f, -0.03, 0.03])
             for seg in range(3):
                 a = math.radians(30.0 + 25.0 * seg)
                 d = np.array([0.0, -math.cos(a), math.sin(a)])
-                m.structure.append(Cylinder(radius=0.012, half_height=0.013, translation=wrist.point(base),
-                                            rotation=wrist.turn(Y_TO_X), albedo=JOINT, roughness=0.35))
-                m.structure.append(Cuboid(half_extents=(0.011, 0.02, 0.011), rounding=0.004,
-                                          translation=wrist.point(base + 0.022 * d),
-                                          rotation=wrist.turn(_quat_y_to(d)), albedo=ARMOUR, roughness=0.45))
+                m.structure.append(
+                    Cylinder(
+                        radius=0.012,
+                        half_height=0.013,
+                        translation=wrist.point(base),
+                        rotation=wrist.turn(Y_TO_X),
+                        albedo=JOINT,
+                        roughness=0.35,
+                    )
+                )
+                m.structure.append(
+                    Cuboid(
+                        half_extents=(0.011, 0.02, 0.011),
+                        rounding=0.004,
+                        translation=wrist.point(base + 0.022 * d),
+                        rotation=wrist.turn(_quat_y_to(d)),
+                        albedo=ARMOUR,
+                        roughness=0.45,
+                    )
+                )
                 base = base + 0.042 * d
 
 
@@ -1106,12 +1683,36 @@ def _mech_greebles(m: _MechParts, spacing: float) -> None:
             for k in range(bolts):
                 a = 2 * math.pi * k / bolts
                 p = (0.75 * radius * math.cos(a), cap * hh, 0.75 * radius * math.sin(a))
-                m.detail.append(Biscuit(radius=0.01, half_thickness=0.005, translation=frame.point(p),
-                                        rotation=frame.rotation, albedo=STEEL, roughness=0.3))
-            m.detail.append(Cylinder(op="subtract", radius=0.35 * radius, half_height=0.006, rounding=0.0,
-                                     translation=frame.point((0.0, cap * hh, 0.0)), rotation=frame.rotation))
-        m.detail.append(Torus(major_radius=radius, minor_radius=0.008, translation=frame.point((0, 0, 0)),
-                              rotation=frame.rotation, albedo=STEEL, roughness=0.3))
+                m.detail.append(
+                    Biscuit(
+                        radius=0.01,
+                        half_thickness=0.005,
+                        translation=frame.point(p),
+                        rotation=frame.rotation,
+                        albedo=STEEL,
+                        roughness=0.3,
+                    )
+                )
+            m.detail.append(
+                Cylinder(
+                    op="subtract",
+                    radius=0.35 * radius,
+                    half_height=0.006,
+                    rounding=0.0,
+                    translation=frame.point((0.0, cap * hh, 0.0)),
+                    rotation=frame.rotation,
+                )
+            )
+        m.detail.append(
+            Torus(
+                major_radius=radius,
+                minor_radius=0.008,
+                translation=frame.point((0, 0, 0)),
+                rotation=frame.rotation,
+                albedo=STEEL,
+                roughness=0.3,
+            )
+        )
 
 
 MECH_SEED = 2_000
@@ -1154,8 +1755,14 @@ def pedestal_model(name: str = "pedestal") -> Model:
         Torus(major_radius=0.20, minor_radius=0.025, translation=(0.0, 0.70, 0.0), blend=0.01, **stone),
         Biscuit(radius=0.27, half_thickness=0.04, translation=(0.0, 0.76, 0.0), blend=0.01, **stone),
         Torus(op="subtract", major_radius=0.205, minor_radius=0.012, translation=(0.0, 0.45, 0.0), blend=0.003),
-        Cylinder(op="paint", radius=0.25, half_height=0.018, translation=(0.0, 0.55, 0.0),
-                 albedo=(0.8, 0.55, 0.15), roughness=0.25),
+        Cylinder(
+            op="paint",
+            radius=0.25,
+            half_height=0.018,
+            translation=(0.0, 0.55, 0.0),
+            albedo=(0.8, 0.55, 0.15),
+            roughness=0.25,
+        ),
     ]
     return _model(name, edits, resolution=128)
 
@@ -1167,29 +1774,59 @@ def rock_model(name: str = "rock") -> Model:
     """A boulder: a squashed markoid with blended lumps, chipped facets (subtracted cuboids) and moss paint."""
     rng = np.random.default_rng(3_000)
     stone = dict(albedo=(0.32, 0.30, 0.28), roughness=0.9)
-    edits: list[EditBase] = [Markoid(radii=(0.40, 0.26, 0.32), powers=(3.0, 2.5, 3.0), translation=(0, 0.22, 0),
-                                     **stone)]
+    edits: list[EditBase] = [
+        Markoid(radii=(0.40, 0.26, 0.32), powers=(3.0, 2.5, 3.0), translation=(0, 0.22, 0), **stone)
+    ]
     for _ in range(6):
         d = _unit(rng.normal(size=3) * (1, 0.5, 1) + (0, 0.3, 0))
-        edits.append(Ellipsoid(radii=_tuple(0.12 + 0.08 * rng.random(3)), translation=_tuple((0, 0.2, 0) + 0.3 * d),
-                               blend=0.08, **stone))
+        edits.append(
+            Ellipsoid(
+                radii=_tuple(0.12 + 0.08 * rng.random(3)),
+                translation=_tuple((0, 0.2, 0) + 0.3 * d),
+                blend=0.08,
+                **stone,
+            )
+        )
     for _ in range(5):
         d = _unit(rng.normal(size=3) + (0, 0.6, 0))
         q = _quat_y_to(d)
-        edits.append(Cuboid(op="subtract", half_extents=(0.3, 0.1, 0.3), translation=_tuple((0, 0.2, 0) + 0.42 * d),
-                            rotation=q, blend=0.02))
-    edits.append(Ellipsoid(op="paint", radii=(0.35, 0.15, 0.3), translation=(0.05, 0.5, 0.0), blend=0.08,
-                           albedo=(0.12, 0.25, 0.06), roughness=0.95))
+        edits.append(
+            Cuboid(
+                op="subtract",
+                half_extents=(0.3, 0.1, 0.3),
+                translation=_tuple((0, 0.2, 0) + 0.42 * d),
+                rotation=q,
+                blend=0.02,
+            )
+        )
+    edits.append(
+        Ellipsoid(
+            op="paint",
+            radii=(0.35, 0.15, 0.3),
+            translation=(0.05, 0.5, 0.0),
+            blend=0.08,
+            albedo=(0.12, 0.25, 0.06),
+            roughness=0.95,
+        )
+    )
     return _model(name, edits, resolution=96)
 
 
 def ground_model(name: str = "ground") -> Model:
     """A round ground slab (biscuit), top at y = 0, with a painted darker ring."""
     edits: list[EditBase] = [
-        Biscuit(radius=4.0, half_thickness=0.05, translation=(0.0, -0.05, 0.0), albedo=(0.35, 0.33, 0.30),
-                roughness=0.9),
-        Torus(op="paint", major_radius=1.6, minor_radius=0.12, translation=(0.0, 0.0, 0.0), blend=0.05,
-              albedo=(0.22, 0.2, 0.18), roughness=0.9),
+        Biscuit(
+            radius=4.0, half_thickness=0.05, translation=(0.0, -0.05, 0.0), albedo=(0.35, 0.33, 0.30), roughness=0.9
+        ),
+        Torus(
+            op="paint",
+            major_radius=1.6,
+            minor_radius=0.12,
+            translation=(0.0, 0.0, 0.0),
+            blend=0.05,
+            albedo=(0.22, 0.2, 0.18),
+            roughness=0.9,
+        ),
     ]
     return _model(name, edits, resolution=256)
 
@@ -1226,17 +1863,37 @@ def _instances_scene() -> Scene:
     instances = [
         Instance(model="ground"),
         Instance(model="critter", translation=(0.0, 0.0, 0.0), rotation=yaw(15.0), scale=1.0),
-        Instance(model="critter", translation=(0.7, 0.0, 0.4), rotation=yaw(-40.0), scale=0.8,
-                 motion=Motion(linear=(0.3, 0.0, 0.1))),
-        Instance(model="critter", translation=(-0.8, 0.0, 0.3), rotation=yaw(60.0), scale=1.3,
-                 motion=Motion(angular=(0.0, 1.5, 0.0))),
+        Instance(
+            model="critter",
+            translation=(0.7, 0.0, 0.4),
+            rotation=yaw(-40.0),
+            scale=0.8,
+            motion=Motion(linear=(0.3, 0.0, 0.1)),
+        ),
+        Instance(
+            model="critter",
+            translation=(-0.8, 0.0, 0.3),
+            rotation=yaw(60.0),
+            scale=1.3,
+            motion=Motion(angular=(0.0, 1.5, 0.0)),
+        ),
         Instance(model="critter", translation=(0.4, 0.0, -0.8), rotation=yaw(180.0), scale=0.6),
-        Instance(model="critter", translation=(-0.3, 0.45, -0.5), rotation=_quat_mul(yaw(90.0), spin), scale=0.9,
-                 motion=Motion(linear=(0.0, 0.5, 0.0), angular=(0.5, 0.0, 0.8))),
+        Instance(
+            model="critter",
+            translation=(-0.3, 0.45, -0.5),
+            rotation=_quat_mul(yaw(90.0), spin),
+            scale=0.9,
+            motion=Motion(linear=(0.0, 0.5, 0.0), angular=(0.5, 0.0, 0.8)),
+        ),
         Instance(model="rock", translation=(-0.5, 0.0, -0.6), rotation=yaw(30.0), scale=1.0),
         Instance(model="rock", translation=(1.2, 0.0, -0.3), rotation=yaw(-70.0), scale=0.6),
-        Instance(model="rock", translation=(-1.3, 0.0, 0.9), rotation=yaw(120.0), scale=0.45,
-                 motion=Motion(angular=(0.0, 0.0, 2.0))),
+        Instance(
+            model="rock",
+            translation=(-1.3, 0.0, 0.9),
+            rotation=yaw(120.0),
+            scale=0.45,
+            motion=Motion(angular=(0.0, 0.0, 2.0)),
+        ),
     ]
     return Scene(
         models=(critter, rock, ground),
@@ -1262,8 +1919,14 @@ def _default_scene() -> Scene:
         camera=Camera(position=(1.5, 1.55, 3.8), target=target, fov_y=32.0, resolution=(640, 360)),
         lights=(
             Sun(direction=(-0.4, -0.8, -0.45), irradiance=2.5, colour=(1.0, 0.93, 0.82)),
-            Spot(position=(-1.5, 2.6, 1.6), direction=_tuple(np.subtract(target, (-1.5, 2.6, 1.6))), intensity=25.0,
-                 colour=(1.0, 0.8, 0.55), inner_angle=12.0, outer_angle=22.0),
+            Spot(
+                position=(-1.5, 2.6, 1.6),
+                direction=_tuple(np.subtract(target, (-1.5, 2.6, 1.6))),
+                intensity=25.0,
+                colour=(1.0, 0.8, 0.55),
+                inner_angle=12.0,
+                outer_angle=22.0,
+            ),
         ),
         environment=GradientSky(zenith=(0.2, 0.35, 0.75), horizon=(0.75, 0.78, 0.82), ground=(0.2, 0.18, 0.16)),
         fog=Fog(sigma_s=0.03, sigma_a=0.005, g=0.3, bounds=FogBox(min=(-5.0, -0.2, -5.0), max=(5.0, 3.5, 5.0))),
@@ -1287,18 +1950,35 @@ class Builtin:
 BUILTINS: dict[str, Builtin] = {
     b.name: b
     for b in (
-        Builtin("tiny", "a 12-edit critter (ellipsoids, a stroke tail, a carved mouth, painted belly and eyes)",
-                _tiny_scene),
-        Builtin("head_1k", "a lion head of 1,000 edits: blended skull, carved eyes/nose/mouth, fangs, stroke mane",
-                _head_1k_scene),
-        Builtin("mech_10k", "a hard-surface bipedal mech of ~10,000 edits: armour panels, grooves, vents, rivets, "
-                "cannons, missile pods, painted panels", _mech_scene),
-        Builtin("head_50k", "the lion head refined to 50,000 edits: fine mane strands, fur tufts, paint dabs",
-                _head_50k_scene),
-        Builtin("instances", "5 critters (3 moving) and 3 rocks (1 tumbling) on a ground slab, as instances",
-                _instances_scene),
-        Builtin("default", "the demo: the lion head on a stone pedestal; sun, spot, gradient sky and light fog",
-                _default_scene),
+        Builtin(
+            "tiny", "a 12-edit critter (ellipsoids, a stroke tail, a carved mouth, painted belly and eyes)", _tiny_scene
+        ),
+        Builtin(
+            "head_1k",
+            "a lion head of 1,000 edits: blended skull, carved eyes/nose/mouth, fangs, stroke mane",
+            _head_1k_scene,
+        ),
+        Builtin(
+            "mech_10k",
+            "a hard-surface bipedal mech of ~10,000 edits: armour panels, grooves, vents, rivets, "
+            "cannons, missile pods, painted panels",
+            _mech_scene,
+        ),
+        Builtin(
+            "head_50k",
+            "the lion head refined to 50,000 edits: fine mane strands, fur tufts, paint dabs",
+            _head_50k_scene,
+        ),
+        Builtin(
+            "instances",
+            "5 critters (3 moving) and 3 rocks (1 tumbling) on a ground slab, as instances",
+            _instances_scene,
+        ),
+        Builtin(
+            "default",
+            "the demo: the lion head on a stone pedestal; sun, spot, gradient sky and light fog",
+            _default_scene,
+        ),
     )
 }
 

@@ -13,10 +13,26 @@ from pydantic import ValidationError
 
 # Discriminated-union tags that pydantic inserts into error locations; they are not part of the field path.
 _UNION_TAGS = {
-    "ellipsoid", "cuboid", "cylinder", "cone", "torus", "biscuit", "markoid", "triangular_prism", "pyramid",
-    "stroke", "sun", "spot", "point", "constant", "gradient_sky", "envmap",
+    "ellipsoid",
+    "cuboid",
+    "cylinder",
+    "cone",
+    "torus",
+    "biscuit",
+    "markoid",
+    "triangular_prism",
+    "pyramid",
+    "stroke",
+    "sun",
+    "spot",
+    "point",
+    "constant",
+    "gradient_sky",
+    "envmap",
 }
-_RELATIVE_FIELD = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?(?:\.[A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?)*): (.*)$", re.S)
+_RELATIVE_FIELD = re.compile(
+    r"^([A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?(?:\.[A-Za-z_][A-Za-z0-9_]*(?:\[\d+\])?)*): (.*)$", re.S
+)
 
 
 class ClaybenchError(Exception):

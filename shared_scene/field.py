@@ -149,7 +149,8 @@ def fold_points(table: EditTable, points: Sequence, edit_index=None, begin=None,
     """The field at several world points per lane (each an Array3f), folding the same edits for all of them.
 
     Edit ``i`` of the fold is the reference ``edit_index[i]`` (:func:`edit_ref`) when an index list is given (a
-    per-cell culled list), else ``i``, for ``begin ≤ i < end``; ``begin``/``end`` default to the whole list and may be per-lane UInt32 arrays.
+    per-cell culled list), else ``i``, for ``begin ≤ i < end``; ``begin``/``end`` default to the whole list and
+    may be per-lane UInt32 arrays.
     """
     n = dr.width(points[0])
     # Opaque bounds: one compiled kernel serves every list length.

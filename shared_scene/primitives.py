@@ -313,7 +313,16 @@ class Stroke(EditBase):
 
 
 PRIMITIVES: tuple[type[EditBase], ...] = (
-    Ellipsoid, Cuboid, Cylinder, Cone, Torus, Biscuit, Markoid, TriangularPrism, Pyramid, Stroke,
+    Ellipsoid,
+    Cuboid,
+    Cylinder,
+    Cone,
+    Torus,
+    Biscuit,
+    Markoid,
+    TriangularPrism,
+    Pyramid,
+    Stroke,
 )
 PRIMITIVE_BY_NAME: dict[str, type[EditBase]] = {c.model_fields["type"].default: c for c in PRIMITIVES}
 assert [c.PRIMITIVE_ID for c in PRIMITIVES] == list(range(len(PRIMITIVES)))

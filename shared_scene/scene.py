@@ -89,9 +89,7 @@ class Model(Record):
         dims = self.grid_dims(self.bounds())
         voxels = int(np.prod(dims, dtype=np.int64))
         if max(dims) > MAX_MODEL_RESOLUTION:
-            raise ValueError(
-                f"voxel_size: {max(dims)} voxels along the longest side, at most {MAX_MODEL_RESOLUTION}"
-            )
+            raise ValueError(f"voxel_size: {max(dims)} voxels along the longest side, at most {MAX_MODEL_RESOLUTION}")
         if voxels > MAX_MODEL_VOXELS:
             raise ValueError(f"voxel_size: {voxels} voxels, at most {MAX_MODEL_VOXELS}")
         return self

@@ -161,7 +161,12 @@ def sd_round_cone(p, a, b, ra, rb):
 def bezier(points, t):
     """Cubic Bézier ``Σ C(3,i) (1-t)^{3-i} t^i P_i``."""
     s = 1.0 - t
-    return points[0] * (s * s * s) + points[1] * (3.0 * s * s * t) + points[2] * (3.0 * s * t * t) + points[3] * (t * t * t)
+    return (
+        points[0] * (s * s * s)
+        + points[1] * (3.0 * s * s * t)
+        + points[2] * (3.0 * s * t * t)
+        + points[3] * (t * t * t)
+    )
 
 
 def stroke_chord(points, r0, r1, j):
@@ -205,7 +210,11 @@ def stroke_chord_range(ps, points, r0, r1, first, last, distances, radius):
         return j + 1, tuple(lo), tuple(hi)
 
     n = dr.width(ps[0])
-    state = (UInt32(first), tuple(dr.full(UInt32, STROKE_SEGMENTS, n) for _ in ps), tuple(dr.zeros(UInt32, n) for _ in ps))
+    state = (
+        UInt32(first),
+        tuple(dr.full(UInt32, STROKE_SEGMENTS, n) for _ in ps),
+        tuple(dr.zeros(UInt32, n) for _ in ps),
+    )
     _, lo, hi = dr.while_loop(state, lambda j, *_: j < last, body)
     return lo, hi
 
@@ -260,7 +269,15 @@ def _stroke_params(params, base):
 
 # Indexed by PRIMITIVE_ID: each reads its parameters from the packed buffer at ``base`` (see primitives.params).
 DISTANCE_BY_ID = (
-    _ellipsoid, _cuboid, _cylinder, _cone, _torus, _biscuit, _markoid, _triangular_prism, _pyramid,
+    _ellipsoid,
+    _cuboid,
+    _cylinder,
+    _cone,
+    _torus,
+    _biscuit,
+    _markoid,
+    _triangular_prism,
+    _pyramid,
 )
 STROKE_ID = len(DISTANCE_BY_ID)
 assert [f.__name__.lstrip("_") for f in DISTANCE_BY_ID] + ["stroke"] == [

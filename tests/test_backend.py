@@ -46,8 +46,13 @@ OLD_LLVM = sorted(Path("/usr/lib/x86_64-linux-gnu").glob("libLLVM-1[456].so.1"))
 def test_cli_with_an_old_libllvm_exits_2_instead_of_aborting(tmp_path):
     """Dr.Jit on libLLVM 15 aborts (SIGABRT) at the first float minimum; claybench must stop before that."""
     env = dict(os.environ, DRJIT_LIBLLVM_PATH=str(OLD_LLVM[-1]), CLAYBENCH_BACKEND="llvm")
-    run = subprocess.run([sys.executable, "-m", "claybench.cli", "demo", "--out", str(tmp_path)],
-                         env=env, capture_output=True, text=True, timeout=300)
+    run = subprocess.run(
+        [sys.executable, "-m", "claybench.cli", "demo", "--out", str(tmp_path)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 2, run.stderr
     assert "libllvm19" in run.stderr and "Traceback" not in run.stderr
     assert not any(tmp_path.iterdir())

@@ -25,10 +25,17 @@ def test_validate_a_builtin_by_name():
 
 def test_bad_file_exits_2_naming_file_and_field_without_traceback(tmp_path):
     bad = tmp_path / "bad.json"
-    bad.write_text(json.dumps({"models": [{"name": "m", "resolution": 64, "edits": [{"type": "torus", "minor_radius": 0}]}],
-                               "instances": [{"model": "m"}]}))
-    run = subprocess.run([sys.executable, "-m", "claybench.cli", "validate", str(bad)],
-                         capture_output=True, text=True, timeout=120)
+    bad.write_text(
+        json.dumps(
+            {
+                "models": [{"name": "m", "resolution": 64, "edits": [{"type": "torus", "minor_radius": 0}]}],
+                "instances": [{"model": "m"}],
+            }
+        )
+    )
+    run = subprocess.run(
+        [sys.executable, "-m", "claybench.cli", "validate", str(bad)], capture_output=True, text=True, timeout=120
+    )
     assert run.returncode == 2
     assert f"{bad}: models[0].edits[0].minor_radius: must be > 0" in run.stderr.replace("\n", "")
     assert "Traceback" not in run.stderr + run.stdout

@@ -82,8 +82,12 @@ def test_culled_samples_equal_brute_force(model):
 def sign_change_voxels(distance: np.ndarray) -> set[tuple[int, int, int]]:
     """Dual voxels (lower-corner node (i, j, k)) whose 8 corner samples are not all of one sign."""
     neg = distance < 0
-    corners = [neg[i : neg.shape[0] - 1 + i, j : neg.shape[1] - 1 + j, k : neg.shape[2] - 1 + k]
-               for i in (0, 1) for j in (0, 1) for k in (0, 1)]
+    corners = [
+        neg[i : neg.shape[0] - 1 + i, j : neg.shape[1] - 1 + j, k : neg.shape[2] - 1 + k]
+        for i in (0, 1)
+        for j in (0, 1)
+        for k in (0, 1)
+    ]
     any_neg = np.logical_or.reduce(corners)
     all_neg = np.logical_and.reduce(corners)
     return set(map(tuple, np.argwhere(any_neg & ~all_neg)))
@@ -175,8 +179,9 @@ def test_material_packing_round_trips_within_one_step():
 
 def test_stroke_chords_are_narrowed_without_changing_the_field():
     """Blocks keep only the chords of a stroke that can be its minimum there, and the field stays exact."""
-    stroke = Stroke(points=((-0.6, 0, 0), (-0.2, 0.5, 0.1), (0.2, -0.5, -0.1), (0.6, 0, 0)), radii=(0.08, 0.03),
-                    blend=0.02)
+    stroke = Stroke(
+        points=((-0.6, 0, 0), (-0.2, 0.5, 0.1), (0.2, -0.5, -0.1), (0.6, 0, 0)), radii=(0.08, 0.03), blend=0.02
+    )
     model = Model(name="m", edits=(Ellipsoid(radii=(0.2, 0.2, 0.2), translation=(0, -0.3, 0)), stroke), resolution=128)
     field, _ = assert_matches_brute_force(model, 128)
     refs = field.edit_index.numpy()

@@ -114,7 +114,9 @@ def test_loaded_file_saves_to_an_equal_scene(tmp_path):
 
 def test_sidecar_round_trip_keeps_float64_bits(tmp_path):
     e = Ellipsoid(radii=(0.1 + 1e-15, 1 / 3, np.pi), translation=(1e-300, -2.5e10, 7.0))
-    scene = Scene(models=(Model(name="m", edits=(e,), edits_file="m.npz", voxel_size=0.01),), instances=(Instance(model="m"),))
+    scene = Scene(
+        models=(Model(name="m", edits=(e,), edits_file="m.npz", voxel_size=0.01),), instances=(Instance(model="m"),)
+    )
     save(scene, tmp_path / "s.json")
     assert "edits" not in json.loads((tmp_path / "s.json").read_text())["models"][0]
     assert load(tmp_path / "s.json").models[0].edits[0] == e
@@ -145,28 +147,45 @@ def test_wrong_type(tmp_path):
 
 @pytest.mark.parametrize("value", [float("nan"), float("inf"), float("-inf")])
 def test_nan_and_inf_are_rejected(tmp_path, value):
-    expect(tmp_path, lambda d: d["models"][0]["edits"][0]["radii"].__setitem__(1, value),
-           "models[0].edits[0].radii[1]", "must be finite")
+    expect(
+        tmp_path,
+        lambda d: d["models"][0]["edits"][0]["radii"].__setitem__(1, value),
+        "models[0].edits[0].radii[1]",
+        "must be finite",
+    )
 
 
 def test_negative_size(tmp_path):
-    expect(tmp_path, lambda d: d["models"][0]["edits"][2].update(minor_radius=-0.1),
-           "models[0].edits[2].minor_radius", "must be > 0")
+    expect(
+        tmp_path,
+        lambda d: d["models"][0]["edits"][2].update(minor_radius=-0.1),
+        "models[0].edits[2].minor_radius",
+        "must be > 0",
+    )
 
 
 def test_unknown_primitive(tmp_path):
-    expect(tmp_path, lambda d: d["models"][0]["edits"][1].update(type="blob"), "models[0].edits[1]",
-           "unknown primitive 'blob'")
+    expect(
+        tmp_path,
+        lambda d: d["models"][0]["edits"][1].update(type="blob"),
+        "models[0].edits[1]",
+        "unknown primitive 'blob'",
+    )
 
 
 def test_unknown_operation(tmp_path):
-    expect(tmp_path, lambda d: d["models"][0]["edits"][1].update(op="intersect"), "models[0].edits[1].op",
-           "must be 'add', 'subtract' or 'paint'")
+    expect(
+        tmp_path,
+        lambda d: d["models"][0]["edits"][1].update(op="intersect"),
+        "models[0].edits[1].op",
+        "must be 'add', 'subtract' or 'paint'",
+    )
 
 
 def test_unknown_field_is_a_typo_not_ignored(tmp_path):
-    expect(tmp_path, lambda d: d["models"][0]["edits"][0].update(radius=1.0), "models[0].edits[0].radius",
-           "unknown field")
+    expect(
+        tmp_path, lambda d: d["models"][0]["edits"][0].update(radius=1.0), "models[0].edits[0].radius", "unknown field"
+    )
 
 
 def test_empty_model(tmp_path):
@@ -174,18 +193,22 @@ def test_empty_model(tmp_path):
 
 
 def test_model_without_add(tmp_path):
-    expect(tmp_path, lambda d: d["models"][0].update(edits=d["models"][0]["edits"][1:]), "models[0].edits",
-           "no 'add' edit")
+    expect(
+        tmp_path, lambda d: d["models"][0].update(edits=d["models"][0]["edits"][1:]), "models[0].edits", "no 'add' edit"
+    )
 
 
 def test_instance_of_unknown_model(tmp_path):
-    expect(tmp_path, lambda d: d["instances"].append({"model": "ghost"}), "instances[1].model",
-           "unknown model 'ghost'")
+    expect(tmp_path, lambda d: d["instances"].append({"model": "ghost"}), "instances[1].model", "unknown model 'ghost'")
 
 
 def test_rounding_larger_than_box(tmp_path):
-    expect(tmp_path, lambda d: d["models"][0]["edits"][1].update(rounding=0.5), "models[0].edits[1].rounding",
-           "smallest half extent")
+    expect(
+        tmp_path,
+        lambda d: d["models"][0]["edits"][1].update(rounding=0.5),
+        "models[0].edits[1].rounding",
+        "smallest half extent",
+    )
 
 
 def _sidecar(tmp_path, name="m.npz", n=2):
@@ -193,14 +216,22 @@ def _sidecar(tmp_path, name="m.npz", n=2):
 
 
 def test_missing_sidecar(tmp_path):
-    expect(tmp_path, lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="gone.npz")),
-           "models[0].edits_file", "'gone.npz' not found")
+    expect(
+        tmp_path,
+        lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="gone.npz")),
+        "models[0].edits_file",
+        "'gone.npz' not found",
+    )
 
 
 @pytest.mark.parametrize("rel, words", [("/tmp/m.npz", "not an absolute path"), ("../m.npz", "no '..'")])
 def test_sidecar_must_stay_in_the_scene_folder(tmp_path, rel, words):
-    expect(tmp_path, lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file=rel)),
-           "models[0].edits_file", words)
+    expect(
+        tmp_path,
+        lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file=rel)),
+        "models[0].edits_file",
+        words,
+    )
 
 
 def test_sidecar_symlink_out_of_the_folder_is_refused(tmp_path):
@@ -221,27 +252,46 @@ def test_bad_edit_inside_a_sidecar_names_the_sidecar_and_the_row(tmp_path):
     cols = EditColumns.from_edits([Ellipsoid()] * 20)
     cols.params[12, 1] = -1.0
     cols.save_npz(tmp_path / "m.npz")
-    e = expect(tmp_path, lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="m.npz")),
-               "models[0].edits[12].radii[1]", "must be > 0")
+    e = expect(
+        tmp_path,
+        lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="m.npz")),
+        "models[0].edits[12].radii[1]",
+        "must be > 0",
+    )
     assert "sidecar m.npz" in str(e)
 
 
 def test_sidecar_with_a_missing_column(tmp_path):
     np.savez(tmp_path / "m.npz", primitive=np.array(["ellipsoid"]))
-    expect(tmp_path, lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="m.npz")),
-           "models[0].edits_file", "missing column(s) op")
+    expect(
+        tmp_path,
+        lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="m.npz")),
+        "models[0].edits_file",
+        "missing column(s) op",
+    )
 
 
-@pytest.mark.parametrize("rel, words", [("/abs/sky.exr", "not an absolute path"), ("../sky.exr", "no '..'"),
-                                        ("sky.exr", "'sky.exr' not found"), ("sky.png", "must name an .exr")])
+@pytest.mark.parametrize(
+    "rel, words",
+    [
+        ("/abs/sky.exr", "not an absolute path"),
+        ("../sky.exr", "no '..'"),
+        ("sky.exr", "'sky.exr' not found"),
+        ("sky.png", "must name an .exr"),
+    ],
+)
 def test_envmap_path(tmp_path, rel, words):
     expect(tmp_path, lambda d: d.update(environment={"type": "envmap", "path": rel}), "environment.path", words)
 
 
 def test_too_many_edits_in_a_sidecar(tmp_path):
     _sidecar(tmp_path, n=MAX_EDITS_PER_MODEL + 1)
-    expect(tmp_path, lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="m.npz")),
-           "models[0].edits", f"at most {MAX_EDITS_PER_MODEL}")
+    expect(
+        tmp_path,
+        lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="m.npz")),
+        "models[0].edits",
+        f"at most {MAX_EDITS_PER_MODEL}",
+    )
 
 
 def test_resolution_past_its_limit(tmp_path):
@@ -253,6 +303,7 @@ def test_voxel_count_past_its_limit(tmp_path):
     def mutate(d):
         d["models"][0].pop("resolution")
         d["models"][0].update(voxel_size=0.001, edits=[{"type": "cuboid", "half_extents": [1, 1, 1]}])
+
     expect(tmp_path, mutate, "models[0].voxel_size", "at most 4294967296")
 
 
@@ -260,6 +311,7 @@ def test_voxels_per_side_past_its_limit(tmp_path):
     def mutate(d):
         d["models"][0].pop("resolution")
         d["models"][0].update(voxel_size=1e-4)
+
     expect(tmp_path, mutate, "models[0].voxel_size", "voxels along the longest side")
 
 
