@@ -7,9 +7,10 @@ STAMP   := $(VENV)/.installed
 .PHONY: demo test lint llvm clean
 
 demo: $(STAMP) llvm
-	$(BIN)/claybench demo
+	$(BIN)/claybench demo --overwrite
 
 test: $(STAMP) llvm
+	$(BIN)/ruff check .
 	@# pytest exits 5 when it collected no tests: that alone is not a failure.
 	$(BIN)/python -m pytest -q || [ $$? -eq 5 ]
 
