@@ -60,7 +60,8 @@ _m = array_module()
 Float, UInt32, Bool, Array3f, Array3u = _m.Float, _m.UInt32, _m.Bool, _m.Array3f, _m.Array3u
 
 BAND_VOXELS = 1.5  # leaves keep blocks within ±1.5 voxels of the surface
-SAFETY = 1e-3  # voxels added to every bound, for float rounding in the centre evaluations
+SAFETY_VOXELS = 1e-3  # added to every bound, for float rounding in the centre evaluations ...
+SAFETY_RELATIVE = 4e-6  # ... plus this times the largest coordinate (float32 spacing there is 6e-8 of it)
 EMPTY, SURFACE, FULL = 0, 1, 2
 
 
@@ -145,7 +146,7 @@ def _write_pass(table, index, begin, end, centres, radius, restart, offset, live
     dr.while_loop(state, lambda i, *_: i < end, body)
 
 
-def _split(table, index, cells, begin, end, size, origin, h, dims, band):
+def _split(table, index, cells, begin, end, size, origin, h, dims, band, slack):
     """One level: the live children (size / 4) of ``cells`` with their culled lists, and the work done."""
     child_size = size // 4
     n_lanes = dr.width(cells) * 16
@@ -156,7 +157,7 @@ def _split(table, index, cells, begin, end, size, origin, h, dims, band):
     # Box of every node a child's blocks sample: nodes [size·c, size·c + size] (see sparse_field).
     step = dr.opaque(Float, child_size * h)
     centres = tuple(origin + (Array3f(c) + 0.5) * step for c in coords)
-    radius = dr.opaque(Float, (0.5 * math.sqrt(3.0) * child_size + SAFETY) * h)
+    radius = dr.opaque(Float, 0.5 * math.sqrt(3.0) * child_size * h + slack)
     p_begin, p_end = dr.gather(UInt32, begin, parent), dr.gather(UInt32, end, parent)
     count, restart, status = _count_pass(table, index, p_begin, p_end, centres, radius, band)
     dr.eval(count, restart, status)
@@ -238,7 +239,8 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
     origin, h, dims, root = grid_for(model, resolution)
     origin_v = Array3f(*(float(x) for x in origin))
     dims_v = Array3u(*(dr.opaque(UInt32, n) for n in dims))
-    band = dr.opaque(Float, (BAND_VOXELS + SAFETY) * h)
+    slack = SAFETY_VOXELS * h + SAFETY_RELATIVE * float(np.max(np.abs([origin, origin + np.array(dims) * h])))
+    band = dr.opaque(Float, BAND_VOXELS * h + slack)
     dr.sync_thread()
     start_time = time.perf_counter()
 
@@ -248,7 +250,7 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
     size, cell_evals, levels = root, 0, []
     while size > BLOCK and dr.width(cells):
         cells, begin, end, index, work, entries = _split(
-            table, index, cells, begin, end, size, origin_v, h, dims_v, band
+            table, index, cells, begin, end, size, origin_v, h, dims_v, band, slack
         )
         size //= 4
         cell_evals += work

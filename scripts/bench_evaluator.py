@@ -89,7 +89,8 @@ def run_one(name: str, resolution: int, brute_samples: int, queue) -> None:
     from realtime.evaluator import evaluate
 
     model = load_model(name)
-    _, cold = evaluate(model, resolution)
+    first, cold = evaluate(model, resolution)
+    del first  # the warm run reuses its memory, so the peak is that of one evaluation
     field, warm = evaluate(model, resolution)
     brute = brute_force_time(model, field, brute_samples)
     dr.sync_thread()
