@@ -22,7 +22,8 @@ from shared_scene.summary import model_summary, scene_summary
 from .tables import eval_table
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
-out = Console()
+# Tables are wide: outside a terminal (pipes, CI logs) print them at 160 columns rather than rich's 80.
+out = Console(width=None if sys.stdout.isatty() else 160)
 err = Console(stderr=True)
 
 FileArg = Annotated[str, typer.Argument(help="A scene file, or the name of a built-in scene (see `claybench scenes`).")]
@@ -211,7 +212,7 @@ def eval_(
 
 def evaluator_rows(scene: Scene, names: list[str] | None, resolution: int | None) -> list[dict]:
     """Evaluate the named models (all by default) with a progress bar; one stats row per model."""
-    from realtime.evaluator import evaluate
+    from realtime import evaluate
 
     models = [m for m in scene.models if names is None or m.name in names]
     rows = []

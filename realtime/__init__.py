@@ -1,1 +1,9 @@
-"""The Dreams-style realtime path in Dr.Jit: evaluator, point clouds, splatter, deferred frame."""
+"""The Dreams-style realtime path in Dr.Jit: evaluator, point clouds, splatter, deferred frame.
+
+Importing it selects the Dr.Jit backend (:mod:`shared_scene.backend`).
+"""
+
+from .evaluator import evaluate
+from .sparse_field import EvalStats, SparseField
+
+__all__ = ["EvalStats", "SparseField", "evaluate"]

@@ -88,3 +88,15 @@ def test_demo_writes_slices(tmp_path):
     pngs = sorted(tmp_path.glob("slice_*.png"))
     assert len(pngs) == 3 * len(builtin.get("default").models)
     assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite
+
+
+def test_eval_prints_the_seed_table_and_writes_json(tmp_path):
+    target = tmp_path / "eval.json"
+    r = cli("eval", "tiny", "--resolution", 32, "--json", target)
+    assert r.exit_code == 0, r.output
+    assert "CullingEfficiency" in r.output and "TimePerPrimPerBlock" in r.output
+    (row,) = json.loads(target.read_text())
+    assert row["Model"] in {m.name for m in builtin.get("tiny").models}
+    assert row["ElementCount"] == builtin.get("tiny").edit_count()
+    assert row["BlockEvalCount"] <= row["ElementCount"] * row["BlockCount"]
+    assert cli("eval", "tiny", "--model", "nope").exit_code == 2
