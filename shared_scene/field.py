@@ -194,10 +194,20 @@ def fold(table: EditTable, p, edit_index=None, begin=None, end=None) -> FieldSam
     return fold_points(table, (p,), edit_index, begin, end)[0]
 
 
+def _aligned(a: np.ndarray, alignment: int = 64) -> np.ndarray:
+    """A contiguous copy of ``a`` at a 64-byte boundary: Dr.Jit keys compiled kernels on input alignment, so
+    this keeps one kernel for every call instead of one per numpy allocation."""
+    raw = np.empty(a.size * a.itemsize + alignment, dtype=np.uint8)
+    start = -raw.ctypes.data % alignment
+    out = raw[start : start + a.size * a.itemsize].view(a.dtype)
+    out[:] = a.ravel()
+    return out
+
+
 def evaluate_points(table: EditTable, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Convenience for hosts and tests: the field at (M, 3) points → distance (M,), albedo (M, 3), roughness (M,)."""
-    pts = np.ascontiguousarray(points, dtype=np.float32).reshape(-1, 3)
-    p = Array3f(*(Float(pts[:, i].copy()) for i in range(3)))
+    pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    p = Array3f(*(Float(_aligned(pts[:, i])) for i in range(3)))
     s = fold(table, p)
     dr.eval(s.distance, s.albedo, s.roughness)
     return s.distance.numpy().copy(), np.stack([c.numpy() for c in s.albedo], -1).copy(), s.roughness.numpy().copy()
