@@ -169,11 +169,23 @@ def bezier(points, t):
     )
 
 
-def stroke_chord(points, r0, r1, j):
-    """Chord ``j`` (UInt32 per lane) of a stroke: end points ``B(j / S)``, ``B((j + 1) / S)`` and their radii."""
-    t0 = Float(j) * (1.0 / STROKE_SEGMENTS)
-    t1 = Float(j + 1) * (1.0 / STROKE_SEGMENTS)
-    return bezier(points, t0), bezier(points, t1), dr.lerp(r0, r1, t0), dr.lerp(r0, r1, t1)
+def _chord_end(points, r0, r1, j):
+    """Centre ``B(j / S)`` and radius ``lerp(r0, r1, j / S)`` of chord end ``j`` (UInt32 per lane)."""
+    t = Float(j) * (1.0 / STROKE_SEGMENTS)
+    return bezier(points, t), dr.lerp(r0, r1, t)
+
+
+def walk_chords(points, r0, r1, first, last, state, step):
+    """Fold ``state = step(j, a, b, ra, rb, state)`` over chords ``first ≤ j < last`` (per lane), chord ``j``
+    joining the balls ``(a, ra)`` at ``B(j / S)`` and ``(b, rb)`` at ``B((j + 1) / S)``; each end is computed once."""
+
+    def body(j, a, ra, inner):
+        b, rb = _chord_end(points, r0, r1, j + 1)
+        return j + 1, b, rb, step(j, a, b, ra, rb, inner)
+
+    j0 = dr.zeros(UInt32, dr.width(r0)) + UInt32(first)
+    a0, ra0 = _chord_end(points, r0, r1, j0)
+    return dr.while_loop((j0, a0, ra0, state), lambda j, *_: j < last, body)[3]
 
 
 def sd_stroke(ps, points, r0, r1, first=0, last=STROKE_SEGMENTS):
@@ -186,13 +198,11 @@ def sd_stroke(ps, points, r0, r1, first=0, last=STROKE_SEGMENTS):
     cannot be the minimum. Evaluates every point of ``ps`` (a tuple of Array3f) against each chord once.
     """
 
-    def body(j, ds):
-        a, b, ra, rb = stroke_chord(points, r0, r1, j)
-        return j + 1, tuple(dr.minimum(d, sd_round_cone(p, a, b, ra, rb)) for p, d in zip(ps, ds, strict=True))
+    def step(j, a, b, ra, rb, ds):
+        return tuple(dr.minimum(d, sd_round_cone(p, a, b, ra, rb)) for p, d in zip(ps, ds, strict=True))
 
     n = dr.width(ps[0])
-    state = (dr.zeros(UInt32, n) + UInt32(first), tuple(dr.full(Float, dr.inf, n) for _ in ps))
-    return dr.while_loop(state, lambda j, ds: j < last, body)[1]
+    return walk_chords(points, r0, r1, first, last, tuple(dr.full(Float, dr.inf, n) for _ in ps), step)
 
 
 def stroke_chord_range(ps, points, r0, r1, first, last, distances, radius):
@@ -200,23 +210,17 @@ def stroke_chord_range(ps, points, r0, r1, first, last, distances, radius):
     ``2 radius`` of the stroke's distance there: over a ball of that radius the others never attain the minimum.
     Returns ``(first, last)`` per point."""
 
-    def body(j, lo, hi):
-        a, b, ra, rb = stroke_chord(points, r0, r1, j)
-        lo, hi = list(lo), list(hi)
+    def step(j, a, b, ra, rb, bounds):
+        lo, hi = list(bounds[0]), list(bounds[1])
         for i, (p, d) in enumerate(zip(ps, distances, strict=True)):
             needed = sd_round_cone(p, a, b, ra, rb) - radius <= d + radius
             lo[i] = dr.select(needed & (lo[i] > j), j, lo[i])
             hi[i] = dr.select(needed, j + 1, hi[i])
-        return j + 1, tuple(lo), tuple(hi)
+        return tuple(lo), tuple(hi)
 
     n = dr.width(ps[0])
-    state = (
-        UInt32(first),
-        tuple(dr.full(UInt32, STROKE_SEGMENTS, n) for _ in ps),
-        tuple(dr.zeros(UInt32, n) for _ in ps),
-    )
-    _, lo, hi = dr.while_loop(state, lambda j, *_: j < last, body)
-    return lo, hi
+    empty = (tuple(dr.full(UInt32, STROKE_SEGMENTS, n) for _ in ps), tuple(dr.zeros(UInt32, n) for _ in ps))
+    return walk_chords(points, r0, r1, first, last, empty, step)
 
 
 def _vec3(params, base, j):
