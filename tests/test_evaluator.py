@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
+from strategies import models
 
 from realtime.evaluator import evaluate
 from realtime.sparse_field import BLOCK, pack_material, sample_coordinates, sample_index, unpack_material
@@ -13,34 +13,11 @@ from shared_scene import builtin
 from shared_scene.backend import array_module
 from shared_scene.field import EDIT_BITS, EditTable, evaluate_points
 from shared_scene.packing import EditColumns
-from shared_scene.primitives import PRIMITIVES, Ellipsoid, Stroke
+from shared_scene.primitives import Ellipsoid, Stroke
 from shared_scene.scene import Model
 
 _m = array_module()
 Array3u, Array3f, UInt32, Float = _m.Array3u, _m.Array3f, _m.UInt32, _m.Float
-
-
-@st.composite
-def edit(draw, ops=("add", "subtract", "paint")):
-    cls = draw(st.sampled_from(PRIMITIVES))
-    axis = np.array([draw(st.floats(-1, 1)) for _ in range(3)]) + 1e-3
-    angle = draw(st.floats(0, np.pi))
-    rotation = (float(np.cos(angle / 2)), *map(float, np.sin(angle / 2) * axis / np.linalg.norm(axis)))
-    return cls(
-        op=draw(st.sampled_from(ops)),
-        blend=draw(st.sampled_from([0.0, 0.0, 0.02, 0.1, 0.3])),
-        translation=tuple(draw(st.floats(-0.6, 0.6)) for _ in range(3)),
-        rotation=rotation,
-        scale=draw(st.floats(0.2, 1.0)),
-        albedo=tuple(draw(st.floats(0, 1)) for _ in range(3)),
-        roughness=draw(st.floats(0, 1)),
-    )
-
-
-@st.composite
-def models(draw, max_edits=12):
-    edits = [draw(edit(ops=("add",)))] + draw(st.lists(edit(), min_size=1, max_size=max_edits))
-    return Model(name="random", edits=tuple(edits), resolution=32)
 
 
 def stored_samples(field):

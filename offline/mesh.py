@@ -1,0 +1,205 @@
+"""Surface nets over the evaluator's sparse band, with vertices projected onto the exact surface.
+
+One vertex per sign-change dual voxel (8 grid samples not all of one sign), first at the mean of its edge
+crossings, then moved onto the zero set by Newton steps ``p ← p - f(p) ∇f / |∇f|²`` of the exact field (the
+vertex's block list, which is exact inside the block). One quad per grid edge whose ends differ in sign,
+joining the four dual voxels around it, wound counter-clockwise seen from outside (the positive end); each
+quad is split into two triangles along its shorter diagonal. The band holds every sign-change voxel (a tested
+property of the evaluator), so every quad finds its four vertices and the mesh is closed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import drjit as dr
+import numpy as np
+
+from realtime.sparse_field import BLOCK, SparseField
+from shared_scene.backend import array_module
+from shared_scene.field import EditTable, fold_points
+
+_m = array_module()
+Float, UInt32, Array3f, Array3u = _m.Float, _m.UInt32, _m.Array3f, _m.Array3u
+
+NEWTON_STEPS = 4
+CORNERS = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)])  # (x, y, z) offsets
+CUBE_EDGES = [(i, i | (1 << a)) for a in range(3) for i in range(8) if not i & (1 << a)]
+
+
+@dataclass(frozen=True)
+class Mesh:
+    vertices: np.ndarray  # (V, 3) float64, world
+    faces: np.ndarray  # (F, 3) uint32, counter-clockwise seen from outside
+    block_of_vertex: np.ndarray  # (V,) the sparse block whose edit list is exact at the vertex
+
+
+@dataclass(frozen=True)
+class MeshError:
+    """Geometric error against the exact field, in voxels of the mesh grid and in degrees."""
+
+    vertex_mean: float
+    vertex_max: float
+    centroid_mean: float
+    centroid_p99: float
+    centroid_max: float
+    normal_mean_deg: float
+    normal_p99_deg: float
+
+
+def _active_cells(field: SparseField):
+    """Sign-change dual voxels: (lower-corner node (C, 3), block (C,), corner values (C, 8))."""
+    d = field.block_samples(field.distance.numpy())  # [block, z, y, x]
+    corners = np.stack([d[:, z : z + BLOCK, y : y + BLOCK, x : x + BLOCK] for x, y, z in CORNERS], -1)
+    neg = corners < 0
+    active = neg.any(-1) & ~neg.all(-1)
+    b, z, y, x = np.nonzero(active)
+    blocks = np.stack([c.numpy() for c in field.block], -1).astype(np.int64)
+    nodes = blocks[b] * BLOCK + np.stack([x, y, z], -1)
+    return nodes, b, corners[active]
+
+
+def _crossing_mean(values: np.ndarray) -> np.ndarray:
+    """Mean of the zero crossings on the sign-changing edges of each unit cube, in cell-local coordinates."""
+    total, count = np.zeros((len(values), 3)), np.zeros(len(values))
+    for i, j in CUBE_EDGES:
+        a, b = values[:, i], values[:, j]
+        cross = (a < 0) != (b < 0)
+        t = np.where(cross, a / np.where(cross, a - b, 1.0), 0.0)
+        total += cross[:, None] * (CORNERS[i] + t[:, None] * (CORNERS[j] - CORNERS[i]))
+        count += cross
+    return total / count[:, None]
+
+
+def _block_keys(field: SparseField) -> tuple[np.ndarray, np.ndarray]:
+    blocks = np.stack([c.numpy() for c in field.block], -1).astype(np.int64)
+    key = _key(blocks, np.array(field.dims) // BLOCK + 2)
+    order = np.argsort(key)
+    return key[order], order
+
+
+def _key(coords: np.ndarray, dims: np.ndarray) -> np.ndarray:
+    return coords[:, 0] + dims[0] * (coords[:, 1] + dims[1] * coords[:, 2])
+
+
+def exact_field(field: SparseField, table: EditTable, p: np.ndarray, offsets=(np.zeros(3),)) -> list[np.ndarray]:
+    """The exact field at ``p + o`` for each offset o: through the list of the stored block that contains p
+    (exact there), or the whole edit list where no stored block does."""
+    h = field.voxel_size
+    keys, order = _block_keys(field)
+    coords = np.floor((p - field.origin) / (BLOCK * h)).astype(np.int64)
+    k = _key(np.clip(coords, -1, None) + 0, np.array(field.dims) // BLOCK + 2)
+    pos = np.clip(np.searchsorted(keys, k), 0, max(len(keys) - 1, 0))
+    stored = (keys[pos] == k) & (coords >= 0).all(-1)
+    out = [np.empty(len(p)) for _ in offsets]
+    for mask, use_lists in ((stored, True), (~stored, False)):
+        if not mask.any():
+            continue
+        q = p[mask]
+        points = tuple(Array3f(*(Float(np.ascontiguousarray(q[:, c] + o[c])) for c in range(3))) for o in offsets)
+        if use_lists:
+            blocks = UInt32(order[pos[mask]].astype(np.uint32))
+            begin, end = dr.gather(UInt32, field.edit_begin, blocks), dr.gather(UInt32, field.edit_end, blocks)
+            samples = fold_points(table, points, field.edit_index, begin, end)
+        else:
+            samples = fold_points(table, points)
+        for o, s in zip(out, samples, strict=True):
+            o[mask] = s.distance.numpy()
+    return out
+
+
+def gradient(field: SparseField, table: EditTable, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(f, ∇f) of the exact field at ``p`` by central differences of step 1e-3 voxel."""
+    e = 1e-3 * field.voxel_size
+    offsets = [np.zeros(3)] + [s * e * np.eye(3)[a] for a in range(3) for s in (1.0, -1.0)]
+    f = exact_field(field, table, p, offsets)
+    return f[0], np.stack([(f[1 + 2 * a] - f[2 + 2 * a]) / (2 * e) for a in range(3)], -1)
+
+
+def _project(field: SparseField, table: EditTable, p: np.ndarray, blocks: np.ndarray) -> np.ndarray:
+    """Newton steps onto the zero set, each point kept inside its own block (where its list is exact)."""
+    lo = field.origin + np.stack([c.numpy() for c in field.block], -1)[blocks] * BLOCK * field.voxel_size
+    hi = lo + BLOCK * field.voxel_size
+    for _ in range(NEWTON_STEPS):
+        f, grad = gradient(field, table, p)
+        step = f[:, None] * grad / np.maximum(np.sum(grad * grad, -1, keepdims=True), 1e-12)
+        p = np.clip(p - step, lo, hi)
+    return p
+
+
+def surface_nets(field: SparseField, table: EditTable) -> Mesh:
+    """The closed, consistently wound triangle mesh of the zero set of ``field`` (see the module docstring)."""
+    nodes, blocks, values = _active_cells(field)
+    dims = np.array(field.dims, dtype=np.int64) + BLOCK
+    key = _key(nodes, dims)
+    order = np.argsort(key)
+    key, nodes, blocks, values = key[order], nodes[order], blocks[order], values[order]
+
+    local = _crossing_mean(values.astype(np.float64))
+    vertices = _project(field, table, field.origin + (nodes + local) * field.voxel_size, blocks)
+
+    quads = []
+    for a in range(3):
+        b, c = (a + 1) % 3, (a + 2) % 3
+        lo_val, hi_val = values[:, 0], values[:, 1 << a]  # the cell's edge from its lower corner along a
+        crossing = (lo_val < 0) != (hi_val < 0)
+        start = nodes[crossing]
+        ring = [
+            start,
+            start - np.eye(3, dtype=np.int64)[b],
+            start - np.eye(3, dtype=np.int64)[b] - np.eye(3, dtype=np.int64)[c],
+            start - np.eye(3, dtype=np.int64)[c],
+        ]
+        ids = []
+        for cell in ring:
+            k = _key(cell, dims)
+            pos = np.clip(np.searchsorted(key, k), 0, len(key) - 1)
+            if not np.array_equal(key[pos], k):
+                raise RuntimeError("surface nets: a sign-change voxel is missing from the sparse band")
+            ids.append(pos)
+        quad = np.stack(ids, -1)
+        outward = lo_val[crossing] < 0  # inside at the lower end: the surface faces +a
+        quads.append(np.where(outward[:, None], quad, quad[:, ::-1]))
+    quads = np.concatenate(quads)
+    d02 = np.sum((vertices[quads[:, 0]] - vertices[quads[:, 2]]) ** 2, -1)
+    d13 = np.sum((vertices[quads[:, 1]] - vertices[quads[:, 3]]) ** 2, -1)
+    split = (d02 <= d13)[:, None]
+    tri_a = np.where(split, quads[:, [0, 1, 2]], quads[:, [0, 1, 3]])
+    tri_b = np.where(split, quads[:, [0, 2, 3]], quads[:, [1, 2, 3]])
+    faces = np.concatenate([tri_a, tri_b]).astype(np.uint32)
+    return Mesh(vertices, faces, blocks)
+
+
+def unmatched_edges(faces: np.ndarray) -> int:
+    """Directed edges without an opposite partner (multiset difference): 0 for a closed, consistently wound mesh."""
+    e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
+    n = int(e.max()) + 1
+    forward = np.sort(e[:, 0] * n + e[:, 1])
+    backward = np.sort(e[:, 1] * n + e[:, 0])
+    if len(forward) != len(backward):
+        return abs(len(forward) - len(backward))
+    return int(np.count_nonzero(forward != backward))
+
+
+def mesh_error(field: SparseField, table: EditTable, mesh: Mesh) -> MeshError:
+    """|f| at vertices and face centroids (voxels) and the angle between face normals and ∇f at centroids."""
+    h = field.voxel_size
+    tri = mesh.vertices[mesh.faces]
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    area = np.linalg.norm(normal, axis=-1)
+    keep = area > 0
+    normal = normal[keep] / area[keep, None]
+    f_c, grad = gradient(field, table, tri.mean(1)[keep])
+    grad /= np.maximum(np.linalg.norm(grad, axis=-1, keepdims=True), 1e-12)
+    angle = np.degrees(np.arctan2(np.linalg.norm(np.cross(grad, normal), axis=-1), np.sum(grad * normal, -1)))
+    fv = np.abs(exact_field(field, table, mesh.vertices)[0]) / h
+    fc = np.abs(f_c) / h
+    return MeshError(
+        vertex_mean=float(fv.mean()),
+        vertex_max=float(fv.max()),
+        centroid_mean=float(fc.mean()),
+        centroid_p99=float(np.percentile(fc, 99)),
+        centroid_max=float(fc.max()),
+        normal_mean_deg=float(angle.mean()),
+        normal_p99_deg=float(np.percentile(angle, 99)),
+    )
