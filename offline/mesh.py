@@ -17,7 +17,7 @@ import numpy as np
 
 from realtime.sparse_field import BLOCK, SparseField
 from shared_scene.backend import array_module
-from shared_scene.field import EditTable, fold_points
+from shared_scene.field import EditTable, device_points, fold_points
 
 _m = array_module()
 Float, UInt32, Array3f, Array3u = _m.Float, _m.UInt32, _m.Array3f, _m.Array3u
@@ -82,30 +82,37 @@ def _key(coords: np.ndarray, dims: np.ndarray) -> np.ndarray:
     return coords[:, 0] + dims[0] * (coords[:, 1] + dims[1] * coords[:, 2])
 
 
-def exact_field(field: SparseField, table: EditTable, p: np.ndarray, offsets=(np.zeros(3),)) -> list[np.ndarray]:
-    """The exact field at ``p + o`` for each offset o: through the list of the stored block that contains p
-    (exact there), or the whole edit list where no stored block does."""
+def exact_samples(field: SparseField, table: EditTable, p: np.ndarray, offsets=(np.zeros(3),)) -> list:
+    """The exact field (distance, albedo (N, 3), roughness) at ``p + o`` for each offset o: through the list of the
+    stored block that contains p (exact there), or the whole edit list where no stored block does."""
     h = field.voxel_size
     keys, order = _block_keys(field)
     coords = np.floor((p - field.origin) / (BLOCK * h)).astype(np.int64)
-    k = _key(np.clip(coords, -1, None) + 0, np.array(field.dims) // BLOCK + 2)
+    k = _key(np.clip(coords, 0, None), np.array(field.dims) // BLOCK + 2)
     pos = np.clip(np.searchsorted(keys, k), 0, max(len(keys) - 1, 0))
     stored = (keys[pos] == k) & (coords >= 0).all(-1)
-    out = [np.empty(len(p)) for _ in offsets]
+    out = [(np.empty(len(p)), np.empty((len(p), 3)), np.empty(len(p))) for _ in offsets]
     for mask, use_lists in ((stored, True), (~stored, False)):
         if not mask.any():
             continue
         q = p[mask]
-        points = tuple(Array3f(*(Float(np.ascontiguousarray(q[:, c] + o[c])) for c in range(3))) for o in offsets)
+        points = tuple(device_points(q + o) for o in offsets)
         if use_lists:
-            blocks = UInt32(order[pos[mask]].astype(np.uint32))
+            blocks = UInt32(np.ascontiguousarray(order[pos[mask]], dtype=np.uint32))
             begin, end = dr.gather(UInt32, field.edit_begin, blocks), dr.gather(UInt32, field.edit_end, blocks)
             samples = fold_points(table, points, field.edit_index, begin, end)
         else:
             samples = fold_points(table, points)
-        for o, s in zip(out, samples, strict=True):
-            o[mask] = s.distance.numpy()
+        for (d, albedo, rough), s in zip(out, samples, strict=True):
+            d[mask] = s.distance.numpy()
+            albedo[mask] = np.stack([c.numpy() for c in s.albedo], -1)
+            rough[mask] = s.roughness.numpy()
     return out
+
+
+def exact_field(field: SparseField, table: EditTable, p: np.ndarray, offsets=(np.zeros(3),)) -> list[np.ndarray]:
+    """The exact distance at ``p + o`` for each offset o (see :func:`exact_samples`)."""
+    return [d for d, _, _ in exact_samples(field, table, p, offsets)]
 
 
 def gradient(field: SparseField, table: EditTable, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

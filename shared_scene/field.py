@@ -194,6 +194,12 @@ def fold(table: EditTable, p, edit_index=None, begin=None, end=None) -> FieldSam
     return fold_points(table, (p,), edit_index, begin, end)[0]
 
 
+def device_points(points: np.ndarray) -> Array3f:
+    """(N, 3) numpy points as an Array3f in 64-byte aligned float32 columns (see :func:`_aligned`)."""
+    pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
+    return Array3f(*(Float(_aligned(pts[:, i])) for i in range(3)))
+
+
 def _aligned(a: np.ndarray, alignment: int = 64) -> np.ndarray:
     """A contiguous copy of ``a`` at a 64-byte boundary: Dr.Jit keys compiled kernels on input alignment, so
     this keeps one kernel for every call instead of one per numpy allocation."""
@@ -206,8 +212,6 @@ def _aligned(a: np.ndarray, alignment: int = 64) -> np.ndarray:
 
 def evaluate_points(table: EditTable, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Convenience for hosts and tests: the field at (M, 3) points → distance (M,), albedo (M, 3), roughness (M,)."""
-    pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
-    p = Array3f(*(Float(_aligned(pts[:, i])) for i in range(3)))
-    s = fold(table, p)
+    s = fold(table, device_points(points))
     dr.eval(s.distance, s.albedo, s.roughness)
     return s.distance.numpy().copy(), np.stack([c.numpy() for c in s.albedo], -1).copy(), s.roughness.numpy().copy()

@@ -190,7 +190,8 @@ class Sun(Record):
 
 
 class Spot(Record):
-    """Spot light: full ``intensity`` inside ``inner_angle``, falling to 0 at ``outer_angle`` (half-angles, degrees)."""
+    """Spot light: full ``intensity`` inside ``inner_angle``, falling to 0 at ``outer_angle`` (half-angles, degrees),
+    linearly in angle between them (:func:`shared_scene.lights.spot_falloff`)."""
 
     type: Literal["spot"] = "spot"
     position: Vec3
@@ -209,8 +210,8 @@ class Spot(Record):
 
     @model_validator(mode="after")
     def _cone(self):
-        if self.inner_angle > self.outer_angle:
-            raise ValueError("inner_angle: must be <= outer_angle")
+        if self.inner_angle >= self.outer_angle:
+            raise ValueError("inner_angle: must be < outer_angle")
         return self
 
 
