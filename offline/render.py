@@ -1,0 +1,65 @@
+"""Ground-truth radiance with its own noise: K independent seeds give the mean and the variance of that mean.
+
+For seeds k = 1..K with images X_k: ``mean = Σ X_k / K`` and ``variance = Σ (X_k - mean)² / (K (K - 1))``, the
+unbiased estimate of the mean's variance per pixel and channel: the reference's noise floor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mitsuba as mi
+import numpy as np
+
+from realtime import evaluate
+from shared_scene.field import EditTable
+from shared_scene.packing import EditColumns
+from shared_scene.scene import Model, Scene
+
+from .mesh import exact_samples, surface_nets
+from .translate import ModelMesh, mitsuba_scene
+
+MESH_RESOLUTION_FACTOR = 2  # ground-truth meshes are this much finer than the model's own sampling
+
+
+@dataclass(frozen=True)
+class Reference:
+    mean: np.ndarray  # (H, W, 3) linear radiance
+    variance: np.ndarray  # (H, W, 3) variance of the mean
+    spp: int
+    seeds: int
+
+
+def model_mesh(model: Model, factor: int = MESH_RESOLUTION_FACTOR) -> ModelMesh:
+    """The model's surface-nets mesh at ``factor`` × its resolution, with the exact material at the vertices."""
+    table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+    lo, hi = model.bounds()
+    resolution = factor * round(float(np.max(hi - lo)) / model.voxel_pitch((lo, hi)))
+    field, _ = evaluate(model, resolution, table=table)
+    mesh = surface_nets(field, table)
+    _, albedo, roughness = exact_samples(field, table, mesh.vertices)[0]
+    return ModelMesh(mesh, albedo, roughness)
+
+
+def render(
+    scene: Scene,
+    folder: Path,
+    spp: int,
+    seeds: int,
+    max_depth: int = 8,
+    bsdf: dict | None = None,
+    meshes: dict[str, ModelMesh] | None = None,
+) -> Reference:
+    """Path-traced radiance of ``scene`` over ``seeds`` independent seeds of ``spp`` samples each."""
+    if seeds < 2:
+        raise ValueError("seeds: at least 2 are needed to estimate the reference's own variance")
+    meshes = meshes or {m.name: model_mesh(m) for m in scene.models}
+    images = []
+    for k in range(seeds):
+        mi_scene = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=max_depth, bsdf=bsdf)
+        images.append(np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64))
+    stack = np.stack(images)
+    mean = stack.mean(0)
+    variance = ((stack - mean) ** 2).sum(0) / (seeds * (seeds - 1))
+    return Reference(mean, variance, spp, seeds)

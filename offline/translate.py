@@ -1,0 +1,187 @@
+"""A claybench scene as a Mitsuba 3 scene: the same camera, lights, environment, fog, geometry and material.
+
+Material (the one BSDF of the project; the realtime shader must reproduce it): Mitsuba's ``principled`` with
+``metallic = 0``, ``specular = 0.5`` (F0 = 0.04), ``base_color`` = the field's albedo and ``roughness`` = the field's
+roughness, both per vertex through ``mesh_attribute`` (``vertex_albedo``, ``vertex_roughness``).
+Lights: sun → ``directional`` (irradiance × colour, ``direction`` = direction of travel); spot → ``spot``
+(``beam_width`` = inner, ``cutoff_angle`` = outer: the falloff of :func:`shared_scene.lights.spot_falloff`);
+point → ``point``. Environment: ``constant``, ``envmap`` (scene-relative EXR), or the gradient sky baked into a
+lat-long bitmap (:func:`shared_scene.lights.latlong_directions`). Fog: a ``homogeneous`` medium (σt = σs + σa,
+albedo σs / σt, Henyey–Greenstein g) filling space, or a box of it; either makes the integrator ``volpath``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mitsuba as mi
+import numpy as np
+
+from shared_scene.lights import gradient_sky_radiance, latlong_directions
+from shared_scene.primitives import rotation_matrix
+from shared_scene.scene import Camera, Scene
+
+from .mesh import Mesh
+from .mitsuba_mesh import mitsuba_variant
+
+SKY_RESOLUTION = (512, 257)  # lat-long width, height of the baked gradient sky
+PRINCIPLED = {
+    "type": "principled",
+    "base_color": {"type": "mesh_attribute", "name": "vertex_albedo"},
+    "roughness": {"type": "mesh_attribute", "name": "vertex_roughness"},
+    "metallic": 0.0,
+    "specular": 0.5,
+}
+
+
+def sensor(camera: Camera, spp: int, seed: int = 0) -> dict:
+    w, h = camera.resolution
+    out = {
+        "type": "perspective" if camera.type == "pinhole" else "thinlens",
+        "fov": camera.fov_y,
+        "fov_axis": "y",
+        "near_clip": camera.near_clip,
+        "far_clip": camera.far_clip,
+        "to_world": mi.ScalarTransform4f().look_at(origin=camera.position, target=camera.target, up=camera.up),
+        "film": {"type": "hdrfilm", "width": w, "height": h, "rfilter": {"type": "box"}, "pixel_format": "rgb"},
+        "sampler": {"type": "independent", "sample_count": spp, "seed": seed},
+    }
+    if camera.type == "thin_lens":
+        out.update(aperture_radius=camera.aperture_radius, focus_distance=camera.focus_distance)
+    return out
+
+
+def _any_perpendicular(d: np.ndarray) -> list[float]:
+    up = np.array([0.0, 1.0, 0.0]) if abs(d[1]) < 0.9 * np.linalg.norm(d) else np.array([1.0, 0.0, 0.0])
+    return up.tolist()
+
+
+def emitters(scene: Scene, folder: Path) -> dict:
+    out = {}
+    for i, light in enumerate(scene.lights):
+        colour = np.asarray(light.colour)
+        if light.type == "sun":
+            out[f"light_{i}"] = {
+                "type": "directional",
+                "direction": list(light.direction),
+                "irradiance": {"type": "rgb", "value": (light.irradiance * colour).tolist()},
+            }
+        elif light.type == "spot":
+            d = np.asarray(light.direction, dtype=np.float64)
+            out[f"light_{i}"] = {
+                "type": "spot",
+                "to_world": mi.ScalarTransform4f().look_at(
+                    origin=list(light.position),
+                    target=(np.asarray(light.position) + d).tolist(),
+                    up=_any_perpendicular(d),
+                ),
+                "intensity": {"type": "rgb", "value": (light.intensity * colour).tolist()},
+                "beam_width": light.inner_angle,
+                "cutoff_angle": light.outer_angle,
+            }
+        else:
+            out[f"light_{i}"] = {
+                "type": "point",
+                "position": list(light.position),
+                "intensity": {"type": "rgb", "value": (light.intensity * colour).tolist()},
+            }
+    env = scene.environment
+    if env.type == "constant" and not any(env.radiance):
+        pass  # a black environment emits nothing; leaving it out keeps Mitsuba from spending light samples on it
+    elif env.type == "constant":
+        out["environment"] = {"type": "constant", "radiance": {"type": "rgb", "value": list(env.radiance)}}
+    elif env.type == "gradient_sky":
+        w, h = SKY_RESOLUTION
+        sky = gradient_sky_radiance(env, latlong_directions(w, h).reshape(-1, 3)).reshape(h, w, 3)
+        out["environment"] = {"type": "envmap", "bitmap": mi.Bitmap(sky.astype(np.float32))}
+    else:
+        out["environment"] = {"type": "envmap", "filename": str(folder / env.path), "scale": env.scale}
+    return out
+
+
+def medium(scene: Scene) -> dict | None:
+    fog = scene.fog
+    if fog is None:
+        return None
+    sigma_t = fog.sigma_s + fog.sigma_a
+    return {
+        "type": "homogeneous",
+        "sigma_t": sigma_t,
+        "albedo": fog.sigma_s / sigma_t if sigma_t > 0 else 0.0,
+        "phase": {"type": "hg", "g": fog.g},
+    }
+
+
+def placed(mesh: Mesh, translation, rotation, scale) -> np.ndarray:
+    """Mesh vertices moved by an instance's rigid transform ``x ↦ translation + scale · R x``."""
+    return np.asarray(translation) + scale * mesh.vertices @ rotation_matrix(rotation).T
+
+
+@dataclass(frozen=True)
+class ModelMesh:
+    """A model's mesh with the exact field's material at its vertices."""
+
+    mesh: Mesh
+    albedo: np.ndarray  # (V, 3) linear
+    roughness: np.ndarray  # (V,)
+
+
+def mitsuba_mesh(name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, exterior=None) -> mi.Mesh:
+    """An ``mi.Mesh`` carrying ``vertex_albedo`` and ``vertex_roughness`` for the BSDF's ``mesh_attribute``s."""
+    props = mi.Properties()
+    props["bsdf"] = bsdf
+    if exterior is not None:
+        props["exterior"] = exterior
+    faces = model_mesh.mesh.faces
+    shape = mi.Mesh(name, vertex_count=len(vertices), face_count=len(faces), props=props)
+    shape.add_attribute("vertex_albedo", 3, mi.Float(np.ascontiguousarray(model_mesh.albedo, np.float32).ravel()))
+    shape.add_attribute("vertex_roughness", 1, mi.Float(np.ascontiguousarray(model_mesh.roughness, np.float32)))
+    params = mi.traverse(shape)
+    params["vertex_positions"] = mi.Float(np.ascontiguousarray(vertices, dtype=np.float32).ravel())
+    params["faces"] = mi.UInt32(np.ascontiguousarray(faces, dtype=np.uint32).ravel())
+    params.update()
+    return shape
+
+
+def _inside(box, p) -> bool:
+    return all(lo < x < hi for lo, x, hi in zip(box.min, p, box.max, strict=True))
+
+
+def mitsuba_scene(
+    scene: Scene,
+    folder: Path,
+    meshes: dict[str, ModelMesh],
+    spp: int,
+    seed: int = 0,
+    max_depth: int = 8,
+    bsdf: dict | None = None,
+) -> mi.Scene:
+    """The Mitsuba scene of ``scene`` with one mesh per instance, path traced (``volpath`` with fog)."""
+    mitsuba_variant()
+    fog = medium(scene)
+    fog_obj = mi.load_dict(fog) if fog else None
+    everywhere = scene.fog is not None and scene.fog.bounds is None
+    camera_in_fog = everywhere or (scene.fog is not None and _inside(scene.fog.bounds, scene.camera.position))
+    bsdf_obj = mi.load_dict(bsdf or PRINCIPLED)
+    doc: dict = {
+        "type": "scene",
+        "integrator": {"type": "volpath" if fog else "path", "max_depth": max_depth},
+        "sensor": sensor(scene.camera, spp, seed),
+        **emitters(scene, folder),
+    }
+    if camera_in_fog:
+        doc["sensor"]["medium"] = fog_obj
+    for i, inst in enumerate(scene.instances):
+        mm = meshes[inst.model]
+        vertices = placed(mm.mesh, inst.translation, inst.rotation, inst.scale)
+        doc[f"instance_{i}"] = mitsuba_mesh(f"instance_{i}", vertices, mm, bsdf_obj, fog_obj if everywhere else None)
+    if scene.fog is not None and not everywhere:
+        lo, hi = np.asarray(scene.fog.bounds.min), np.asarray(scene.fog.bounds.max)
+        doc["fog_box"] = {
+            "type": "cube",
+            "to_world": mi.ScalarTransform4f().translate(((lo + hi) / 2).tolist()).scale(((hi - lo) / 2).tolist()),
+            "bsdf": {"type": "null"},
+            "interior": fog_obj,
+        }
+    return mi.load_dict(doc)

@@ -1,0 +1,132 @@
+"""Ground truth: light units, Mitsuba's own shapes and the shared light profiles agree with the translation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+import pytest
+
+from offline.mitsuba_mesh import mitsuba_variant
+from offline.render import model_mesh, render
+from offline.translate import emitters, sensor
+from shared_scene.lights import gradient_sky_radiance, spot_falloff
+from shared_scene.primitives import Cuboid, Ellipsoid
+from shared_scene.scene import Camera, ConstantEnvironment, GradientSky, Instance, Model, Scene, Spot, Sun
+
+mitsuba_variant()
+HERE = Path(".")
+
+
+def test_diffuse_plane_under_the_sun_gives_rho_e_over_pi():
+    """A sun of irradiance E head-on on a diffuse slab of albedo ρ, seen head-on, has radiance ρE/π."""
+    slab = Model(name="slab", edits=(Cuboid(half_extents=(1.0, 1.0, 0.05), albedo=(0.5, 0.25, 0.125)),), resolution=32)
+    scene = Scene(
+        models=(slab,),
+        instances=(Instance(model="slab"),),
+        camera=Camera(position=(0, 0, 3), target=(0, 0, 0), fov_y=20, resolution=(16, 16)),
+        lights=(Sun(direction=(0, 0, -1), irradiance=2.0),),
+        environment=ConstantEnvironment(radiance=(0, 0, 0)),
+    )
+    diffuse = {"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_albedo"}}
+    ref = render(scene, HERE, spp=4, seeds=2, max_depth=2, bsdf=diffuse)
+    centre = ref.mean[4:12, 4:12].reshape(-1, 3)
+    np.testing.assert_allclose(centre, np.tile(np.array([0.5, 0.25, 0.125]) * 2.0 / np.pi, (len(centre), 1)), rtol=2e-3)
+
+
+def test_sphere_edit_matches_mitsubas_native_sphere_within_the_noise():
+    """The meshed sphere edit and Mitsuba's analytic sphere, same material and light, differ by noise only."""
+    sphere = Model(
+        name="ball", edits=(Ellipsoid(radii=(0.5,) * 3, albedo=(0.6, 0.4, 0.3), roughness=0.4),), resolution=32
+    )
+    scene = Scene(
+        models=(sphere,),
+        instances=(Instance(model="ball"),),
+        camera=Camera(position=(0.4, 0.6, 2.5), target=(0, 0, 0), fov_y=30, resolution=(32, 32)),
+        lights=(Sun(direction=(-0.3, -1.0, -0.4), irradiance=3.0),),
+        environment=ConstantEnvironment(radiance=(0.3, 0.3, 0.3)),
+    )
+    meshed = render(scene, HERE, spp=32, seeds=4, max_depth=3)
+    native = []
+    for k in range(4):
+        doc = {
+            "type": "scene",
+            "integrator": {"type": "path", "max_depth": 3},
+            "sensor": sensor(scene.camera, 32, k),
+            **emitters(scene, HERE),
+            "ball": {
+                "type": "sphere",
+                "radius": 0.5,
+                "bsdf": {
+                    "type": "principled",
+                    "metallic": 0.0,
+                    "specular": 0.5,
+                    "roughness": 0.4,
+                    "base_color": {"type": "rgb", "value": [0.6, 0.4, 0.3]},
+                },
+            },
+        }
+        native.append(np.asarray(mi.render(mi.load_dict(doc), spp=32, seed=k), dtype=np.float64))
+    native = np.stack(native)
+    n_mean = native.mean(0)
+    n_var = native.var(0, ddof=1) / len(native)
+    z = (meshed.mean - n_mean) / np.sqrt(meshed.variance + n_var + 1e-12)
+    assert np.mean(np.abs(z) > 4) < 0.03  # a few silhouette pixels at most
+    overall = (meshed.mean - n_mean).mean() / np.sqrt((meshed.variance + n_var).sum()) * z.size
+    assert abs(overall) < 4
+
+
+@pytest.mark.parametrize("inner, outer", [(20.0, 30.0), (5.0, 45.0)])
+def test_spot_falloff_is_mitsubas(inner, outer):
+    axis = np.array([0.3, -1.0, 0.2]) / np.linalg.norm([0.3, -1.0, 0.2])
+    scene = Scene(
+        models=(Model(name="m", edits=(Ellipsoid(),), resolution=16),),
+        instances=(Instance(model="m"),),
+        lights=(Spot(position=(0, 2, 0), direction=tuple(axis), intensity=5.0, inner_angle=inner, outer_angle=outer),),
+    )
+    spot = mi.load_dict(emitters(scene, HERE)["light_0"])
+    angles = np.linspace(0, outer + 5, 41)
+    side = np.cross(axis, [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    dirs = np.cos(np.radians(angles))[:, None] * axis + np.sin(np.radians(angles))[:, None] * side
+    it = dr.zeros(mi.SurfaceInteraction3f, len(angles))
+    it.p = mi.Point3f(*(np.array([0, 2, 0]) + 2.0 * dirs).T)
+    _, weight = spot.sample_direction(it, mi.Point2f(0.5, 0.5))
+    emitted = np.asarray(weight)[0] * 4.0 / 5.0  # weight = I · falloff / r², r = 2
+    np.testing.assert_allclose(emitted, spot_falloff(np.cos(np.radians(angles)), inner, outer), atol=1e-4)
+
+
+def test_gradient_sky_bake_matches_the_shared_profile():
+    sky = GradientSky(zenith=(0.1, 0.3, 0.9), horizon=(0.9, 0.8, 0.7), ground=(0.2, 0.15, 0.1))
+    scene = Scene(
+        models=(Model(name="m", edits=(Ellipsoid(),), resolution=16),),
+        instances=(Instance(model="m"),),
+        environment=sky,
+    )
+    env = mi.load_dict(emitters(scene, HERE)["environment"])
+    rng = np.random.default_rng(2)
+    d = rng.normal(size=(2000, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d = d[np.abs(d[:, 1]) > 0.02]  # the horizon is a step; the bake blurs it over one texel
+    si = dr.zeros(mi.SurfaceInteraction3f, len(d))
+    si.wi = mi.Vector3f(*(-d).T)
+    got = np.stack([np.asarray(c) for c in env.eval(si)], -1)
+    np.testing.assert_allclose(got, gradient_sky_radiance(sky, d), atol=2e-3)
+
+
+def test_model_mesh_carries_the_fields_material():
+    model = Model(
+        name="m",
+        edits=(
+            Ellipsoid(albedo=(1, 0, 0), roughness=0.2),
+            Ellipsoid(op="paint", radii=(2, 0.1, 2), albedo=(0, 0, 1), roughness=0.9),
+        ),
+        resolution=24,
+    )
+    mm = model_mesh(model)
+    band = np.abs(mm.mesh.vertices[:, 1]) < 0.05  # inside the painted slab
+    assert np.allclose(mm.albedo[band], (0, 0, 1), atol=1e-5) and np.allclose(mm.roughness[band], 0.9, atol=1e-5)
+    far = np.abs(mm.mesh.vertices[:, 1]) > 0.2
+    assert np.allclose(mm.albedo[far], (1, 0, 0), atol=1e-5) and np.allclose(mm.roughness[far], 0.2, atol=1e-5)
