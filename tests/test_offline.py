@@ -9,9 +9,10 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
+from offline.aov import ambient_occlusion, render_aovs
 from offline.mitsuba_mesh import mitsuba_variant
 from offline.render import model_mesh, render
-from offline.translate import emitters, sensor
+from offline.translate import emitters, mitsuba_scene, sensor
 from shared_scene.lights import gradient_sky_radiance, spot_falloff
 from shared_scene.primitives import Cuboid, Ellipsoid
 from shared_scene.scene import Camera, ConstantEnvironment, GradientSky, Instance, Model, Scene, Spot, Sun
@@ -130,3 +131,44 @@ def test_model_mesh_carries_the_fields_material():
     assert np.allclose(mm.albedo[band], (0, 0, 1), atol=1e-5) and np.allclose(mm.roughness[band], 0.9, atol=1e-5)
     far = np.abs(mm.mesh.vertices[:, 1]) > 0.2
     assert np.allclose(mm.albedo[far], (1, 0, 0), atol=1e-5) and np.allclose(mm.roughness[far], 0.2, atol=1e-5)
+
+
+def _slab_scene():
+    slab = Model(
+        name="slab",
+        edits=(Cuboid(half_extents=(1.0, 1.0, 0.05), albedo=(0.5, 0.25, 0.125), roughness=0.3),),
+        resolution=32,
+    )
+    return Scene(
+        models=(slab,),
+        instances=(Instance(model="slab"),),
+        camera=Camera(position=(0, 0, 3), target=(0, 0, 0), fov_y=20, resolution=(16, 16)),
+    )
+
+
+def test_aovs_of_a_slab_seen_head_on():
+    scene = _slab_scene()
+    meshes = {"slab": model_mesh(scene.models[0])}
+    aov = render_aovs(mitsuba_scene(scene, HERE, meshes, spp=4), scene.camera, spp=4)
+    c = (slice(2, 14), slice(2, 14))
+    np.testing.assert_allclose(aov.depth[c], 2.95, atol=1e-4)  # view depth of the face at z = 0.05
+    np.testing.assert_allclose(aov.normal[c], np.broadcast_to([0, 0, 1], aov.normal[c].shape), atol=1e-4)
+    np.testing.assert_allclose(aov.albedo[c], np.broadcast_to([0.5, 0.25, 0.125], aov.albedo[c].shape), atol=1e-5)
+    np.testing.assert_allclose(aov.roughness[c], 0.3, atol=1e-5)
+    assert np.all(aov.coverage[c] == 1.0)
+
+
+def test_ambient_occlusion_open_ground_and_wall_foot():
+    """AO is 1 on open ground, and half the cosine-weighted hemisphere is lost at the foot of a tall wall."""
+    ground = Cuboid(half_extents=(4.0, 0.1, 4.0), translation=(0, -0.1, 0))
+    wall = Cuboid(half_extents=(0.1, 4.0, 4.0), translation=(0.1, 4.0, 0))
+    model = Model(name="corner", edits=(ground, wall), resolution=96)
+    scene = Scene(models=(model,), instances=(Instance(model="corner"),))
+    mi_scene = mitsuba_scene(scene, HERE, {"corner": model_mesh(model)}, spp=1)
+    x = np.array([-3.0, -1.0, -0.3, -0.15])
+    points = np.stack([x, np.zeros_like(x), np.zeros_like(x)], -1)
+    ao = ambient_occlusion(mi_scene, points, np.tile([0.0, 1.0, 0.0], (len(x), 1)), 4000, 100.0)
+    assert ao[0] > 0.7 and np.all(np.diff(ao) < 0)  # the 8 m wall still hides a quarter from 3 m away
+    assert 0.4 < ao[-1] < 0.6
+    open_ground = ambient_occlusion(mi_scene, points[:1], np.array([[0.0, 1.0, 0.0]]), 4000, 0.5)
+    assert open_ground[0] == 1.0

@@ -1,0 +1,111 @@
+"""Per-pixel geometry references and ambient occlusion, by tracing the shared camera's rays through Mitsuba.
+
+Each pixel averages ``spp`` rays at uniformly jittered positions in its footprint (the box filter of the
+radiance references). AOVs: view-space depth (along the camera's forward axis), shading normal, albedo and
+roughness (the mesh's per-vertex attributes) and coverage, each averaged over the pixel's hits (coverage: the
+fraction of rays that hit). Ambient occlusion at a point with normal n: ``AO = 1 - E[V]`` where V = 1 when a
+cosine-distributed ray from the point hits geometry within ``max_distance``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mitsuba as mi
+import numpy as np
+
+from shared_scene.camera import CameraFrame
+from shared_scene.scene import Camera
+
+
+@dataclass(frozen=True)
+class AOVs:
+    depth: np.ndarray  # (H, W) view-space depth, averaged over hits
+    normal: np.ndarray  # (H, W, 3) shading normal, averaged over hits (not renormalised)
+    albedo: np.ndarray  # (H, W, 3)
+    roughness: np.ndarray  # (H, W)
+    coverage: np.ndarray  # (H, W) fraction of the pixel's rays that hit
+
+
+def _camera_rays(camera: Camera, spp: int, rng: np.random.Generator):
+    frame = CameraFrame.of(camera)
+    w, h = camera.resolution
+    ys, xs = np.divmod(np.repeat(np.arange(w * h), spp), w)
+    px, py = xs + rng.random(xs.size), ys + rng.random(ys.size)
+    if camera.type == "thin_lens":
+        o, d = frame.thin_lens_ray(px, py, rng.random((xs.size, 2)), camera.aperture_radius, camera.focus_distance)
+    else:
+        o, d = frame.pinhole_ray(px, py)
+    return frame, o, d
+
+
+def _ray(o: np.ndarray, d: np.ndarray, maxt=None) -> mi.Ray3f:
+    ray = mi.Ray3f(
+        mi.Point3f(*np.ascontiguousarray(o.T, dtype=np.float32)),
+        mi.Vector3f(*np.ascontiguousarray(d.T, dtype=np.float32)),
+    )
+    if maxt is not None:
+        ray.maxt = mi.Float(np.ascontiguousarray(maxt, dtype=np.float32))
+    return ray
+
+
+def _np3(v) -> np.ndarray:
+    return np.stack([np.asarray(c, dtype=np.float64) for c in v], -1)
+
+
+def _pixel_mean(values: np.ndarray, hit: np.ndarray, w: int, h: int, spp: int) -> np.ndarray:
+    v = values.reshape(h, w, spp, -1)
+    m = hit.reshape(h, w, spp, 1)
+    total = (v * m).sum(2)
+    count = m.sum(2)
+    out = np.where(count > 0, total / np.maximum(count, 1), 0.0)
+    return out[..., 0] if out.shape[-1] == 1 else out
+
+
+def render_aovs(mi_scene: mi.Scene, camera: Camera, spp: int, seed: int = 0) -> AOVs:
+    """Geometry AOVs of the scene from ``camera`` (see the module docstring)."""
+    w, h = camera.resolution
+    frame, o, d = _camera_rays(camera, spp, np.random.default_rng(seed))
+    si = mi_scene.ray_intersect(_ray(o, d))
+    hit = np.asarray(si.is_valid())
+    t = np.asarray(si.t, dtype=np.float64)
+    depth = np.where(hit, t, 0.0) * (d @ frame.forward)
+    albedo = _np3(si.shape.eval_attribute_3("vertex_albedo", si, si.is_valid()))
+    rough = np.asarray(si.shape.eval_attribute_1("vertex_roughness", si, si.is_valid()), dtype=np.float64)
+    normal = _np3(si.sh_frame.n)
+    return AOVs(
+        depth=_pixel_mean(depth[:, None], hit, w, h, spp),
+        normal=_pixel_mean(normal, hit, w, h, spp),
+        albedo=_pixel_mean(albedo, hit, w, h, spp),
+        roughness=_pixel_mean(rough[:, None], hit, w, h, spp),
+        coverage=hit.reshape(h, w, spp).mean(-1),
+    )
+
+
+def ambient_occlusion(
+    mi_scene: mi.Scene, points: np.ndarray, normals: np.ndarray, samples: int, max_distance: float, seed: int = 0
+) -> np.ndarray:
+    """AO at each point: the unoccluded fraction of ``samples`` cosine-distributed rays (see the module docstring)."""
+    rng = np.random.default_rng(seed)
+    n = np.repeat(normals, samples, axis=0)
+    p = np.repeat(points, samples, axis=0)
+    u = rng.random((len(p), 2))
+    local = np.asarray(mi.warp.square_to_cosine_hemisphere(mi.Point2f(*u.T.astype(np.float32))))
+    frame = mi.Frame3f(mi.Vector3f(*np.ascontiguousarray(n.T, dtype=np.float32)))
+    d = _np3(frame.to_world(mi.Vector3f(*local)))
+    offset = 1e-4 * max(1.0, float(np.abs(points).max()))
+    blocked = np.asarray(mi_scene.ray_test(_ray(p + offset * n, d, np.full(len(p), max_distance))))
+    return 1.0 - blocked.reshape(len(points), samples).mean(-1)
+
+
+def render_ao(mi_scene: mi.Scene, camera: Camera, spp: int, max_distance: float, seed: int = 0) -> np.ndarray:
+    """(H, W) ambient occlusion, one AO ray per camera ray, averaged over the pixel's hits."""
+    w, h = camera.resolution
+    _, o, d = _camera_rays(camera, spp, np.random.default_rng(seed))
+    si = mi_scene.ray_intersect(_ray(o, d))
+    hit = np.asarray(si.is_valid())
+    ao = np.zeros(len(o))
+    if hit.any():
+        p, n = _np3(si.p)[hit], _np3(si.sh_frame.n)[hit]
+        ao[hit] = ambient_occlusion(mi_scene, p, n, 1, max_distance, seed + 1)
+    return _pixel_mean(ao[:, None], hit, w, h, spp)
