@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.progress import Progress
@@ -224,6 +225,53 @@ def evaluator_rows(scene: Scene, names: list[str] | None, resolution: int | None
             rows.append({"Model": m.name, **stats.row()})
             progress.advance(task)
     return rows
+
+
+@app.command()
+@reports_errors
+def gt(
+    file: FileArg,
+    spp: Annotated[int, typer.Option(min=1, help="Samples per pixel of each seed.")] = 64,
+    seeds: Annotated[int, typer.Option(min=2, help="Independent seeds (>= 2): the reference's own variance.")] = 4,
+    out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/gt"),
+    max_depth: Annotated[int, typer.Option(min=1, help="Path-tracing depth.")] = 8,
+    ao_distance: Annotated[float, typer.Option(min=0.0, help="Ambient-occlusion ray length (m).")] = 0.5,
+    overwrite: Overwrite = False,
+) -> None:
+    """Render Mitsuba ground truth: radiance, AO and AOVs with per-pixel variance, as EXR plus PNG previews."""
+    from rich.progress import BarColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    from offline.reference import OUTPUTS, render_reference, write_reference
+    from offline.render import model_mesh
+
+    scene = open_scene(file)
+    refuse_existing([out_dir / name for name in OUTPUTS], overwrite)
+    folder = Path(file).parent if Path(file).exists() else Path.cwd()
+    columns = (
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TimeElapsedColumn(),
+        TextColumn("eta"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=err, transient=True) as progress:
+        meshing = progress.add_task("meshing", total=len(scene.models))
+        meshes = {}
+        for m in scene.models:
+            progress.update(meshing, description=f"meshing {m.name}")
+            meshes[m.name] = model_mesh(m)
+            progress.advance(meshing)
+        task = progress.add_task(f"rendering {seeds} seeds x {spp} spp", total=seeds)
+        start = time.perf_counter()
+        ref = render_reference(
+            scene, folder, spp, seeds, ao_distance, max_depth, meshes, on_seed=lambda k: progress.advance(task)
+        )
+        elapsed = time.perf_counter() - start
+    written = write_reference(ref, out_dir, overwrite)
+    noise = float(np.sqrt(ref.radiance.variance.mean()))
+    out.print(f"{seeds} seeds x {spp} spp in {elapsed:.1f} s; radiance noise floor (rms std of the mean) {noise:.3g}")
+    for path in written:
+        out.print(f"wrote {path}")
 
 
 def main() -> None:

@@ -59,7 +59,12 @@ def render(
     for k in range(seeds):
         mi_scene = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=max_depth, bsdf=bsdf)
         images.append(np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64))
+    return mean_and_variance(images, spp)
+
+
+def mean_and_variance(images: list[np.ndarray], spp: int) -> Reference:
+    """The mean of K independent images and the unbiased variance of that mean (module docstring)."""
     stack = np.stack(images)
+    k = len(stack)
     mean = stack.mean(0)
-    variance = ((stack - mean) ** 2).sum(0) / (seeds * (seeds - 1))
-    return Reference(mean, variance, spp, seeds)
+    return Reference(mean, ((stack - mean) ** 2).sum(0) / (k * (k - 1)), spp, k)

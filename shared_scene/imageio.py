@@ -21,3 +21,33 @@ def write_png(path: Path, image: np.ndarray) -> None:
     if image.dtype != np.uint8:
         image = np.round(np.clip(image, 0.0, 1.0) * 255.0).astype(np.uint8)
     atomic_write(Path(path), lambda tmp: Image.fromarray(np.ascontiguousarray(image)).save(tmp, format="PNG"))
+
+
+def write_exr(path: Path, channels: dict[str, np.ndarray], comment: str = "") -> None:
+    """Write single-channel (H, W) float32 planes under their names (``R``, ``var.R``, ``N.X`` …), ZIP-compressed.
+
+    Planes are copied contiguous first: OpenEXR writes strided views wrongly without complaint.
+    """
+    import OpenEXR
+
+    planes = {name: np.ascontiguousarray(a, dtype=np.float32) for name, a in channels.items()}
+    shapes = {a.shape for a in planes.values()}
+    if len(shapes) != 1 or len(next(iter(shapes))) != 2:
+        raise ValueError(f"{path}: every channel must be one (H, W) plane of the same size, got {sorted(shapes)}")
+    header = {"compression": OpenEXR.ZIP_COMPRESSION, "type": OpenEXR.scanlineimage}
+    if comment:
+        header["comment"] = comment
+
+    def write(tmp: Path) -> None:
+        with OpenEXR.File(header, planes) as f:
+            f.write(str(tmp))
+
+    atomic_write(Path(path), write)
+
+
+def read_exr(path: Path) -> dict[str, np.ndarray]:
+    """The planes of an EXR file by channel name (the inverse of :func:`write_exr`)."""
+    import OpenEXR
+
+    with OpenEXR.File(str(path), separate_channels=True) as f:
+        return {name: np.array(ch.pixels) for name, ch in f.channels().items()}

@@ -100,3 +100,38 @@ def test_eval_prints_the_seed_table_and_writes_json(tmp_path):
     assert row["ElementCount"] == builtin.get("tiny").edit_count()
     assert row["BlockEvalCount"] <= row["ElementCount"] * row["BlockCount"]
     assert cli("eval", "tiny", "--model", "nope").exit_code == 2
+
+
+def test_gt_writes_the_reference_exr_with_its_variance(tmp_path):
+    from shared_scene.imageio import read_exr
+
+    r = cli("gt", "tiny", "--spp", 2, "--seeds", 2, "--out", tmp_path)
+    assert r.exit_code == 0, r.output
+    planes = read_exr(tmp_path / "reference.exr")
+    expected = {
+        "R",
+        "G",
+        "B",
+        "var.R",
+        "var.G",
+        "var.B",
+        "AO",
+        "var.AO",
+        "Z",
+        "N.X",
+        "N.Y",
+        "N.Z",
+        "albedo.R",
+        "albedo.G",
+        "albedo.B",
+        "roughness",
+        "coverage",
+    }
+    assert set(planes) == expected
+    w, h = builtin.get("tiny").camera.resolution
+    assert planes["R"].shape == (h, w)
+    assert (planes["var.R"] >= 0).all() and planes["var.R"].max() > 0
+    assert 0 < planes["coverage"].mean() < 1 and (planes["Z"][planes["coverage"] == 1] > 0).all()
+    assert (tmp_path / "radiance.png").exists()
+    assert cli("gt", "tiny", "--spp", 1, "--seeds", 2, "--out", tmp_path).exit_code == 2  # no silent overwrite
+    assert cli("gt", "tiny", "--seeds", 1, "--out", tmp_path / "x").exit_code == 2  # one seed has no variance

@@ -1,0 +1,78 @@
+"""The ground-truth reference set of a scene: radiance, ambient occlusion and AOVs, each noisy reference with the
+variance of its mean over K independent seeds (see :mod:`offline.render`), written as one EXR plus PNG previews.
+
+EXR channels: ``R G B`` (radiance mean), ``var.R var.G var.B``, ``AO``, ``var.AO``, ``Z`` (view depth), ``N.X N.Y
+N.Z`` (shading normal), ``albedo.R albedo.G albedo.B``, ``roughness``, ``coverage``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import mitsuba as mi
+import numpy as np
+
+from shared_scene.files import refuse_existing
+from shared_scene.imageio import linear_to_srgb, write_exr, write_png
+from shared_scene.scene import Scene
+
+from .aov import AOVs, render_ao, render_aovs
+from .render import Reference, mean_and_variance, model_mesh
+from .translate import ModelMesh, mitsuba_scene
+
+OUTPUTS = ("reference.exr", "radiance.png", "ao.png", "normal.png", "albedo.png")
+
+
+@dataclass(frozen=True)
+class ReferenceSet:
+    radiance: Reference
+    ao: Reference
+    aovs: AOVs
+    ao_distance: float
+
+
+def render_reference(
+    scene: Scene,
+    folder: Path,
+    spp: int,
+    seeds: int,
+    ao_distance: float = 0.5,
+    max_depth: int = 8,
+    meshes: dict[str, ModelMesh] | None = None,
+    on_seed: Callable[[int], None] | None = None,
+) -> ReferenceSet:
+    """Radiance and AO over ``seeds`` seeds of ``spp`` samples, and the AOVs; ``on_seed(k)`` after each seed."""
+    if seeds < 2:
+        raise ValueError("seeds: at least 2 are needed to estimate the reference's own variance")
+    meshes = meshes or {m.name: model_mesh(m) for m in scene.models}
+    radiance, ao = [], []
+    for k in range(seeds):
+        mi_scene = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=max_depth)
+        radiance.append(np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64))
+        ao.append(render_ao(mi_scene, scene.camera, spp, ao_distance, seed=2 * k + 1))
+        if on_seed is not None:
+            on_seed(k)
+    aovs = render_aovs(mi_scene, scene.camera, spp, seed=0)
+    return ReferenceSet(mean_and_variance(radiance, spp), mean_and_variance(ao, spp), aovs, ao_distance)
+
+
+def write_reference(ref: ReferenceSet, out_dir: Path, overwrite: bool = False) -> list[Path]:
+    """The EXR (channels in the module docstring) and sRGB previews; refuses to replace files unless asked."""
+    targets = [out_dir / name for name in OUTPUTS]
+    refuse_existing(targets, overwrite)
+    rad, ao, aov = ref.radiance, ref.ao, ref.aovs
+    channels = {c: rad.mean[..., i] for i, c in enumerate("RGB")}
+    channels.update({f"var.{c}": rad.variance[..., i] for i, c in enumerate("RGB")})
+    channels.update({"AO": ao.mean, "var.AO": ao.variance, "Z": aov.depth, "roughness": aov.roughness,
+                     "coverage": aov.coverage})
+    channels.update({f"N.{c}": aov.normal[..., i] for i, c in enumerate("XYZ")})
+    channels.update({f"albedo.{c}": aov.albedo[..., i] for i, c in enumerate("RGB")})
+    comment = f"claybench ground truth: {rad.seeds} seeds x {rad.spp} spp, AO distance {ref.ao_distance}"
+    write_exr(targets[0], channels, comment)
+    write_png(targets[1], linear_to_srgb(rad.mean))
+    write_png(targets[2], linear_to_srgb(np.repeat(ao.mean[..., None], 3, -1)))
+    write_png(targets[3], 0.5 + 0.5 * aov.normal)
+    write_png(targets[4], linear_to_srgb(aov.albedo))
+    return targets
