@@ -23,6 +23,7 @@ _m = array_module()
 Float, UInt32, Array3f, Array3u = _m.Float, _m.UInt32, _m.Array3f, _m.Array3u
 
 NEWTON_STEPS = 4
+NEWTON_TOLERANCE = 1e-5  # voxels: a point this close to the zero set takes no further step
 CORNERS = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)])  # (x, y, z) offsets
 CUBE_EDGES = [(i, i | (1 << a)) for a in range(3) for i in range(8) if not i & (1 << a)]
 
@@ -91,22 +92,26 @@ def exact_samples(field: SparseField, table: EditTable, p: np.ndarray, offsets=(
     k = _key(np.clip(coords, 0, None), np.array(field.dims) // BLOCK + 2)
     pos = np.clip(np.searchsorted(keys, k), 0, max(len(keys) - 1, 0))
     stored = (keys[pos] == k) & (coords >= 0).all(-1)
+    block = np.where(stored, order[pos], -1)
     out = [(np.empty(len(p)), np.empty((len(p), 3)), np.empty(len(p))) for _ in offsets]
-    for mask, use_lists in ((stored, True), (~stored, False)):
-        if not mask.any():
+    for use_lists in (True, False):
+        # Points grouped by block, so the lanes of a packet fold the same list.
+        sel = np.nonzero(stored if use_lists else ~stored)[0]
+        if not sel.size:
             continue
-        q = p[mask]
+        sel = sel[np.argsort(block[sel], kind="stable")]
+        q = p[sel]
         points = tuple(device_points(q + o) for o in offsets)
         if use_lists:
-            blocks = UInt32(np.ascontiguousarray(order[pos[mask]], dtype=np.uint32))
+            blocks = UInt32(np.ascontiguousarray(block[sel], dtype=np.uint32))
             begin, end = dr.gather(UInt32, field.edit_begin, blocks), dr.gather(UInt32, field.edit_end, blocks)
             samples = fold_points(table, points, field.edit_index, begin, end)
         else:
             samples = fold_points(table, points)
         for (d, albedo, rough), s in zip(out, samples, strict=True):
-            d[mask] = s.distance.numpy()
-            albedo[mask] = np.stack([c.numpy() for c in s.albedo], -1)
-            rough[mask] = s.roughness.numpy()
+            d[sel] = s.distance.numpy()
+            albedo[sel] = np.stack([c.numpy() for c in s.albedo], -1)
+            rough[sel] = s.roughness.numpy()
     return out
 
 
@@ -116,8 +121,9 @@ def exact_field(field: SparseField, table: EditTable, p: np.ndarray, offsets=(np
 
 
 def gradient(field: SparseField, table: EditTable, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(f, ∇f) of the exact field at ``p`` by central differences of step 1e-3 voxel."""
-    e = 1e-3 * field.voxel_size
+    """(f, ∇f) of the exact field at ``p`` by central differences of step 0.02 voxel (small against curvature,
+    large against float32 rounding of the distances)."""
+    e = 0.02 * field.voxel_size
     offsets = [np.zeros(3)] + [s * e * np.eye(3)[a] for a in range(3) for s in (1.0, -1.0)]
     f = exact_field(field, table, p, offsets)
     return f[0], np.stack([(f[1 + 2 * a] - f[2 + 2 * a]) / (2 * e) for a in range(3)], -1)
@@ -127,10 +133,14 @@ def _project(field: SparseField, table: EditTable, p: np.ndarray, blocks: np.nda
     """Newton steps onto the zero set, each point kept inside its own block (where its list is exact)."""
     lo = field.origin + np.stack([c.numpy() for c in field.block], -1)[blocks] * BLOCK * field.voxel_size
     hi = lo + BLOCK * field.voxel_size
+    todo = np.arange(len(p))
     for _ in range(NEWTON_STEPS):
-        f, grad = gradient(field, table, p)
+        f, grad = gradient(field, table, p[todo])
         step = f[:, None] * grad / np.maximum(np.sum(grad * grad, -1, keepdims=True), 1e-12)
-        p = np.clip(p - step, lo, hi)
+        p[todo] = np.clip(p[todo] - step, lo[todo], hi[todo])
+        todo = todo[np.abs(f) > NEWTON_TOLERANCE * field.voxel_size]  # converged points stop early
+        if not todo.size:
+            break
     return p
 
 

@@ -1,8 +1,12 @@
-"""The ground-truth reference set of a scene: radiance, ambient occlusion and AOVs, each noisy reference with the
-variance of its mean over K independent seeds (see :mod:`offline.render`), written as one EXR plus PNG previews.
+"""The ground-truth reference set of a scene, each noisy reference with the variance of its mean over K independent
+seeds (see :mod:`offline.render`), written as one EXR plus PNG previews.
 
-EXR channels: ``R G B`` (radiance mean), ``var.R var.G var.B``, ``AO``, ``var.AO``, ``Z`` (view depth), ``N.X N.Y
-N.Z`` (shading normal), ``albedo.R albedo.G albedo.B``, ``roughness``, ``coverage``.
+Stages: ``radiance`` (full path tracing); ``direct.<light>`` for each light and the environment (that emitter
+alone, one bounce, fog attenuating but not scattering); ``fog`` (single scattering in the fog from every emitter,
+surfaces black and the environment hidden from camera rays); ``AO``; and the AOVs.
+EXR channels: ``R G B`` and ``var.R var.G var.B`` (radiance); ``<stage>.R …`` and ``<stage>.var.R …`` for the
+other stages; ``AO``, ``var.AO``, ``Z`` (view depth), ``N.X N.Y N.Z`` (shading normal), ``albedo.R albedo.G
+albedo.B``, ``roughness``, ``coverage``.
 """
 
 from __future__ import annotations
@@ -20,17 +24,35 @@ from shared_scene.scene import Scene
 
 from .aov import AOVs, render_ao, render_aovs
 from .render import Reference, mean_and_variance, model_mesh
-from .translate import ModelMesh, mitsuba_scene
+from .translate import Isolate, ModelMesh, emitters, mitsuba_scene
 
 OUTPUTS = ("reference.exr", "radiance.png", "ao.png", "normal.png", "albedo.png")
 
 
+BLACK = {"type": "diffuse", "reflectance": 0.0}
+
+
 @dataclass(frozen=True)
 class ReferenceSet:
-    radiance: Reference
+    stages: dict[str, Reference]  # "radiance", "direct.<light>", "fog"
     ao: Reference
     aovs: AOVs
     ao_distance: float
+
+    @property
+    def radiance(self) -> Reference:
+        return self.stages["radiance"]
+
+
+def stages(scene: Scene, folder: Path, max_depth: int) -> dict[str, tuple[Isolate, int]]:
+    """Each reference stage's isolation and path depth (module docstring)."""
+    fog = scene.fog is not None
+    out = {"radiance": (Isolate(), max_depth)}
+    for key in emitters(scene, folder):
+        out[f"direct.{key}"] = (Isolate(lights=(key,), fog_albedo=0.0 if fog else None), 2)
+    if fog:
+        out["fog"] = (Isolate(bsdf=BLACK, hide_emitters=True), 2)
+    return out
 
 
 def render_reference(
@@ -47,15 +69,20 @@ def render_reference(
     if seeds < 2:
         raise ValueError("seeds: at least 2 are needed to estimate the reference's own variance")
     meshes = meshes or {m.name: model_mesh(m) for m in scene.models}
-    radiance, ao = [], []
+    plan = stages(scene, folder, max_depth)
+    images: dict[str, list[np.ndarray]] = {name: [] for name in plan}
+    ao = []
     for k in range(seeds):
-        mi_scene = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=max_depth)
-        radiance.append(np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64))
-        ao.append(render_ao(mi_scene, scene.camera, spp, ao_distance, seed=2 * k + 1))
+        for name, (isolate, depth) in plan.items():
+            mi_scene = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=depth, isolate=isolate)
+            images[name].append(np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64))
+        full = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=max_depth)
+        ao.append(render_ao(full, scene.camera, spp, ao_distance, seed=2 * k + 1))
         if on_seed is not None:
             on_seed(k)
-    aovs = render_aovs(mi_scene, scene.camera, spp, seed=0)
-    return ReferenceSet(mean_and_variance(radiance, spp), mean_and_variance(ao, spp), aovs, ao_distance)
+    aovs = render_aovs(full, scene.camera, spp, seed=0)
+    refs = {name: mean_and_variance(imgs, spp) for name, imgs in images.items()}
+    return ReferenceSet(refs, mean_and_variance(ao, spp), aovs, ao_distance)
 
 
 def write_reference(ref: ReferenceSet, out_dir: Path, overwrite: bool = False) -> list[Path]:
@@ -65,8 +92,13 @@ def write_reference(ref: ReferenceSet, out_dir: Path, overwrite: bool = False) -
     rad, ao, aov = ref.radiance, ref.ao, ref.aovs
     channels = {c: rad.mean[..., i] for i, c in enumerate("RGB")}
     channels.update({f"var.{c}": rad.variance[..., i] for i, c in enumerate("RGB")})
-    channels.update({"AO": ao.mean, "var.AO": ao.variance, "Z": aov.depth, "roughness": aov.roughness,
-                     "coverage": aov.coverage})
+    for name, stage in ref.stages.items():
+        if name != "radiance":
+            channels.update({f"{name}.{c}": stage.mean[..., i] for i, c in enumerate("RGB")})
+            channels.update({f"{name}.var.{c}": stage.variance[..., i] for i, c in enumerate("RGB")})
+    channels.update(
+        {"AO": ao.mean, "var.AO": ao.variance, "Z": aov.depth, "roughness": aov.roughness, "coverage": aov.coverage}
+    )
     channels.update({f"N.{c}": aov.normal[..., i] for i, c in enumerate("XYZ")})
     channels.update({f"albedo.{c}": aov.albedo[..., i] for i, c in enumerate("RGB")})
     comment = f"claybench ground truth: {rad.seeds} seeds x {rad.spp} spp, AO distance {ref.ao_distance}"

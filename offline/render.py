@@ -18,7 +18,7 @@ from shared_scene.packing import EditColumns
 from shared_scene.scene import Model, Scene
 
 from .mesh import exact_samples, surface_nets
-from .translate import ModelMesh, mitsuba_scene
+from .translate import Isolate, ModelMesh, mitsuba_scene
 
 MESH_RESOLUTION_FACTOR = 2  # ground-truth meshes are this much finer than the model's own sampling
 
@@ -48,7 +48,7 @@ def render(
     spp: int,
     seeds: int,
     max_depth: int = 8,
-    bsdf: dict | None = None,
+    isolate: Isolate = Isolate(),
     meshes: dict[str, ModelMesh] | None = None,
 ) -> Reference:
     """Path-traced radiance of ``scene`` over ``seeds`` independent seeds of ``spp`` samples each."""
@@ -57,7 +57,7 @@ def render(
     meshes = meshes or {m.name: model_mesh(m) for m in scene.models}
     images = []
     for k in range(seeds):
-        mi_scene = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=max_depth, bsdf=bsdf)
+        mi_scene = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=max_depth, isolate=isolate)
         images.append(np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64))
     return mean_and_variance(images, spp)
 

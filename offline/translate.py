@@ -23,7 +23,6 @@ from shared_scene.primitives import rotation_matrix
 from shared_scene.scene import Camera, Scene
 
 from .mesh import Mesh
-from .mitsuba_mesh import mitsuba_variant
 
 SKY_RESOLUTION = (512, 257)  # lat-long width, height of the baked gradient sky
 PRINCIPLED = {
@@ -148,6 +147,21 @@ def _inside(box, p) -> bool:
     return all(lo < x < hi for lo, x, hi in zip(box.min, p, box.max, strict=True))
 
 
+@dataclass(frozen=True)
+class Isolate:
+    """What a per-stage reference keeps of the scene.
+
+    ``lights``: emitter keys of :func:`emitters` to keep (None: all); ``bsdf``: a BSDF for every surface instead of
+    the project's; ``fog_albedo``: the medium's single-scattering albedo instead of σs / σt (0 keeps only its
+    attenuation); ``hide_emitters``: camera rays do not see emitters (the environment) directly.
+    """
+
+    lights: tuple[str, ...] | None = None
+    bsdf: dict | None = None
+    fog_albedo: float | None = None
+    hide_emitters: bool = False
+
+
 def mitsuba_scene(
     scene: Scene,
     folder: Path,
@@ -155,21 +169,21 @@ def mitsuba_scene(
     spp: int,
     seed: int = 0,
     max_depth: int = 8,
-    bsdf: dict | None = None,
+    isolate: Isolate = Isolate(),
 ) -> mi.Scene:
     """The Mitsuba scene of ``scene`` with one mesh per instance, path traced (``volpath`` with fog)."""
-    mitsuba_variant()
     fog = medium(scene)
+    if fog is not None and isolate.fog_albedo is not None:
+        fog = {**fog, "albedo": isolate.fog_albedo}
     fog_obj = mi.load_dict(fog) if fog else None
     everywhere = scene.fog is not None and scene.fog.bounds is None
     camera_in_fog = everywhere or (scene.fog is not None and _inside(scene.fog.bounds, scene.camera.position))
-    bsdf_obj = mi.load_dict(bsdf or PRINCIPLED)
-    doc: dict = {
-        "type": "scene",
-        "integrator": {"type": "volpath" if fog else "path", "max_depth": max_depth},
-        "sensor": sensor(scene.camera, spp, seed),
-        **emitters(scene, folder),
-    }
+    bsdf_obj = mi.load_dict(isolate.bsdf or PRINCIPLED)
+    lights = emitters(scene, folder)
+    if isolate.lights is not None:
+        lights = {k: v for k, v in lights.items() if k in isolate.lights}
+    integrator = {"type": "volpath" if fog else "path", "max_depth": max_depth, "hide_emitters": isolate.hide_emitters}
+    doc: dict = {"type": "scene", "integrator": integrator, "sensor": sensor(scene.camera, spp, seed), **lights}
     if camera_in_fog:
         doc["sensor"]["medium"] = fog_obj
     for i, inst in enumerate(scene.instances):

@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from strategies import models
 
 from offline.mesh import mesh_error, surface_nets, unmatched_edges
-from offline.mitsuba_mesh import to_mitsuba
+from offline.translate import ModelMesh, mitsuba_mesh
 from realtime import evaluate
 from shared_scene.field import EditTable
 from shared_scene.packing import EditColumns
@@ -76,7 +76,9 @@ def test_finer_grid_shrinks_the_centroid_error():
 
 def test_embree_traces_the_mesh_where_the_sphere_is():
     _, _, mesh = build(SPHERE, 48)
-    scene = mi.load_dict({"type": "scene", "mesh": to_mitsuba(mesh, "sphere")})
+    plain = ModelMesh(mesh, np.zeros((len(mesh.vertices), 3)), np.zeros(len(mesh.vertices)))
+    shape = mitsuba_mesh("sphere", mesh.vertices, plain, mi.load_dict({"type": "diffuse"}))
+    scene = mi.load_dict({"type": "scene", "mesh": shape})
     rng = np.random.default_rng(0)
     target = np.array([0.1, -0.2, 0.05]) + rng.normal(0, 0.15, (500, 3))
     origin = np.array([0.3, 0.4, 3.0])

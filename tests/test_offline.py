@@ -10,14 +10,12 @@ import numpy as np
 import pytest
 
 from offline.aov import ambient_occlusion, render_aovs
-from offline.mitsuba_mesh import mitsuba_variant
 from offline.render import model_mesh, render
-from offline.translate import emitters, mitsuba_scene, sensor
+from offline.translate import Isolate, emitters, mitsuba_scene, sensor
 from shared_scene.lights import gradient_sky_radiance, spot_falloff
 from shared_scene.primitives import Cuboid, Ellipsoid
 from shared_scene.scene import Camera, ConstantEnvironment, GradientSky, Instance, Model, Scene, Spot, Sun
 
-mitsuba_variant()
 HERE = Path(".")
 
 
@@ -32,7 +30,7 @@ def test_diffuse_plane_under_the_sun_gives_rho_e_over_pi():
         environment=ConstantEnvironment(radiance=(0, 0, 0)),
     )
     diffuse = {"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_albedo"}}
-    ref = render(scene, HERE, spp=4, seeds=2, max_depth=2, bsdf=diffuse)
+    ref = render(scene, HERE, spp=4, seeds=2, max_depth=2, isolate=Isolate(bsdf=diffuse))
     centre = ref.mean[4:12, 4:12].reshape(-1, 3)
     np.testing.assert_allclose(centre, np.tile(np.array([0.5, 0.25, 0.125]) * 2.0 / np.pi, (len(centre), 1)), rtol=2e-3)
 
