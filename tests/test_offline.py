@@ -10,11 +10,23 @@ import numpy as np
 import pytest
 
 from offline.aov import ambient_occlusion, render_aovs
+from offline.reference import render_reference
 from offline.render import model_mesh, render
 from offline.translate import Isolate, emitters, mitsuba_scene, sensor
 from shared_scene.lights import gradient_sky_radiance, spot_falloff
 from shared_scene.primitives import Cuboid, Ellipsoid
-from shared_scene.scene import Camera, ConstantEnvironment, GradientSky, Instance, Model, Scene, Spot, Sun
+from shared_scene.scene import (
+    Box,
+    Camera,
+    ConstantEnvironment,
+    Fog,
+    GradientSky,
+    Instance,
+    Model,
+    Scene,
+    Spot,
+    Sun,
+)
 
 HERE = Path(".")
 
@@ -170,3 +182,49 @@ def test_ambient_occlusion_open_ground_and_wall_foot():
     assert 0.4 < ao[-1] < 0.6
     open_ground = ambient_occlusion(mi_scene, points[:1], np.array([[0.0, 1.0, 0.0]]), 4000, 0.5)
     assert open_ground[0] == 1.0
+
+
+def test_single_scattered_fog_matches_the_closed_form():
+    """Looking down a fog slab of depth L with the sun behind the camera: L_ss = E σs (1 - e^{-2σt L}) / (8π σt)."""
+    sigma_s, sigma_a, depth, irradiance = 0.2, 0.05, 5.0, 3.0
+    far_ball = Model(name="ball", edits=(Ellipsoid(radii=(0.1,) * 3, translation=(20, 20, 50)),), resolution=8)
+    scene = Scene(
+        models=(far_ball,),
+        instances=(Instance(model="ball"),),
+        camera=Camera(position=(0, 0, 0), target=(0, 0, -1), fov_y=2.0, resolution=(8, 8)),
+        lights=(Sun(direction=(0, 0, -1), irradiance=irradiance),),
+        environment=ConstantEnvironment(radiance=(0, 0, 0)),
+        fog=Fog(sigma_s=sigma_s, sigma_a=sigma_a, bounds=Box(min=(-50, -50, -depth), max=(50, 50, 0.001))),
+    )
+    ref = render_reference(scene, HERE, spp=32, seeds=4)
+    fog = ref.stages["fog"]
+    sigma_t = sigma_s + sigma_a
+    expected = irradiance * sigma_s * (1 - np.exp(-2 * sigma_t * depth)) / (8 * np.pi * sigma_t)
+    error = np.sqrt(fog.variance.mean() / fog.variance.size)
+    assert abs(fog.mean.mean() - expected) < 4 * error + 2e-3 * expected
+
+
+def test_direct_stages_add_up_to_one_bounce_radiance():
+    """Each light alone, summed over the lights and the sky, is the full one-bounce image: light is linear."""
+    model = Model(
+        name="m",
+        edits=(Ellipsoid(radii=(0.5, 0.4, 0.5)), Cuboid(half_extents=(1.5, 0.05, 1.5), translation=(0, -0.45, 0))),
+        resolution=32,
+    )
+    scene = Scene(
+        models=(model,),
+        instances=(Instance(model="m"),),
+        camera=Camera(position=(0.5, 1.0, 3.0), target=(0, 0, 0), fov_y=35, resolution=(24, 16)),
+        lights=(
+            Sun(direction=(-0.5, -1, -0.2), irradiance=2.0),
+            Spot(position=(1, 2, 1), direction=(-1, -2, -1), intensity=8.0, inner_angle=15, outer_angle=30),
+        ),
+        environment=GradientSky(),
+    )
+    ref = render_reference(scene, HERE, spp=16, seeds=3, max_depth=2)
+    total = ref.stages["radiance"]
+    parts = [ref.stages[k] for k in ("direct.light_0", "direct.light_1", "direct.environment")]
+    diff = total.mean - sum(p.mean for p in parts)
+    sigma = np.sqrt(total.variance + sum(p.variance for p in parts))
+    assert abs(diff.mean()) < 4 * np.sqrt((sigma**2).sum()) / diff.size
+    assert np.mean(np.abs(diff) > 5 * sigma + 1e-6) < 0.01
