@@ -18,9 +18,11 @@ from shared_scene.packing import EditColumns
 from shared_scene.scene import Model, Scene
 
 from .mesh import exact_samples, surface_nets
+from .mesh_cache import DEFAULT_MEMORY_CAP, cache_path, check_memory, read_ply, write_ply
 from .translate import Isolate, ModelMesh, mitsuba_scene
 
 MESH_RESOLUTION_FACTOR = 2  # ground-truth meshes are this much finer than the model's own sampling
+COARSE_RESOLUTION = 64  # of the evaluation that sizes a meshing job before it runs
 
 
 @dataclass(frozen=True)
@@ -31,15 +33,30 @@ class Reference:
     seeds: int
 
 
-def model_mesh(model: Model, factor: int = MESH_RESOLUTION_FACTOR) -> ModelMesh:
-    """The model's surface-nets mesh at ``factor`` × its resolution, with the exact material at the vertices."""
-    table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+def model_mesh(
+    model: Model, factor: int = MESH_RESOLUTION_FACTOR, cache: bool = True, memory_cap: int = DEFAULT_MEMORY_CAP
+) -> ModelMesh:
+    """The model's surface-nets mesh at ``factor`` × its resolution, with the exact material at the vertices.
+
+    Read from the PLY cache when present (``cache``); otherwise the memory is estimated first (a coarse
+    evaluation) and a job over ``memory_cap`` is refused before it starts.
+    """
     lo, hi = model.bounds()
     resolution = factor * round(float(np.max(hi - lo)) / model.voxel_pitch((lo, hi)))
+    path = cache_path(model, resolution)
+    if cache and path.is_file():
+        return read_ply(path)
+    table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+    coarse = min(COARSE_RESOLUTION, resolution)
+    _, stats = evaluate(model, coarse, table=table)
+    check_memory(model, resolution, (coarse, stats.BlockCount), memory_cap)
     field, _ = evaluate(model, resolution, table=table)
     mesh = surface_nets(field, table)
     _, albedo, roughness = exact_samples(field, table, mesh.vertices)[0]
-    return ModelMesh(mesh, albedo, roughness)
+    result = ModelMesh(mesh, albedo, roughness)
+    if cache:
+        write_ply(path, result)
+    return result
 
 
 def render(

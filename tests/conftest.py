@@ -1,1 +1,14 @@
 """Shared pytest configuration."""
+
+from __future__ import annotations
+
+import pytest
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _private_mesh_cache(tmp_path_factory):
+    """Tests mesh into a cache of their own, never the user's ``~/.cache/claybench``."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("CLAYBENCH_CACHE", str(tmp_path_factory.mktemp("claybench-cache")))
+    yield
+    mp.undo()

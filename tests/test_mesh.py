@@ -98,3 +98,32 @@ def test_embree_traces_the_mesh_where_the_sphere_is():
     assert np.array_equal(found[clear], hit[clear])
     voxel = 1.0 / 48
     assert np.abs(t[hit & clear] - t_exact[hit & clear]).max() < 0.05 * voxel
+
+
+def test_mesh_cache_round_trips_and_is_keyed_by_content(tmp_path, monkeypatch):
+    from offline.mesh_cache import cache_path, read_ply
+    from offline.render import model_mesh
+
+    monkeypatch.setenv("CLAYBENCH_CACHE", str(tmp_path))
+    first = model_mesh(SPHERE)
+    lo, hi = SPHERE.bounds()
+    path = cache_path(SPHERE, 2 * round(float(np.max(hi - lo)) / SPHERE.voxel_pitch()))
+    assert path.is_file()
+    again = read_ply(path)
+    np.testing.assert_array_equal(again.mesh.vertices, first.mesh.vertices)
+    np.testing.assert_array_equal(again.mesh.faces, first.mesh.faces)
+    np.testing.assert_array_equal(again.albedo, first.albedo.astype(np.float32))
+    cached = model_mesh(SPHERE)  # read back, not rebuilt
+    np.testing.assert_array_equal(cached.mesh.faces, first.mesh.faces)
+    moved = SPHERE.model_copy(update={"edits": (SPHERE.edits[0].model_copy(update={"translation": (0, 0, 0)}),)})
+    assert cache_path(moved, 96) != cache_path(SPHERE, 96)
+
+
+def test_meshing_past_the_memory_cap_is_refused_before_it_starts(tmp_path, monkeypatch):
+    from offline.render import model_mesh
+    from shared_scene.errors import ClaybenchError
+
+    monkeypatch.setenv("CLAYBENCH_CACHE", str(tmp_path))
+    with pytest.raises(ClaybenchError, match=r"model 'sphere': meshing at 96\^3 needs about .* GiB \(cap"):
+        model_mesh(SPHERE, memory_cap=1024)
+    assert not any(tmp_path.rglob("*.ply"))

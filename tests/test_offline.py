@@ -228,3 +228,30 @@ def test_direct_stages_add_up_to_one_bounce_radiance():
     sigma = np.sqrt(total.variance + sum(p.variance for p in parts))
     assert abs(diff.mean()) < 4 * np.sqrt((sigma**2).sum()) / diff.size
     assert np.mean(np.abs(diff) > 5 * sigma + 1e-6) < 0.01
+
+
+def test_mesh_resolution_n_and_2n_differ_by_less_than_the_noise():
+    """Halving the ground-truth mesh's voxel changes the render by less than the reference's own noise."""
+    model = Model(
+        name="m",
+        edits=(
+            Ellipsoid(radii=(0.5, 0.35, 0.4), albedo=(0.7, 0.5, 0.3)),
+            Ellipsoid(radii=(0.2,) * 3, translation=(0.35, 0.25, 0.1), blend=0.1),
+            Cuboid(op="subtract", half_extents=(0.15,) * 3, translation=(-0.4, 0.2, 0.3)),
+        ),
+        resolution=48,
+    )
+    scene = Scene(
+        models=(model,),
+        instances=(Instance(model="m"),),
+        camera=Camera(position=(0.6, 0.8, 2.4), target=(0, 0, 0), fov_y=32, resolution=(32, 24)),
+        lights=(Sun(direction=(-0.4, -1.0, -0.5), irradiance=3.0),),
+        environment=GradientSky(),
+    )
+    refs = [
+        render(scene, HERE, spp=16, seeds=4, max_depth=3, meshes={"m": model_mesh(model, factor=f)}) for f in (1, 2)
+    ]
+    diff = refs[0].mean - refs[1].mean
+    sigma = np.sqrt(refs[0].variance + refs[1].variance)
+    assert abs(diff.mean()) < 4 * np.sqrt((sigma**2).sum()) / diff.size
+    assert np.mean(np.abs(diff) > 4 * sigma + 1e-6) < 0.02
