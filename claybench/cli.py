@@ -241,7 +241,7 @@ def gt(
     """Render Mitsuba ground truth: radiance, AO and AOVs with per-pixel variance, as EXR plus PNG previews."""
     from rich.progress import BarColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    from offline.reference import OUTPUTS, render_reference, write_reference
+    from offline.reference import OUTPUTS, render_reference, stages, write_reference
     from offline.render import model_mesh
 
     scene = open_scene(file)
@@ -261,10 +261,11 @@ def gt(
             progress.update(meshing, description=f"meshing {m.name}")
             meshes[m.name] = model_mesh(m)
             progress.advance(meshing)
-        task = progress.add_task(f"rendering {seeds} seeds x {spp} spp", total=seeds)
+        plan = stages(scene, folder, max_depth)
+        task = progress.add_task(f"rendering {len(plan)} stages x {seeds} seeds x {spp} spp", total=len(plan))
         start = time.perf_counter()
         ref = render_reference(
-            scene, folder, spp, seeds, ao_distance, max_depth, meshes, on_seed=lambda k: progress.advance(task)
+            scene, folder, spp, seeds, ao_distance, max_depth, meshes, on_stage=lambda name: progress.advance(task)
         )
         elapsed = time.perf_counter() - start
     written = write_reference(ref, out_dir, overwrite)

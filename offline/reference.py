@@ -63,23 +63,23 @@ def render_reference(
     ao_distance: float = 0.5,
     max_depth: int = 8,
     meshes: dict[str, ModelMesh] | None = None,
-    on_seed: Callable[[int], None] | None = None,
+    on_stage: Callable[[str], None] | None = None,
 ) -> ReferenceSet:
-    """Radiance and AO over ``seeds`` seeds of ``spp`` samples, and the AOVs; ``on_seed(k)`` after each seed."""
+    """Every stage over ``seeds`` seeds of ``spp`` samples, AO and the AOVs; ``on_stage(name)`` after each stage."""
     if seeds < 2:
         raise ValueError("seeds: at least 2 are needed to estimate the reference's own variance")
     meshes = meshes or {m.name: model_mesh(m) for m in scene.models}
     plan = stages(scene, folder, max_depth)
-    images: dict[str, list[np.ndarray]] = {name: [] for name in plan}
-    ao = []
-    for k in range(seeds):
-        for name, (isolate, depth) in plan.items():
-            mi_scene = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=depth, isolate=isolate)
-            images[name].append(np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64))
-        full = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=max_depth)
-        ao.append(render_ao(full, scene.camera, spp, ao_distance, seed=2 * k + 1))
-        if on_seed is not None:
-            on_seed(k)
+    # One Mitsuba scene (one BVH build) per stage; the seeds only reseed its sampler.
+    images: dict[str, list[np.ndarray]] = {}
+    for name, (isolate, depth) in plan.items():
+        mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
+        images[name] = [np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64) for k in range(seeds)]
+        if name == "radiance":
+            full = mi_scene
+        if on_stage is not None:
+            on_stage(name)
+    ao = [render_ao(full, scene.camera, spp, ao_distance, seed=2 * k + 1) for k in range(seeds)]
     aovs = render_aovs(full, scene.camera, spp, seed=0)
     refs = {name: mean_and_variance(imgs, spp) for name, imgs in images.items()}
     return ReferenceSet(refs, mean_and_variance(ao, spp), aovs, ao_distance)

@@ -72,11 +72,10 @@ def render(
     if seeds < 2:
         raise ValueError("seeds: at least 2 are needed to estimate the reference's own variance")
     meshes = meshes or {m.name: model_mesh(m) for m in scene.models}
-    images = []
-    for k in range(seeds):
-        mi_scene = mitsuba_scene(scene, folder, meshes, spp, seed=k, max_depth=max_depth, isolate=isolate)
-        images.append(np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64))
-    return mean_and_variance(images, spp)
+    mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=max_depth, isolate=isolate)
+    return mean_and_variance(
+        [np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64) for k in range(seeds)], spp
+    )
 
 
 def mean_and_variance(images: list[np.ndarray], spp: int) -> Reference:

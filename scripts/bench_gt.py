@@ -18,6 +18,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from queue import Empty
 
 from rich.console import Console
 from rich.table import Table
@@ -74,7 +75,13 @@ def run(target, *args) -> dict:
         os.environ["CLAYBENCH_CACHE"] = cache
         proc = ctx.Process(target=target, args=(*args, queue))
         proc.start()
-        row = queue.get()
+        while True:
+            try:
+                row = queue.get(timeout=5)
+                break
+            except Empty:
+                if not proc.is_alive():
+                    raise RuntimeError(f"{target.__name__} died with exit code {proc.exitcode}") from None
         proc.join()
     return row
 
