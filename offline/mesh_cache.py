@@ -23,8 +23,8 @@ from .mesh import Mesh
 from .translate import ModelMesh
 
 MESH_FORMAT = 1  # bump when meshing changes what a cached file would contain
-BYTES_PER_BLOCK = 1_000 + 8 * 450  # 5³ samples + lists, and about 8 vertices with their meshing temporaries
-DEFAULT_MEMORY_CAP = 8 * 2**30
+BYTES_PER_BLOCK = 10_000  # peak bytes per band block while meshing: head_50k at 1024³ peaked at 18.3 GB, 1.87M blocks
+DEFAULT_MEMORY_CAP = 16 * 2**30
 
 _VERTEX = np.dtype(
     [("x", "<f8"), ("y", "<f8"), ("z", "<f8"), ("red", "<f4"), ("green", "<f4"), ("blue", "<f4"), ("roughness", "<f4")]
@@ -91,11 +91,18 @@ def read_ply(path: Path) -> ModelMesh:
     )
 
 
-def check_memory(model: Model, resolution: int, blocks_at: tuple[int, int], cap: int = DEFAULT_MEMORY_CAP) -> int:
-    """Estimated bytes to mesh ``model`` at ``resolution`` from ``blocks_at = (coarse resolution, its block count)``:
-    surface blocks grow with the square of the resolution. Raises :class:`ClaybenchError` above ``cap``."""
-    coarse, blocks = blocks_at
-    estimate = int(blocks * (resolution / coarse) ** 2 * BYTES_PER_BLOCK)
+def estimated_blocks(coarse: tuple[int, int], finer: tuple[int, int], resolution: int) -> float:
+    """Band blocks at ``resolution`` from two coarse (resolution, block count) evaluations: blocks grow as
+    resolution^e, e fitted to the two (between 2, a smooth surface, and 3); fine detail such as fur gives e > 2."""
+    (r1, b1), (r2, b2) = coarse, finer
+    e = 2.0 if r2 == r1 or b1 == 0 else float(np.clip(np.log(max(b2, 1) / b1) / np.log(r2 / r1), 2.0, 3.0))
+    return b2 * (resolution / r2) ** e
+
+
+def check_memory(model: Model, resolution: int, blocks: float, cap: int = DEFAULT_MEMORY_CAP) -> int:
+    """Estimated peak bytes to mesh ``model`` at ``resolution`` with ``blocks`` band blocks; raises
+    :class:`ClaybenchError` above ``cap``."""
+    estimate = int(blocks * BYTES_PER_BLOCK)
     if estimate > cap:
         raise ClaybenchError(
             f"model {model.name!r}: meshing at {resolution}^3 needs about {estimate / 2**30:.1f} GiB "

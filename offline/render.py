@@ -18,11 +18,11 @@ from shared_scene.packing import EditColumns
 from shared_scene.scene import Model, Scene
 
 from .mesh import exact_samples, surface_nets
-from .mesh_cache import DEFAULT_MEMORY_CAP, cache_path, check_memory, read_ply, write_ply
+from .mesh_cache import DEFAULT_MEMORY_CAP, cache_path, check_memory, estimated_blocks, read_ply, write_ply
 from .translate import Isolate, ModelMesh, mitsuba_scene
 
 MESH_RESOLUTION_FACTOR = 2  # ground-truth meshes are this much finer than the model's own sampling
-COARSE_RESOLUTION = 64  # of the evaluation that sizes a meshing job before it runs
+COARSE = (64, 128)  # resolutions of the evaluations that size a meshing job before it runs
 
 
 @dataclass(frozen=True)
@@ -47,9 +47,8 @@ def model_mesh(
     if cache and path.is_file():
         return read_ply(path)
     table = EditTable.from_columns(EditColumns.from_edits(model.edits))
-    coarse = min(COARSE_RESOLUTION, resolution)
-    _, stats = evaluate(model, coarse, table=table)
-    check_memory(model, resolution, (coarse, stats.BlockCount), memory_cap)
+    sizes = [(r, evaluate(model, r, table=table)[1].BlockCount) for r in sorted({min(c, resolution) for c in COARSE})]
+    check_memory(model, resolution, estimated_blocks(sizes[0], sizes[-1], resolution), memory_cap)
     field, _ = evaluate(model, resolution, table=table)
     mesh = surface_nets(field, table)
     _, albedo, roughness = exact_samples(field, table, mesh.vertices)[0]
