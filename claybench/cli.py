@@ -269,6 +269,33 @@ def gt(
         )
         elapsed = time.perf_counter() - start
     written = write_reference(ref, out_dir, overwrite)
+    table = Table(title="ground-truth meshes: error against the exact field (voxels of the mesh grid, degrees)")
+    for col in (
+        "model",
+        "vertices",
+        "faces",
+        "|f| vertex max",
+        "|f| centroid mean",
+        "|f| centroid p99",
+        "normal mean",
+        "normal p99",
+    ):
+        table.add_column(col, justify="left" if col == "model" else "right")
+    for name, mm in meshes.items():
+        e = mm.error
+        stats = (
+            ("-",) * 5
+            if e is None
+            else (
+                f"{e.vertex_max:.2g}",
+                f"{e.centroid_mean:.3f}",
+                f"{e.centroid_p99:.3f}",
+                f"{e.normal_mean_deg:.2f}°",
+                f"{e.normal_p99_deg:.1f}°",
+            )
+        )
+        table.add_row(name, f"{len(mm.mesh.vertices):,}", f"{len(mm.mesh.faces):,}", *stats)
+    out.print(table)
     noise = float(np.sqrt(ref.radiance.variance.mean()))
     out.print(f"{seeds} seeds x {spp} spp in {elapsed:.1f} s; radiance noise floor (rms std of the mean) {noise:.3g}")
     for path in written:

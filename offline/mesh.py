@@ -198,10 +198,15 @@ def unmatched_edges(faces: np.ndarray) -> int:
     return int(np.count_nonzero(forward != backward))
 
 
-def mesh_error(field: SparseField, table: EditTable, mesh: Mesh) -> MeshError:
-    """|f| at vertices and face centroids (voxels) and the angle between face normals and ∇f at centroids."""
+def mesh_error(field: SparseField, table: EditTable, mesh: Mesh, max_faces: int | None = None) -> MeshError:
+    """|f| at vertices and face centroids (voxels) and the angle between face normals and ∇f at centroids; over a
+    seeded random subset of ``max_faces`` faces (and their vertices) when given."""
     h = field.voxel_size
-    tri = mesh.vertices[mesh.faces]
+    faces = mesh.faces
+    if max_faces is not None and len(faces) > max_faces:
+        faces = faces[np.random.default_rng(0).choice(len(faces), max_faces, replace=False)]
+        mesh = Mesh(mesh.vertices, faces, mesh.block_of_vertex)
+    tri = mesh.vertices[faces]
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     area = np.linalg.norm(normal, axis=-1)
     keep = area > 0
@@ -209,7 +214,7 @@ def mesh_error(field: SparseField, table: EditTable, mesh: Mesh) -> MeshError:
     f_c, grad = gradient(field, table, tri.mean(1)[keep])
     grad /= np.maximum(np.linalg.norm(grad, axis=-1, keepdims=True), 1e-12)
     angle = np.degrees(np.arctan2(np.linalg.norm(np.cross(grad, normal), axis=-1), np.sum(grad * normal, -1)))
-    fv = np.abs(exact_field(field, table, mesh.vertices)[0]) / h
+    fv = np.abs(exact_field(field, table, mesh.vertices[np.unique(faces)])[0]) / h
     fc = np.abs(f_c) / h
     return MeshError(
         vertex_mean=float(fv.mean()),

@@ -3,13 +3,16 @@ memory estimate that refuses meshing jobs this machine cannot hold.
 
 Cache key: SHA-256 of every edit column (float64 bits) and the resolution; files live in ``$CLAYBENCH_CACHE``
 (default ``~/.cache/claybench``) under ``meshes/``. PLY vertex properties: ``x y z`` (float64), ``red green blue``
-(linear albedo, float32) and ``roughness`` (float32); faces are ``uint8`` count + three ``uint32`` indices.
+(linear albedo, float32) and ``roughness`` (float32); faces are ``uint8`` count + three ``uint32`` indices. The
+mesh's measured geometric error sits beside it as JSON.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 import os
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +74,8 @@ def write_ply(path: Path, mm: ModelMesh) -> None:
             out.write(v.tobytes())
             out.write(f.tobytes())
 
+    if mm.error is not None:
+        atomic_write(path.with_suffix(".json"), lambda tmp: tmp.write_text(json.dumps(asdict(mm.error))))
     atomic_write(path, write)
 
 

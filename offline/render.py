@@ -17,11 +17,12 @@ from shared_scene.field import EditTable
 from shared_scene.packing import EditColumns
 from shared_scene.scene import Model, Scene
 
-from .mesh import exact_samples, surface_nets
+from .mesh import exact_samples, mesh_error, surface_nets
 from .mesh_cache import DEFAULT_MEMORY_CAP, cache_path, check_memory, estimated_blocks, read_ply, write_ply
 from .translate import Isolate, ModelMesh, mitsuba_scene
 
 MESH_RESOLUTION_FACTOR = 2  # ground-truth meshes are this much finer than the model's own sampling
+ERROR_SAMPLE_FACES = 200_000  # faces sampled to measure a mesh's geometric error
 COARSE = (64, 128)  # resolutions of the evaluations that size a meshing job before it runs
 
 
@@ -52,7 +53,7 @@ def model_mesh(
     field, _ = evaluate(model, resolution, table=table)
     mesh = surface_nets(field, table)
     _, albedo, roughness = exact_samples(field, table, mesh.vertices)[0]
-    result = ModelMesh(mesh, albedo, roughness)
+    result = ModelMesh(mesh, albedo, roughness, mesh_error(field, table, mesh, max_faces=ERROR_SAMPLE_FACES))
     if cache:
         write_ply(path, result)
     return result

@@ -22,7 +22,7 @@ from shared_scene.lights import gradient_sky_radiance, latlong_directions
 from shared_scene.primitives import rotation_matrix
 from shared_scene.scene import Camera, Scene
 
-from .mesh import Mesh
+from .mesh import Mesh, MeshError
 
 SKY_RESOLUTION = (512, 257)  # lat-long width, height of the baked gradient sky
 PRINCIPLED = {
@@ -124,6 +124,7 @@ class ModelMesh:
     mesh: Mesh
     albedo: np.ndarray  # (V, 3) linear
     roughness: np.ndarray  # (V,)
+    error: MeshError | None = None  # geometric error against the exact field, measured when it was built
 
 
 def mitsuba_mesh(name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, exterior=None) -> mi.Mesh:

@@ -115,6 +115,8 @@ def test_mesh_cache_round_trips_and_is_keyed_by_content(tmp_path, monkeypatch):
     np.testing.assert_array_equal(again.albedo, first.albedo.astype(np.float32))
     cached = model_mesh(SPHERE)  # read back, not rebuilt
     np.testing.assert_array_equal(cached.mesh.faces, first.mesh.faces)
+    assert first.error is not None and cached.error == first.error  # measured once, kept beside the PLY
+    assert first.error.vertex_max < 1e-3
     moved = SPHERE.model_copy(update={"edits": (SPHERE.edits[0].model_copy(update={"translation": (0, 0, 0)}),)})
     assert cache_path(moved, 96) != cache_path(SPHERE, 96)
 
