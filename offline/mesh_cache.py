@@ -22,7 +22,7 @@ from shared_scene.files import atomic_write
 from shared_scene.packing import EditColumns
 from shared_scene.scene import Model
 
-from .mesh import Mesh
+from .mesh import Mesh, MeshError
 from .translate import ModelMesh
 
 MESH_FORMAT = 1  # bump when meshing changes what a cached file would contain
@@ -89,11 +89,10 @@ def read_ply(path: Path) -> ModelMesh:
     f = np.frombuffer(data, _FACE, counts["face"], end + v.nbytes)
     vertices = np.stack([v[c] for c in "xyz"], -1)
     mesh = Mesh(vertices, f["v"].astype(np.uint32), np.zeros(len(v), dtype=np.int64))
-    return ModelMesh(
-        mesh,
-        np.stack([v[c] for c in ("red", "green", "blue")], -1).astype(np.float64),
-        v["roughness"].astype(np.float64),
-    )
+    error_path = path.with_suffix(".json")
+    error = MeshError(**json.loads(error_path.read_text())) if error_path.is_file() else None
+    albedo = np.stack([v[c] for c in ("red", "green", "blue")], -1).astype(np.float64)
+    return ModelMesh(mesh, albedo, v["roughness"].astype(np.float64), error)
 
 
 def estimated_blocks(coarse: tuple[int, int], finer: tuple[int, int], resolution: int) -> float:
