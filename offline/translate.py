@@ -168,11 +168,11 @@ def mitsuba_scene(
     folder: Path,
     meshes: dict[str, ModelMesh],
     spp: int,
-    seed: int = 0,
     max_depth: int = 8,
     isolate: Isolate = Isolate(),
 ) -> mi.Scene:
-    """The Mitsuba scene of ``scene`` with one mesh per instance, path traced (``volpath`` with fog)."""
+    """The Mitsuba scene of ``scene`` with one mesh per instance, path traced (``volpath`` with fog); render it with
+    ``mi.render(..., seed=k)`` for independent seeds."""
     fog = medium(scene)
     if fog is not None and isolate.fog_albedo is not None:
         fog = {**fog, "albedo": isolate.fog_albedo}
@@ -184,7 +184,7 @@ def mitsuba_scene(
     if isolate.lights is not None:
         lights = {k: v for k, v in lights.items() if k in isolate.lights}
     integrator = {"type": "volpath" if fog else "path", "max_depth": max_depth, "hide_emitters": isolate.hide_emitters}
-    doc: dict = {"type": "scene", "integrator": integrator, "sensor": sensor(scene.camera, spp, seed), **lights}
+    doc: dict = {"type": "scene", "integrator": integrator, "sensor": sensor(scene.camera, spp), **lights}
     if camera_in_fog:
         doc["sensor"]["medium"] = fog_obj
     for i, inst in enumerate(scene.instances):

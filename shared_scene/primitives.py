@@ -28,7 +28,7 @@ from collections.abc import Sequence
 from typing import Annotated, ClassVar, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
 PARAM_STRIDE = 14  # widest primitive: the stroke, 4 control points + 2 radii
 
@@ -46,7 +46,22 @@ Vec3 = tuple[float, float, float]
 PositiveVec3 = tuple[Positive, Positive, Positive]
 Colour = tuple[Unit, Unit, Unit]
 Power = Annotated[float, Field(ge=2, le=16)]
-Quaternion = tuple[float, float, float, float]
+
+
+def _nonzero_quaternion(q):
+    if sum(c * c for c in q) < 1e-12:
+        raise ValueError("must be a nonzero quaternion (w, x, y, z)")
+    return q
+
+
+def _nonzero_vector(v):
+    if sum(c * c for c in v) < 1e-18:
+        raise ValueError("must be a nonzero vector")
+    return v
+
+
+Quaternion = Annotated[tuple[float, float, float, float], AfterValidator(_nonzero_quaternion)]
+Direction = Annotated[Vec3, AfterValidator(_nonzero_vector)]
 
 Operation = Literal["add", "subtract", "paint"]
 OPERATIONS: tuple[str, ...] = ("add", "subtract", "paint")
@@ -79,13 +94,6 @@ class EditBase(Record):
 
     PRIMITIVE_ID: ClassVar[int]
     EXACT: ClassVar[bool]  # exact Euclidean distance, or a documented 1-Lipschitz lower bound
-
-    @field_validator("rotation")
-    @classmethod
-    def _nonzero_quaternion(cls, q: Quaternion) -> Quaternion:
-        if sum(c * c for c in q) < 1e-12:
-            raise ValueError("must be a nonzero quaternion (w, x, y, z)")
-        return q
 
     @classmethod
     def shape_fields(cls) -> tuple[str, ...]:

@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from .primitives import (
+    Direction,
     Edit,
     NonNegative,
     Positive,
@@ -131,13 +132,6 @@ class Instance(Record):
     scale: Positive = 1.0
     motion: Motion | None = None
 
-    @field_validator("rotation")
-    @classmethod
-    def _nonzero_quaternion(cls, q):
-        if sum(c * c for c in q) < 1e-12:
-            raise ValueError("must be a nonzero quaternion (w, x, y, z)")
-        return q
-
 
 class Camera(Record):
     """Pinhole or thin-lens camera looking from ``position`` at ``target``; ``fov_y`` is vertical, in degrees."""
@@ -177,16 +171,9 @@ class Sun(Record):
     """Directional light; ``direction`` is the direction the light travels (from the sun into the scene)."""
 
     type: Literal["sun"] = "sun"
-    direction: Vec3 = (-0.4, -1.0, -0.3)
+    direction: Direction = (-0.4, -1.0, -0.3)
     irradiance: NonNegative = 3.0
     colour: tuple[NonNegative, NonNegative, NonNegative] = (1.0, 1.0, 1.0)
-
-    @field_validator("direction")
-    @classmethod
-    def _nonzero(cls, v):
-        if math.hypot(*v) < 1e-9:
-            raise ValueError("must be a nonzero vector")
-        return v
 
 
 class Spot(Record):
@@ -195,18 +182,11 @@ class Spot(Record):
 
     type: Literal["spot"] = "spot"
     position: Vec3
-    direction: Vec3
+    direction: Direction
     intensity: NonNegative = 10.0
     colour: tuple[NonNegative, NonNegative, NonNegative] = (1.0, 1.0, 1.0)
     inner_angle: Annotated[float, Field(ge=0, lt=90)] = 20.0
     outer_angle: Annotated[float, Field(gt=0, lt=90)] = 30.0
-
-    @field_validator("direction")
-    @classmethod
-    def _nonzero(cls, v):
-        if math.hypot(*v) < 1e-9:
-            raise ValueError("must be a nonzero vector")
-        return v
 
     @model_validator(mode="after")
     def _cone(self):
