@@ -243,10 +243,12 @@ def gt(
 
     from offline.reference import OUTPUTS, render_reference, stages, write_reference
     from offline.render import model_mesh
+    from offline.support import require_supported
 
     scene = open_scene(file)
     refuse_existing([out_dir / name for name in OUTPUTS], overwrite)
     folder = Path(file).parent if Path(file).exists() else Path.cwd()
+    require_supported(scene, folder, file)
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),

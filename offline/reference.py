@@ -15,7 +15,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import mitsuba as mi
 import numpy as np
 
 from shared_scene.files import refuse_existing
@@ -23,7 +22,7 @@ from shared_scene.imageio import linear_to_srgb, write_exr, write_png
 from shared_scene.scene import Scene
 
 from .aov import AOVs, render_ao, render_aovs
-from .render import Reference, mean_and_variance, model_mesh
+from .render import Reference, mean_and_variance, model_mesh, render_seed
 from .translate import Isolate, ModelMesh, emitters, mitsuba_scene
 
 OUTPUTS = ("reference.exr", "radiance.png", "ao.png", "normal.png", "albedo.png")
@@ -74,7 +73,7 @@ def render_reference(
     images: dict[str, list[np.ndarray]] = {}
     for name, (isolate, depth) in plan.items():
         mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
-        images[name] = [np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64) for k in range(seeds)]
+        images[name] = [render_seed(mi_scene, spp, k) for k in range(seeds)]
         if name == "radiance":
             full = mi_scene
         if on_stage is not None:

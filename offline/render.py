@@ -13,6 +13,7 @@ import mitsuba as mi
 import numpy as np
 
 from realtime import evaluate
+from shared_scene.errors import ClaybenchError
 from shared_scene.field import EditTable
 from shared_scene.packing import EditColumns
 from shared_scene.scene import Model, Scene
@@ -24,6 +25,7 @@ from .translate import Isolate, ModelMesh, mitsuba_scene
 MESH_RESOLUTION_FACTOR = 2  # ground-truth meshes are this much finer than the model's own sampling
 ERROR_SAMPLE_FACES = 200_000  # faces sampled to measure a mesh's geometric error
 COARSE = (64, 128)  # resolutions of the evaluations that size a meshing job before it runs
+MAX_WAVEFRONT = 1 << 24  # paths per mi.render call: Mitsuba holds all w·h·spp of them in memory at once
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,8 @@ def model_mesh(
     check_memory(model, resolution, estimated_blocks(sizes[0], sizes[-1], resolution), memory_cap)
     field, _ = evaluate(model, resolution, table=table)
     mesh = surface_nets(field, table)
+    if len(mesh.faces) == 0:
+        raise ClaybenchError(f"model {model.name!r}: no surface at resolution {resolution}; nothing to render")
     _, albedo, roughness = exact_samples(field, table, mesh.vertices)[0]
     result = ModelMesh(mesh, albedo, roughness, mesh_error(field, table, mesh, max_faces=ERROR_SAMPLE_FACES))
     if cache:
@@ -73,9 +77,26 @@ def render(
         raise ValueError("seeds: at least 2 are needed to estimate the reference's own variance")
     meshes = meshes or {m.name: model_mesh(m) for m in scene.models}
     mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=max_depth, isolate=isolate)
-    return mean_and_variance(
-        [np.asarray(mi.render(mi_scene, spp=spp, seed=k), dtype=np.float64) for k in range(seeds)], spp
+    return mean_and_variance([render_seed(mi_scene, spp, k) for k in range(seeds)], spp)
+
+
+def spp_passes(pixels: int, spp: int) -> list[int]:
+    """``spp`` split into near-equal passes of at most :data:`MAX_WAVEFRONT` paths over ``pixels`` pixels."""
+    count = min(spp, -(-pixels * spp // MAX_WAVEFRONT))
+    return [spp // count + (j < spp % count) for j in range(count)]
+
+
+def render_seed(mi_scene: mi.Scene, spp: int, seed: int) -> np.ndarray:
+    """One independent image of ``spp`` samples per pixel, rendered in :func:`spp_passes`; pass j of P uses Mitsuba's
+    seed ``seed·P + j``, so different ``seed`` values never share a pass, and the passes' spp-weighted mean is the
+    image (a pixel's mean of all its samples)."""
+    w, h = mi_scene.sensors()[0].film().crop_size()
+    passes = spp_passes(int(w) * int(h), spp)
+    total = sum(
+        n * np.asarray(mi.render(mi_scene, spp=n, seed=seed * len(passes) + j), dtype=np.float64)
+        for j, n in enumerate(passes)
     )
+    return total / spp
 
 
 def mean_and_variance(images: list[np.ndarray], spp: int) -> Reference:

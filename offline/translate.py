@@ -23,6 +23,7 @@ from shared_scene.primitives import rotation_matrix
 from shared_scene.scene import Camera, Scene
 
 from .mesh import Mesh, MeshError
+from .support import INSIDE, camera_fog_side, require_supported
 
 SKY_RESOLUTION = (512, 257)  # lat-long width, height of the baked gradient sky
 PRINCIPLED = {
@@ -144,10 +145,6 @@ def mitsuba_mesh(name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, e
     return shape
 
 
-def _inside(box, p) -> bool:
-    return all(lo < x < hi for lo, x, hi in zip(box.min, p, box.max, strict=True))
-
-
 @dataclass(frozen=True)
 class Isolate:
     """What a per-stage reference keeps of the scene.
@@ -172,20 +169,22 @@ def mitsuba_scene(
     isolate: Isolate = Isolate(),
 ) -> mi.Scene:
     """The Mitsuba scene of ``scene`` with one mesh per instance, path traced (``volpath`` with fog); render it with
-    ``mi.render(..., seed=k)`` for independent seeds."""
+    ``mi.render(..., seed=k)`` for independent seeds. Raises :class:`SceneError` for what :mod:`offline.support`
+    rules out. Surfaces carry no media of their own: volpath keeps the medium a ray is in across them, and only the
+    fog box's faces change it."""
+    require_supported(scene, folder, "scene")
     fog = medium(scene)
     if fog is not None and isolate.fog_albedo is not None:
         fog = {**fog, "albedo": isolate.fog_albedo}
     fog_obj = mi.load_dict(fog) if fog else None
     everywhere = scene.fog is not None and scene.fog.bounds is None
-    camera_in_fog = everywhere or (scene.fog is not None and _inside(scene.fog.bounds, scene.camera.position))
     bsdf_obj = mi.load_dict(isolate.bsdf or PRINCIPLED)
     lights = emitters(scene, folder)
     if isolate.lights is not None:
         lights = {k: v for k, v in lights.items() if k in isolate.lights}
     integrator = {"type": "volpath" if fog else "path", "max_depth": max_depth, "hide_emitters": isolate.hide_emitters}
     doc: dict = {"type": "scene", "integrator": integrator, "sensor": sensor(scene.camera, spp), **lights}
-    if camera_in_fog:
+    if camera_fog_side(scene) == INSIDE:
         doc["sensor"]["medium"] = fog_obj
     for i, inst in enumerate(scene.instances):
         mm = meshes[inst.model]

@@ -9,16 +9,20 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
+from offline import aov, render
 from offline.aov import ambient_occlusion, render_aovs
 from offline.reference import render_reference
-from offline.render import model_mesh, render
+from offline.render import model_mesh, spp_passes
+from offline.support import unsupported
 from offline.translate import Isolate, emitters, mitsuba_scene, sensor
+from shared_scene.errors import ClaybenchError, SceneError
 from shared_scene.lights import gradient_sky_radiance, spot_falloff
 from shared_scene.primitives import Cuboid, Ellipsoid
 from shared_scene.scene import (
     Box,
     Camera,
     ConstantEnvironment,
+    EnvironmentMap,
     Fog,
     GradientSky,
     Instance,
@@ -42,7 +46,7 @@ def test_diffuse_plane_under_the_sun_gives_rho_e_over_pi():
         environment=ConstantEnvironment(radiance=(0, 0, 0)),
     )
     diffuse = {"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_albedo"}}
-    ref = render(scene, HERE, spp=4, seeds=2, max_depth=2, isolate=Isolate(bsdf=diffuse))
+    ref = render.render(scene, HERE, spp=4, seeds=2, max_depth=2, isolate=Isolate(bsdf=diffuse))
     centre = ref.mean[4:12, 4:12].reshape(-1, 3)
     np.testing.assert_allclose(centre, np.tile(np.array([0.5, 0.25, 0.125]) * 2.0 / np.pi, (len(centre), 1)), rtol=2e-3)
 
@@ -59,7 +63,7 @@ def test_sphere_edit_matches_mitsubas_native_sphere_within_the_noise():
         lights=(Sun(direction=(-0.3, -1.0, -0.4), irradiance=3.0),),
         environment=ConstantEnvironment(radiance=(0.3, 0.3, 0.3)),
     )
-    meshed = render(scene, HERE, spp=32, seeds=4, max_depth=3)
+    meshed = render.render(scene, HERE, spp=32, seeds=4, max_depth=3)
     native = []
     for k in range(4):
         doc = {
@@ -156,16 +160,20 @@ def _slab_scene():
     )
 
 
-def test_aovs_of_a_slab_seen_head_on():
+@pytest.mark.parametrize("max_rays", [aov.MAX_RAYS, 100])
+def test_aovs_of_a_slab_seen_head_on(max_rays, monkeypatch):
+    """Exact AOVs of a flat face, whether the rays are traced at once or one image row per band."""
+    monkeypatch.setattr(aov, "MAX_RAYS", max_rays)
     scene = _slab_scene()
     meshes = {"slab": model_mesh(scene.models[0])}
-    aov = render_aovs(mitsuba_scene(scene, HERE, meshes, spp=4), scene.camera, spp=4)
+    aovs = render_aovs(mitsuba_scene(scene, HERE, meshes, spp=4), scene.camera, spp=4)
+    assert aovs.depth.shape == (16, 16) and aovs.normal.shape == (16, 16, 3)
     c = (slice(2, 14), slice(2, 14))
-    np.testing.assert_allclose(aov.depth[c], 2.95, atol=1e-4)  # view depth of the face at z = 0.05
-    np.testing.assert_allclose(aov.normal[c], np.broadcast_to([0, 0, 1], aov.normal[c].shape), atol=1e-4)
-    np.testing.assert_allclose(aov.albedo[c], np.broadcast_to([0.5, 0.25, 0.125], aov.albedo[c].shape), atol=1e-5)
-    np.testing.assert_allclose(aov.roughness[c], 0.3, atol=1e-5)
-    assert np.all(aov.coverage[c] == 1.0)
+    np.testing.assert_allclose(aovs.depth[c], 2.95, atol=1e-4)  # view depth of the face at z = 0.05
+    np.testing.assert_allclose(aovs.normal[c], np.broadcast_to([0, 0, 1], aovs.normal[c].shape), atol=1e-4)
+    np.testing.assert_allclose(aovs.albedo[c], np.broadcast_to([0.5, 0.25, 0.125], aovs.albedo[c].shape), atol=1e-5)
+    np.testing.assert_allclose(aovs.roughness[c], 0.3, atol=1e-5)
+    assert np.all(aovs.coverage[c] == 1.0)
 
 
 def test_ambient_occlusion_open_ground_and_wall_foot():
@@ -249,9 +257,77 @@ def test_mesh_resolution_n_and_2n_differ_by_less_than_the_noise():
         environment=GradientSky(),
     )
     refs = [
-        render(scene, HERE, spp=16, seeds=4, max_depth=3, meshes={"m": model_mesh(model, factor=f)}) for f in (1, 2)
+        render.render(scene, HERE, spp=16, seeds=4, max_depth=3, meshes={"m": model_mesh(model, factor=f)})
+        for f in (1, 2)
     ]
     diff = refs[0].mean - refs[1].mean
     sigma = np.sqrt(refs[0].variance + refs[1].variance)
     assert abs(diff.mean()) < 4 * np.sqrt((sigma**2).sum()) / diff.size
     assert np.mean(np.abs(diff) > 4 * sigma + 1e-6) < 0.02
+
+
+def test_surfaces_in_a_fog_box_see_the_sun_through_it():
+    """An absorbing fog box holding the camera and a lit slab that crosses its side face:
+    L = ρE/π · exp(−σa (d_sun + d_camera)), both paths lying in the box."""
+    sigma_a, top = 0.1, 4.0
+    scene = _slab_scene().model_copy(
+        update={
+            "lights": (Sun(direction=(0, 0, -1), irradiance=2.0),),
+            "environment": ConstantEnvironment(radiance=(0, 0, 0)),
+            "fog": Fog(sigma_s=0.0, sigma_a=sigma_a, bounds=Box(min=(-0.5, -2, -1), max=(2, 2, top))),
+        }
+    )
+    diffuse = {"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_albedo"}}
+    ref = render.render(scene, HERE, spp=64, seeds=4, max_depth=2, isolate=Isolate(bsdf=diffuse))
+    face = 0.05
+    expected = np.array([0.5, 0.25, 0.125]) * 2.0 / np.pi * np.exp(-sigma_a * ((top - face) + (3.0 - face)))
+    c = (slice(4, 12), slice(4, 12))
+    mean = ref.mean[c].reshape(-1, 3).mean(0)
+    error = np.sqrt(ref.variance[c].reshape(-1, 3).sum(0)) / ref.variance[c].reshape(-1, 3).shape[0]
+    assert np.all(np.abs(mean - expected) < 4 * error + 2e-3 * expected)
+
+
+def test_unsupported_combinations_are_named_before_rendering(tmp_path):
+    """A camera on a face of the fog box, and a missing or non-EXR environment map, are refused by field."""
+    slab = _slab_scene()
+    on_face = slab.model_copy(update={"fog": Fog(bounds=Box(min=(-5, -5, -5), max=(5, 5, 3)))})
+    assert [i.path for i in unsupported(on_face, tmp_path)] == ["camera.position"]
+    with pytest.raises(SceneError, match="scene: camera.position: lies on a face"):
+        mitsuba_scene(on_face, tmp_path, {"slab": model_mesh(slab.models[0])}, spp=1)
+    envmap = slab.model_copy(update={"environment": EnvironmentMap(path="sky.exr")})
+    assert "no such file" in unsupported(envmap, tmp_path)[0].message
+    (tmp_path / "sky.exr").write_bytes(b"not an exr")
+    assert "not an OpenEXR file" in unsupported(envmap, tmp_path)[0].message
+    inside = slab.model_copy(update={"fog": Fog(bounds=Box(min=(-5, -5, -5), max=(5, 5, 5)))})
+    assert unsupported(slab, tmp_path) == [] and unsupported(inside, tmp_path) == []
+
+
+def test_a_model_without_surface_is_refused():
+    """An add carved away whole by a larger subtract leaves nothing to mesh."""
+    carved = (Ellipsoid(radii=(0.2,) * 3), Ellipsoid(radii=(0.3,) * 3, op="subtract"))
+    hollow = Model(name="hollow", edits=carved, resolution=16)
+    with pytest.raises(ClaybenchError, match="'hollow': no surface"):
+        model_mesh(hollow, cache=False)
+
+
+def test_spp_passes_bound_the_wavefront_and_keep_every_sample():
+    for pixels, spp in [(16, 3), (640 * 360, 256), (8192 * 8192, 7), (1, 1)]:
+        passes = spp_passes(pixels, spp)
+        assert sum(passes) == spp and max(passes) - min(passes) <= 1
+        assert max(passes) * pixels <= render.MAX_WAVEFRONT or max(passes) == 1
+
+
+def test_rendering_in_passes_is_the_same_estimator(monkeypatch):
+    """Splitting each seed's samples into passes changes the noise, not the mean: ρE/π on the slab either way."""
+    monkeypatch.setattr(render, "MAX_WAVEFRONT", 16 * 16 * 3)
+    assert len(spp_passes(16 * 16, 8)) == 3
+    scene = _slab_scene().model_copy(
+        update={
+            "lights": (Sun(direction=(0, 0, -1), irradiance=2.0),),
+            "environment": ConstantEnvironment(radiance=(0, 0, 0)),
+        }
+    )
+    diffuse = {"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_albedo"}}
+    ref = render.render(scene, HERE, spp=8, seeds=2, max_depth=2, isolate=Isolate(bsdf=diffuse))
+    expected = np.array([0.5, 0.25, 0.125]) * 2.0 / np.pi
+    np.testing.assert_allclose(ref.mean[4:12, 4:12].reshape(-1, 3), np.tile(expected, (64, 1)), rtol=2e-3)

@@ -1,0 +1,69 @@
+"""What the ground truth cannot render faithfully, found before any meshing starts.
+
+- The camera must not sit on a face of the fog box: the medium its rays start in would be ambiguous, and rays
+  leaving the face would never cross it.
+- An environment map must exist and be a readable EXR.
+
+Instances may cross the fog box freely: surfaces are opaque and carry no media, so volpath keeps the medium a ray
+is in across them and only the box's faces change it (tested: a slab in a fog box against the closed form).
+Moving instances are rendered at t = 0, the instant of the realtime frame 0; motion blur is not part of the
+ground truth.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from shared_scene.errors import Issue, SceneError
+from shared_scene.scene import Box, Scene
+
+INSIDE, OUTSIDE, ON_FACE = "inside", "outside", "on a face"
+EXR_MAGIC = b"\x76\x2f\x31\x01"
+
+
+def box_side(box: Box, p) -> str:
+    """INSIDE when ``p`` is strictly inside the box, OUTSIDE when strictly outside, else ON_FACE."""
+    lo, hi, p = np.asarray(box.min), np.asarray(box.max), np.asarray(p)
+    if np.all((p > lo) & (p < hi)):
+        return INSIDE
+    if np.any((p < lo) | (p > hi)):
+        return OUTSIDE
+    return ON_FACE
+
+
+def camera_fog_side(scene: Scene) -> str:
+    """Where the camera lies against the fog: INSIDE for fog everywhere, OUTSIDE without fog."""
+    if scene.fog is None:
+        return OUTSIDE
+    if scene.fog.bounds is None:
+        return INSIDE
+    return box_side(scene.fog.bounds, scene.camera.position)
+
+
+def _magic(path: Path) -> bytes:
+    with path.open("rb") as f:
+        return f.read(4)
+
+
+def unsupported(scene: Scene, folder: Path) -> list[Issue]:
+    """Every combination of ``scene`` the ground truth would render wrongly (module docstring), as field issues."""
+    issues = []
+    if camera_fog_side(scene) == ON_FACE:
+        issues.append(Issue("camera.position", "lies on a face of the fog box; move it inside or outside"))
+    env = scene.environment
+    if env.type == "envmap":
+        path = folder / env.path
+        if not path.is_file():
+            issues.append(Issue("environment.path", f"no such file: {path}"))
+        elif _magic(path) != EXR_MAGIC:
+            issues.append(Issue("environment.path", f"{path} is not an OpenEXR file"))
+    return issues
+
+
+def require_supported(scene: Scene, folder: Path, source: str) -> None:
+    """Raise a :class:`SceneError` naming ``source`` when :func:`unsupported` finds anything."""
+    issues = unsupported(scene, folder)
+    if issues:
+        raise SceneError(source, issues)
