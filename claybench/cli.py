@@ -160,7 +160,8 @@ def demo(
     out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/demo"),
     overwrite: Overwrite = False,
 ) -> None:
-    """The main job on the default scene: validate, summarize, write PNG slices of its field, run the evaluator."""
+    """The main job on the default scene: validate, summarize, write PNG slices of its field, run the evaluator, and
+    render a small ground-truth preview (1/4 size, half-resolution meshes, 2 seeds x 16 spp)."""
     from shared_scene.field import EditTable
     from shared_scene.imageio import write_png
     from shared_scene.packing import EditColumns
@@ -173,7 +174,10 @@ def demo(
     def target(model, plane):
         return out_dir / f"slice_{model.name}_{plane}.png"
 
-    refuse_existing([target(m, plane) for m in scene.models for plane in PLANES], overwrite)
+    from offline.reference import OUTPUTS
+
+    slices = [target(m, plane) for m in scene.models for plane in PLANES]
+    refuse_existing(slices + [out_dir / "gt" / name for name in OUTPUTS], overwrite)
     with Progress(console=err, transient=True) as progress:
         task = progress.add_task("field slices", total=len(scene.models) * len(PLANES))
         for model in scene.models:
@@ -187,6 +191,8 @@ def demo(
                 f"wrote {target(model, 'xy').parent}/slice_{model.name}_*.png"
             )
     out.print(eval_table(evaluator_rows(scene, None, None), title="evaluator: default scene"))
+    out.rule("ground-truth preview (claybench gt default for the full reference)")
+    ground_truth(scene, "default", Path.cwd(), out_dir / "gt", 16, 2, 8, 0.5, 0.5, 0.25, overwrite)
 
 
 @app.command("eval")
@@ -236,19 +242,41 @@ def gt(
     out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/gt"),
     max_depth: Annotated[int, typer.Option(min=1, help="Path-tracing depth.")] = 8,
     ao_distance: Annotated[float, typer.Option(min=0.0, help="Ambient-occlusion ray length (m).")] = 0.5,
+    mesh_factor: Annotated[
+        float, typer.Option(min=0.125, max=8.0, help="Mesh resolution as a multiple of each model's own.")
+    ] = 2.0,
+    scale: Annotated[float, typer.Option(min=0.01, max=4.0, help="Image size as a multiple of the camera's.")] = 1.0,
     overwrite: Overwrite = False,
 ) -> None:
     """Render Mitsuba ground truth: radiance, AO and AOVs with per-pixel variance, as EXR plus PNG previews."""
+    scene = open_scene(file)
+    folder = Path(file).parent if Path(file).exists() else Path.cwd()
+    ground_truth(scene, file, folder, out_dir, spp, seeds, max_depth, ao_distance, mesh_factor, scale, overwrite)
+
+
+def ground_truth(
+    scene: Scene,
+    source: str,
+    folder: Path,
+    out_dir: Path,
+    spp: int,
+    seeds: int,
+    max_depth: int,
+    ao_distance: float,
+    mesh_factor: float,
+    scale: float,
+    overwrite: bool,
+) -> None:
+    """Mesh, render and write the reference set of ``scene`` (named ``source`` in errors), printing what it did."""
     from rich.progress import BarColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     from offline.reference import OUTPUTS, render_reference, stages, write_reference
     from offline.render import model_mesh
     from offline.support import require_supported
 
-    scene = open_scene(file)
     refuse_existing([out_dir / name for name in OUTPUTS], overwrite)
-    folder = Path(file).parent if Path(file).exists() else Path.cwd()
-    require_supported(scene, folder, file)
+    require_supported(scene, folder, source)
+    scene = scene.model_copy(update={"camera": scene.camera.scaled(scale)})
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
@@ -259,10 +287,12 @@ def gt(
     with Progress(*columns, console=err, transient=True) as progress:
         meshing = progress.add_task("meshing", total=len(scene.models))
         meshes = {}
+        start = time.perf_counter()
         for m in scene.models:
             progress.update(meshing, description=f"meshing {m.name}")
-            meshes[m.name] = model_mesh(m)
+            meshes[m.name] = model_mesh(m, factor=mesh_factor)
             progress.advance(meshing)
+        mesh_time = time.perf_counter() - start
         plan = stages(scene, folder, max_depth)
         task = progress.add_task(f"rendering {len(plan)} stages x {seeds} seeds x {spp} spp", total=len(plan))
         start = time.perf_counter()
@@ -271,7 +301,20 @@ def gt(
         )
         elapsed = time.perf_counter() - start
     written = write_reference(ref, out_dir, overwrite)
-    table = Table(title="ground-truth meshes: error against the exact field (voxels of the mesh grid, degrees)")
+    out.print(mesh_table(meshes, mesh_factor))
+    noise = float(np.sqrt(ref.radiance.variance.mean()))
+    w, h = scene.camera.resolution
+    out.print(
+        f"meshes in {mesh_time:.1f} s (cached ones are read back); {w}x{h}, {seeds} seeds x {spp} spp in "
+        f"{elapsed:.1f} s; radiance noise floor (rms std of the mean) {noise:.3g}"
+    )
+    for path in written:
+        out.print(f"wrote {path}")
+
+
+def mesh_table(meshes: dict, mesh_factor: float) -> Table:
+    """Each ground-truth mesh's size and its measured error against the exact field."""
+    table = Table(title=f"ground-truth meshes at {mesh_factor:g}x: error vs the exact field (mesh voxels, degrees)")
     for col in (
         "model",
         "vertices",
@@ -297,11 +340,7 @@ def gt(
             )
         )
         table.add_row(name, f"{len(mm.mesh.vertices):,}", f"{len(mm.mesh.faces):,}", *stats)
-    out.print(table)
-    noise = float(np.sqrt(ref.radiance.variance.mean()))
-    out.print(f"{seeds} seeds x {spp} spp in {elapsed:.1f} s; radiance noise floor (rms std of the mean) {noise:.3g}")
-    for path in written:
-        out.print(f"wrote {path}")
+    return table
 
 
 def main() -> None:

@@ -37,15 +37,16 @@ class Reference:
 
 
 def model_mesh(
-    model: Model, factor: int = MESH_RESOLUTION_FACTOR, cache: bool = True, memory_cap: int = DEFAULT_MEMORY_CAP
+    model: Model, factor: float = MESH_RESOLUTION_FACTOR, cache: bool = True, memory_cap: int = DEFAULT_MEMORY_CAP
 ) -> ModelMesh:
-    """The model's surface-nets mesh at ``factor`` × its resolution, with the exact material at the vertices.
+    """The model's surface-nets mesh at ``factor`` × its resolution (at least 8 voxels), with the exact material at
+    the vertices.
 
     Read from the PLY cache when present (``cache``); otherwise the memory is estimated first (a coarse
     evaluation) and a job over ``memory_cap`` is refused before it starts.
     """
     lo, hi = model.bounds()
-    resolution = factor * round(float(np.max(hi - lo)) / model.voxel_pitch((lo, hi)))
+    resolution = max(8, round(factor * float(np.max(hi - lo)) / model.voxel_pitch((lo, hi))))
     path = cache_path(model, resolution)
     if cache and path.is_file():
         return read_ply(path)

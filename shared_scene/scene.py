@@ -166,6 +166,11 @@ class Camera(Record):
             raise ValueError("near_clip: must be < far_clip")
         return self
 
+    def scaled(self, factor: float) -> Camera:
+        """The same view at ``factor`` × the resolution (each side rounded, at least 1 pixel)."""
+        w, h = (max(1, round(side * factor)) for side in self.resolution)
+        return self.model_copy(update={"resolution": (w, h)})
+
 
 class Sun(Record):
     """Directional light; ``direction`` is the direction the light travels (from the sun into the scene)."""

@@ -6,10 +6,12 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 from typer.testing import CliRunner
 
 from claybench.cli import app
 from shared_scene import builtin, load
+from shared_scene.imageio import read_exr
 
 runner = CliRunner()
 
@@ -82,12 +84,18 @@ def test_export_writes_an_editable_copy_and_refuses_to_overwrite(tmp_path):
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
 
 
-def test_demo_writes_slices(tmp_path):
+def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     r = cli("demo", "--out", tmp_path)
     assert r.exit_code == 0, r.output
     pngs = sorted(tmp_path.glob("slice_*.png"))
     assert len(pngs) == 3 * len(builtin.get("default").models)
+    channels = read_exr(tmp_path / "gt" / "reference.exr")
+    assert channels["R"].shape == (90, 160) and "fog.R" in channels and "direct.light_1.var.G" in channels
+    assert channels["coverage"].mean() > 0.9 and np.all(channels["var.R"] >= 0)
+    assert "ground-truth meshes" in r.output and "160x90" in r.output
+    before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite
+    assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
 
 
 def test_eval_prints_the_seed_table_and_writes_json(tmp_path):
