@@ -218,8 +218,10 @@ def eval_(
 
 
 def evaluator_rows(scene: Scene, names: list[str] | None, resolution: int | None) -> list[dict]:
-    """Evaluate the named models (all by default) with a progress bar; one stats row per model."""
+    """Evaluate the named models (all by default) and build their points, with a progress bar; one stats row per
+    model."""
     from realtime import evaluate
+    from realtime.points import build
 
     models = [m for m in scene.models if names is None or m.name in names]
     rows = []
@@ -227,7 +229,9 @@ def evaluator_rows(scene: Scene, names: list[str] | None, resolution: int | None
         task = progress.add_task("evaluating", total=len(models))
         for m in models:
             progress.update(task, description=f"evaluating {m.name} ({len(m.edits):,} edits)")
-            _, stats = evaluate(m, resolution)
+            field, stats = evaluate(m, resolution)
+            cloud, _ = build(field)
+            stats.ClusterCount, stats.BrickCount = cloud.cluster_total, cloud.brick_count
             rows.append({"Model": m.name, **stats.row()})
             progress.advance(task)
     return rows

@@ -11,6 +11,8 @@ EVAL_COLUMNS = (
     ("BlockEvalCount", "{:,}"),
     ("VoxelCount", "{:,}"),
     ("EvaluatorTime", "{:.3f} s"),
+    ("ClusterCount", "{:,}"),
+    ("BrickCount", "{:,}"),
     ("TimePerPrimPerBlock", "{:.2e} s"),
     ("CullingEfficiency", "{:.2%}"),
 )

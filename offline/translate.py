@@ -19,7 +19,7 @@ import mitsuba as mi
 import numpy as np
 
 from shared_scene.lights import gradient_sky_radiance, latlong_directions
-from shared_scene.primitives import rotation_matrix
+from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Scene
 
 from .mesh import Mesh, MeshError
@@ -113,11 +113,6 @@ def medium(scene: Scene) -> dict | None:
     }
 
 
-def placed(mesh: Mesh, translation, rotation, scale) -> np.ndarray:
-    """Mesh vertices moved by an instance's rigid transform ``x ↦ translation + scale · R x``."""
-    return np.asarray(translation) + scale * mesh.vertices @ rotation_matrix(rotation).T
-
-
 @dataclass(frozen=True)
 class ModelMesh:
     """A model's mesh with the exact field's material at its vertices."""
@@ -188,7 +183,7 @@ def mitsuba_scene(
         doc["sensor"]["medium"] = fog_obj
     for i, inst in enumerate(scene.instances):
         mm = meshes[inst.model]
-        vertices = placed(mm.mesh, inst.translation, inst.rotation, inst.scale)
+        vertices = instance_pose(inst, 0.0).apply(mm.mesh.vertices)
         doc[f"instance_{i}"] = mitsuba_mesh(f"instance_{i}", vertices, mm, bsdf_obj, fog_obj if everywhere else None)
     if scene.fog is not None and not everywhere:
         lo, hi = np.asarray(scene.fog.bounds.min), np.asarray(scene.fog.bounds.max)

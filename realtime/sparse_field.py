@@ -103,6 +103,8 @@ class EvalStats:
     EvaluatorTime: float  # seconds, after dr.sync_thread()
     Resolution: int
     CellEvalCount: int = 0  # (cell, edit) interval evaluations on the way down, all levels
+    ClusterCount: int | None = None  # point clusters built from this field (realtime.points; None until built)
+    BrickCount: int | None = None  # 4³ bricks holding at least one point (None until built)
     levels: list[dict] = field(default_factory=list)
 
     @property
@@ -124,5 +126,7 @@ class EvalStats:
             "TimePerPrimPerBlock": self.TimePerPrimPerBlock,
             "CullingEfficiency": self.CullingEfficiency,
             "CellEvalCount": self.CellEvalCount,
+            "ClusterCount": self.ClusterCount,
+            "BrickCount": self.BrickCount,
             "Resolution": self.Resolution,
         }

@@ -24,13 +24,18 @@ def write_png(path: Path, image: np.ndarray) -> None:
 
 
 def write_exr(path: Path, channels: dict[str, np.ndarray], comment: str = "") -> None:
-    """Write single-channel (H, W) float32 planes under their names (``R``, ``var.R``, ``N.X`` …), ZIP-compressed.
+    """Write single-channel (H, W) planes under their names (``R``, ``var.R``, ``N.X`` …), ZIP-compressed: unsigned
+    integer planes as UINT channels (ids stay exact), every other plane as float32.
 
     Planes are copied contiguous first: OpenEXR writes strided views wrongly without complaint.
     """
     import OpenEXR
 
-    planes = {name: np.ascontiguousarray(a, dtype=np.float32) for name, a in channels.items()}
+    def plane(a) -> np.ndarray:
+        a = np.asarray(a)
+        return np.ascontiguousarray(a, dtype=np.uint32 if a.dtype.kind == "u" else np.float32)
+
+    planes = {name: plane(a) for name, a in channels.items()}
     shapes = {a.shape for a in planes.values()}
     if len(shapes) != 1 or len(next(iter(shapes))) != 2:
         raise ValueError(f"{path}: every channel must be one (H, W) plane of the same size, got {sorted(shapes)}")

@@ -117,7 +117,8 @@ class Model(Record):
 
 
 class Motion(Record):
-    """Rigid motion per second: ``linear`` velocity (m/s) and ``angular`` velocity (axis · rad/s) about the pivot."""
+    """Rigid motion per second: ``linear`` velocity (m/s) and ``angular`` velocity (axis · rad/s, world frame) about
+    the instance's origin (:func:`shared_scene.motion.instance_pose`)."""
 
     linear: Vec3 = (0.0, 0.0, 0.0)
     angular: Vec3 = (0.0, 0.0, 0.0)

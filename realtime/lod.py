@@ -1,0 +1,58 @@
+"""Levels of detail: an independent point cloud per level, each from its own evaluation of the model.
+
+Level l samples the model at ``resolution / 2^l`` voxels along its longest side (the field is re-evaluated, not
+decimated), for as long as that stays ≥ :data:`MIN_RESOLUTION`, and at most :data:`MAX_LEVELS` levels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from shared_scene.field import EditTable
+from shared_scene.packing import EditColumns
+from shared_scene.scene import Model
+
+from .evaluator import evaluate
+from .points import PointCloud, build
+from .sparse_field import EvalStats
+
+MIN_RESOLUTION = 16
+MAX_LEVELS = 6
+
+
+@dataclass(frozen=True)
+class ModelPoints:
+    name: str
+    resolutions: tuple[int, ...]  # level 0 first
+    levels: tuple[PointCloud, ...]
+    stats: tuple[EvalStats, ...]  # the evaluator's, with ClusterCount and BrickCount filled in
+
+    @property
+    def point_count(self) -> int:
+        return sum(c.point_count for c in self.levels)
+
+
+def level_resolutions(model: Model, resolution: int | None = None, levels: int | None = None) -> list[int]:
+    """``resolution`` (default: the model's own sampling) halved per level (module docstring)."""
+    if resolution is None:
+        lo, hi = model.bounds()
+        resolution = round(float(np.max(hi - lo)) / model.voxel_pitch((lo, hi)))
+    out = [int(resolution)]
+    while len(out) < (levels or MAX_LEVELS) and out[-1] // 2 >= MIN_RESOLUTION:
+        out.append(out[-1] // 2)
+    return out
+
+
+def build_lods(model: Model, resolution: int | None = None, levels: int | None = None) -> ModelPoints:
+    """Evaluate ``model`` at every level's resolution and build each level's point cloud."""
+    table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+    resolutions, clouds, stats = level_resolutions(model, resolution, levels), [], []
+    for r in resolutions:
+        field, s = evaluate(model, r, table=table)
+        cloud, _ = build(field)
+        s.ClusterCount, s.BrickCount = cloud.cluster_total, cloud.brick_count
+        clouds.append(cloud)
+        stats.append(s)
+    return ModelPoints(model.name, tuple(resolutions), tuple(clouds), tuple(stats))

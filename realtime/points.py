@@ -1,0 +1,284 @@
+"""Point clouds from the sparse field: one point per surface voxel, in Hilbert-ordered clusters of ≤ 256 points.
+
+Points. A dual voxel (2×2×2 samples) whose corner distances change sign holds one point. It starts at the mean of
+its edge crossings (surface nets) and takes :data:`NEWTON_STEPS` Newton steps ``p ← p - f ∇f / |∇f|²`` on the
+voxel's trilinear interpolant ``f``, clamped to the voxel, so it lies on the interpolated surface (exact for a
+plane, within O(h² κ) of the true one). Its normal is ``∇f / |∇f|`` there (outward: the field grows outside), and
+its albedo and roughness are the trilinear blend of the corners' materials.
+
+Clusters. Points are sorted by the Hilbert index of their voxel, which puts the 4³ bricks in Hilbert order and the
+points of a brick on the curve's run through it. The order is cut into runs of consecutive bricks in which each
+brick touches the previous one (Chebyshev distance 1 in brick units); a jump starts a new run, and each run is cut
+into clusters of :data:`CLUSTER_SIZE` points (the last one partially filled), so a cluster never spans a jump.
+A cluster stores its bounding box and its normal cone (axis = normalised mean normal, ``cone_cos`` = the smallest
+``dot(n, axis)`` over its points).
+
+Packing (8 bytes per point). ``geometry``: the position quantised in the cluster's box to 6 bits per axis (bits
+0-17) and the octahedral normal at 7 bits per component (bits 18-31). ``material``: the field's own word
+(:func:`realtime.sparse_field.pack_material`: sRGB8 albedo, roughness8). Roughness travels in the material word,
+where it keeps 8 bits, rather than in the geometry word, where it would leave the normal 4 bits fewer.
+Decode errors: position ≤ half a quantisation step (box extent / 126 per axis); normal ≤ about 1.5°
+(:func:`decode_error` measures both).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import drjit as dr
+import numpy as np
+
+from shared_scene.backend import array_module
+
+from .hilbert import hilbert_index
+from .sparse_field import BLOCK, SparseField, pack_material, sample_index, unpack_material
+
+_m = array_module()
+Float, UInt32, Bool, Array3f, Array2f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f, _m.Array2f
+
+CLUSTER_SIZE = 256
+JUMP_BRICKS = 1
+NEWTON_STEPS = 3
+POSITION_BITS = 6
+NORMAL_BITS = 7
+CORNERS = [((i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1) for i in range(8)]  # (x, y, z) offsets of a voxel's corners
+EDGES = [(i, i | (1 << a)) for a in range(3) for i in range(8) if not i & (1 << a)]
+
+
+@dataclass(frozen=True)
+class PointCloud:
+    """The points of one model at one resolution, in model space, with their clusters (module docstring)."""
+
+    voxel_size: float
+    geometry: object  # UInt32 per point: position in the cluster box | octahedral normal
+    material: object  # UInt32 per point: pack_material
+    cluster_begin: object  # UInt32 per cluster: its points are [begin, begin + count)
+    cluster_count: object  # UInt32 per cluster, ≤ CLUSTER_SIZE
+    box_lo: object  # Array3f per cluster
+    box_hi: object  # Array3f per cluster
+    cone_axis: object  # Array3f per cluster, unit
+    cone_cos: object  # Float per cluster: cos of the cone's half-angle (≤ -1 + ε: no useful cone)
+    brick_count: int  # 4³ bricks holding at least one point
+
+    @property
+    def point_count(self) -> int:
+        return dr.width(self.geometry)
+
+    @property
+    def cluster_total(self) -> int:
+        return dr.width(self.cluster_begin)
+
+    @property
+    def bytes_per_point(self) -> float:
+        """Storage of the points themselves (geometry + material words); cluster records excluded."""
+        return 8.0
+
+    def cluster_of_point(self):
+        """UInt32 cluster index of every point (expanded from the cluster ranges)."""
+        counts = self.cluster_count.numpy().astype(np.int64)
+        return UInt32(np.repeat(np.arange(len(counts), dtype=np.uint32), counts))
+
+
+def _trilinear(d, u):
+    """Trilinear interpolant of the 8 corner values ``d`` at local ``u`` ∈ [0, 1]³, and its gradient."""
+    value, grad = Float(0.0), Array3f(0.0)
+    for i, (cx, cy, cz) in enumerate(CORNERS):
+        wx = u.x if cx else 1.0 - u.x
+        wy = u.y if cy else 1.0 - u.y
+        wz = u.z if cz else 1.0 - u.z
+        sx, sy, sz = (1.0 if cx else -1.0), (1.0 if cy else -1.0), (1.0 if cz else -1.0)
+        value += d[i] * wx * wy * wz
+        grad += d[i] * Array3f(sx * wy * wz, sy * wx * wz, sz * wx * wy)
+    return value, grad
+
+
+def octahedral_encode(n):
+    """Unit normals → two [-1, 1] coordinates of the octahedral map."""
+    p = n / (dr.abs(n.x) + dr.abs(n.y) + dr.abs(n.z))
+    fold = Array2f(
+        (1.0 - dr.abs(p.y)) * dr.select(p.x >= 0, 1.0, -1.0), (1.0 - dr.abs(p.x)) * dr.select(p.y >= 0, 1.0, -1.0)
+    )
+    return dr.select(p.z >= 0, Array2f(p.x, p.y), fold)
+
+
+def octahedral_decode(e):
+    """The inverse of :func:`octahedral_encode`, normalised."""
+    z = 1.0 - dr.abs(e.x) - dr.abs(e.y)
+    t = dr.maximum(-z, 0.0)
+    x = e.x + dr.select(e.x >= 0, -t, t)
+    y = e.y + dr.select(e.y >= 0, -t, t)
+    return dr.normalize(Array3f(x, y, z))
+
+
+def _quantise(v, bits: int):
+    """v ∈ [0, 1] → UInt32 in [0, 2^bits - 1], rounded."""
+    top = float((1 << bits) - 1)
+    return UInt32(dr.round(dr.clip(v, 0.0, 1.0) * top))
+
+
+def pack_geometry(position, normal, lo, hi):
+    """Position in the box [lo, hi] (6 bits per axis) and octahedral normal (7 bits per component) → UInt32."""
+    u = (position - lo) / dr.maximum(hi - lo, 1e-30)
+    e = octahedral_encode(normal) * 0.5 + 0.5
+    word = _quantise(u.x, POSITION_BITS)
+    word |= _quantise(u.y, POSITION_BITS) << POSITION_BITS
+    word |= _quantise(u.z, POSITION_BITS) << (2 * POSITION_BITS)
+    word |= _quantise(e.x, NORMAL_BITS) << (3 * POSITION_BITS)
+    word |= _quantise(e.y, NORMAL_BITS) << (3 * POSITION_BITS + NORMAL_BITS)
+    return word
+
+
+def unpack_geometry(word, lo, hi):
+    """(position Array3f, unit normal Array3f) of :func:`pack_geometry` words in boxes [lo, hi]."""
+    pmask, nmask = (1 << POSITION_BITS) - 1, (1 << NORMAL_BITS) - 1
+    ptop, ntop = float(pmask), float(nmask)
+    u = Array3f(*(Float((word >> (a * POSITION_BITS)) & pmask) / ptop for a in range(3)))
+    shift = 3 * POSITION_BITS
+    e = Array2f(Float((word >> shift) & nmask) / ntop, Float((word >> (shift + NORMAL_BITS)) & nmask) / ntop)
+    return lo + u * (hi - lo), octahedral_decode(e * 2.0 - 1.0)
+
+
+@dataclass(frozen=True)
+class SurfacePoints:
+    """Unpacked points in cluster order, before packing: what :func:`decode` should give back."""
+
+    position: object  # Array3f, model space
+    normal: object  # Array3f, unit
+    material: object  # UInt32
+
+
+def _active_cells(field: SparseField):
+    """(block, local cell index c = x + 4y + 16z) of every sign-change dual voxel, as UInt32 arrays."""
+    n = field.block_count * BLOCK**3
+    lane = dr.arange(UInt32, n)
+    b, c = lane // 64, lane % 64
+    x, y, z = c % 4, (c // 4) % 4, c // 16
+    neg = [
+        dr.gather(Float, field.distance, sample_index(b, x + cx, y + cy, z + cz, field.block_count)) < 0
+        for cx, cy, cz in CORNERS
+    ]
+    some, every = Bool(False), Bool(True)
+    for v in neg:
+        some |= v
+        every &= v
+    active = dr.compress(some & ~every)
+    return dr.gather(UInt32, b, active), dr.gather(UInt32, c, active)
+
+
+def _surface_points(field: SparseField, b, c) -> SurfacePoints:
+    """Place the points of dual voxels (b, c) on the surface (module docstring)."""
+    x, y, z = c % 4, (c // 4) % 4, c // 16
+    index = [sample_index(b, x + cx, y + cy, z + cz, field.block_count) for cx, cy, cz in CORNERS]
+    d = [dr.gather(Float, field.distance, i) for i in index]
+    crossing, count = Array3f(0.0), Float(0.0)
+    for i, j in EDGES:
+        cut = (d[i] < 0) != (d[j] < 0)
+        t = d[i] / (d[i] - d[j])
+        a = Array3f(*(float(v) for v in CORNERS[i]))
+        e = Array3f(*(float(v) for v in CORNERS[j]))
+        crossing += dr.select(cut, a + (e - a) * t, 0.0)
+        count += dr.select(cut, 1.0, 0.0)
+    u = crossing / count
+    for _ in range(NEWTON_STEPS):
+        f, g = _trilinear(d, u)
+        u = dr.clip(u - g * (f / dr.maximum(dr.squared_norm(g), 1e-20)), 0.0, 1.0)
+    _, g = _trilinear(d, u)
+    albedo, roughness = Array3f(0.0), Float(0.0)
+    for i, (cx, cy, cz) in enumerate(CORNERS):
+        w = (u.x if cx else 1.0 - u.x) * (u.y if cy else 1.0 - u.y) * (u.z if cz else 1.0 - u.z)
+        a, r = unpack_material(dr.gather(UInt32, field.material, index[i]))
+        albedo += w * a
+        roughness += w * r
+    node = Array3f(dr.gather(_m.Array3u, field.block, b) * BLOCK + _m.Array3u(x, y, z))
+    origin = Array3f(*(float(v) for v in field.origin))
+    return SurfacePoints(origin + (node + u) * field.voxel_size, dr.normalize(g), pack_material(albedo, roughness))
+
+
+def _clusters(field: SparseField, b, c) -> tuple[np.ndarray, np.ndarray, int]:
+    """(Hilbert order of the points, cluster index per ordered point, brick count) (module docstring)."""
+    blocks = np.stack([v.numpy() for v in field.block], -1).astype(np.int64)[b.numpy()]
+    cn = c.numpy().astype(np.int64)
+    voxels = blocks * BLOCK + np.stack([cn % 4, (cn // 4) % 4, cn // 16], -1)
+    bits = max(1, int(np.ceil(np.log2(max(int(voxels.max(initial=0)) + 1, 2)))))
+    order = np.argsort(hilbert_index(voxels, bits), kind="stable")
+    brick = blocks[order]
+    new_brick = np.ones(len(order), dtype=bool)
+    new_brick[1:] = np.any(brick[1:] != brick[:-1], axis=1)
+    starts = np.flatnonzero(new_brick)
+    jump = np.ones(len(starts), dtype=bool)
+    jump[1:] = np.abs(brick[starts[1:]] - brick[starts[:-1]]).max(axis=1) > JUMP_BRICKS
+    run_start = starts[jump]
+    first_of_run = np.zeros(len(order), dtype=np.int64)
+    first_of_run[run_start] = 1
+    run = np.cumsum(first_of_run) - 1
+    rank = np.arange(len(order)) - run_start[run]
+    run_clusters = -(-np.diff(np.append(run_start, len(order))) // CLUSTER_SIZE)
+    cluster = (np.concatenate([[0], np.cumsum(run_clusters)[:-1]])[run] + rank // CLUSTER_SIZE).astype(np.uint32)
+    return order, cluster, len(starts)
+
+
+def build(field: SparseField) -> tuple[PointCloud, SurfacePoints]:
+    """The point cloud of ``field`` (module docstring), and its unpacked points for measuring the packing."""
+    b, c = _active_cells(field)
+    n = dr.width(b)
+    if n == 0:
+        empty = PointCloud(
+            field.voxel_size, UInt32(), UInt32(), UInt32(), UInt32(), Array3f(), Array3f(), Array3f(),
+            Float(), 0,
+        )  # fmt: skip
+        return empty, SurfacePoints(Array3f(), Array3f(), UInt32())
+    order, cluster_np, bricks = _clusters(field, b, c)
+    order_v = UInt32(order.astype(np.uint32))
+    pts = _surface_points(field, dr.gather(UInt32, b, order_v), dr.gather(UInt32, c, order_v))
+    cluster = UInt32(cluster_np)
+    m = int(cluster_np[-1]) + 1
+    lo = dr.full(Array3f, dr.inf, m)
+    hi = dr.full(Array3f, -dr.inf, m)
+    dr.scatter_reduce(dr.ReduceOp.Min, lo, pts.position, cluster)
+    dr.scatter_reduce(dr.ReduceOp.Max, hi, pts.position, cluster)
+    axis = dr.zeros(Array3f, m)
+    dr.scatter_reduce(dr.ReduceOp.Add, axis, pts.normal, cluster)
+    length = dr.norm(axis)
+    axis = dr.select(length > 1e-6, axis / length, Array3f(0.0, 0.0, 1.0))
+    cone_cos = dr.full(Float, 1.0, m)
+    dr.scatter_reduce(dr.ReduceOp.Min, cone_cos, dr.dot(pts.normal, dr.gather(Array3f, axis, cluster)), cluster)
+    counts = np.bincount(cluster_np, minlength=m).astype(np.uint32)
+    begin = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.uint32)
+    geometry = pack_geometry(pts.position, pts.normal, dr.gather(Array3f, lo, cluster), dr.gather(Array3f, hi, cluster))
+    dr.eval(geometry, pts.position, pts.normal, pts.material, lo, hi, axis, cone_cos)
+    cloud = PointCloud(
+        field.voxel_size, geometry, pts.material, UInt32(begin), UInt32(counts), lo, hi, axis, cone_cos,
+        bricks,
+    )  # fmt: skip
+    return cloud, pts
+
+
+def decode(cloud, point, cluster, active=True):
+    """(model-space position, unit normal, albedo, roughness) of points (UInt32) of the given clusters (UInt32);
+    ``cloud`` is a :class:`PointCloud` or anything with its point and cluster arrays (a ``SplatScene``)."""
+    word = dr.gather(UInt32, cloud.geometry, point, active)
+    lo = dr.gather(Array3f, cloud.box_lo, cluster, active)
+    position, normal = unpack_geometry(word, lo, dr.gather(Array3f, cloud.box_hi, cluster, active))
+    albedo, roughness = unpack_material(dr.gather(UInt32, cloud.material, point, active))
+    return position, normal, albedo, roughness
+
+
+@dataclass(frozen=True)
+class DecodeError:
+    """Packing error over every point: position in voxels (Euclidean), normal in degrees."""
+
+    position_mean: float
+    position_max: float
+    normal_mean_deg: float
+    normal_max_deg: float
+
+
+def decode_error(cloud: PointCloud, exact: SurfacePoints) -> DecodeError:
+    """How far :func:`decode` lands from the unpacked points (module docstring)."""
+    if cloud.point_count == 0:
+        return DecodeError(0.0, 0.0, 0.0, 0.0)
+    p, n, _, _ = decode(cloud, dr.arange(UInt32, cloud.point_count), cloud.cluster_of_point())
+    dp = (dr.norm(p - exact.position) / cloud.voxel_size).numpy()
+    cosine = dr.clip(dr.dot(n, exact.normal), -1.0, 1.0)
+    dn = np.degrees(np.arccos(cosine.numpy()))
+    return DecodeError(float(dp.mean()), float(dp.max()), float(dn.mean()), float(dn.max()))

@@ -1,0 +1,348 @@
+"""The compute splatter: point clusters → a 64-bit depth|id buffer → a gbuffer, one call per frame.
+
+Per frame, for every (instance, cluster) pair of every LOD level:
+
+- Cull by the view frustum (the cluster's bounding sphere, grown by the splat footprint and the largest circle of
+  confusion over its depth range) and by its normal cone: with axis ``a``, half-angle α (``cos α > 0``) and sphere
+  (c, r), every point faces away from every lens point when ``dot(c - e, a) - r' > sin α (|c - e| + r')``,
+  ``r' = r + aperture``.
+- Pick the level. At view depth z a level-0 voxel covers ``s₀ = v₀ · scale · f_px / z`` pixels; the continuous level
+  ``λ = log2(spacing / s₀) + lod_bias`` puts ``spacing`` pixels between voxels. A point of level l is drawn where
+  ``clamp(floor(λ), 0, L - 1) = l`` at its own depth, so each place is drawn by one level; a cluster is kept when
+  its sphere's λ range reaches that level.
+- Russian roulette: a level-l point is kept at rate ``r = clamp(keep · (s_l / spacing)², ¼, 1)``, so the kept
+  splats average one per ``spacing²`` pixels of surface facing the camera and the density is continuous across
+  level changes. The choice is stratified along the cluster's Hilbert order: point k is kept when
+  ``floor(φ + (k + 1) r) > floor(φ + k r)``, φ uniform per (seed, frame, instance, cluster), so kept points are
+  spread evenly over the cluster rather than clumped.
+- Splat: the point moves by the frame's sub-pixel jitter (:func:`realtime.sampling.frame_jitter`) and, for a thin
+  lens of radius A focused at F, by ``A (1 - F / z) f_px / F`` times a uniform lens-disc sample; it then writes
+  ``(float bits of z) << 32 | slot`` with ``scatter_reduce(Min)`` into the ``footprint × footprint`` pixels whose
+  centres lie within ``footprint / 2`` of it. Positive floats order as their bits, so the nearest splat wins.
+- Resolve: each pixel's winning slot gives back (instance, cluster, point); the gbuffer holds its view depth, world
+  normal, albedo, roughness, instance and point id, and coverage.
+
+Slots: each kept (instance, cluster) pair owns :data:`CLUSTER_SIZE` consecutive slots, one per point position
+(one wavefront per cluster, as compute rasterizers schedule it); slots beyond the cluster's count are idle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import drjit as dr
+import numpy as np
+
+from shared_scene.backend import array_module
+from shared_scene.camera import CameraFrame
+from shared_scene.motion import instance_pose
+from shared_scene.scene import Scene
+
+from .lod import ModelPoints
+from .points import CLUSTER_SIZE, decode
+from .sampling import frame_jitter, uniform
+
+_m = array_module()
+Float, UInt32, UInt64, Bool, Array3f, Array3u = _m.Float, _m.UInt32, _m.UInt64, _m.Bool, _m.Array3f, _m.Array3u
+Matrix3f = _m.Matrix3f
+
+MIN_KEEP = 0.25
+EMPTY = 0xFFFFFFFFFFFFFFFF
+NO_ID = 0xFFFFFFFF
+
+
+@dataclass(frozen=True)
+class SplatSettings:
+    lod_bias: float = 0.0  # added to λ: > 0 draws coarser levels
+    keep: float = 1.0  # multiplies the russian-roulette keep rate before it is clamped to [¼, 1]
+    spacing: float = 1.0  # target pixels between kept splats: 1 aims at one splat per pixel
+    footprint: int = 2  # splat side in pixels
+    jitter: bool = True  # per-frame sub-pixel jitter
+    frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
+
+    def __post_init__(self):
+        if not 1 <= self.footprint <= 4:
+            raise ValueError("footprint: must be 1 to 4 pixels")
+        if self.keep <= 0 or self.spacing <= 0:
+            raise ValueError("keep and spacing: must be > 0")
+
+
+@dataclass(frozen=True)
+class SplatScene:
+    """Every model's LOD clouds in one set of device arrays (clusters of all levels, level by level)."""
+
+    geometry: object  # UInt32 per point
+    material: object  # UInt32 per point
+    cluster_begin: object  # UInt32, global point index
+    cluster_count: object
+    box_lo: object
+    box_hi: object
+    cone_axis: object
+    cone_cos: object
+    cluster_level: object  # UInt32
+    cluster_voxel: object  # Float: the level's voxel size
+    clusters: dict  # model name → (first cluster, end cluster)
+    levels: dict  # model name → number of levels
+    voxel0: dict  # model name → level-0 voxel size
+    point_total: int
+
+    @classmethod
+    def of(cls, models: dict[str, ModelPoints]) -> SplatScene:
+        parts = {k: [] for k in ("geometry", "material", "begin", "count", "lo", "hi", "axis", "cos", "level", "voxel")}
+        clusters, levels, voxel0 = {}, {}, {}
+        points = cluster = 0
+        for name, mp in models.items():
+            first = cluster
+            for level, cloud in enumerate(mp.levels):
+                parts["geometry"].append(cloud.geometry.numpy())
+                parts["material"].append(cloud.material.numpy())
+                parts["begin"].append(cloud.cluster_begin.numpy() + points)
+                parts["count"].append(cloud.cluster_count.numpy())
+                for key, arr in (("lo", cloud.box_lo), ("hi", cloud.box_hi), ("axis", cloud.cone_axis)):
+                    parts[key].append(np.stack([c.numpy() for c in arr], -1).reshape(-1, 3))
+                parts["cos"].append(cloud.cone_cos.numpy())
+                parts["level"].append(np.full(cloud.cluster_total, level, dtype=np.uint32))
+                parts["voxel"].append(np.full(cloud.cluster_total, cloud.voxel_size, dtype=np.float32))
+                points += cloud.point_count
+                cluster += cloud.cluster_total
+            clusters[name], levels[name], voxel0[name] = (first, cluster), len(mp.levels), mp.levels[0].voxel_size
+        cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}
+
+        def v3(a):
+            return Array3f(*(Float(np.ascontiguousarray(a[:, i], dtype=np.float32)) for i in range(3)))
+
+        return cls(
+            UInt32(cat["geometry"].astype(np.uint32)),
+            UInt32(cat["material"].astype(np.uint32)),
+            UInt32(cat["begin"].astype(np.uint32)),
+            UInt32(cat["count"].astype(np.uint32)),
+            v3(cat["lo"].reshape(-1, 3)),
+            v3(cat["hi"].reshape(-1, 3)),
+            v3(cat["axis"].reshape(-1, 3)),
+            Float(cat["cos"].astype(np.float32)),
+            UInt32(cat["level"].astype(np.uint32)),
+            Float(cat["voxel"].astype(np.float32)),
+            clusters,
+            levels,
+            voxel0,
+            points,
+        )
+
+
+@dataclass(frozen=True)
+class GBuffer:
+    depth: np.ndarray  # (H, W) view depth along the camera's forward axis; 0 where uncovered
+    normal: np.ndarray  # (H, W, 3) world normal
+    albedo: np.ndarray  # (H, W, 3) linear
+    roughness: np.ndarray  # (H, W)
+    instance: np.ndarray  # (H, W) uint32, NO_ID where uncovered
+    point: np.ndarray  # (H, W) uint32 index into the SplatScene's points, NO_ID where uncovered
+    coverage: np.ndarray  # (H, W) bool
+    stats: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class _View:
+    """The camera as the kernels use it: position, axes, pixel focal length, lens."""
+
+    frame: CameraFrame
+    f_px: float
+    near: float
+    aperture: float
+    focus: float
+
+    @classmethod
+    def of(cls, scene: Scene) -> _View:
+        cam = scene.camera
+        frame = CameraFrame.of(cam)
+        thin = cam.type == "thin_lens"
+        f_px = frame.height / (2.0 * frame.tan_half_fov)
+        return cls(frame, f_px, cam.near_clip, cam.aperture_radius if thin else 0.0, cam.focus_distance or 1.0)
+
+    def vec(self, name: str):
+        return Array3f(*(dr.opaque(Float, float(x)) for x in getattr(self.frame, name)))
+
+
+def _instance_arrays(scene: Scene, t: float):
+    """Per instance: rotation·scale (Matrix3f rows as 9 Floats), rotation (for normals), translation."""
+    poses = [instance_pose(inst, t) for inst in scene.instances]
+    sr = np.array([p.scale * p.rotation for p in poses]).reshape(-1, 9)
+    rot = np.array([p.rotation for p in poses]).reshape(-1, 9)
+    tr = np.array([p.translation for p in poses]).reshape(-1, 3)
+    scale = np.array([p.scale for p in poses])
+    return (
+        Float(sr.ravel().astype(np.float32)),
+        Float(rot.ravel().astype(np.float32)),
+        Float(tr.ravel().astype(np.float32)),
+        Float(scale.astype(np.float32)),
+    )
+
+
+def _gather_matrix(buf, i):
+    rows = [Array3f(*(dr.gather(Float, buf, 9 * i + 3 * r + c) for c in range(3))) for r in range(3)]
+    return rows
+
+
+def _apply(rows, v):
+    return Array3f(dr.dot(rows[0], v), dr.dot(rows[1], v), dr.dot(rows[2], v))
+
+
+def _lane_tables(points: SplatScene, scene: Scene):
+    """(instance, cluster, levels, level-0 voxel) per (instance, cluster) lane, as device arrays."""
+    inst, clus, levels, voxel0 = [], [], [], []
+    for i, instance in enumerate(scene.instances):
+        first, end = points.clusters[instance.model]
+        inst.append(np.full(end - first, i, dtype=np.uint32))
+        clus.append(np.arange(first, end, dtype=np.uint32))
+        levels.append(np.full(end - first, points.levels[instance.model], dtype=np.uint32))
+        voxel0.append(np.full(end - first, points.voxel0[instance.model], dtype=np.float32))
+    return (
+        UInt32(np.concatenate(inst)),
+        UInt32(np.concatenate(clus)),
+        UInt32(np.concatenate(levels)),
+        Float(np.concatenate(voxel0)),
+    )
+
+
+def _level_of(depth, voxel0, scale, view: _View, settings: SplatSettings, levels):
+    """``clamp(floor(λ), 0, L - 1)`` at view depth ``depth`` (module docstring), as Float λ and the level."""
+    lam = dr.log2(settings.spacing * depth / (voxel0 * scale * view.f_px)) + settings.lod_bias
+    level = dr.clip(dr.floor(lam), 0.0, Float(levels) - 1.0)
+    return lam, UInt32(level)
+
+
+def _coc_world(depth, view: _View):
+    """Lateral displacement, in metres at ``depth``, of a thin lens's largest circle of confusion there."""
+    return view.aperture * dr.abs(depth - view.focus) / view.focus
+
+
+def _visible_lanes(points: SplatScene, scene: Scene, settings: SplatSettings, view: _View, inst_arrays, lanes):
+    """Indices of the (instance, cluster) lanes that survive culling and level selection (module docstring)."""
+    sr, rot, tr, scale_buf = inst_arrays
+    lane_inst, lane_cluster, lane_levels, lane_voxel0 = lanes
+    lo = dr.gather(Array3f, points.box_lo, lane_cluster)
+    hi = dr.gather(Array3f, points.box_hi, lane_cluster)
+    scale = dr.gather(Float, scale_buf, lane_inst)
+    centre = _apply(_gather_matrix(sr, lane_inst), (lo + hi) * 0.5) + dr.gather(Array3f, tr, lane_inst)
+    radius = dr.norm(hi - lo) * 0.5 * scale
+    rel = centre - view.vec("position")
+    z = dr.dot(rel, view.vec("forward"))
+    z_near = dr.maximum(z - radius, view.near)
+    z_far = z + radius
+    grow = radius + _coc_world(z_near, view) + _coc_world(z_far, view) + (settings.footprint + 1.0) * z_far / view.f_px
+    tx, ty = view.frame.tan_half_fov * view.frame.aspect, view.frame.tan_half_fov
+    x, y = dr.dot(rel, view.vec("right")), dr.dot(rel, view.vec("up"))
+    inside = (z_far > view.near) & (z < 1e30)
+    inside &= (dr.abs(x) - z * tx) < grow * math.sqrt(1.0 + tx * tx)
+    inside &= (dr.abs(y) - z * ty) < grow * math.sqrt(1.0 + ty * ty)
+    cone_cos = dr.gather(Float, points.cone_cos, lane_cluster)
+    axis = _apply(_gather_matrix(rot, lane_inst), dr.gather(Array3f, points.cone_axis, lane_cluster))
+    r_lens = radius + view.aperture
+    sin_a = dr.sqrt(dr.maximum(1.0 - cone_cos * cone_cos, 0.0))
+    back = (cone_cos > 0) & (dr.dot(rel, axis) - r_lens > sin_a * (dr.norm(rel) + r_lens))
+    level = dr.gather(UInt32, points.cluster_level, lane_cluster)
+    _, l_near = _level_of(z_near, lane_voxel0, scale, view, settings, lane_levels)
+    _, l_far = _level_of(dr.maximum(z_far, view.near), lane_voxel0, scale, view, settings, lane_levels)
+    selected = (level >= l_near) & (level <= l_far)
+    return dr.compress(inside & ~back & selected)
+
+
+def splat(points: SplatScene, scene: Scene, settings: SplatSettings = SplatSettings(), seed: int = 0, frame: int = 0):
+    """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring)."""
+    view = _View.of(scene)
+    w, h = scene.camera.resolution
+    inst_arrays = _instance_arrays(scene, frame * settings.frame_dt)
+    lanes = _lane_tables(points, scene)
+    visible = _visible_lanes(points, scene, settings, view, inst_arrays, lanes)
+    n_visible = dr.width(visible)
+    buffer = dr.full(UInt64, EMPTY, w * h)
+    kept = 0
+    if n_visible:
+        kept = dr.count(_splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, seed, frame, (w, h)))
+    gbuffer = _resolve(points, view, inst_arrays, lanes, visible, buffer, (w, h))
+    gbuffer.stats.update(cluster_lanes=dr.width(lanes[0]), visible_clusters=n_visible, splats=int(kept[0]) if n_visible else 0)
+    return gbuffer
+
+
+def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, seed, frame, size):
+    sr, rot, tr, scale_buf = inst_arrays
+    lane_inst, lane_cluster, lane_levels, lane_voxel0 = lanes
+    w, h = size
+    slot = dr.arange(UInt32, dr.width(visible) * CLUSTER_SIZE)
+    lane = dr.gather(UInt32, visible, slot // CLUSTER_SIZE)
+    k = slot % CLUSTER_SIZE
+    inst = dr.gather(UInt32, lane_inst, lane)
+    cluster = dr.gather(UInt32, lane_cluster, lane)
+    active = k < dr.gather(UInt32, points.cluster_count, cluster)
+    point = dr.gather(UInt32, points.cluster_begin, cluster) + k
+    position, _, _, _ = decode(points, point, cluster, active)
+    world = _apply(_gather_matrix(sr, inst), position) + dr.gather(Array3f, tr, inst)
+    rel = world - view.vec("position")
+    depth = dr.dot(rel, view.vec("forward"))
+    active &= depth > view.near
+    scale = dr.gather(Float, scale_buf, inst)
+    lam, level_here = _level_of(depth, dr.gather(Float, lane_voxel0, lane), scale, view, settings,
+                                dr.gather(UInt32, lane_levels, lane))  # fmt: skip
+    level = dr.gather(UInt32, points.cluster_level, cluster)
+    active &= level_here == level
+    s_l = dr.gather(Float, points.cluster_voxel, cluster) * scale * view.f_px / depth
+    rate = dr.clip(settings.keep * dr.square(s_l / settings.spacing), MIN_KEEP, 1.0)
+    phase = uniform(seed, frame, inst, cluster)
+    kf = Float(k)
+    active &= dr.floor(phase + (kf + 1.0) * rate) > dr.floor(phase + kf * rate)
+    tx, ty = view.frame.tan_half_fov * view.frame.aspect, view.frame.tan_half_fov
+    px = (dr.dot(rel, view.vec("right")) / depth / tx + 1.0) * (0.5 * w)
+    py = (1.0 - dr.dot(rel, view.vec("up")) / depth / ty) * (0.5 * h)
+    if settings.jitter:
+        jx, jy = frame_jitter(seed, frame)
+        px, py = px + jx, py + jy
+    if view.aperture > 0:
+        u1, u2 = uniform(seed, frame, 0x1E45, slot), uniform(seed, frame, 0x1E46, slot)
+        radius = view.aperture * (1.0 - view.focus / depth) * view.f_px / view.focus
+        disc_r, phi = dr.sqrt(u1), 2.0 * math.pi * u2
+        px -= radius * disc_r * dr.cos(phi)
+        py -= radius * disc_r * dr.sin(phi)
+    key = (UInt64(dr.reinterpret_array(UInt32, depth)) << 32) | UInt64(slot)
+    fp = settings.footprint
+    x0 = _m.Int32(dr.floor(px + 0.5 - 0.5 * fp))
+    y0 = _m.Int32(dr.floor(py + 0.5 - 0.5 * fp))
+    for dy in range(fp):
+        for dx in range(fp):
+            x, y = x0 + dx, y0 + dy
+            on = active & (x >= 0) & (x < w) & (y >= 0) & (y < h)
+            dr.scatter_reduce(dr.ReduceOp.Min, buffer, key, UInt32(y) * w + UInt32(x), on)
+    return active
+
+
+def _resolve(points, view, inst_arrays, lanes, visible, buffer, size) -> GBuffer:
+    sr, rot, tr, scale_buf = inst_arrays
+    lane_inst, lane_cluster, _, _ = lanes
+    w, h = size
+    covered = buffer != UInt64(EMPTY)
+    slot = UInt32(buffer & UInt64(NO_ID))
+    depth = dr.reinterpret_array(Float, UInt32(buffer >> 32))
+    lane = dr.gather(UInt32, visible, slot // CLUSTER_SIZE, covered)
+    inst = dr.gather(UInt32, lane_inst, lane, covered)
+    cluster = dr.gather(UInt32, lane_cluster, lane, covered)
+    point = dr.gather(UInt32, points.cluster_begin, cluster, covered) + slot % CLUSTER_SIZE
+    _, normal, albedo, roughness = decode(points, point, cluster, covered)
+    normal = _apply(_gather_matrix(rot, inst), normal)
+    dr.eval(depth, normal, albedo, roughness, inst, point, covered)
+    cov = covered.numpy().reshape(h, w)
+
+    def img(v, fill=0.0):
+        if isinstance(v, Array3f):
+            return np.where(cov[..., None], np.stack([c.numpy().reshape(h, w) for c in v], -1), fill)
+        return np.where(cov, v.numpy().reshape(h, w), fill)
+
+    return GBuffer(
+        depth=img(depth),
+        normal=img(normal),
+        albedo=img(albedo),
+        roughness=img(roughness),
+        instance=img(inst, NO_ID).astype(np.uint32),
+        point=img(point, NO_ID).astype(np.uint32),
+        coverage=cov,
+        stats={"covered_pixels": int(cov.sum())},
+    )
