@@ -160,8 +160,9 @@ def demo(
     out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/demo"),
     overwrite: Overwrite = False,
 ) -> None:
-    """The main job on the default scene: validate, summarize, write PNG slices of its field, run the evaluator, and
-    render a small ground-truth preview (1/4 size, half-resolution meshes, 2 seeds x 16 spp)."""
+    """The main job on the default scene: validate, summarize, write PNG slices of its field, run the evaluator,
+    splat the realtime gbuffer, and render a small ground-truth preview (1/4 size, half-resolution meshes, 2 seeds x
+    16 spp)."""
     from shared_scene.field import EditTable
     from shared_scene.imageio import write_png
     from shared_scene.packing import EditColumns
@@ -174,10 +175,13 @@ def demo(
     def target(model, plane):
         return out_dir / f"slice_{model.name}_{plane}.png"
 
-    from offline.reference import OUTPUTS
+    from offline.reference import OUTPUTS as GT_OUTPUTS
+    from realtime.gbuffer import OUTPUTS as FRAME_OUTPUTS
+    from realtime.splat import SplatSettings
 
     slices = [target(m, plane) for m in scene.models for plane in PLANES]
-    refuse_existing(slices + [out_dir / "gt" / name for name in OUTPUTS], overwrite)
+    later = [out_dir / "frame" / n for n in FRAME_OUTPUTS] + [out_dir / "gt" / n for n in GT_OUTPUTS]
+    refuse_existing(slices + later, overwrite)
     with Progress(console=err, transient=True) as progress:
         task = progress.add_task("field slices", total=len(scene.models) * len(PLANES))
         for model in scene.models:
@@ -191,6 +195,8 @@ def demo(
                 f"wrote {target(model, 'xy').parent}/slice_{model.name}_*.png"
             )
     out.print(eval_table(evaluator_rows(scene, None, None), title="evaluator: default scene"))
+    out.rule("realtime gbuffer (claybench frame default)")
+    realtime_frame(scene, out_dir / "frame", SplatSettings(), 0, 0, overwrite)
     out.rule("ground-truth preview (claybench gt default for the full reference)")
     ground_truth(scene, "default", Path.cwd(), out_dir / "gt", 16, 2, 8, 0.5, 0.5, 0.25, overwrite)
 
@@ -345,6 +351,74 @@ def mesh_table(meshes: dict, mesh_factor: float) -> Table:
         )
         table.add_row(name, f"{len(mm.mesh.vertices):,}", f"{len(mm.mesh.faces):,}", *stats)
     return table
+
+
+@app.command()
+@reports_errors
+def frame(
+    file: FileArg,
+    out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/frame"),
+    seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 0,
+    frame_index: Annotated[int, typer.Option("--frame", min=0, help="Frame index (jitter, motion).")] = 0,
+    lod_bias: Annotated[float, typer.Option(help="Added to the continuous LOD: > 0 draws coarser levels.")] = 0.0,
+    keep: Annotated[float, typer.Option(min=0.01, help="Multiplies the russian-roulette keep rate.")] = 1.0,
+    footprint: Annotated[int, typer.Option(min=1, max=4, help="Splat side in pixels.")] = 2,
+    jitter: Annotated[bool, typer.Option(help="Per-frame sub-pixel jitter.")] = True,
+    overwrite: Overwrite = False,
+) -> None:
+    """Build the LOD point clouds, splat one frame, and write its gbuffer (EXR plus albedo and normal PNGs)."""
+    from realtime.splat import SplatSettings
+
+    scene = open_scene(file)
+    settings = SplatSettings(lod_bias=lod_bias, keep=keep, footprint=footprint, jitter=jitter)
+    realtime_frame(scene, out_dir, settings, seed, frame_index, overwrite)
+
+
+def realtime_frame(scene: Scene, out_dir: Path, settings, seed: int, frame_index: int, overwrite: bool) -> None:
+    """Points, splat and gbuffer of ``scene``, with the tables of what was built and how long it took."""
+    import drjit as dr
+
+    from realtime.gbuffer import OUTPUTS, write_gbuffer
+    from realtime.lod import build_lods
+    from realtime.splat import SplatScene, splat
+
+    refuse_existing([out_dir / name for name in OUTPUTS], overwrite)
+    table = Table(title="point clouds (one per LOD level, each evaluated anew)")
+    for col in ("model", "level", "resolution", "points", "clusters", "bricks", "fill", "build"):
+        table.add_column(col, justify="left" if col == "model" else "right")
+    models = {}
+    with Progress(console=err, transient=True) as progress:
+        task = progress.add_task("building points", total=len(scene.models))
+        for m in scene.models:
+            start = time.perf_counter()
+            models[m.name] = build_lods(m)
+            dr.sync_thread()
+            elapsed = time.perf_counter() - start
+            for level, (res, cloud) in enumerate(zip(models[m.name].resolutions, models[m.name].levels, strict=True)):
+                fill = cloud.point_count / max(1, 256 * cloud.cluster_total)
+                when = f"{elapsed:.2f} s" if level == 0 else ""
+                row = (m.name, str(level), str(res), f"{cloud.point_count:,}", f"{cloud.cluster_total:,}")
+                table.add_row(*row, f"{cloud.brick_count:,}", f"{fill:.0%}", when)
+            progress.advance(task)
+    out.print(table)
+    points = SplatScene.of(models)
+    start = time.perf_counter()
+    gb = splat(points, scene, settings, seed, frame_index)
+    first = time.perf_counter() - start
+    start = time.perf_counter()
+    gb = splat(points, scene, settings, seed, frame_index)
+    again = time.perf_counter() - start
+    st = gb.stats
+    w, h = scene.camera.resolution
+    out.print(
+        f"frame {frame_index} (seed {seed}) at {w}x{h}: {st['visible_clusters']:,} of {st['cluster_lanes']:,} "
+        f"(instance, cluster) pairs drawn, {st['splats']:,} splats kept, {st['covered_pixels'] / (w * h):.1%} of "
+        f"pixels covered; splat + resolve {again * 1e3:.1f} ms (first call, with kernel compilation, "
+        f"{first * 1e3:.0f} ms)"
+    )
+    comment = f"claybench realtime gbuffer: seed {seed}, frame {frame_index}, {settings}"
+    for path in write_gbuffer(gb, out_dir, overwrite, comment):
+        out.print(f"wrote {path}")
 
 
 def main() -> None:

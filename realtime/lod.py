@@ -1,7 +1,10 @@
 """Levels of detail: an independent point cloud per level, each from its own evaluation of the model.
 
 Level l samples the model at ``resolution / 2^l`` voxels along its longest side (the field is re-evaluated, not
-decimated), for as long as that stays ≥ :data:`MIN_RESOLUTION`, and at most :data:`MAX_LEVELS` levels.
+decimated), for as long as that stays ≥ :data:`MIN_RESOLUTION`, and at most :data:`MAX_LEVELS` levels. A level
+that keeps fewer than 1/8 of the previous level's points (a quarter is expected: points cover a surface) has lost
+features thinner than its voxel, and it and every coarser level are dropped: the splatter then draws the last good
+level, with more points than it needs, rather than nothing.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from .sparse_field import EvalStats
 
 MIN_RESOLUTION = 16
 MAX_LEVELS = 6
+LOST_SURFACE = 8  # a level with fewer than 1/8 of the previous level's points has lost part of the surface
 
 
 @dataclass(frozen=True)
@@ -52,7 +56,9 @@ def build_lods(model: Model, resolution: int | None = None, levels: int | None =
     for r in resolutions:
         field, s = evaluate(model, r, table=table)
         cloud, _ = build(field)
+        if clouds and cloud.point_count * LOST_SURFACE < clouds[-1].point_count:
+            break
         s.ClusterCount, s.BrickCount = cloud.cluster_total, cloud.brick_count
         clouds.append(cloud)
         stats.append(s)
-    return ModelPoints(model.name, tuple(resolutions), tuple(clouds), tuple(stats))
+    return ModelPoints(model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats))

@@ -145,6 +145,7 @@ class SurfacePoints:
     position: object  # Array3f, model space
     normal: object  # Array3f, unit
     material: object  # UInt32
+    voxel: object  # Array3u: the dual voxel (its lower-corner node) holding the point
 
 
 def _active_cells(field: SparseField):
@@ -189,9 +190,10 @@ def _surface_points(field: SparseField, b, c) -> SurfacePoints:
         a, r = unpack_material(dr.gather(UInt32, field.material, index[i]))
         albedo += w * a
         roughness += w * r
-    node = Array3f(dr.gather(_m.Array3u, field.block, b) * BLOCK + _m.Array3u(x, y, z))
+    node = dr.gather(_m.Array3u, field.block, b) * BLOCK + _m.Array3u(x, y, z)
     origin = Array3f(*(float(v) for v in field.origin))
-    return SurfacePoints(origin + (node + u) * field.voxel_size, dr.normalize(g), pack_material(albedo, roughness))
+    position = origin + (Array3f(node) + u) * field.voxel_size
+    return SurfacePoints(position, dr.normalize(g), pack_material(albedo, roughness), node)
 
 
 def _clusters(field: SparseField, b, c) -> tuple[np.ndarray, np.ndarray, int]:
@@ -226,7 +228,7 @@ def build(field: SparseField) -> tuple[PointCloud, SurfacePoints]:
             field.voxel_size, UInt32(), UInt32(), UInt32(), UInt32(), Array3f(), Array3f(), Array3f(),
             Float(), 0,
         )  # fmt: skip
-        return empty, SurfacePoints(Array3f(), Array3f(), UInt32())
+        return empty, SurfacePoints(Array3f(), Array3f(), UInt32(), _m.Array3u())
     order, cluster_np, bricks = _clusters(field, b, c)
     order_v = UInt32(order.astype(np.uint32))
     pts = _surface_points(field, dr.gather(UInt32, b, order_v), dr.gather(UInt32, c, order_v))

@@ -10,6 +10,8 @@ Per frame, for every (instance, cluster) pair of every LOD level:
   ``λ = log2(spacing / s₀) + lod_bias`` puts ``spacing`` pixels between voxels. A point of level l is drawn where
   ``clamp(floor(λ), 0, L - 1) = l`` at its own depth, so each place is drawn by one level; a cluster is kept when
   its sphere's λ range reaches that level.
+- Drop points facing away: ``dot(n, x - e) > 0.05 |x - e| + A`` (A the lens radius: some lens point may still see
+  them).
 - Russian roulette: a level-l point is kept at rate ``r = clamp(keep · (s_l / spacing)², ¼, 1)``, so the kept
   splats average one per ``spacing²`` pixels of surface facing the camera and the density is continuous across
   level changes. The choice is stratified along the cluster's Hilbert order: point k is kept when
@@ -17,10 +19,18 @@ Per frame, for every (instance, cluster) pair of every LOD level:
   spread evenly over the cluster rather than clumped.
 - Splat: the point moves by the frame's sub-pixel jitter (:func:`realtime.sampling.frame_jitter`) and, for a thin
   lens of radius A focused at F, by ``A (1 - F / z) f_px / F`` times a uniform lens-disc sample; it then writes
-  ``(float bits of z) << 32 | slot`` with ``scatter_reduce(Min)`` into the ``footprint × footprint`` pixels whose
-  centres lie within ``footprint / 2`` of it. Positive floats order as their bits, so the nearest splat wins.
-- Resolve: each pixel's winning slot gives back (instance, cluster, point); the gbuffer holds its view depth, world
-  normal, albedo, roughness, instance and point id, and coverage.
+  ``(float bits of z) << 32 | slot`` with ``scatter_reduce(Min)`` into the ``side × side`` pixels whose centres lie
+  within ``side / 2`` of it, ``side = clamp(ceil(footprint · s_l / spacing), footprint, 16)``: the footprint, grown
+  where the finest level's voxels cover more than ``spacing`` pixels (closer than the model's resolution supports),
+  so close-ups stay closed. Positive floats order as their bits, so the nearest splat wins.
+- Gap fill (``fill_gaps``): an empty pixel between two covered neighbours on opposite sides (left-right, up-down,
+  or a diagonal pair) whose depths differ by less than :data:`GAP_DEPTH_PIXELS` pixel widths at that depth takes
+  the nearer one's key: the stochastic keep leaves such one-pixel gaps on surfaces now and then, and TAA would
+  otherwise have to hide them. Gaps between separate surfaces (a depth step) stay open.
+- Resolve: each pixel's winning slot gives back (instance, cluster, point); the gbuffer holds its world normal,
+  albedo, roughness, instance and point id, coverage, and the view depth where the pixel's ray (through its sample
+  position: the pixel centre less the frame jitter) meets the point's tangent plane, clamped to the point's depth ±
+  ``footprint`` pixels' width (a splat is a small disc facing along its normal, not a camera-facing square).
 
 Slots: each kept (instance, cluster) pair owns :data:`CLUSTER_SIZE` consecutive slots, one per point position
 (one wavefront per cluster, as compute rasterizers schedule it); slots beyond the cluster's count are idle.
@@ -29,7 +39,7 @@ Slots: each kept (instance, cluster) pair owns :data:`CLUSTER_SIZE` consecutive 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import drjit as dr
 import numpy as np
@@ -39,6 +49,7 @@ from shared_scene.camera import CameraFrame
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Scene
 
+from .gbuffer import NO_ID, GBuffer
 from .lod import ModelPoints
 from .points import CLUSTER_SIZE, decode
 from .sampling import frame_jitter, uniform
@@ -48,8 +59,10 @@ Float, UInt32, UInt64, Bool, Array3f, Array3u = _m.Float, _m.UInt32, _m.UInt64, 
 Matrix3f = _m.Matrix3f
 
 MIN_KEEP = 0.25
+GAP_DEPTH_PIXELS = 4.0  # a gap's two neighbours lie on one surface when their depths differ by less than this
+MAX_FOOTPRINT = 16  # pixels: the largest splat side, for points whose voxels cover more than `spacing` pixels
+BACKFACE_MARGIN = 0.05  # cos of 87°: points facing further away than this are dropped (normals carry ~2° of error)
 EMPTY = 0xFFFFFFFFFFFFFFFF
-NO_ID = 0xFFFFFFFF
 
 
 @dataclass(frozen=True)
@@ -59,6 +72,7 @@ class SplatSettings:
     spacing: float = 1.0  # target pixels between kept splats: 1 aims at one splat per pixel
     footprint: int = 2  # splat side in pixels
     jitter: bool = True  # per-frame sub-pixel jitter
+    fill_gaps: bool = True  # close one-pixel gaps within a surface (module docstring)
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
 
     def __post_init__(self):
@@ -128,18 +142,6 @@ class SplatScene:
             voxel0,
             points,
         )
-
-
-@dataclass(frozen=True)
-class GBuffer:
-    depth: np.ndarray  # (H, W) view depth along the camera's forward axis; 0 where uncovered
-    normal: np.ndarray  # (H, W, 3) world normal
-    albedo: np.ndarray  # (H, W, 3) linear
-    roughness: np.ndarray  # (H, W)
-    instance: np.ndarray  # (H, W) uint32, NO_ID where uncovered
-    point: np.ndarray  # (H, W) uint32 index into the SplatScene's points, NO_ID where uncovered
-    coverage: np.ndarray  # (H, W) bool
-    stats: dict = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -260,8 +262,13 @@ def splat(points: SplatScene, scene: Scene, settings: SplatSettings = SplatSetti
     kept = 0
     if n_visible:
         kept = dr.count(_splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, seed, frame, (w, h)))
-    gbuffer = _resolve(points, view, inst_arrays, lanes, visible, buffer, (w, h))
-    gbuffer.stats.update(cluster_lanes=dr.width(lanes[0]), visible_clusters=n_visible, splats=int(kept[0]) if n_visible else 0)
+    if settings.fill_gaps:
+        buffer = _fill_gaps(buffer, view, (w, h))
+    jitter = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
+    gbuffer = _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, (w, h), jitter)
+    gbuffer.stats.update(
+        cluster_lanes=dr.width(lanes[0]), visible_clusters=n_visible, splats=int(kept[0]) if n_visible else 0
+    )
     return gbuffer
 
 
@@ -276,11 +283,13 @@ def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, s
     cluster = dr.gather(UInt32, lane_cluster, lane)
     active = k < dr.gather(UInt32, points.cluster_count, cluster)
     point = dr.gather(UInt32, points.cluster_begin, cluster) + k
-    position, _, _, _ = decode(points, point, cluster, active)
+    position, normal, _, _ = decode(points, point, cluster, active)
     world = _apply(_gather_matrix(sr, inst), position) + dr.gather(Array3f, tr, inst)
     rel = world - view.vec("position")
     depth = dr.dot(rel, view.vec("forward"))
     active &= depth > view.near
+    facing = dr.dot(_apply(_gather_matrix(rot, inst), normal), rel)
+    active &= facing <= BACKFACE_MARGIN * dr.norm(rel) + view.aperture
     scale = dr.gather(Float, scale_buf, inst)
     lam, level_here = _level_of(depth, dr.gather(Float, lane_voxel0, lane), scale, view, settings,
                                 dr.gather(UInt32, lane_levels, lane))  # fmt: skip
@@ -304,30 +313,64 @@ def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, s
         px -= radius * disc_r * dr.cos(phi)
         py -= radius * disc_r * dr.sin(phi)
     key = (UInt64(dr.reinterpret_array(UInt32, depth)) << 32) | UInt64(slot)
-    fp = settings.footprint
-    x0 = _m.Int32(dr.floor(px + 0.5 - 0.5 * fp))
-    y0 = _m.Int32(dr.floor(py + 0.5 - 0.5 * fp))
-    for dy in range(fp):
-        for dx in range(fp):
-            x, y = x0 + dx, y0 + dy
-            on = active & (x >= 0) & (x < w) & (y >= 0) & (y < h)
-            dr.scatter_reduce(dr.ReduceOp.Min, buffer, key, UInt32(y) * w + UInt32(x), on)
+    side = UInt32(dr.clip(dr.ceil(settings.footprint * s_l / settings.spacing), settings.footprint, MAX_FOOTPRINT))
+    x0 = _m.Int32(dr.floor(px + 0.5 - 0.5 * Float(side)))
+    y0 = _m.Int32(dr.floor(py + 0.5 - 0.5 * Float(side)))
+
+    def write(i):
+        x, y = x0 + _m.Int32(i % side), y0 + _m.Int32(i // side)
+        on = (x >= 0) & (x < w) & (y >= 0) & (y < h)
+        dr.scatter_reduce(dr.ReduceOp.Min, buffer, key, UInt32(y) * w + UInt32(x), on)
+        return (i + 1,)
+
+    dr.while_loop((dr.zeros(UInt32, dr.width(slot)),), lambda i: active & (i < side * side), write)
     return active
 
 
-def _resolve(points, view, inst_arrays, lanes, visible, buffer, size) -> GBuffer:
+def _fill_gaps(buffer, view: _View, size):
+    """The buffer with one-pixel gaps within a surface closed (module docstring)."""
+    w, h = size
+    pixel = dr.arange(UInt32, w * h)
+    x, y = _m.Int32(pixel % w), _m.Int32(pixel // w)
+    empty = dr.gather(UInt64, buffer, pixel) == UInt64(EMPTY)
+    out = dr.gather(UInt64, buffer, pixel)
+    for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        inside = (x - dx >= 0) & (x + dx < w) & (y - dy >= 0) & (y + dy < h) & (y + dy >= 0) & (y - dy < h)
+        a = dr.gather(UInt64, buffer, UInt32((y - dy) * w + (x - dx)), empty & inside)
+        b = dr.gather(UInt64, buffer, UInt32((y + dy) * w + (x + dx)), empty & inside)
+        za = dr.reinterpret_array(Float, UInt32(a >> 32))
+        zb = dr.reinterpret_array(Float, UInt32(b >> 32))
+        both = (a != UInt64(EMPTY)) & (b != UInt64(EMPTY))
+        close = dr.abs(za - zb) < GAP_DEPTH_PIXELS * dr.minimum(za, zb) / view.f_px
+        out = dr.select(empty & inside & both & close, dr.minimum(out, dr.minimum(a, b)), out)
+    return out
+
+
+def _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, size, jitter) -> GBuffer:
     sr, rot, tr, scale_buf = inst_arrays
     lane_inst, lane_cluster, _, _ = lanes
     w, h = size
     covered = buffer != UInt64(EMPTY)
     slot = UInt32(buffer & UInt64(NO_ID))
-    depth = dr.reinterpret_array(Float, UInt32(buffer >> 32))
+    point_depth = dr.reinterpret_array(Float, UInt32(buffer >> 32))
     lane = dr.gather(UInt32, visible, slot // CLUSTER_SIZE, covered)
     inst = dr.gather(UInt32, lane_inst, lane, covered)
     cluster = dr.gather(UInt32, lane_cluster, lane, covered)
     point = dr.gather(UInt32, points.cluster_begin, cluster, covered) + slot % CLUSTER_SIZE
-    _, normal, albedo, roughness = decode(points, point, cluster, covered)
-    normal = _apply(_gather_matrix(rot, inst), normal)
+    position, normal, albedo, roughness = decode(points, point, cluster, covered)
+    rows = _gather_matrix(rot, inst)
+    normal = _apply(rows, normal)
+    world = _apply(_gather_matrix(sr, inst), position) + dr.gather(Array3f, tr, inst)
+    pixel = dr.arange(UInt32, w * h)
+    sx = ((Float(pixel % w) + 0.5 - jitter[0]) * (2.0 / w) - 1.0) * view.frame.tan_half_fov * view.frame.aspect
+    sy = (1.0 - (Float(pixel // w) + 0.5 - jitter[1]) * (2.0 / h)) * view.frame.tan_half_fov
+    ray = view.vec("forward") + sx * view.vec("right") + sy * view.vec("up")  # depth 1 along forward
+    eye = view.vec("position")
+    plane_depth = dr.dot(world - eye, normal) / dr.dot(ray, normal)
+    reach = settings.footprint * point_depth / view.f_px
+    depth = dr.select(
+        dr.isfinite(plane_depth), dr.clip(plane_depth, point_depth - reach, point_depth + reach), point_depth
+    )
     dr.eval(depth, normal, albedo, roughness, inst, point, covered)
     cov = covered.numpy().reshape(h, w)
 

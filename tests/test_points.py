@@ -1,0 +1,180 @@
+"""Point clouds: one point per surface voxel on the surface, Hilbert-ordered clusters, packing within its bounds."""
+
+from __future__ import annotations
+
+import drjit as dr
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from strategies import models
+
+from realtime.evaluator import evaluate
+from realtime.hilbert import hilbert_index
+from realtime.lod import build_lods, level_resolutions
+from realtime.points import (
+    CLUSTER_SIZE,
+    JUMP_BRICKS,
+    POSITION_BITS,
+    build,
+    decode_error,
+    octahedral_decode,
+    octahedral_encode,
+)
+from realtime.sparse_field import unpack_material
+from shared_scene.backend import array_module
+from shared_scene.field import EditTable, evaluate_points
+from shared_scene.packing import EditColumns
+from shared_scene.primitives import Cuboid, Ellipsoid, Torus
+from shared_scene.scene import Model
+
+_m = array_module()
+Array3f, Array2f, Float, UInt32 = _m.Array3f, _m.Array2f, _m.Float, _m.UInt32
+
+
+def np3(v) -> np.ndarray:
+    return np.stack([c.numpy() for c in v], -1).astype(np.float64)
+
+
+def table_of(model):
+    return EditTable.from_columns(EditColumns.from_edits(model.edits))
+
+
+@pytest.mark.parametrize("bits", [1, 2, 4])
+def test_hilbert_index_is_a_face_adjacent_bijection_with_aligned_runs(bits):
+    n = 1 << bits
+    cells = np.stack(np.meshgrid(*[np.arange(n)] * 3, indexing="ij"), -1).reshape(-1, 3)
+    h = hilbert_index(cells, bits)
+    assert np.array_equal(np.sort(h), np.arange(n**3, dtype=np.uint64))
+    walk = cells[np.argsort(h)]
+    assert np.all(np.abs(np.diff(walk, axis=0)).sum(1) == 1)  # each step moves to a face neighbour
+    if bits >= 2:
+        brick = walk // 2  # every aligned 2³ sub-cube is one run of 8 consecutive indices
+        runs = np.flatnonzero(np.any(np.diff(brick, axis=0) != 0, axis=1)) + 1
+        assert np.all(np.diff(np.concatenate([[0], runs, [len(walk)]])) == 8)
+
+
+def dense_sign_change_voxels(model, field) -> int:
+    """Sign-change dual voxels of the exact field sampled densely on the evaluator's own grid."""
+    nodes = np.stack(np.meshgrid(*[np.arange(n) for n in field.dims], indexing="ij"), -1).reshape(-1, 3)
+    u = _m.Array3u(*(UInt32(np.ascontiguousarray(nodes[:, i], dtype=np.uint32)) for i in range(3)))
+    p = np3(field.node_position(u))  # the evaluator's own float32 node formula: the same sample points
+    d = evaluate_points(table_of(model), p)[0].reshape(field.dims) < 0
+    corners = [
+        d[x : d.shape[0] - 1 + x, y : d.shape[1] - 1 + y, z : d.shape[2] - 1 + z] for x, y, z in np.ndindex(2, 2, 2)
+    ]
+    some, every = np.logical_or.reduce(corners), np.logical_and.reduce(corners)
+    return int((some & ~every).sum())
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models())
+def test_one_point_per_sign_change_voxel(model):
+    field, _ = evaluate(model, 24)
+    cloud, _ = build(field)
+    assert cloud.point_count == dense_sign_change_voxels(model, field)
+
+
+def test_points_lie_on_the_sphere_with_its_normals():
+    model = Model(
+        name="ball", edits=(Ellipsoid(radii=(0.5,) * 3, albedo=(0.2, 0.6, 0.3), roughness=0.7),), resolution=48
+    )
+    field, _ = evaluate(model)
+    _, pts = build(field)
+    p, n = np3(pts.position), np3(pts.normal)
+    r = np.linalg.norm(p, axis=1)
+    assert np.abs(r - 0.5).max() < 0.02 * field.voxel_size  # the trilinear surface of a sphere at 48 voxels
+    angle = np.degrees(np.arccos(np.clip((n * p / r[:, None]).sum(1), -1, 1)))
+    assert angle.max() < 2.0
+    albedo, roughness = unpack_material(pts.material)
+    np.testing.assert_allclose(np3(albedo), np.broadcast_to([0.2, 0.6, 0.3], p.shape), atol=3e-3)  # 8-bit sRGB
+    np.testing.assert_allclose(roughness.numpy(), 0.7, atol=0.5 / 255)
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(models())
+def test_points_are_near_the_exact_surface(model):
+    """Each point is within a fraction of a voxel of the exact zero set: |f| small, bounded by the sampling."""
+    field, _ = evaluate(model, 32)
+    _, pts = build(field)
+    if dr.width(pts.position) == 0:
+        return
+    d = evaluate_points(table_of(model), np3(pts.position))[0]
+    assert np.abs(d).max() < 0.5 * field.voxel_size
+    assert np.median(np.abs(d)) < 0.05 * field.voxel_size
+
+
+def test_clusters_partition_hilbert_ordered_bricks_without_spanning_jumps():
+    model = Model(
+        name="m",
+        edits=(
+            Ellipsoid(radii=(0.5, 0.35, 0.4)),
+            Torus(major_radius=0.3, minor_radius=0.08, translation=(0, 0.5, 0)),
+            Cuboid(half_extents=(0.1,) * 3, translation=(0.9, 0, 0)),
+        ),
+        resolution=64,
+    )
+    field, _ = evaluate(model)
+    cloud, pts = build(field)
+    begin, count = cloud.cluster_begin.numpy().astype(np.int64), cloud.cluster_count.numpy().astype(np.int64)
+    assert count.max() <= CLUSTER_SIZE and count.min() >= 1
+    assert begin[0] == 0 and np.all(begin[1:] == begin[:-1] + count[:-1]) and begin[-1] + count[-1] == cloud.point_count
+    brick = np3(pts.voxel).astype(np.int64) // 4
+    order = hilbert_index(brick, 8)
+    assert np.all(np.diff(order.astype(np.int64)) >= 0)  # bricks in Hilbert order
+    cluster = np.repeat(np.arange(len(count)), count)
+    step = np.abs(np.diff(brick, axis=0)).max(1)
+    same = cluster[1:] == cluster[:-1]
+    assert step[same].max() <= JUMP_BRICKS  # no cluster spans a jump
+    full_before_jump = count[:-1] == CLUSTER_SIZE  # a cluster that ends short is followed by a jump
+    short_end = begin[1:][~full_before_jump]
+    assert np.all(step[short_end - 1] > JUMP_BRICKS)
+    assert cloud.brick_count == len(np.unique(brick, axis=0))
+    lo, hi, p, n = np3(cloud.box_lo), np3(cloud.box_hi), np3(pts.position), np3(pts.normal)
+    assert np.all(p >= lo[cluster] - 1e-7) and np.all(p <= hi[cluster] + 1e-7)
+    axis, cos = np3(cloud.cone_axis), cloud.cone_cos.numpy()
+    assert np.all((n * axis[cluster]).sum(1) >= cos[cluster] - 1e-5)
+
+
+def test_packing_round_trips_within_its_bounds():
+    model = Model(
+        name="m",
+        edits=(Ellipsoid(radii=(0.5, 0.3, 0.4)), Cuboid(half_extents=(0.3,) * 3, translation=(0.4, 0, 0), blend=0.1)),
+        resolution=64,
+    )
+    field, _ = evaluate(model)
+    cloud, pts = build(field)
+    err = decode_error(cloud, pts)
+    extent = (np3(cloud.box_hi) - np3(cloud.box_lo)).max() / field.voxel_size
+    step = extent / ((1 << POSITION_BITS) - 1)
+    assert err.position_max <= np.sqrt(3) * step / 2 + 1e-4
+    assert err.normal_max_deg < 2.0 and err.normal_mean_deg < 1.0
+    assert cloud.bytes_per_point == 8.0 and dr.width(cloud.geometry) == dr.width(cloud.material) == cloud.point_count
+
+
+def test_octahedral_normals_cover_the_sphere():
+    rng = np.random.default_rng(4)
+    v = rng.normal(size=(20000, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    n = Array3f(*(Float(np.ascontiguousarray(v[:, i], dtype=np.float32)) for i in range(3)))
+    back = np3(octahedral_decode(octahedral_encode(n)))
+    assert np.abs(back - v).max() < 1e-5
+
+
+def test_each_level_is_its_own_evaluation():
+    """Level l is the cloud of the field evaluated at resolution / 2^l (not a decimation of level 0)."""
+    model = Model(name="m", edits=(Ellipsoid(radii=(0.5, 0.35, 0.4)),), resolution=64)
+    lods = build_lods(model)
+    assert lods.resolutions == tuple(level_resolutions(model)) == (64, 32, 16)
+    for res, cloud, stats in zip(lods.resolutions, lods.levels, lods.stats, strict=True):
+        direct, _ = build(evaluate(model, res)[0])
+        assert np.array_equal(cloud.geometry.numpy(), direct.geometry.numpy())
+        assert stats.ClusterCount == cloud.cluster_total and stats.BrickCount == cloud.brick_count
+    counts = [c.point_count for c in lods.levels]
+    assert all(2.5 < a / b < 6 for a, b in zip(counts, counts[1:], strict=False))  # a surface: ≈ 4× per level
+
+
+def test_a_level_that_loses_a_thin_feature_is_dropped():
+    """A slab thinner than a coarse voxel vanishes from that level's sign changes; the level is not kept."""
+    slab = Model(name="slab", edits=(Cuboid(half_extents=(2.0, 0.03, 2.0)),), resolution=128)
+    lods = build_lods(slab)
+    assert lods.resolutions[-1] >= 32 and all(c.point_count > 0 for c in lods.levels)
