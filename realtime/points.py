@@ -128,14 +128,20 @@ def pack_geometry(position, normal, lo, hi):
     return word
 
 
+def geometry_fields(word):
+    """(quantised position Array3f with components in [0, 2^6 - 1], unit normal Array3f) of :func:`pack_geometry`
+    words; the position in the box [lo, hi] is ``lo + q (hi - lo) / 63``."""
+    pmask, nmask = (1 << POSITION_BITS) - 1, (1 << NORMAL_BITS) - 1
+    q = Array3f(*(Float((word >> (a * POSITION_BITS)) & pmask) for a in range(3)))
+    shift = 3 * POSITION_BITS
+    e = Array2f(Float((word >> shift) & nmask), Float((word >> (shift + NORMAL_BITS)) & nmask)) * (2.0 / nmask) - 1.0
+    return q, octahedral_decode(e)
+
+
 def unpack_geometry(word, lo, hi):
     """(position Array3f, unit normal Array3f) of :func:`pack_geometry` words in boxes [lo, hi]."""
-    pmask, nmask = (1 << POSITION_BITS) - 1, (1 << NORMAL_BITS) - 1
-    ptop, ntop = float(pmask), float(nmask)
-    u = Array3f(*(Float((word >> (a * POSITION_BITS)) & pmask) / ptop for a in range(3)))
-    shift = 3 * POSITION_BITS
-    e = Array2f(Float((word >> shift) & nmask) / ntop, Float((word >> (shift + NORMAL_BITS)) & nmask) / ntop)
-    return lo + u * (hi - lo), octahedral_decode(e * 2.0 - 1.0)
+    q, normal = geometry_fields(word)
+    return lo + q * ((hi - lo) / float((1 << POSITION_BITS) - 1)), normal
 
 
 @dataclass(frozen=True)

@@ -32,13 +32,14 @@ Per frame, for every (instance, cluster) pair of every LOD level:
   position: the pixel centre less the frame jitter) meets the point's tangent plane, clamped to the point's depth ±
   ``footprint`` pixels' width (a splat is a small disc facing along its normal, not a camera-facing square).
 
-Slots: each kept (instance, cluster) pair owns :data:`CLUSTER_SIZE` consecutive slots, one per point position
-(one wavefront per cluster, as compute rasterizers schedule it); slots beyond the cluster's count are idle.
+Slots: the i-th visible (instance, cluster) pair owns the :data:`CLUSTER_SIZE` slots from ``256 i``, one per point
+position in the cluster; a splat's key carries its slot, from which the resolve recovers what it drew.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import drjit as dr
@@ -51,7 +52,7 @@ from shared_scene.scene import Scene
 
 from .gbuffer import NO_ID, GBuffer
 from .lod import ModelPoints
-from .points import CLUSTER_SIZE, decode
+from .points import CLUSTER_SIZE, POSITION_BITS, decode, geometry_fields
 from .sampling import frame_jitter, uniform
 
 _m = array_module()
@@ -59,6 +60,7 @@ Float, UInt32, UInt64, Bool, Array3f, Array3u = _m.Float, _m.UInt32, _m.UInt64, 
 Matrix3f = _m.Matrix3f
 
 MIN_KEEP = 0.25
+BATCHES = 16  # lanes per (instance, cluster) pair, each walking CLUSTER_SIZE / BATCHES points
 GAP_DEPTH_PIXELS = 4.0  # a gap's two neighbours lie on one surface when their depths differ by less than this
 MAX_FOOTPRINT = 16  # pixels: the largest splat side, for points whose voxels cover more than `spacing` pixels
 BACKFACE_MARGIN = 0.05  # cos of 87°: points facing further away than this are dropped (normals carry ~2° of error)
@@ -207,11 +209,15 @@ def _lane_tables(points: SplatScene, scene: Scene):
     )
 
 
-def _level_of(depth, voxel0, scale, view: _View, settings: SplatSettings, levels):
-    """``clamp(floor(λ), 0, L - 1)`` at view depth ``depth`` (module docstring), as Float λ and the level."""
-    lam = dr.log2(settings.spacing * depth / (voxel0 * scale * view.f_px)) + settings.lod_bias
-    level = dr.clip(dr.floor(lam), 0.0, Float(levels) - 1.0)
-    return lam, UInt32(level)
+def _level_depths(level, levels, voxel0, scale, view: _View, settings: SplatSettings):
+    """The view depths [z_lo, z_hi) where ``clamp(floor(λ), 0, L - 1) = level``: λ(z) ≥ l exactly when
+    ``z ≥ 2^(l - lod_bias) · v₀ · scale · f_px / spacing`` (module docstring); level 0 reaches z = 0 and the last
+    level reaches infinity."""
+    unit = voxel0 * scale * (view.f_px / settings.spacing) * 2.0 ** (-settings.lod_bias)
+    lf = Float(level)
+    z_lo = dr.select(level == 0, 0.0, unit * dr.exp2(lf))
+    z_hi = dr.select(level + 1 >= levels, dr.inf, unit * dr.exp2(lf + 1.0))
+    return z_lo, z_hi
 
 
 def _coc_world(depth, view: _View):
@@ -244,87 +250,156 @@ def _visible_lanes(points: SplatScene, scene: Scene, settings: SplatSettings, vi
     sin_a = dr.sqrt(dr.maximum(1.0 - cone_cos * cone_cos, 0.0))
     back = (cone_cos > 0) & (dr.dot(rel, axis) - r_lens > sin_a * (dr.norm(rel) + r_lens))
     level = dr.gather(UInt32, points.cluster_level, lane_cluster)
-    _, l_near = _level_of(z_near, lane_voxel0, scale, view, settings, lane_levels)
-    _, l_far = _level_of(dr.maximum(z_far, view.near), lane_voxel0, scale, view, settings, lane_levels)
-    selected = (level >= l_near) & (level <= l_far)
+    z_lo, z_hi = _level_depths(level, lane_levels, lane_voxel0, scale, view, settings)
+    selected = (z_far >= z_lo) & (z_near < z_hi)
     return dr.compress(inside & ~back & selected)
 
 
-def splat(points: SplatScene, scene: Scene, settings: SplatSettings = SplatSettings(), seed: int = 0, frame: int = 0):
-    """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring)."""
+def splat(
+    points: SplatScene,
+    scene: Scene,
+    settings: SplatSettings = SplatSettings(),
+    seed: int = 0,
+    frame: int = 0,
+    profile: bool = False,
+) -> GBuffer:
+    """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring).
+
+    ``stats`` counts the (instance, cluster) pairs, the visible ones, the kept splats and their pixel writes; with
+    ``profile`` it also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the
+    phases do not overlap as they otherwise may."""
+    clock = _Clock(profile)
     view = _View.of(scene)
     w, h = scene.camera.resolution
     inst_arrays = _instance_arrays(scene, frame * settings.frame_dt)
     lanes = _lane_tables(points, scene)
     visible = _visible_lanes(points, scene, settings, view, inst_arrays, lanes)
     n_visible = dr.width(visible)
+    clock.lap("cull", visible)
     buffer = dr.full(UInt64, EMPTY, w * h)
-    kept = 0
+    kept = writes = 0
     if n_visible:
-        kept = dr.count(_splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, seed, frame, (w, h)))
+        kept, writes = _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, seed, frame, (w, h))
+        clock.lap("splat", buffer, kept, writes)
+        kept, writes = int(kept[0]), int(writes[0])
     if settings.fill_gaps:
         buffer = _fill_gaps(buffer, view, (w, h))
+        clock.lap("fill", buffer)
     jitter = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
     gbuffer = _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, (w, h), jitter)
-    gbuffer.stats.update(
-        cluster_lanes=dr.width(lanes[0]), visible_clusters=n_visible, splats=int(kept[0]) if n_visible else 0
-    )
+    clock.lap("resolve")
+    gbuffer.stats.update(cluster_lanes=dr.width(lanes[0]), visible_clusters=n_visible, splats=kept, writes=writes)
+    if profile:
+        gbuffer.stats["ms"] = clock.ms
     return gbuffer
 
 
+class _Clock:
+    """Phase timings after ``dr.sync_thread()`` (only when profiling; otherwise it does nothing)."""
+
+    def __init__(self, on: bool):
+        self.on, self.ms = on, {}
+        if on:
+            dr.sync_thread()
+            self.start = time.perf_counter()
+
+    def lap(self, name: str, *arrays) -> None:
+        if not self.on:
+            return
+        dr.eval(*arrays)
+        dr.sync_thread()
+        now = time.perf_counter()
+        self.ms[name] = (now - self.start) * 1e3
+        self.start = now
+
+
 def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, seed, frame, size):
+    """Splat the points of the visible lanes; returns the kept splats and their pixel writes (module docstring).
+
+    Each visible (instance, cluster) pair gets :data:`BATCHES` consecutive SIMD lanes that load its transform and
+    box once; at step i lane j splats point ``i · BATCHES + j``, so the per-point work is one gather of the geometry
+    word, the arithmetic and the writes, and neighbouring lanes write neighbouring pixels (points in Hilbert order),
+    which keeps the atomics coherent."""
     sr, rot, tr, scale_buf = inst_arrays
     lane_inst, lane_cluster, lane_levels, lane_voxel0 = lanes
     w, h = size
-    slot = dr.arange(UInt32, dr.width(visible) * CLUSTER_SIZE)
-    lane = dr.gather(UInt32, visible, slot // CLUSTER_SIZE)
-    k = slot % CLUSTER_SIZE
+    batch = dr.arange(UInt32, dr.width(visible) * BATCHES)
+    vis = batch // BATCHES
+    lane = dr.gather(UInt32, visible, vis)
     inst = dr.gather(UInt32, lane_inst, lane)
     cluster = dr.gather(UInt32, lane_cluster, lane)
-    active = k < dr.gather(UInt32, points.cluster_count, cluster)
-    point = dr.gather(UInt32, points.cluster_begin, cluster) + k
-    position, normal, _, _ = decode(points, point, cluster, active)
-    world = _apply(_gather_matrix(sr, inst), position) + dr.gather(Array3f, tr, inst)
-    rel = world - view.vec("position")
-    depth = dr.dot(rel, view.vec("forward"))
-    active &= depth > view.near
-    facing = dr.dot(_apply(_gather_matrix(rot, inst), normal), rel)
-    active &= facing <= BACKFACE_MARGIN * dr.norm(rel) + view.aperture
+    count = dr.gather(UInt32, points.cluster_count, cluster)
+    begin = dr.gather(UInt32, points.cluster_begin, cluster)
+    lo = dr.gather(Array3f, points.box_lo, cluster)
+    step = (dr.gather(Array3f, points.box_hi, cluster) - lo) / float((1 << POSITION_BITS) - 1)
+    m = _gather_matrix(sr, inst)
+    origin = _apply(m, lo) + dr.gather(Array3f, tr, inst)
+    axes = [Array3f(m[r].x * step.x, m[r].y * step.y, m[r].z * step.z) for r in range(3)]  # world = origin + A q
+    rotation = _gather_matrix(rot, inst)
     scale = dr.gather(Float, scale_buf, inst)
-    lam, level_here = _level_of(depth, dr.gather(Float, lane_voxel0, lane), scale, view, settings,
-                                dr.gather(UInt32, lane_levels, lane))  # fmt: skip
+    voxel0, levels = dr.gather(Float, lane_voxel0, lane), dr.gather(UInt32, lane_levels, lane)
     level = dr.gather(UInt32, points.cluster_level, cluster)
-    active &= level_here == level
-    s_l = dr.gather(Float, points.cluster_voxel, cluster) * scale * view.f_px / depth
-    rate = dr.clip(settings.keep * dr.square(s_l / settings.spacing), MIN_KEEP, 1.0)
+    z_lo, z_hi = _level_depths(level, levels, voxel0, scale, view, settings)
+    voxel_px = dr.gather(Float, points.cluster_voxel, cluster) * scale * view.f_px  # s_l · depth
     phase = uniform(seed, frame, inst, cluster)
-    kf = Float(k)
-    active &= dr.floor(phase + (kf + 1.0) * rate) > dr.floor(phase + kf * rate)
+    eye, forward, right, up = (view.vec(n) for n in ("position", "forward", "right", "up"))
     tx, ty = view.frame.tan_half_fov * view.frame.aspect, view.frame.tan_half_fov
-    px = (dr.dot(rel, view.vec("right")) / depth / tx + 1.0) * (0.5 * w)
-    py = (1.0 - dr.dot(rel, view.vec("up")) / depth / ty) * (0.5 * h)
-    if settings.jitter:
-        jx, jy = frame_jitter(seed, frame)
-        px, py = px + jx, py + jy
-    if view.aperture > 0:
-        u1, u2 = uniform(seed, frame, 0x1E45, slot), uniform(seed, frame, 0x1E46, slot)
-        radius = view.aperture * (1.0 - view.focus / depth) * view.f_px / view.focus
-        disc_r, phi = dr.sqrt(u1), 2.0 * math.pi * u2
-        px -= radius * disc_r * dr.cos(phi)
-        py -= radius * disc_r * dr.sin(phi)
-    key = (UInt64(dr.reinterpret_array(UInt32, depth)) << 32) | UInt64(slot)
-    side = UInt32(dr.clip(dr.ceil(settings.footprint * s_l / settings.spacing), settings.footprint, MAX_FOOTPRINT))
-    x0 = _m.Int32(dr.floor(px + 0.5 - 0.5 * Float(side)))
-    y0 = _m.Int32(dr.floor(py + 0.5 - 0.5 * Float(side)))
+    jx, jy = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
+    fp = settings.footprint
+    offset = batch % BATCHES
 
-    def write(i):
-        x, y = x0 + _m.Int32(i % side), y0 + _m.Int32(i // side)
-        on = (x >= 0) & (x < w) & (y >= 0) & (y < h)
+    def write(key, x, y, on):
+        on &= (x >= 0) & (x < w) & (y >= 0) & (y < h)
         dr.scatter_reduce(dr.ReduceOp.Min, buffer, key, UInt32(y) * w + UInt32(x), on)
-        return (i + 1,)
 
-    dr.while_loop((dr.zeros(UInt32, dr.width(slot)),), lambda i: active & (i < side * side), write)
-    return active
+    def body(i, kept, writes):
+        k = i * BATCHES + offset
+        active = k < count
+        q, normal = geometry_fields(dr.gather(UInt32, points.geometry, begin + k, active))
+        world = origin + _apply(axes, q)
+        rel = world - eye
+        depth = dr.dot(rel, forward)
+        active &= depth > view.near
+        active &= dr.dot(_apply(rotation, normal), rel) <= BACKFACE_MARGIN * dr.norm(rel) + view.aperture
+        active &= (depth >= z_lo) & (depth < z_hi)
+        s_l = voxel_px / depth
+        rate = dr.clip(settings.keep * dr.square(s_l / settings.spacing), MIN_KEEP, 1.0)
+        kf = Float(k)
+        active &= dr.floor(phase + (kf + 1.0) * rate) > dr.floor(phase + kf * rate)
+        px = (dr.dot(rel, right) / depth / tx + 1.0) * (0.5 * w) + jx
+        py = (1.0 - dr.dot(rel, up) / depth / ty) * (0.5 * h) + jy
+        slot = vis * CLUSTER_SIZE + k
+        if view.aperture > 0:
+            u1, u2 = uniform(seed, frame, 0x1E45, slot), uniform(seed, frame, 0x1E46, slot)
+            radius = view.aperture * (1.0 - view.focus / depth) * view.f_px / view.focus
+            disc_r, phi = dr.sqrt(u1), 2.0 * math.pi * u2
+            px -= radius * disc_r * dr.cos(phi)
+            py -= radius * disc_r * dr.sin(phi)
+        key = (UInt64(dr.reinterpret_array(UInt32, depth)) << 32) | UInt64(slot)
+        side = UInt32(dr.clip(dr.ceil(fp * s_l / settings.spacing), fp, MAX_FOOTPRINT))
+        x0 = _m.Int32(dr.floor(px + 0.5 - 0.5 * Float(side)))
+        y0 = _m.Int32(dr.floor(py + 0.5 - 0.5 * Float(side)))
+        base = active & (side == fp)
+        for dy in range(fp):
+            for dx in range(fp):
+                write(key, x0 + dx, y0 + dy, base)
+
+        def grown(j):
+            write(key, x0 + _m.Int32(j % side), y0 + _m.Int32(j // side), Bool(True))
+            return (j + 1,)
+
+        dr.while_loop((dr.zeros(UInt32, dr.width(k)),), lambda j: active & (side > fp) & (j < side * side), grown)
+        kept += dr.select(active, 1, 0)
+        writes += dr.select(active, side * side, 0)
+        return i + 1, kept, writes
+
+    zeros = dr.zeros(UInt32, dr.width(batch))
+    _, kept, writes = dr.while_loop(
+        (UInt32(0), zeros, UInt32(zeros)),
+        lambda i, kept, writes: i * BATCHES + offset < count,
+        body,
+    )
+    return dr.sum(kept), dr.sum(writes)
 
 
 def _fill_gaps(buffer, view: _View, size):
@@ -371,21 +446,20 @@ def _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, size, 
     depth = dr.select(
         dr.isfinite(plane_depth), dr.clip(plane_depth, point_depth - reach, point_depth + reach), point_depth
     )
-    dr.eval(depth, normal, albedo, roughness, inst, point, covered)
-    cov = covered.numpy().reshape(h, w)
-
-    def img(v, fill=0.0):
-        if isinstance(v, Array3f):
-            return np.where(cov[..., None], np.stack([c.numpy().reshape(h, w) for c in v], -1), fill)
-        return np.where(cov, v.numpy().reshape(h, w), fill)
-
+    channels = {
+        "depth": dr.select(covered, depth, 0.0),
+        "normal": dr.select(covered, normal, 0.0),
+        "albedo": dr.select(covered, albedo, 0.0),
+        "roughness": dr.select(covered, roughness, 0.0),
+        "instance": dr.select(covered, inst, NO_ID),
+        "point": dr.select(covered, point, NO_ID),
+        "coverage": covered,
+    }
+    dr.eval(*channels.values())
+    images = {k: v.numpy().reshape(h, w) for k, v in channels.items() if not isinstance(v, Array3f)}
+    images.update({k: dr.ravel(v).numpy().reshape(h, w, 3) for k, v in channels.items() if isinstance(v, Array3f)})
+    cov = images["coverage"]
     return GBuffer(
-        depth=img(depth),
-        normal=img(normal),
-        albedo=img(albedo),
-        roughness=img(roughness),
-        instance=img(inst, NO_ID).astype(np.uint32),
-        point=img(point, NO_ID).astype(np.uint32),
-        coverage=cov,
+        **images,
         stats={"covered_pixels": int(cov.sum())},
     )
