@@ -148,21 +148,50 @@ class SplatScene:
 
 @dataclass(frozen=True)
 class _View:
-    """The camera as the kernels use it: position, axes, pixel focal length, lens."""
+    """The camera and the frame's knobs as the kernels use them. Every number is an opaque Dr.Jit scalar, so a new
+    camera, seed, frame or setting reuses the compiled kernels; ``thin`` (a lens or not) changes their code."""
 
     frame: CameraFrame
-    f_px: float
-    near: float
-    aperture: float
-    focus: float
+    thin: bool
+    f_px: object  # pixels per unit of screen-space tangent
+    near: object
+    aperture: object
+    focus: object
+    tx: object  # tan(fov_y / 2) · aspect
+    ty: object  # tan(fov_y / 2)
+    spacing: object
+    keep: object
+    lod_scale: object  # 2^(-lod_bias)
+    jitter: tuple  # (jx, jy) of this frame, 0 without jitter
+    seed: object  # UInt32
+    frame_index: object  # UInt32
 
     @classmethod
-    def of(cls, scene: Scene) -> _View:
+    def of(cls, scene: Scene, settings: SplatSettings, seed: int, frame_index: int) -> _View:
         cam = scene.camera
         frame = CameraFrame.of(cam)
         thin = cam.type == "thin_lens"
-        f_px = frame.height / (2.0 * frame.tan_half_fov)
-        return cls(frame, f_px, cam.near_clip, cam.aperture_radius if thin else 0.0, cam.focus_distance or 1.0)
+
+        def f(x):
+            return dr.opaque(Float, float(x))
+
+        jitter = frame_jitter(seed, frame_index) if settings.jitter else (0.0, 0.0)
+        return cls(
+            frame,
+            thin,
+            f(frame.height / (2.0 * frame.tan_half_fov)),
+            f(cam.near_clip),
+            f(cam.aperture_radius if thin else 0.0),
+            f(cam.focus_distance or 1.0),
+            f(frame.tan_half_fov * frame.aspect),
+            f(frame.tan_half_fov),
+            f(settings.spacing),
+            f(settings.keep),
+            f(2.0 ** (-settings.lod_bias)),
+            (f(jitter[0]), f(jitter[1])),
+            dr.opaque(UInt32, seed & 0xFFFFFFFF),
+            dr.opaque(UInt32, frame_index & 0xFFFFFFFF),
+        )
 
     def vec(self, name: str):
         return Array3f(*(dr.opaque(Float, float(x)) for x in getattr(self.frame, name)))
@@ -213,7 +242,7 @@ def _level_depths(level, levels, voxel0, scale, view: _View, settings: SplatSett
     """The view depths [z_lo, z_hi) where ``clamp(floor(λ), 0, L - 1) = level``: λ(z) ≥ l exactly when
     ``z ≥ 2^(l - lod_bias) · v₀ · scale · f_px / spacing`` (module docstring); level 0 reaches z = 0 and the last
     level reaches infinity."""
-    unit = voxel0 * scale * (view.f_px / settings.spacing) * 2.0 ** (-settings.lod_bias)
+    unit = voxel0 * scale * (view.f_px / view.spacing) * view.lod_scale
     lf = Float(level)
     z_lo = dr.select(level == 0, 0.0, unit * dr.exp2(lf))
     z_hi = dr.select(level + 1 >= levels, dr.inf, unit * dr.exp2(lf + 1.0))
@@ -239,11 +268,11 @@ def _visible_lanes(points: SplatScene, scene: Scene, settings: SplatSettings, vi
     z_near = dr.maximum(z - radius, view.near)
     z_far = z + radius
     grow = radius + _coc_world(z_near, view) + _coc_world(z_far, view) + (settings.footprint + 1.0) * z_far / view.f_px
-    tx, ty = view.frame.tan_half_fov * view.frame.aspect, view.frame.tan_half_fov
+    tx, ty = view.tx, view.ty
     x, y = dr.dot(rel, view.vec("right")), dr.dot(rel, view.vec("up"))
     inside = (z_far > view.near) & (z < 1e30)
-    inside &= (dr.abs(x) - z * tx) < grow * math.sqrt(1.0 + tx * tx)
-    inside &= (dr.abs(y) - z * ty) < grow * math.sqrt(1.0 + ty * ty)
+    inside &= (dr.abs(x) - z * tx) < grow * dr.sqrt(1.0 + tx * tx)
+    inside &= (dr.abs(y) - z * ty) < grow * dr.sqrt(1.0 + ty * ty)
     cone_cos = dr.gather(Float, points.cone_cos, lane_cluster)
     axis = _apply(_gather_matrix(rot, lane_inst), dr.gather(Array3f, points.cone_axis, lane_cluster))
     r_lens = radius + view.aperture
@@ -265,11 +294,12 @@ def splat(
 ) -> GBuffer:
     """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring).
 
-    ``stats`` counts the (instance, cluster) pairs, the visible ones, the kept splats and their pixel writes; with
+    ``stats`` counts the (instance, cluster) pairs, the visible ones, the points they hold (``points_visited``), the
+    kept splats and their pixel writes; with
     ``profile`` it also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the
     phases do not overlap as they otherwise may."""
     clock = _Clock(profile)
-    view = _View.of(scene)
+    view = _View.of(scene, settings, seed, frame)
     w, h = scene.camera.resolution
     inst_arrays = _instance_arrays(scene, frame * settings.frame_dt)
     lanes = _lane_tables(points, scene)
@@ -279,16 +309,22 @@ def splat(
     buffer = dr.full(UInt64, EMPTY, w * h)
     kept = writes = 0
     if n_visible:
-        kept, writes = _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, seed, frame, (w, h))
+        kept, writes = _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, (w, h))
         clock.lap("splat", buffer, kept, writes)
         kept, writes = int(kept[0]), int(writes[0])
     if settings.fill_gaps:
         buffer = _fill_gaps(buffer, view, (w, h))
         clock.lap("fill", buffer)
-    jitter = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
-    gbuffer = _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, (w, h), jitter)
+    gbuffer = _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, (w, h))
     clock.lap("resolve")
-    gbuffer.stats.update(cluster_lanes=dr.width(lanes[0]), visible_clusters=n_visible, splats=kept, writes=writes)
+    visited = (
+        int(dr.sum(dr.gather(UInt32, points.cluster_count, dr.gather(UInt32, lanes[1], visible)))[0])
+        if n_visible
+        else 0
+    )
+    gbuffer.stats.update(
+        cluster_lanes=dr.width(lanes[0]), visible_clusters=n_visible, points_visited=visited, splats=kept, writes=writes
+    )
     if profile:
         gbuffer.stats["ms"] = clock.ms
     return gbuffer
@@ -313,7 +349,7 @@ class _Clock:
         self.start = now
 
 
-def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, seed, frame, size):
+def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, size):
     """Splat the points of the visible lanes; returns the kept splats and their pixel writes (module docstring).
 
     Each visible (instance, cluster) pair gets :data:`BATCHES` consecutive SIMD lanes that load its transform and
@@ -341,10 +377,10 @@ def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, s
     level = dr.gather(UInt32, points.cluster_level, cluster)
     z_lo, z_hi = _level_depths(level, levels, voxel0, scale, view, settings)
     voxel_px = dr.gather(Float, points.cluster_voxel, cluster) * scale * view.f_px  # s_l · depth
-    phase = uniform(seed, frame, inst, cluster)
+    phase = uniform(view.seed, view.frame_index, inst, cluster)
     eye, forward, right, up = (view.vec(n) for n in ("position", "forward", "right", "up"))
-    tx, ty = view.frame.tan_half_fov * view.frame.aspect, view.frame.tan_half_fov
-    jx, jy = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
+    tx, ty = view.tx, view.ty
+    jx, jy = view.jitter
     fp = settings.footprint
     offset = batch % BATCHES
 
@@ -363,20 +399,23 @@ def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, s
         active &= dr.dot(_apply(rotation, normal), rel) <= BACKFACE_MARGIN * dr.norm(rel) + view.aperture
         active &= (depth >= z_lo) & (depth < z_hi)
         s_l = voxel_px / depth
-        rate = dr.clip(settings.keep * dr.square(s_l / settings.spacing), MIN_KEEP, 1.0)
+        rate = dr.clip(view.keep * dr.square(s_l / view.spacing), MIN_KEEP, 1.0)
         kf = Float(k)
         active &= dr.floor(phase + (kf + 1.0) * rate) > dr.floor(phase + kf * rate)
         px = (dr.dot(rel, right) / depth / tx + 1.0) * (0.5 * w) + jx
         py = (1.0 - dr.dot(rel, up) / depth / ty) * (0.5 * h) + jy
         slot = vis * CLUSTER_SIZE + k
-        if view.aperture > 0:
-            u1, u2 = uniform(seed, frame, 0x1E45, slot), uniform(seed, frame, 0x1E46, slot)
+        if view.thin:
+            u1, u2 = (
+                uniform(view.seed, view.frame_index, 0x1E45, slot),
+                uniform(view.seed, view.frame_index, 0x1E46, slot),
+            )
             radius = view.aperture * (1.0 - view.focus / depth) * view.f_px / view.focus
             disc_r, phi = dr.sqrt(u1), 2.0 * math.pi * u2
             px -= radius * disc_r * dr.cos(phi)
             py -= radius * disc_r * dr.sin(phi)
         key = (UInt64(dr.reinterpret_array(UInt32, depth)) << 32) | UInt64(slot)
-        side = UInt32(dr.clip(dr.ceil(fp * s_l / settings.spacing), fp, MAX_FOOTPRINT))
+        side = UInt32(dr.clip(dr.ceil(fp * s_l / view.spacing), fp, MAX_FOOTPRINT))
         x0 = _m.Int32(dr.floor(px + 0.5 - 0.5 * Float(side)))
         y0 = _m.Int32(dr.floor(py + 0.5 - 0.5 * Float(side)))
         base = active & (side == fp)
@@ -421,7 +460,7 @@ def _fill_gaps(buffer, view: _View, size):
     return out
 
 
-def _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, size, jitter) -> GBuffer:
+def _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, size) -> GBuffer:
     sr, rot, tr, scale_buf = inst_arrays
     lane_inst, lane_cluster, _, _ = lanes
     w, h = size
@@ -437,8 +476,8 @@ def _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, size, 
     normal = _apply(rows, normal)
     world = _apply(_gather_matrix(sr, inst), position) + dr.gather(Array3f, tr, inst)
     pixel = dr.arange(UInt32, w * h)
-    sx = ((Float(pixel % w) + 0.5 - jitter[0]) * (2.0 / w) - 1.0) * view.frame.tan_half_fov * view.frame.aspect
-    sy = (1.0 - (Float(pixel // w) + 0.5 - jitter[1]) * (2.0 / h)) * view.frame.tan_half_fov
+    sx = ((Float(pixel % w) + 0.5 - view.jitter[0]) * (2.0 / w) - 1.0) * view.tx
+    sy = (1.0 - (Float(pixel // w) + 0.5 - view.jitter[1]) * (2.0 / h)) * view.ty
     ray = view.vec("forward") + sx * view.vec("right") + sy * view.vec("up")  # depth 1 along forward
     eye = view.vec("position")
     plane_depth = dr.dot(world - eye, normal) / dr.dot(ray, normal)

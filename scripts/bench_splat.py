@@ -3,7 +3,7 @@
 The model is ``head_1k`` evaluated at ``--resolution`` (512: about 1.8M points at level 0) with all its LOD
 levels, seen at 1280×720 from ``--distance`` metres, where a level-0 voxel covers about one pixel. Each footprint
 is timed over ``--frames`` frames after one warm-up frame (which pays kernel compilation, reported apart), and
-once more with every phase synchronised (``phase_ms``). Raw rates scatter precomputed UInt64 keys with sorted
+over 5 more with every phase synchronised (``phase_ms``, medians). Raw rates scatter precomputed UInt64 keys with sorted
 pixel indices into the same 1280×720 buffer: 5M keys, and as many as the frame's pixel writes.
 
 ``splats_per_second`` counts kept splats; ``writes_per_second`` counts the pixel writes they make (a footprint
@@ -115,7 +115,8 @@ def main(argv=None) -> int:
             gb = splat(points, scene, settings, seed=0, frame=f + 1)
             dr.sync_thread()
             times.append(time.perf_counter() - start)
-        phases = splat(points, scene, settings, seed=0, frame=args.frames + 1, profile=True).stats["ms"]
+        profiled = [splat(points, scene, settings, seed=0, frame=f, profile=True).stats["ms"] for f in range(5)]
+        phases = {k: float(np.median([p[k] for p in profiled])) for k in profiled[0]}
         st = gb.stats
         splat_ms = float(np.median(times)) * 1e3
         raw_same = raw_scatter_rate(max(st["writes"], 1), pixels)
@@ -128,6 +129,8 @@ def main(argv=None) -> int:
                 "points_level0": cloud.point_count,
                 "clusters": clusters,
                 "splats": st["splats"],
+                "points_visited": st["points_visited"],
+                "visited_points_per_second": st["points_visited"] / splat_phase_s,
                 "writes": st["writes"],
                 "covered_pixels": st["covered_pixels"],
                 "splat_ms": splat_ms,
@@ -155,6 +158,7 @@ def main(argv=None) -> int:
     cols = (
         ("footprint", "{}"),
         ("points", "{:,}"),
+        ("points_visited", "{:,}"),
         ("splats", "{:,}"),
         ("writes", "{:,}"),
         ("splat_ms", "{:.1f}"),

@@ -93,6 +93,9 @@ def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     assert channels["R"].shape == (90, 160) and "fog.R" in channels and "direct.light_1.var.G" in channels
     assert channels["coverage"].mean() > 0.9 and np.all(channels["var.R"] >= 0)
     assert "ground-truth meshes" in r.output and "160x90" in r.output
+    gbuffer = read_exr(tmp_path / "frame" / "gbuffer.exr")
+    assert gbuffer["Z"].shape == (360, 640) and gbuffer["instance"].dtype == np.uint32
+    assert 0.2 < gbuffer["coverage"].mean() < 1.0 and "splats kept" in r.output
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
@@ -107,7 +110,36 @@ def test_eval_prints_the_seed_table_and_writes_json(tmp_path):
     assert row["Model"] in {m.name for m in builtin.get("tiny").models}
     assert row["ElementCount"] == builtin.get("tiny").edit_count()
     assert row["BlockEvalCount"] <= row["ElementCount"] * row["BlockCount"]
+    assert 0 < row["BrickCount"] <= row["BlockCount"] and 0 < row["ClusterCount"] <= row["BrickCount"]
+    assert "ClusterCount" in r.output and "BrickCount" in r.output
     assert cli("eval", "tiny", "--model", "nope").exit_code == 2
+
+
+def test_frame_writes_the_gbuffer_and_refuses_to_overwrite(tmp_path):
+    r = cli("frame", "tiny", "--out", tmp_path, "--seed", 3, "--frame", 2, "--footprint", 3)
+    assert r.exit_code == 0, r.output
+    assert "point clouds" in r.output and "splat + resolve" in r.output
+    gbuffer = read_exr(tmp_path / "gbuffer.exr")
+    assert {
+        "Z",
+        "N.X",
+        "N.Y",
+        "N.Z",
+        "albedo.R",
+        "albedo.G",
+        "albedo.B",
+        "roughness",
+        "coverage",
+        "instance",
+        "point",
+    } <= set(gbuffer)
+    covered = gbuffer["coverage"] > 0
+    assert covered.any() and np.all(gbuffer["Z"][covered] > 0) and np.all(gbuffer["point"][~covered] == 0xFFFFFFFF)
+    assert (tmp_path / "albedo.png").is_file() and (tmp_path / "normal.png").is_file()
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    assert cli("frame", "tiny", "--out", tmp_path).exit_code == 2
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    assert cli("frame", "tiny", "--out", tmp_path / "x", "--footprint", 9).exit_code == 2
 
 
 def test_gt_writes_the_reference_exr_with_its_variance(tmp_path):
