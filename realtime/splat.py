@@ -56,8 +56,7 @@ from .points import CLUSTER_SIZE, POSITION_BITS, decode, geometry_fields
 from .sampling import frame_jitter, uniform
 
 _m = array_module()
-Float, UInt32, UInt64, Bool, Array3f, Array3u = _m.Float, _m.UInt32, _m.UInt64, _m.Bool, _m.Array3f, _m.Array3u
-Matrix3f = _m.Matrix3f
+Float, UInt32, UInt64, Bool, Array3f = _m.Float, _m.UInt32, _m.UInt64, _m.Bool, _m.Array3f
 
 MIN_KEEP = 0.25
 BATCHES = 16  # lanes per (instance, cluster) pair, each walking CLUSTER_SIZE / BATCHES points
@@ -213,11 +212,12 @@ def _instance_arrays(scene: Scene, t: float):
 
 
 def _gather_matrix(buf, i):
-    rows = [Array3f(*(dr.gather(Float, buf, 9 * i + 3 * r + c) for c in range(3))) for r in range(3)]
-    return rows
+    """Rows of the 3×3 matrices stored row-major, 9 Floats each, at indices ``i``."""
+    return [Array3f(*(dr.gather(Float, buf, 9 * i + 3 * r + c) for c in range(3))) for r in range(3)]
 
 
 def _apply(rows, v):
+    """Matrix (rows) × vector."""
     return Array3f(dr.dot(rows[0], v), dr.dot(rows[1], v), dr.dot(rows[2], v))
 
 
@@ -238,7 +238,7 @@ def _lane_tables(points: SplatScene, scene: Scene):
     )
 
 
-def _level_depths(level, levels, voxel0, scale, view: _View, settings: SplatSettings):
+def _level_depths(level, levels, voxel0, scale, view: _View):
     """The view depths [z_lo, z_hi) where ``clamp(floor(λ), 0, L - 1) = level``: λ(z) ≥ l exactly when
     ``z ≥ 2^(l - lod_bias) · v₀ · scale · f_px / spacing`` (module docstring); level 0 reaches z = 0 and the last
     level reaches infinity."""
@@ -254,7 +254,7 @@ def _coc_world(depth, view: _View):
     return view.aperture * dr.abs(depth - view.focus) / view.focus
 
 
-def _visible_lanes(points: SplatScene, scene: Scene, settings: SplatSettings, view: _View, inst_arrays, lanes):
+def _visible_lanes(points: SplatScene, settings: SplatSettings, view: _View, inst_arrays, lanes):
     """Indices of the (instance, cluster) lanes that survive culling and level selection (module docstring)."""
     sr, rot, tr, scale_buf = inst_arrays
     lane_inst, lane_cluster, lane_levels, lane_voxel0 = lanes
@@ -270,7 +270,7 @@ def _visible_lanes(points: SplatScene, scene: Scene, settings: SplatSettings, vi
     grow = radius + _coc_world(z_near, view) + _coc_world(z_far, view) + (settings.footprint + 1.0) * z_far / view.f_px
     tx, ty = view.tx, view.ty
     x, y = dr.dot(rel, view.vec("right")), dr.dot(rel, view.vec("up"))
-    inside = (z_far > view.near) & (z < 1e30)
+    inside = z_far > view.near
     inside &= (dr.abs(x) - z * tx) < grow * dr.sqrt(1.0 + tx * tx)
     inside &= (dr.abs(y) - z * ty) < grow * dr.sqrt(1.0 + ty * ty)
     cone_cos = dr.gather(Float, points.cone_cos, lane_cluster)
@@ -279,7 +279,7 @@ def _visible_lanes(points: SplatScene, scene: Scene, settings: SplatSettings, vi
     sin_a = dr.sqrt(dr.maximum(1.0 - cone_cos * cone_cos, 0.0))
     back = (cone_cos > 0) & (dr.dot(rel, axis) - r_lens > sin_a * (dr.norm(rel) + r_lens))
     level = dr.gather(UInt32, points.cluster_level, lane_cluster)
-    z_lo, z_hi = _level_depths(level, lane_levels, lane_voxel0, scale, view, settings)
+    z_lo, z_hi = _level_depths(level, lane_levels, lane_voxel0, scale, view)
     selected = (z_far >= z_lo) & (z_near < z_hi)
     return dr.compress(inside & ~back & selected)
 
@@ -295,15 +295,14 @@ def splat(
     """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring).
 
     ``stats`` counts the (instance, cluster) pairs, the visible ones, the points they hold (``points_visited``), the
-    kept splats and their pixel writes; with
-    ``profile`` it also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the
-    phases do not overlap as they otherwise may."""
+    kept splats and their pixel writes; with ``profile`` it also holds each phase's milliseconds (``ms``), each
+    phase synchronised before and after, so the phases do not overlap as they otherwise may."""
     clock = _Clock(profile)
     view = _View.of(scene, settings, seed, frame)
     w, h = scene.camera.resolution
     inst_arrays = _instance_arrays(scene, frame * settings.frame_dt)
     lanes = _lane_tables(points, scene)
-    visible = _visible_lanes(points, scene, settings, view, inst_arrays, lanes)
+    visible = _visible_lanes(points, settings, view, inst_arrays, lanes)
     n_visible = dr.width(visible)
     clock.lap("cull", visible)
     buffer = dr.full(UInt64, EMPTY, w * h)
@@ -375,7 +374,7 @@ def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, s
     scale = dr.gather(Float, scale_buf, inst)
     voxel0, levels = dr.gather(Float, lane_voxel0, lane), dr.gather(UInt32, lane_levels, lane)
     level = dr.gather(UInt32, points.cluster_level, cluster)
-    z_lo, z_hi = _level_depths(level, levels, voxel0, scale, view, settings)
+    z_lo, z_hi = _level_depths(level, levels, voxel0, scale, view)
     voxel_px = dr.gather(Float, points.cluster_voxel, cluster) * scale * view.f_px  # s_l · depth
     phase = uniform(view.seed, view.frame_index, inst, cluster)
     eye, forward, right, up = (view.vec(n) for n in ("position", "forward", "right", "up"))
@@ -461,7 +460,8 @@ def _fill_gaps(buffer, view: _View, size):
 
 
 def _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, size) -> GBuffer:
-    sr, rot, tr, scale_buf = inst_arrays
+    """The gbuffer of the winning keys (module docstring)."""
+    sr, rot, tr, _ = inst_arrays
     lane_inst, lane_cluster, _, _ = lanes
     w, h = size
     covered = buffer != UInt64(EMPTY)
@@ -497,8 +497,4 @@ def _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, size) 
     dr.eval(*channels.values())
     images = {k: v.numpy().reshape(h, w) for k, v in channels.items() if not isinstance(v, Array3f)}
     images.update({k: dr.ravel(v).numpy().reshape(h, w, 3) for k, v in channels.items() if isinstance(v, Array3f)})
-    cov = images["coverage"]
-    return GBuffer(
-        **images,
-        stats={"covered_pixels": int(cov.sum())},
-    )
+    return GBuffer(**images, stats={"covered_pixels": int(images["coverage"].sum())})
