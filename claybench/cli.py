@@ -411,9 +411,10 @@ def realtime_frame(scene: Scene, out_dir: Path, settings, seed: int, frame_index
     st = gb.stats
     w, h = scene.camera.resolution
     out.print(
-        f"frame {frame_index} (seed {seed}) at {w}x{h}: {st['visible_clusters']:,} of {st['cluster_lanes']:,} "
-        f"(instance, cluster) pairs drawn, {st['splats']:,} splats kept, {st['covered_pixels'] / (w * h):.1%} of "
-        f"pixels covered; splat + resolve {again * 1e3:.1f} ms (first call, with kernel compilation, "
+        f"frame {frame_index} (seed {seed}) at {w}x{h}: {st['visible_groups']:,} of {st['group_pairs']:,} "
+        f"(instance, group) pairs and {st['visible_clusters']:,} of their {st['cluster_pairs']:,} clusters drawn, "
+        f"{st['splats']:,} splats kept, {st['covered_pixels'] / (w * h):.1%} of pixels covered; splat + resolve "
+        f"{again * 1e3:.1f} ms (first call, with kernel compilation, "
         f"{first * 1e3:.0f} ms)"
     )
     comment = f"claybench realtime gbuffer: seed {seed}, frame {frame_index}, {settings}"

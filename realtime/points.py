@@ -13,6 +13,9 @@ into clusters of :data:`CLUSTER_SIZE` points (the last one partially filled), so
 A cluster stores its bounding box and its normal cone (axis = normalised mean normal, ``cone_cos`` = the smallest
 ``dot(n, axis)`` over its points).
 
+Hierarchy. Consecutive runs of :data:`GROUP_SIZE` clusters (Hilbert order keeps them close together) form groups
+with the union of their boxes: the splatter culls groups first and looks at the clusters of the surviving ones.
+
 Packing (8 bytes per point). ``geometry``: the position quantised in the cluster's box to 6 bits per axis (bits
 0-17) and the octahedral normal at 7 bits per component (bits 18-31). ``material``: the field's own word
 (:func:`realtime.sparse_field.pack_material`: sRGB8 albedo, roughness8). Roughness travels in the material word,
@@ -37,6 +40,7 @@ _m = array_module()
 Float, UInt32, Bool, Array3f, Array2f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f, _m.Array2f
 
 CLUSTER_SIZE = 256
+GROUP_SIZE = 32  # clusters per group of the culling hierarchy
 JUMP_BRICKS = 1
 NEWTON_STEPS = 3
 POSITION_BITS = 6
@@ -59,6 +63,10 @@ class PointCloud:
     cone_axis: object  # Array3f per cluster, unit
     cone_cos: object  # Float per cluster: cos of the cone's half-angle (≤ -1 + ε: no useful cone)
     brick_count: int  # 4³ bricks holding at least one point
+    group_begin: object  # UInt32 per group: its clusters are [begin, begin + count)
+    group_count: object  # UInt32 per group, ≤ GROUP_SIZE
+    group_lo: object  # Array3f per group: the union of its clusters' boxes
+    group_hi: object
 
     @property
     def point_count(self) -> int:
@@ -232,7 +240,7 @@ def build(field: SparseField) -> tuple[PointCloud, SurfacePoints]:
     if n == 0:
         empty = PointCloud(
             field.voxel_size, UInt32(), UInt32(), UInt32(), UInt32(), Array3f(), Array3f(), Array3f(),
-            Float(), 0,
+            Float(), 0, UInt32(), UInt32(), Array3f(), Array3f(),
         )  # fmt: skip
         return empty, SurfacePoints(Array3f(), Array3f(), UInt32(), _m.Array3u())
     order, cluster_np, bricks = _clusters(field, b, c)
@@ -254,9 +262,18 @@ def build(field: SparseField) -> tuple[PointCloud, SurfacePoints]:
     begin = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.uint32)
     geometry = pack_geometry(pts.position, pts.normal, dr.gather(Array3f, lo, cluster), dr.gather(Array3f, hi, cluster))
     dr.eval(geometry, pts.position, pts.normal, pts.material, lo, hi, axis, cone_cos)
+    groups = -(-m // GROUP_SIZE)
+    group_of_cluster = dr.arange(UInt32, m) // GROUP_SIZE
+    group_lo = dr.full(Array3f, dr.inf, groups)
+    group_hi = dr.full(Array3f, -dr.inf, groups)
+    dr.scatter_reduce(dr.ReduceOp.Min, group_lo, lo, group_of_cluster)
+    dr.scatter_reduce(dr.ReduceOp.Max, group_hi, hi, group_of_cluster)
+    group_begin = np.arange(groups, dtype=np.uint32) * GROUP_SIZE
+    group_count = np.minimum(GROUP_SIZE, m - group_begin).astype(np.uint32)
+    dr.eval(group_lo, group_hi)
     cloud = PointCloud(
         field.voxel_size, geometry, pts.material, UInt32(begin), UInt32(counts), lo, hi, axis, cone_cos,
-        bricks,
+        bricks, UInt32(group_begin), UInt32(group_count), group_lo, group_hi,
     )  # fmt: skip
     return cloud, pts
 

@@ -1,6 +1,6 @@
 """The compute splatter: point clusters → a 64-bit depth|id buffer → a gbuffer, one call per frame.
 
-Per frame, for every (instance, cluster) pair of every LOD level:
+Per frame, for every (instance, group) pair of every LOD level, then for the clusters of the groups that pass:
 
 - Cull by the view frustum (the cluster's bounding sphere, grown by the splat footprint and the largest circle of
   confusion over its depth range) and by its normal cone: with axis ``a``, half-angle α (``cos α > 0``) and sphere
@@ -52,7 +52,7 @@ from shared_scene.scene import Scene
 
 from .gbuffer import NO_ID, GBuffer
 from .lod import ModelPoints
-from .points import CLUSTER_SIZE, POSITION_BITS, decode, geometry_fields
+from .points import CLUSTER_SIZE, GROUP_SIZE, POSITION_BITS, decode, geometry_fields
 from .sampling import frame_jitter, uniform
 
 _m = array_module()
@@ -85,11 +85,12 @@ class SplatSettings:
 
 @dataclass(frozen=True)
 class SplatScene:
-    """Every model's LOD clouds in one set of device arrays (clusters of all levels, level by level)."""
+    """Every model's LOD clouds in one set of device arrays: points, clusters and groups of all levels, level by
+    level, with global indices (a cluster's ``begin`` is a point index, a group's a cluster index)."""
 
     geometry: object  # UInt32 per point
     material: object  # UInt32 per point
-    cluster_begin: object  # UInt32, global point index
+    cluster_begin: object  # UInt32
     cluster_count: object
     box_lo: object
     box_hi: object
@@ -97,52 +98,63 @@ class SplatScene:
     cone_cos: object
     cluster_level: object  # UInt32
     cluster_voxel: object  # Float: the level's voxel size
-    clusters: dict  # model name → (first cluster, end cluster)
+    group_begin: object  # UInt32
+    group_count: object
+    group_lo: object
+    group_hi: object
+    group_level: object
+    groups: dict  # model name → (first group, end group)
     levels: dict  # model name → number of levels
     voxel0: dict  # model name → level-0 voxel size
     point_total: int
 
     @classmethod
     def of(cls, models: dict[str, ModelPoints]) -> SplatScene:
-        parts = {k: [] for k in ("geometry", "material", "begin", "count", "lo", "hi", "axis", "cos", "level", "voxel")}
-        clusters, levels, voxel0 = {}, {}, {}
-        points = cluster = 0
+        parts: dict[str, list] = {}
+
+        def add(key, value):
+            parts.setdefault(key, []).append(value)
+
+        def v3(arr):
+            return np.stack([c.numpy() for c in arr], -1).reshape(-1, 3)
+
+        groups, levels, voxel0 = {}, {}, {}
+        points = clusters = group = 0
         for name, mp in models.items():
-            first = cluster
+            first = group
             for level, cloud in enumerate(mp.levels):
-                parts["geometry"].append(cloud.geometry.numpy())
-                parts["material"].append(cloud.material.numpy())
-                parts["begin"].append(cloud.cluster_begin.numpy() + points)
-                parts["count"].append(cloud.cluster_count.numpy())
-                for key, arr in (("lo", cloud.box_lo), ("hi", cloud.box_hi), ("axis", cloud.cone_axis)):
-                    parts[key].append(np.stack([c.numpy() for c in arr], -1).reshape(-1, 3))
-                parts["cos"].append(cloud.cone_cos.numpy())
-                parts["level"].append(np.full(cloud.cluster_total, level, dtype=np.uint32))
-                parts["voxel"].append(np.full(cloud.cluster_total, cloud.voxel_size, dtype=np.float32))
+                add("geometry", cloud.geometry.numpy())
+                add("material", cloud.material.numpy())
+                add("cluster_begin", cloud.cluster_begin.numpy() + points)
+                add("cluster_count", cloud.cluster_count.numpy())
+                add("box_lo", v3(cloud.box_lo))
+                add("box_hi", v3(cloud.box_hi))
+                add("cone_axis", v3(cloud.cone_axis))
+                add("cone_cos", cloud.cone_cos.numpy())
+                add("cluster_level", np.full(cloud.cluster_total, level))
+                add("cluster_voxel", np.full(cloud.cluster_total, cloud.voxel_size))
+                add("group_begin", cloud.group_begin.numpy() + clusters)
+                add("group_count", cloud.group_count.numpy())
+                add("group_lo", v3(cloud.group_lo))
+                add("group_hi", v3(cloud.group_hi))
+                add("group_level", np.full(dr.width(cloud.group_begin), level))
                 points += cloud.point_count
-                cluster += cloud.cluster_total
-            clusters[name], levels[name], voxel0[name] = (first, cluster), len(mp.levels), mp.levels[0].voxel_size
-        cat = {k: np.concatenate(v) if v else np.zeros(0) for k, v in parts.items()}
+                clusters += cloud.cluster_total
+                group += dr.width(cloud.group_begin)
+            groups[name], levels[name], voxel0[name] = (first, group), len(mp.levels), mp.levels[0].voxel_size
 
-        def v3(a):
-            return Array3f(*(Float(np.ascontiguousarray(a[:, i], dtype=np.float32)) for i in range(3)))
+        def device(key):
+            a = np.concatenate(parts[key]) if key in parts else np.zeros((0, 3) if key.endswith(("lo", "hi")) else 0)
+            if a.ndim == 2 or key == "cone_axis":
+                return Array3f(
+                    *(Float(np.ascontiguousarray(a.reshape(-1, 3)[:, i], dtype=np.float32)) for i in range(3))
+                )
+            if key in ("cone_cos", "cluster_voxel"):
+                return Float(a.astype(np.float32))
+            return UInt32(a.astype(np.uint32))
 
-        return cls(
-            UInt32(cat["geometry"].astype(np.uint32)),
-            UInt32(cat["material"].astype(np.uint32)),
-            UInt32(cat["begin"].astype(np.uint32)),
-            UInt32(cat["count"].astype(np.uint32)),
-            v3(cat["lo"].reshape(-1, 3)),
-            v3(cat["hi"].reshape(-1, 3)),
-            v3(cat["axis"].reshape(-1, 3)),
-            Float(cat["cos"].astype(np.float32)),
-            UInt32(cat["level"].astype(np.uint32)),
-            Float(cat["voxel"].astype(np.float32)),
-            clusters,
-            levels,
-            voxel0,
-            points,
-        )
+        fields = [f for f in cls.__dataclass_fields__ if f not in ("groups", "levels", "voxel0", "point_total")]
+        return cls(**{f: device(f) for f in fields}, groups=groups, levels=levels, voxel0=voxel0, point_total=points)
 
 
 @dataclass(frozen=True)
@@ -221,21 +233,29 @@ def _apply(rows, v):
     return Array3f(dr.dot(rows[0], v), dr.dot(rows[1], v), dr.dot(rows[2], v))
 
 
-def _lane_tables(points: SplatScene, scene: Scene):
-    """(instance, cluster, levels, level-0 voxel) per (instance, cluster) lane, as device arrays."""
-    inst, clus, levels, voxel0 = [], [], [], []
+def _group_lanes(points: SplatScene, scene: Scene):
+    """(instance, group, levels, level-0 voxel) per (instance, group) pair, as device arrays."""
+    inst, group, levels, voxel0 = [], [], [], []
     for i, instance in enumerate(scene.instances):
-        first, end = points.clusters[instance.model]
+        first, end = points.groups[instance.model]
         inst.append(np.full(end - first, i, dtype=np.uint32))
-        clus.append(np.arange(first, end, dtype=np.uint32))
+        group.append(np.arange(first, end, dtype=np.uint32))
         levels.append(np.full(end - first, points.levels[instance.model], dtype=np.uint32))
         voxel0.append(np.full(end - first, points.voxel0[instance.model], dtype=np.float32))
-    return (
-        UInt32(np.concatenate(inst)),
-        UInt32(np.concatenate(clus)),
-        UInt32(np.concatenate(levels)),
-        Float(np.concatenate(voxel0)),
-    )
+    return tuple(t(np.concatenate(v)) for t, v in ((UInt32, inst), (UInt32, group), (UInt32, levels), (Float, voxel0)))
+
+
+def _cluster_lanes(points: SplatScene, groups, visible_groups):
+    """The (instance, cluster, levels, level-0 voxel) pairs of the clusters of the visible groups."""
+    slot = dr.arange(UInt32, dr.width(visible_groups) * GROUP_SIZE)
+    lane = dr.gather(UInt32, visible_groups, slot // GROUP_SIZE)
+    group = dr.gather(UInt32, groups[1], lane)
+    j = slot % GROUP_SIZE
+    valid = dr.compress(j < dr.gather(UInt32, points.group_count, group))
+    lane, group, j = (dr.gather(UInt32, v, valid) for v in (lane, group, j))
+    cluster = dr.gather(UInt32, points.group_begin, group) + j
+    inst, levels, voxel0 = (dr.gather(type(v), v, lane) for v in (groups[0], groups[2], groups[3]))
+    return inst, cluster, levels, voxel0
 
 
 def _level_depths(level, levels, voxel0, scale, view: _View):
@@ -254,14 +274,13 @@ def _coc_world(depth, view: _View):
     return view.aperture * dr.abs(depth - view.focus) / view.focus
 
 
-def _visible_lanes(points: SplatScene, settings: SplatSettings, view: _View, inst_arrays, lanes):
-    """Indices of the (instance, cluster) lanes that survive culling and level selection (module docstring)."""
+def _in_view(lo, hi, level, lanes, view: _View, settings: SplatSettings, inst_arrays, cone=None):
+    """Mask of the boxes [lo, hi] (model space) of the lanes' instances that may draw a point (module docstring):
+    in the frustum, at a depth where their level is drawn, and, given ``cone`` (axis, cos), not facing away."""
     sr, rot, tr, scale_buf = inst_arrays
-    lane_inst, lane_cluster, lane_levels, lane_voxel0 = lanes
-    lo = dr.gather(Array3f, points.box_lo, lane_cluster)
-    hi = dr.gather(Array3f, points.box_hi, lane_cluster)
-    scale = dr.gather(Float, scale_buf, lane_inst)
-    centre = _apply(_gather_matrix(sr, lane_inst), (lo + hi) * 0.5) + dr.gather(Array3f, tr, lane_inst)
+    inst, _, levels, voxel0 = lanes
+    scale = dr.gather(Float, scale_buf, inst)
+    centre = _apply(_gather_matrix(sr, inst), (lo + hi) * 0.5) + dr.gather(Array3f, tr, inst)
     radius = dr.norm(hi - lo) * 0.5 * scale
     rel = centre - view.vec("position")
     z = dr.dot(rel, view.vec("forward"))
@@ -270,18 +289,39 @@ def _visible_lanes(points: SplatScene, settings: SplatSettings, view: _View, ins
     grow = radius + _coc_world(z_near, view) + _coc_world(z_far, view) + (settings.footprint + 1.0) * z_far / view.f_px
     tx, ty = view.tx, view.ty
     x, y = dr.dot(rel, view.vec("right")), dr.dot(rel, view.vec("up"))
-    inside = z_far > view.near
-    inside &= (dr.abs(x) - z * tx) < grow * dr.sqrt(1.0 + tx * tx)
-    inside &= (dr.abs(y) - z * ty) < grow * dr.sqrt(1.0 + ty * ty)
-    cone_cos = dr.gather(Float, points.cone_cos, lane_cluster)
-    axis = _apply(_gather_matrix(rot, lane_inst), dr.gather(Array3f, points.cone_axis, lane_cluster))
-    r_lens = radius + view.aperture
-    sin_a = dr.sqrt(dr.maximum(1.0 - cone_cos * cone_cos, 0.0))
-    back = (cone_cos > 0) & (dr.dot(rel, axis) - r_lens > sin_a * (dr.norm(rel) + r_lens))
-    level = dr.gather(UInt32, points.cluster_level, lane_cluster)
-    z_lo, z_hi = _level_depths(level, lane_levels, lane_voxel0, scale, view)
-    selected = (z_far >= z_lo) & (z_near < z_hi)
-    return dr.compress(inside & ~back & selected)
+    keep = z_far > view.near
+    keep &= (dr.abs(x) - z * tx) < grow * dr.sqrt(1.0 + tx * tx)
+    keep &= (dr.abs(y) - z * ty) < grow * dr.sqrt(1.0 + ty * ty)
+    z_lo, z_hi = _level_depths(level, levels, voxel0, scale, view)
+    keep &= (z_far >= z_lo) & (z_near < z_hi)
+    if cone is not None:
+        axis = _apply(_gather_matrix(rot, inst), cone[0])
+        r_lens = radius + view.aperture
+        sin_a = dr.sqrt(dr.maximum(1.0 - cone[1] * cone[1], 0.0))
+        keep &= ~((cone[1] > 0) & (dr.dot(rel, axis) - r_lens > sin_a * (dr.norm(rel) + r_lens)))
+    return keep
+
+
+def _visible_lanes(points: SplatScene, scene: Scene, settings: SplatSettings, view: _View, inst_arrays):
+    """(the candidate (instance, cluster) lanes, the indices of the visible ones, counts): groups first, then
+    clusters."""
+    groups = _group_lanes(points, scene)
+    g = groups[1]
+    in_view = _in_view(
+        dr.gather(Array3f, points.group_lo, g), dr.gather(Array3f, points.group_hi, g),
+        dr.gather(UInt32, points.group_level, g), groups, view, settings, inst_arrays,
+    )  # fmt: skip
+    visible_groups = dr.compress(in_view)
+    lanes = _cluster_lanes(points, groups, visible_groups)
+    c = lanes[1]
+    cone = (dr.gather(Array3f, points.cone_axis, c), dr.gather(Float, points.cone_cos, c))
+    in_view = _in_view(
+        dr.gather(Array3f, points.box_lo, c), dr.gather(Array3f, points.box_hi, c),
+        dr.gather(UInt32, points.cluster_level, c), lanes, view, settings, inst_arrays, cone,
+    )  # fmt: skip
+    visible = dr.compress(in_view)
+    counts = {"group_pairs": dr.width(g), "visible_groups": dr.width(visible_groups), "cluster_pairs": dr.width(c)}
+    return lanes, visible, counts
 
 
 def splat(
@@ -294,15 +334,15 @@ def splat(
 ) -> GBuffer:
     """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring).
 
-    ``stats`` counts the (instance, cluster) pairs, the visible ones, the points they hold (``points_visited``), the
-    kept splats and their pixel writes; with ``profile`` it also holds each phase's milliseconds (``ms``), each
-    phase synchronised before and after, so the phases do not overlap as they otherwise may."""
+    ``stats`` counts the (instance, group) pairs, the visible groups, their (instance, cluster) pairs, the visible
+    ones, the points they hold (``points_visited``), the kept splats and their pixel writes; with ``profile`` it
+    also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the phases do not
+    overlap as they otherwise may."""
     clock = _Clock(profile)
     view = _View.of(scene, settings, seed, frame)
     w, h = scene.camera.resolution
     inst_arrays = _instance_arrays(scene, frame * settings.frame_dt)
-    lanes = _lane_tables(points, scene)
-    visible = _visible_lanes(points, settings, view, inst_arrays, lanes)
+    lanes, visible, counts = _visible_lanes(points, scene, settings, view, inst_arrays)
     n_visible = dr.width(visible)
     clock.lap("cull", visible)
     buffer = dr.full(UInt64, EMPTY, w * h)
@@ -321,9 +361,7 @@ def splat(
         if n_visible
         else 0
     )
-    gbuffer.stats.update(
-        cluster_lanes=dr.width(lanes[0]), visible_clusters=n_visible, points_visited=visited, splats=kept, writes=writes
-    )
+    gbuffer.stats.update(**counts, visible_clusters=n_visible, points_visited=visited, splats=kept, writes=writes)
     if profile:
         gbuffer.stats["ms"] = clock.ms
     return gbuffer

@@ -13,6 +13,7 @@ from realtime.hilbert import hilbert_index
 from realtime.lod import build_lods, level_resolutions
 from realtime.points import (
     CLUSTER_SIZE,
+    GROUP_SIZE,
     JUMP_BRICKS,
     POSITION_BITS,
     build,
@@ -134,6 +135,11 @@ def test_clusters_partition_hilbert_ordered_bricks_without_spanning_jumps():
     assert np.all(p >= lo[cluster] - 1e-7) and np.all(p <= hi[cluster] + 1e-7)
     axis, cos = np3(cloud.cone_axis), cloud.cone_cos.numpy()
     assert np.all((n * axis[cluster]).sum(1) >= cos[cluster] - 1e-5)
+    g_begin, g_count = cloud.group_begin.numpy().astype(np.int64), cloud.group_count.numpy().astype(np.int64)
+    assert g_count.max() <= GROUP_SIZE and g_begin[0] == 0 and g_begin[-1] + g_count[-1] == cloud.cluster_total
+    assert np.all(g_begin[1:] == g_begin[:-1] + g_count[:-1])
+    group = np.repeat(np.arange(len(g_count)), g_count)  # the hierarchy: group boxes hold their clusters' boxes
+    assert np.all(np3(cloud.group_lo)[group] <= lo) and np.all(np3(cloud.group_hi)[group] >= hi)
 
 
 def test_packing_round_trips_within_its_bounds():
