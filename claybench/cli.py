@@ -176,11 +176,11 @@ def demo(
         return out_dir / f"slice_{model.name}_{plane}.png"
 
     from offline.reference import OUTPUTS as GT_OUTPUTS
-    from realtime.gbuffer import OUTPUTS as FRAME_OUTPUTS
+    from realtime.gbuffer import outputs as frame_outputs
     from realtime.splat import SplatSettings
 
     slices = [target(m, plane) for m in scene.models for plane in PLANES]
-    later = [out_dir / "frame" / n for n in FRAME_OUTPUTS] + [out_dir / "gt" / n for n in GT_OUTPUTS]
+    later = [out_dir / "frame" / n for n in frame_outputs(1)] + [out_dir / "gt" / n for n in GT_OUTPUTS]
     refuse_existing(slices + later, overwrite)
     with Progress(console=err, transient=True) as progress:
         task = progress.add_task("field slices", total=len(scene.models) * len(PLANES))
@@ -196,7 +196,7 @@ def demo(
             )
     out.print(eval_table(evaluator_rows(scene, None, None), title="evaluator: default scene"))
     out.rule("realtime gbuffer (claybench frame default)")
-    realtime_frame(scene, out_dir / "frame", SplatSettings(), 0, 0, overwrite)
+    realtime_frame(scene, out_dir / "frame", SplatSettings(), 0, 1, 0, overwrite)
     out.rule("ground-truth preview (claybench gt default for the full reference)")
     ground_truth(scene, "default", Path.cwd(), out_dir / "gt", 16, 2, 8, 0.5, 0.5, 0.25, overwrite)
 
@@ -310,7 +310,14 @@ def ground_truth(
             scene, folder, spp, seeds, ao_distance, max_depth, meshes, on_stage=lambda name: progress.advance(task)
         )
         elapsed = time.perf_counter() - start
-    written = write_reference(ref, out_dir, overwrite)
+    meta = {
+        "scene": source,
+        "resolution": list(scene.camera.resolution),
+        "max_depth": max_depth,
+        "mesh_factor": mesh_factor,
+        "scale": scale,
+    }
+    written = write_reference(ref, out_dir, meta, overwrite)
     out.print(mesh_table(meshes, mesh_factor))
     noise = float(np.sqrt(ref.radiance.variance.mean()))
     w, h = scene.camera.resolution
@@ -358,7 +365,8 @@ def mesh_table(meshes: dict, mesh_factor: float) -> Table:
 def frame(
     file: FileArg,
     out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/frame"),
-    seed: Annotated[int, typer.Option(min=0, help="Seed of every random choice.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the first run; run k uses seed + k.")] = 0,
+    runs: Annotated[int, typer.Option(min=1, max=64, help="Independent runs (seeds) of the frame.")] = 1,
     frame_index: Annotated[int, typer.Option("--frame", min=0, help="Frame index (jitter, motion).")] = 0,
     lod_bias: Annotated[float, typer.Option(help="Added to the continuous LOD: > 0 draws coarser levels.")] = 0.0,
     keep: Annotated[float, typer.Option(min=0.01, help="Multiplies the russian-roulette keep rate.")] = 1.0,
@@ -366,60 +374,64 @@ def frame(
     jitter: Annotated[bool, typer.Option(help="Per-frame sub-pixel jitter.")] = True,
     overwrite: Overwrite = False,
 ) -> None:
-    """Build the LOD point clouds, splat one frame, and write its gbuffer (EXR plus albedo and normal PNGs)."""
+    """Build the LOD point clouds, splat the frame once per run, and write the gbuffers (EXR per run, PNG previews,
+    frame.json)."""
     from realtime.splat import SplatSettings
 
     scene = open_scene(file)
     settings = SplatSettings(lod_bias=lod_bias, keep=keep, footprint=footprint, jitter=jitter)
-    realtime_frame(scene, out_dir, settings, seed, frame_index, overwrite)
+    realtime_frame(scene, out_dir, settings, seed, runs, frame_index, overwrite)
 
 
-def realtime_frame(scene: Scene, out_dir: Path, settings, seed: int, frame_index: int, overwrite: bool) -> None:
-    """Points, splat and gbuffer of ``scene``, with the tables of what was built and how long it took."""
+def realtime_frame(
+    scene: Scene, out_dir: Path, settings, seed: int, runs: int, frame_index: int, overwrite: bool
+) -> None:
+    """Points, runs and gbuffers of ``scene``, with the tables of what was built and how long it took."""
     import drjit as dr
 
-    from realtime.gbuffer import OUTPUTS, write_gbuffer
-    from realtime.lod import build_lods
-    from realtime.splat import SplatScene, splat
+    from realtime.gbuffer import outputs, write_runs
+    from realtime.runs import build_points, frame_meta, render_runs
+    from realtime.splat import SplatScene
 
-    refuse_existing([out_dir / name for name in OUTPUTS], overwrite)
-    table = Table(title="point clouds (one per LOD level, each evaluated anew)")
-    for col in ("model", "level", "resolution", "points", "clusters", "bricks", "fill", "build"):
-        table.add_column(col, justify="left" if col == "model" else "right")
-    models = {}
+    refuse_existing([out_dir / name for name in outputs(runs)], overwrite)
     with Progress(console=err, transient=True) as progress:
-        task = progress.add_task("building points", total=len(scene.models))
-        for m in scene.models:
-            start = time.perf_counter()
-            models[m.name] = build_lods(m)
-            dr.sync_thread()
-            elapsed = time.perf_counter() - start
-            for level, (res, cloud) in enumerate(zip(models[m.name].resolutions, models[m.name].levels, strict=True)):
-                fill = cloud.point_count / max(1, 256 * cloud.cluster_total)
-                when = f"{elapsed:.2f} s" if level == 0 else ""
-                row = (m.name, str(level), str(res), f"{cloud.point_count:,}", f"{cloud.cluster_total:,}")
-                table.add_row(*row, f"{cloud.brick_count:,}", f"{fill:.0%}", when)
-            progress.advance(task)
-    out.print(table)
+        progress.add_task("building points", total=None)
+        start = time.perf_counter()
+        models = build_points(scene)
+        dr.sync_thread()
+        elapsed = time.perf_counter() - start
+    out.print(points_table(models, elapsed))
     points = SplatScene.of(models)
     start = time.perf_counter()
-    gb = splat(points, scene, settings, seed, frame_index)
+    render_runs(points, scene, settings, seed, 1, frame_index)
     first = time.perf_counter() - start
     start = time.perf_counter()
-    gb = splat(points, scene, settings, seed, frame_index)
-    again = time.perf_counter() - start
-    st = gb.stats
+    gbuffers = render_runs(points, scene, settings, seed, runs, frame_index)
+    again = (time.perf_counter() - start) / runs
+    st = gbuffers[0].stats
     w, h = scene.camera.resolution
     out.print(
         f"frame {frame_index} (seed {seed}) at {w}x{h}: {st['visible_groups']:,} of {st['group_pairs']:,} "
         f"(instance, group) pairs and {st['visible_clusters']:,} of their {st['cluster_pairs']:,} clusters drawn, "
         f"{st['splats']:,} splats kept, {st['covered_pixels'] / (w * h):.1%} of pixels covered; splat + resolve "
-        f"{again * 1e3:.1f} ms (first call, with kernel compilation, "
-        f"{first * 1e3:.0f} ms)"
+        f"{again * 1e3:.1f} ms a run (first call, with kernel compilation, {first * 1e3:.0f} ms)"
     )
-    comment = f"claybench realtime gbuffer: seed {seed}, frame {frame_index}, {settings}"
-    for path in write_gbuffer(gb, out_dir, overwrite, comment):
+    meta = frame_meta(scene, models, settings, seed, runs, frame_index)
+    for path in write_runs(gbuffers, out_dir, meta, overwrite):
         out.print(f"wrote {path}")
+
+
+def points_table(models: dict, seconds: float) -> Table:
+    """Per model and LOD level: resolution, points, clusters, bricks and cluster fill."""
+    table = Table(title=f"point clouds (one per LOD level, each evaluated anew), built in {seconds:.2f} s")
+    for col in ("model", "level", "resolution", "points", "clusters", "bricks", "fill"):
+        table.add_column(col, justify="left" if col == "model" else "right")
+    for name, mp in models.items():
+        for level, (res, cloud) in enumerate(zip(mp.resolutions, mp.levels, strict=True)):
+            fill = cloud.point_count / max(1, 256 * cloud.cluster_total)
+            row = (name, str(level), str(res), f"{cloud.point_count:,}", f"{cloud.cluster_total:,}")
+            table.add_row(*row, f"{cloud.brick_count:,}", f"{fill:.0%}")
+    return table
 
 
 def main() -> None:

@@ -30,6 +30,17 @@ class AOVs:
     coverage: np.ndarray  # (H, W) fraction of the pixel's rays that hit
 
 
+def aov_mean_and_variance(runs: list[AOVs]) -> tuple[AOVs, AOVs]:
+    """The mean of K independent AOV renders and the unbiased variance of that mean, field by field (as
+    :func:`offline.render.mean_and_variance` does for radiance)."""
+    k = len(runs)
+    fields = AOVs.__dataclass_fields__
+    stacks = {f: np.stack([getattr(r, f) for r in runs]) for f in fields}
+    mean = {f: v.mean(0) for f, v in stacks.items()}
+    variance = {f: ((v - mean[f]) ** 2).sum(0) / (k * (k - 1)) for f, v in stacks.items()}
+    return AOVs(**mean), AOVs(**variance)
+
+
 def _row_bands(camera: Camera, spp: int) -> list[tuple[int, int]]:
     """Consecutive row ranges [y0, y1) of at most :data:`MAX_RAYS` rays (at least one row each)."""
     w, h = camera.resolution

@@ -6,26 +6,30 @@ alone, one bounce, fog attenuating but not scattering); ``fog`` (single scatteri
 surfaces black and the environment hidden from camera rays); ``AO``; and the AOVs.
 EXR channels: ``R G B`` and ``var.R var.G var.B`` (radiance); ``<stage>.R …`` and ``<stage>.var.R …`` for the
 other stages; ``AO``, ``var.AO``, ``Z`` (view depth), ``N.X N.Y N.Z`` (shading normal), ``albedo.R albedo.G
-albedo.B``, ``roughness``, ``coverage``.
+albedo.B``, ``roughness``, ``coverage``, and each AOV's variance of the mean over the seeds as ``var.Z``, ``var.N.X``
+… (the AOVs are averages of jittered rays per pixel, so they carry noise too).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from shared_scene.files import refuse_existing
-from shared_scene.imageio import linear_to_srgb, write_exr, write_png
+from shared_scene.errors import ClaybenchError
+from shared_scene.files import atomic_write, refuse_existing
+from shared_scene.imageio import linear_to_srgb, read_exr, write_exr, write_png
 from shared_scene.scene import Scene
 
-from .aov import AOVs, render_ao, render_aovs
+from .aov import AOVs, aov_mean_and_variance, render_ao, render_aovs
 from .render import Reference, mean_and_variance, model_mesh, render_seed
 from .translate import Isolate, ModelMesh, emitters, mitsuba_scene
 
-OUTPUTS = ("reference.exr", "radiance.png", "ao.png", "normal.png", "albedo.png")
+OUTPUTS = ("reference.exr", "radiance.png", "ao.png", "normal.png", "albedo.png", "reference.json")
+FORMAT = "claybench-reference"
 
 
 BLACK = {"type": "diffuse", "reflectance": 0.0}
@@ -35,7 +39,8 @@ BLACK = {"type": "diffuse", "reflectance": 0.0}
 class ReferenceSet:
     stages: dict[str, Reference]  # "radiance", "direct.<light>", "fog"
     ao: Reference
-    aovs: AOVs
+    aovs: AOVs  # mean over the seeds
+    aov_variance: AOVs  # variance of that mean
     ao_distance: float
 
     @property
@@ -79,13 +84,14 @@ def render_reference(
         if on_stage is not None:
             on_stage(name)
     ao = [render_ao(full, scene.camera, spp, ao_distance, seed=2 * k + 1) for k in range(seeds)]
-    aovs = render_aovs(full, scene.camera, spp, seed=0)
+    aovs, aov_variance = aov_mean_and_variance([render_aovs(full, scene.camera, spp, seed=2 * k) for k in range(seeds)])
     refs = {name: mean_and_variance(imgs, spp) for name, imgs in images.items()}
-    return ReferenceSet(refs, mean_and_variance(ao, spp), aovs, ao_distance)
+    return ReferenceSet(refs, mean_and_variance(ao, spp), aovs, aov_variance, ao_distance)
 
 
-def write_reference(ref: ReferenceSet, out_dir: Path, overwrite: bool = False) -> list[Path]:
-    """The EXR (channels in the module docstring) and sRGB previews; refuses to replace files unless asked."""
+def write_reference(ref: ReferenceSet, out_dir: Path, meta: dict, overwrite: bool = False) -> list[Path]:
+    """The EXR (channels in the module docstring), sRGB previews and ``reference.json`` (``meta`` plus spp, seeds
+    and AO distance); refuses to replace files unless asked."""
     targets = [out_dir / name for name in OUTPUTS]
     refuse_existing(targets, overwrite)
     rad, ao, aov = ref.radiance, ref.ao, ref.aovs
@@ -95,15 +101,33 @@ def write_reference(ref: ReferenceSet, out_dir: Path, overwrite: bool = False) -
         if name != "radiance":
             channels.update({f"{name}.{c}": stage.mean[..., i] for i, c in enumerate("RGB")})
             channels.update({f"{name}.var.{c}": stage.variance[..., i] for i, c in enumerate("RGB")})
-    channels.update(
-        {"AO": ao.mean, "var.AO": ao.variance, "Z": aov.depth, "roughness": aov.roughness, "coverage": aov.coverage}
-    )
-    channels.update({f"N.{c}": aov.normal[..., i] for i, c in enumerate("XYZ")})
-    channels.update({f"albedo.{c}": aov.albedo[..., i] for i, c in enumerate("RGB")})
+    channels.update({"AO": ao.mean, "var.AO": ao.variance})
+    for prefix, a in (("", aov), ("var.", ref.aov_variance)):
+        channels.update({f"{prefix}Z": a.depth, f"{prefix}roughness": a.roughness, f"{prefix}coverage": a.coverage})
+        channels.update({f"{prefix}N.{c}": a.normal[..., i] for i, c in enumerate("XYZ")})
+        channels.update({f"{prefix}albedo.{c}": a.albedo[..., i] for i, c in enumerate("RGB")})
     comment = f"claybench ground truth: {rad.seeds} seeds x {rad.spp} spp, AO distance {ref.ao_distance}"
     write_exr(targets[0], channels, comment)
     write_png(targets[1], linear_to_srgb(rad.mean))
     write_png(targets[2], linear_to_srgb(np.repeat(ao.mean[..., None], 3, -1)))
     write_png(targets[3], 0.5 + 0.5 * aov.normal)
     write_png(targets[4], linear_to_srgb(aov.albedo))
+    document = {"format": FORMAT, "version": 1, "spp": rad.spp, "seeds": rad.seeds, "ao_distance": ref.ao_distance}
+    atomic_write(targets[5], lambda tmp: tmp.write_text(json.dumps({**document, **meta}, indent=1) + "\n"))
     return targets
+
+
+def read_reference(folder: Path) -> tuple[dict[str, np.ndarray], dict]:
+    """(the EXR planes, the reference.json document) of a folder :func:`write_reference` wrote."""
+    folder = Path(folder)
+    meta_path, exr = folder / OUTPUTS[5], folder / OUTPUTS[0]
+    for path in (meta_path, exr):
+        if not path.is_file():
+            raise ClaybenchError(f"{path}: no such file; is {folder} the output of `claybench gt`?")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ClaybenchError(f"{meta_path}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    if meta.get("format") != FORMAT:
+        raise ClaybenchError(f"{meta_path}: format: not a {FORMAT} document")
+    return read_exr(exr), meta

@@ -1,23 +1,33 @@
-"""The realtime gbuffer and how it is written: one EXR with named channels plus PNG previews.
+"""The realtime gbuffer and how it is written: an EXR per run (seed) with named channels, PNG previews of the
+first run, and ``frame.json`` (what was rendered: scene, frame, seeds, settings, each instance's voxel size).
 
-EXR channels: ``Z`` (view depth along the camera's forward axis, 0 where uncovered), ``N.X N.Y N.Z`` (world
-normal), ``albedo.R albedo.G albedo.B`` (linear), ``roughness``, ``coverage`` (0/1), and ``instance`` and
-``point`` as exact UINT channels (``NO_ID`` where uncovered). The names match the ground truth's AOV channels
-(:mod:`offline.reference`), so a comparison reads both the same way.
+EXR channels (``gbuffer_<k>.exr``, run k): ``Z`` (view depth along the camera's forward axis, 0 where
+uncovered), ``N.X N.Y N.Z`` (world normal), ``albedo.R albedo.G albedo.B`` (linear), ``roughness``, ``coverage``
+(0/1), and ``instance`` and ``point`` as exact UINT channels (``NO_ID`` where uncovered). The names match the
+ground truth's AOV channels (:mod:`offline.reference`), so a comparison reads both the same way.
 """
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from shared_scene.files import refuse_existing
-from shared_scene.imageio import linear_to_srgb, write_exr, write_png
+from shared_scene.errors import ClaybenchError
+from shared_scene.files import atomic_write, refuse_existing
+from shared_scene.imageio import linear_to_srgb, read_exr, write_exr, write_png
 
 NO_ID = 0xFFFFFFFF
-OUTPUTS = ("gbuffer.exr", "albedo.png", "normal.png")
+FORMAT = "claybench-frame"
+PREVIEWS = ("albedo.png", "normal.png")
+META = "frame.json"
+
+
+def outputs(runs: int) -> list[str]:
+    """The file names a frame of ``runs`` runs writes."""
+    return [f"gbuffer_{k}.exr" for k in range(runs)] + list(PREVIEWS) + [META]
 
 
 @dataclass(frozen=True)
@@ -32,15 +42,46 @@ class GBuffer:
     stats: dict = field(default_factory=dict)
 
 
-def write_gbuffer(gb: GBuffer, out_dir: Path, overwrite: bool = False, comment: str = "") -> list[Path]:
-    """The EXR (module docstring) and sRGB previews of albedo and normals; refuses to replace files unless asked."""
-    targets = [Path(out_dir) / name for name in OUTPUTS]
+def channels(gb: GBuffer) -> dict[str, np.ndarray]:
+    """The EXR planes of a gbuffer (module docstring)."""
+    out = {"Z": gb.depth, "roughness": gb.roughness, "coverage": gb.coverage.astype(np.float32)}
+    out.update({f"N.{c}": gb.normal[..., i] for i, c in enumerate("XYZ")})
+    out.update({f"albedo.{c}": gb.albedo[..., i] for i, c in enumerate("RGB")})
+    out.update({"instance": gb.instance.astype(np.uint32), "point": gb.point.astype(np.uint32)})
+    return out
+
+
+def write_runs(runs: list[GBuffer], out_dir: Path, meta: dict, overwrite: bool = False) -> list[Path]:
+    """Every run's EXR, the first run's previews and ``frame.json``; refuses to replace files unless asked."""
+    out_dir = Path(out_dir)
+    targets = [out_dir / name for name in outputs(len(runs))]
     refuse_existing(targets, overwrite)
-    channels = {"Z": gb.depth, "roughness": gb.roughness, "coverage": gb.coverage.astype(np.float32)}
-    channels.update({f"N.{c}": gb.normal[..., i] for i, c in enumerate("XYZ")})
-    channels.update({f"albedo.{c}": gb.albedo[..., i] for i, c in enumerate("RGB")})
-    channels.update({"instance": gb.instance.astype(np.uint32), "point": gb.point.astype(np.uint32)})
-    write_exr(targets[0], channels, comment)
-    write_png(targets[1], linear_to_srgb(gb.albedo))
-    write_png(targets[2], np.where(gb.coverage[..., None], 0.5 + 0.5 * gb.normal, 0.0))
+    for k, gb in enumerate(runs):
+        write_exr(targets[k], channels(gb), f"claybench realtime gbuffer, run {k}")
+    first = runs[0]
+    write_png(out_dir / PREVIEWS[0], linear_to_srgb(first.albedo))
+    write_png(out_dir / PREVIEWS[1], np.where(first.coverage[..., None], 0.5 + 0.5 * first.normal, 0.0))
+    document = {"format": FORMAT, "version": 1, "runs": len(runs), **meta}
+    atomic_write(out_dir / META, lambda tmp: tmp.write_text(json.dumps(document, indent=1) + "\n"))
     return targets
+
+
+def read_runs(folder: Path) -> tuple[list[dict[str, np.ndarray]], dict]:
+    """(the runs' EXR planes, the frame.json document) of a folder :func:`write_runs` wrote."""
+    folder = Path(folder)
+    meta_path = folder / META
+    if not meta_path.is_file():
+        raise ClaybenchError(f"{meta_path}: no such file; is {folder} the output of `claybench frame`?")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ClaybenchError(f"{meta_path}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    if meta.get("format") != FORMAT or not isinstance(meta.get("runs"), int) or meta["runs"] < 1:
+        raise ClaybenchError(f"{meta_path}: format: not a {FORMAT} document with runs >= 1")
+    runs = []
+    for k in range(meta["runs"]):
+        path = folder / f"gbuffer_{k}.exr"
+        if not path.is_file():
+            raise ClaybenchError(f"{path}: no such file ({meta_path} lists {meta['runs']} runs)")
+        runs.append(read_exr(path))
+    return runs, meta

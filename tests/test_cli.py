@@ -93,7 +93,7 @@ def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     assert channels["R"].shape == (90, 160) and "fog.R" in channels and "direct.light_1.var.G" in channels
     assert channels["coverage"].mean() > 0.9 and np.all(channels["var.R"] >= 0)
     assert "ground-truth meshes" in r.output and "160x90" in r.output
-    gbuffer = read_exr(tmp_path / "frame" / "gbuffer.exr")
+    gbuffer = read_exr(tmp_path / "frame" / "gbuffer_0.exr")
     assert gbuffer["Z"].shape == (360, 640) and gbuffer["instance"].dtype == np.uint32
     assert 0.2 < gbuffer["coverage"].mean() < 1.0 and "splats kept" in r.output
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
@@ -116,10 +116,13 @@ def test_eval_prints_the_seed_table_and_writes_json(tmp_path):
 
 
 def test_frame_writes_the_gbuffer_and_refuses_to_overwrite(tmp_path):
-    r = cli("frame", "tiny", "--out", tmp_path, "--seed", 3, "--frame", 2, "--footprint", 3)
+    r = cli("frame", "tiny", "--out", tmp_path, "--seed", 3, "--runs", 2, "--frame", 2, "--footprint", 3)
     assert r.exit_code == 0, r.output
     assert "point clouds" in r.output and "splat + resolve" in r.output
-    gbuffer = read_exr(tmp_path / "gbuffer.exr")
+    meta = json.loads((tmp_path / "frame.json").read_text())
+    assert meta["seeds"] == [3, 4] and meta["frame"] == 2 and meta["settings"]["footprint"] == 3
+    assert len(meta["instance_voxel"]) == len(builtin.get("tiny").instances)
+    gbuffer = read_exr(tmp_path / "gbuffer_1.exr")
     assert {
         "Z",
         "N.X",
@@ -157,16 +160,9 @@ def test_gt_writes_the_reference_exr_with_its_variance(tmp_path):
         "var.B",
         "AO",
         "var.AO",
-        "Z",
-        "N.X",
-        "N.Y",
-        "N.Z",
-        "albedo.R",
-        "albedo.G",
-        "albedo.B",
-        "roughness",
-        "coverage",
     }
+    aovs = {"Z", "N.X", "N.Y", "N.Z", "albedo.R", "albedo.G", "albedo.B", "roughness", "coverage"}
+    expected |= aovs | {f"var.{a}" for a in aovs}
     scene = builtin.get("tiny")
     stages = [f"direct.light_{i}" for i in range(len(scene.lights))] + ["direct.environment"]
     stages += ["fog"] if scene.fog is not None else []
@@ -177,5 +173,7 @@ def test_gt_writes_the_reference_exr_with_its_variance(tmp_path):
     assert (planes["var.R"] >= 0).all() and planes["var.R"].max() > 0
     assert 0 < planes["coverage"].mean() < 1 and (planes["Z"][planes["coverage"] == 1] > 0).all()
     assert (tmp_path / "radiance.png").exists()
+    meta = json.loads((tmp_path / "reference.json").read_text())
+    assert meta["format"] == "claybench-reference" and meta["spp"] == 2 and meta["seeds"] == 2
     assert cli("gt", "tiny", "--spp", 1, "--seeds", 2, "--out", tmp_path).exit_code == 2  # no silent overwrite
     assert cli("gt", "tiny", "--seeds", 1, "--out", tmp_path / "x").exit_code == 2  # one seed has no variance

@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from realtime.gbuffer import NO_ID, write_gbuffer
+from realtime.gbuffer import NO_ID, read_runs, write_runs
 from realtime.lod import build_lods
 from realtime.splat import SplatScene, SplatSettings, splat
 from shared_scene.camera import CameraFrame
-from shared_scene.imageio import read_exr
 from shared_scene.motion import axis_angle_matrix, instance_pose
 from shared_scene.primitives import Cuboid, Ellipsoid, Torus
 from shared_scene.scene import Camera, Instance, Model, Motion, Scene
@@ -123,10 +122,13 @@ def test_gbuffer_carries_ids_and_material(blob_points, tmp_path):
     gb = splat(blob_points, scene)
     assert np.all((gb.instance == 0) == gb.coverage) and np.all((gb.point == NO_ID) == ~gb.coverage)
     assert gb.point[gb.coverage].max() < blob_points.point_total
-    write_gbuffer(gb, tmp_path)
-    channels = read_exr(tmp_path / "gbuffer.exr")
-    assert channels["point"].dtype == np.uint32 and np.array_equal(channels["point"], gb.point)
-    assert np.allclose(channels["Z"], gb.depth) and np.allclose(channels["N.Y"], gb.normal[..., 1])
+    other = splat(blob_points, scene, seed=1)
+    write_runs([gb, other], tmp_path, {"frame": 0})
+    (first, second), meta = read_runs(tmp_path)
+    assert meta["runs"] == 2 and meta["frame"] == 0
+    assert first["point"].dtype == np.uint32 and np.array_equal(first["point"], gb.point)
+    assert np.allclose(first["Z"], gb.depth) and np.allclose(first["N.Y"], gb.normal[..., 1])
+    assert np.array_equal(second["coverage"] > 0, other.coverage)
 
 
 def test_instances_with_rigid_transforms_and_motion(blob_points):
