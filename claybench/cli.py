@@ -161,8 +161,8 @@ def demo(
     overwrite: Overwrite = False,
 ) -> None:
     """The main job on the default scene: validate, summarize, write PNG slices of its field, run the evaluator,
-    splat the realtime gbuffer, and render a small ground-truth preview (1/4 size, half-resolution meshes, 2 seeds x
-    16 spp)."""
+    splat the realtime gbuffer, render a small ground-truth preview (1/4 size, half-resolution meshes, 2 seeds x
+    16 spp), and end with the report of realtime against that preview."""
     from shared_scene.field import EditTable
     from shared_scene.imageio import write_png
     from shared_scene.packing import EditColumns
@@ -175,12 +175,15 @@ def demo(
     def target(model, plane):
         return out_dir / f"slice_{model.name}_{plane}.png"
 
+    from comparisons.score import OUTPUTS as COMPARE_OUTPUTS
     from offline.reference import OUTPUTS as GT_OUTPUTS
     from realtime.gbuffer import outputs as frame_outputs
     from realtime.splat import SplatSettings
 
     slices = [target(m, plane) for m in scene.models for plane in PLANES]
     later = [out_dir / "frame" / n for n in frame_outputs(1)] + [out_dir / "gt" / n for n in GT_OUTPUTS]
+    later += [out_dir / "report" / "realtime" / n for n in frame_outputs(2)]
+    later += [out_dir / "report" / n for n in COMPARE_OUTPUTS]
     refuse_existing(slices + later, overwrite)
     with Progress(console=err, transient=True) as progress:
         task = progress.add_task("field slices", total=len(scene.models) * len(PLANES))
@@ -199,6 +202,11 @@ def demo(
     realtime_frame(scene, out_dir / "frame", SplatSettings(), 0, 1, 0, overwrite)
     out.rule("ground-truth preview (claybench gt default for the full reference)")
     ground_truth(scene, "default", Path.cwd(), out_dir / "gt", 16, 2, 8, 0.5, 0.5, 0.25, overwrite)
+    out.rule("report: realtime against the ground-truth preview (claybench score default for the full one)")
+    preview = scene.model_copy(update={"camera": scene.camera.scaled(0.25)})
+    realtime_frame(preview, out_dir / "report" / "realtime", SplatSettings(), 0, 2, 0, overwrite)
+    report = compare_step(preview, out_dir / "report" / "realtime", out_dir / "gt", out_dir / "report", True, overwrite)
+    out.print(f"[bold]report:[/] {report.resolve()}")
 
 
 @app.command("eval")
@@ -372,6 +380,7 @@ def frame(
     keep: Annotated[float, typer.Option(min=0.01, help="Multiplies the russian-roulette keep rate.")] = 1.0,
     footprint: Annotated[int, typer.Option(min=1, max=4, help="Splat side in pixels.")] = 2,
     jitter: Annotated[bool, typer.Option(help="Per-frame sub-pixel jitter.")] = True,
+    scale: Annotated[float, typer.Option(min=0.01, max=4.0, help="Image size as a multiple of the camera's.")] = 1.0,
     overwrite: Overwrite = False,
 ) -> None:
     """Build the LOD point clouds, splat the frame once per run, and write the gbuffers (EXR per run, PNG previews,
@@ -379,6 +388,7 @@ def frame(
     from realtime.splat import SplatSettings
 
     scene = open_scene(file)
+    scene = scene.model_copy(update={"camera": scene.camera.scaled(scale)})
     settings = SplatSettings(lod_bias=lod_bias, keep=keep, footprint=footprint, jitter=jitter)
     realtime_frame(scene, out_dir, settings, seed, runs, frame_index, overwrite)
 
@@ -432,6 +442,138 @@ def points_table(models: dict, seconds: float) -> Table:
             row = (name, str(level), str(res), f"{cloud.point_count:,}", f"{cloud.cluster_total:,}")
             table.add_row(*row, f"{cloud.brick_count:,}", f"{fill:.0%}")
     return table
+
+
+@app.command()
+@reports_errors
+def compare(
+    realtime_dir: Annotated[Path, typer.Argument(help="A folder written by `claybench frame`.")],
+    reference_dir: Annotated[Path, typer.Argument(help="A folder written by `claybench gt`.")],
+    out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/compare"),
+    overwrite: Overwrite = False,
+) -> None:
+    """Score a realtime frame against its ground truth: scores.json, report.html and errors.exr."""
+    from comparisons.score import OUTPUTS, write_outputs
+    from comparisons.score import compare as run_compare
+
+    refuse_existing([out_dir / name for name in OUTPUTS], overwrite)
+    scores, images = run_compare(realtime_dir, reference_dir)
+    print_scores(scores)
+    for path in write_outputs(scores, images, out_dir, overwrite):
+        out.print(f"wrote {path}")
+
+
+def print_scores(scores: dict) -> None:
+    g = scores["geometry"]["mean"]
+    table = Table(title=f"geometry against the reference AOVs (mean of {scores['geometry']['runs']} run(s))")
+    for col in ("score", "mean", "median", "p95", "unit"):
+        table.add_column(col, justify="left" if col in ("score", "unit") else "right")
+    table.add_row("holes", f"{100 * g['holes']:.3f}", "", "", "% of covered reference pixels")
+    table.add_row("extra", f"{100 * g['extra']:.3f}", "", "", "% of covered realtime pixels")
+    for key, label, unit in (
+        ("depth_voxels", "depth |dZ|", "voxels"),
+        ("normal_degrees", "normal", "degrees"),
+        ("albedo_delta_e2000", "albedo dE2000", ""),
+    ):
+        s = g[key]
+        fmt = [("-" if s[k] is None else f"{s[k]:.3g}") for k in ("mean", "median", "p95")]
+        table.add_row(label, *fmt, unit)
+    out.print(table)
+    out.print(f"[dim]{scores['note']}[/]")
+
+
+@app.command()
+@reports_errors
+def score(
+    file: FileArg,
+    out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/score"),
+    runs: Annotated[int, typer.Option(min=2, max=64, help="Independent realtime runs (seeds).")] = 4,
+    spp: Annotated[int, typer.Option(min=1, help="Ground truth: samples per pixel of each seed.")] = 64,
+    seeds: Annotated[int, typer.Option(min=2, help="Ground truth: independent seeds.")] = 4,
+    mesh_factor: Annotated[float, typer.Option(min=0.125, max=8.0, help="Ground-truth mesh resolution.")] = 2.0,
+    scale: Annotated[float, typer.Option(min=0.01, max=4.0, help="Image size as a multiple of the camera's.")] = 1.0,
+    sweep: Annotated[bool, typer.Option(help="Also sweep LOD bias, keep rate and jitter.")] = True,
+    overwrite: Overwrite = False,
+) -> None:
+    """Realtime, then ground truth (cached), then compare, end to end; with the splatter setting sweeps."""
+    scene = open_scene(file)
+    folder = Path(file).parent if Path(file).exists() else Path.cwd()
+    score_scene(scene, file, folder, out_dir, runs, spp, seeds, mesh_factor, scale, sweep, overwrite)
+
+
+def score_scene(scene, source, folder, out_dir, runs, spp, seeds, mesh_factor, scale, sweep, overwrite) -> Path:
+    """The body of ``claybench score``; returns the report's path."""
+    from comparisons.score import OUTPUTS
+    from offline.reference_cache import is_cached, reference_dir, reference_key
+    from realtime.gbuffer import outputs as frame_outputs
+    from realtime.splat import SplatSettings
+
+    refuse_existing([out_dir / n for n in OUTPUTS] + [out_dir / "realtime" / n for n in frame_outputs(runs)], overwrite)
+    scene = scene.model_copy(update={"camera": scene.camera.scaled(scale)})
+    out.rule("realtime")
+    realtime_frame(scene, out_dir / "realtime", SplatSettings(), 0, runs, 0, overwrite)
+    out.rule("ground truth")
+    settings = {"spp": spp, "seeds": seeds, "max_depth": 8, "ao_distance": 0.5, "mesh_factor": mesh_factor}
+    ref_dir = reference_dir(reference_key(scene, folder, settings))
+    if is_cached(ref_dir):
+        out.print(f"cached reference: {ref_dir}")
+    else:
+        ground_truth(scene, source, folder, ref_dir, spp, seeds, 8, 0.5, mesh_factor, 1.0, True)
+    out.rule("compare")
+    return compare_step(scene, out_dir / "realtime", ref_dir, out_dir, sweep, overwrite)
+
+
+def compare_step(scene: Scene, realtime_dir: Path, ref_dir: Path, out_dir: Path, sweep: bool, overwrite: bool) -> Path:
+    """Compare (with the sweeps when asked), print the scores, write the outputs; returns the report's path."""
+    from comparisons.score import compare as run_compare
+    from comparisons.score import write_outputs
+
+    sweeps = splat_sweeps(scene, ref_dir) if sweep else None
+    scores, images = run_compare(realtime_dir, ref_dir, sweeps)
+    print_scores(scores)
+    written = write_outputs(scores, images, out_dir, overwrite)
+    for path in written:
+        out.print(f"wrote {path}")
+    return written[1]
+
+
+SWEEPS = {
+    "lod_bias": [-1.0, -0.5, 0.0, 0.5, 1.0, 2.0],
+    "keep": [0.25, 0.5, 1.0, 2.0],
+    "jitter": [False, True],
+}
+SWEEP_RUNS = 2
+
+
+def splat_sweeps(scene: Scene, ref_dir: Path) -> dict:
+    """Each splatter setting of :data:`SWEEPS` varied alone, :data:`SWEEP_RUNS` runs each, scored against the
+    reference's AOVs."""
+    import dataclasses
+
+    from comparisons.geometry import score_geometry
+    from comparisons.score import sweep_row
+    from offline.reference import read_reference
+    from realtime.gbuffer import channels
+    from realtime.runs import build_points, frame_meta, render_runs
+    from realtime.splat import SplatScene, SplatSettings
+
+    reference, _ = read_reference(ref_dir)
+    models = build_points(scene)
+    points = SplatScene.of(models)
+    voxel = frame_meta(scene, models, SplatSettings(), 0, 1, 0)["instance_voxel"]
+    out_rows = {}
+    with Progress(console=err, transient=True) as progress:
+        task = progress.add_task("sweeping splatter settings", total=sum(len(v) for v in SWEEPS.values()))
+        for setting, values in SWEEPS.items():
+            rows = []
+            for value in values:
+                settings = dataclasses.replace(SplatSettings(), **{setting: value})
+                gbuffers = render_runs(points, scene, settings, 100, SWEEP_RUNS, 0)
+                geometry = score_geometry([channels(gb) for gb in gbuffers], reference, voxel)
+                rows.append(sweep_row(value, geometry, float(np.mean([gb.stats["splats"] for gb in gbuffers]))))
+                progress.advance(task)
+            out_rows[setting] = rows
+    return out_rows
 
 
 def main() -> None:

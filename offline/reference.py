@@ -79,12 +79,14 @@ def render_reference(
     for name, (isolate, depth) in plan.items():
         mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
         images[name] = [render_seed(mi_scene, spp, k) for k in range(seeds)]
-        if name == "radiance":
-            full = mi_scene
         if on_stage is not None:
             on_stage(name)
-    ao = [render_ao(full, scene.camera, spp, ao_distance, seed=2 * k + 1) for k in range(seeds)]
-    aovs, aov_variance = aov_mean_and_variance([render_aovs(full, scene.camera, spp, seed=2 * k) for k in range(seeds)])
+    # AO and the AOVs see surfaces only: without the fog, whose box would otherwise be hit as geometry.
+    surfaces = mitsuba_scene(scene.model_copy(update={"fog": None}), folder, meshes, spp, max_depth=1)
+    ao = [render_ao(surfaces, scene.camera, spp, ao_distance, seed=2 * k + 1) for k in range(seeds)]
+    aovs, aov_variance = aov_mean_and_variance(
+        [render_aovs(surfaces, scene.camera, spp, seed=2 * k) for k in range(seeds)]
+    )
     refs = {name: mean_and_variance(imgs, spp) for name, imgs in images.items()}
     return ReferenceSet(refs, mean_and_variance(ao, spp), aovs, aov_variance, ao_distance)
 

@@ -21,14 +21,22 @@ def refuse_existing(paths: Iterable[Path], overwrite: bool) -> None:
 
 
 def atomic_write(target: Path, write: Callable[[Path], None]) -> None:
-    """Call ``write(tmp)`` on a temporary file beside ``target``, then rename it to ``target``."""
+    """Call ``write(tmp)`` on a temporary file beside ``target``, then rename it to ``target``. The file gets the
+    permissions a plain ``open`` would give it (0666 less the umask), not the temporary file's 0600."""
     target = Path(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
     os.close(fd)
     try:
         write(Path(tmp))
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

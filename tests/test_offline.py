@@ -331,3 +331,18 @@ def test_rendering_in_passes_is_the_same_estimator(monkeypatch):
     ref = render.render(scene, HERE, spp=8, seeds=2, max_depth=2, isolate=Isolate(bsdf=diffuse))
     expected = np.array([0.5, 0.25, 0.125]) * 2.0 / np.pi
     np.testing.assert_allclose(ref.mean[4:12, 4:12].reshape(-1, 3), np.tile(expected, (64, 1)), rtol=2e-3)
+
+
+def test_ao_and_aovs_ignore_the_fog_box():
+    """The fog box is a medium boundary, not a surface: AOV coverage and AO see the slab alone."""
+    slab = _slab_scene()
+    wide = slab.model_copy(
+        update={
+            "camera": slab.camera.model_copy(update={"fov_y": 60.0}),
+            "fog": Fog(sigma_s=0.1, bounds=Box(min=(-5, -5, -5), max=(5, 5, 5))),
+        }
+    )
+    ref = render_reference(wide, HERE, spp=2, seeds=2, ao_distance=20.0)
+    corner = ref.aovs.coverage[:2, :2]  # beyond the slab's edge at this field of view
+    assert np.all(corner == 0.0) and np.all(ref.aovs.coverage[6:10, 6:10] == 1.0)
+    assert np.all(ref.ao.mean[6:10, 6:10] == 1.0)  # nothing above the slab within 20 m but the box's faces

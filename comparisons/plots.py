@@ -1,0 +1,61 @@
+"""Figures for the report, as PNG bytes: per-pixel error heatmaps with a colour bar, and setting sweeps.
+
+Matplotlib runs with the Agg backend (no display needed). Heatmaps show NaN (no value there) in grey.
+"""
+
+from __future__ import annotations
+
+import io
+
+import numpy as np
+
+
+def _figure(width_px: int, height_px: int):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+
+    dpi = 100
+    return plt, plt.figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
+
+
+def _png(plt, fig) -> bytes:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png")
+    plt.close(fig)
+    return buffer.getvalue()
+
+
+def heatmap(values: np.ndarray, title: str, unit: str, vmax: float | None = None, cmap: str = "magma") -> bytes:
+    """``values`` (H, W) as a heatmap from 0 (or -vmax for a diverging map) to ``vmax`` (default: the 99th
+    percentile of |values|), with a labelled colour bar."""
+    v = np.asarray(values, dtype=np.float64)
+    finite = np.abs(v[np.isfinite(v)])
+    top = vmax if vmax is not None else (float(np.percentile(finite, 99)) if finite.size else 1.0)
+    top = top if top > 0 else 1.0
+    h, w = v.shape
+    plt, fig = _figure(min(900, max(400, w + 160)), min(700, max(260, int((w + 160) * h / w * 0.9) + 60)))
+    ax = fig.add_axes((0.02, 0.06, 0.78, 0.84))
+    colours = plt.get_cmap(cmap).with_extremes(bad="#888888")
+    lo = -top if cmap in ("coolwarm", "RdBu_r", "bwr") else 0.0
+    image = ax.imshow(np.ma.masked_invalid(v), cmap=colours, vmin=lo, vmax=top, interpolation="nearest")
+    ax.set_title(title, fontsize=10)
+    ax.set_axis_off()
+    bar = fig.colorbar(image, cax=fig.add_axes((0.83, 0.1, 0.03, 0.76)))
+    bar.set_label(unit, fontsize=9)
+    return _png(plt, fig)
+
+
+def sweep_plot(rows: list[dict], setting: str, metrics: list[tuple[str, str]], title: str) -> bytes:
+    """One line per metric (key, label) of ``rows`` (dicts with ``value`` and the metrics) against ``setting``."""
+    plt, fig = _figure(640, 360)
+    ax = fig.add_axes((0.1, 0.14, 0.62, 0.74))
+    xs = [r["value"] for r in rows]
+    for key, label in metrics:
+        ax.plot(xs, [r[key] for r in rows], marker="o", label=label)
+    ax.set_xlabel(setting)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
+    return _png(plt, fig)

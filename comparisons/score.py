@@ -1,0 +1,278 @@
+"""``comparisons.score``: a realtime output folder against a ground-truth folder → scores, error images, report.
+
+Inputs: a folder from ``claybench frame`` (``gbuffer_<k>.exr`` per run, ``frame.json``) and one from ``claybench gt``
+(``reference.exr``, ``reference.json``) of the same scene and camera. The realtime frame has no lighting yet, so
+what exists is scored: the gbuffer against the reference AOVs (:mod:`comparisons.geometry`), and the albedo image
+with the image metrics (:mod:`comparisons.metrics`) over the pixels both cover. The report says so.
+
+``scores.json`` (format ``claybench-scores``, version 1), a stable schema:
+
+- ``realtime``: the frame.json document; ``reference``: the reference.json document;
+- ``lighting``: false while the realtime frame carries no radiance, with ``note`` saying what was scored instead;
+- ``geometry``: ``runs``; ``per_run`` and ``mean``, each with ``holes`` and ``extra`` (fractions),
+  ``depth_voxels``, ``normal_degrees``, ``albedo_abs`` and ``albedo_delta_e2000`` (each ``mean``, ``median``,
+  ``p95``, ``p99``, ``max``, ``count``, of absolute values), ``depth_signed_mean_voxels``; with ≥ 2 runs
+  ``decomposition`` of ``coverage``, ``depth`` (metres²) and ``albedo``, each as :class:`Decomposition`.as_dict;
+- ``albedo_image``: ``mse``, ``rel_mse`` with ``rel_mse_epsilon``, ``smape`` with ``smape_epsilon``, ``psnr``,
+  ``flip_ldr``, ``delta_e2000``, over ``pixels`` pixels (run 0, sRGB display values for PSNR, FLIP and ΔE);
+- ``sweeps``: lists of rows (``setting``, ``value``, and the mean geometry scores flattened), when given.
+
+Outputs: ``scores.json``, ``report.html``, ``errors.exr`` (run 0: ``depth_voxels``, ``normal_degrees``,
+``albedo_abs``, ``albedo_delta_e2000``, ``coverage`` = -1 hole / +1 extra; with ≥ 2 runs ``albedo.bias.R`` …,
+``albedo.noise.R`` …, ``coverage.bias``, ``coverage.noise``).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from pathlib import Path
+
+import numpy as np
+
+from realtime.gbuffer import read_runs
+from shared_scene.errors import ClaybenchError
+from shared_scene.files import atomic_write, refuse_existing
+from shared_scene.imageio import linear_to_srgb, write_exr
+
+from . import metrics, plots, report
+from .decompose import decompose
+from .geometry import error_maps, reference_masks, score_geometry, vec
+
+FORMAT = "claybench-scores"
+OUTPUTS = ("scores.json", "report.html", "errors.exr")
+NOTE = (
+    "The realtime frame has no lighting yet: this report scores what exists, the gbuffer (coverage, depth, normals, "
+    "albedo) against the ground truth's AOVs, and the albedo image with the image metrics."
+)
+
+
+def albedo_image_scores(run: dict, reference: dict) -> dict:
+    """Image metrics of run 0's albedo against the reference's, over the pixels both cover."""
+    covered_ref, _ = reference_masks(reference)
+    mask = covered_ref & (np.asarray(run["coverage"]) > 0)
+    a_rt, a_gt = vec(run, "albedo", "RGB"), vec(reference, "albedo", "RGB")
+    d_rt, d_gt = linear_to_srgb(a_rt), linear_to_srgb(a_gt)
+    return {
+        "pixels": int(mask.sum()),
+        "mse": metrics.mse(a_rt, a_gt, mask),
+        "rel_mse": metrics.rel_mse(a_rt, a_gt, mask),
+        "rel_mse_epsilon": metrics.REL_MSE_EPSILON,
+        "smape": metrics.smape(a_rt, a_gt, mask),
+        "smape_epsilon": metrics.SMAPE_EPSILON,
+        "psnr": metrics.psnr(d_rt, d_gt, mask),
+        "flip_ldr": metrics.flip(d_rt, d_gt, hdr=False, mask=mask),
+        "delta_e2000": metrics.delta_e2000(d_rt, d_gt, mask),
+    }
+
+
+def check_same_view(frame: dict, ref_meta: dict, realtime_dir: Path, reference_dir: Path) -> None:
+    if list(frame.get("resolution", [])) != list(ref_meta.get("resolution", [])):
+        raise ClaybenchError(
+            f"{realtime_dir}/frame.json: resolution: {frame.get('resolution')} differs from "
+            f"{reference_dir}/reference.json's {ref_meta.get('resolution')}; render both from the same camera"
+        )
+
+
+def compare(realtime_dir: Path, reference_dir: Path, sweeps: dict | None = None) -> tuple[dict, dict]:
+    """(scores, per-pixel images) of the realtime folder against the reference folder (module docstring)."""
+    from offline.reference import read_reference
+
+    runs, frame = read_runs(realtime_dir)
+    reference, ref_meta = read_reference(reference_dir)
+    check_same_view(frame, ref_meta, Path(realtime_dir), Path(reference_dir))
+    voxel = frame["instance_voxel"]
+    scores = {
+        "format": FORMAT,
+        "version": 1,
+        "realtime": frame,
+        "reference": ref_meta,
+        "lighting": False,
+        "note": NOTE,
+        "geometry": score_geometry(runs, reference, voxel),
+        "albedo_image": albedo_image_scores(runs[0], reference),
+        "sweeps": sweeps or {},
+    }
+    images = {"run": runs[0], "reference": reference, "errors": error_maps(runs[0], reference, voxel)}
+    if len(runs) >= 2:
+        covered_ref, _ = reference_masks(reference)
+        albedo = decompose(
+            np.stack([vec(r, "albedo", "RGB") for r in runs]),
+            vec(reference, "albedo", "RGB"),
+            vec(reference, "var.albedo", "RGB"),
+            covered_ref,
+        )
+        coverage = decompose(
+            np.stack([np.asarray(r["coverage"], dtype=np.float64) for r in runs]),
+            reference["coverage"],
+            reference["var.coverage"],
+        )
+        images["decomposition"] = {"albedo": albedo, "coverage": coverage}
+    return scores, images
+
+
+def error_channels(images: dict) -> dict[str, np.ndarray]:
+    """The planes of ``errors.exr`` (module docstring)."""
+    e = images["errors"]
+    out = {
+        "depth_voxels": e["depth"],
+        "normal_degrees": e["normal"],
+        "albedo_abs": e["albedo"],
+        "albedo_delta_e2000": e["delta_e"],
+        "coverage": e["coverage"],
+    }
+    if "decomposition" in images:
+        albedo, coverage = images["decomposition"]["albedo"], images["decomposition"]["coverage"]
+        out.update({f"albedo.bias.{c}": albedo.bias[..., i] for i, c in enumerate("RGB")})
+        out.update({f"albedo.noise.{c}": albedo.variance[..., i] for i, c in enumerate("RGB")})
+        out.update({"coverage.bias": coverage.bias, "coverage.noise": coverage.variance})
+    return out
+
+
+def write_outputs(scores: dict, images: dict, out_dir: Path, overwrite: bool = False) -> list[Path]:
+    """``scores.json``, ``report.html`` and ``errors.exr``; refuses to replace files unless asked."""
+    out_dir = Path(out_dir)
+    targets = [out_dir / name for name in OUTPUTS]
+    refuse_existing(targets, overwrite)
+    clean = json.loads(json.dumps(scores, default=_plain), parse_constant=lambda c: None)
+    atomic_write(targets[0], lambda tmp: tmp.write_text(json.dumps(_finite(clean), indent=1) + "\n"))
+    atomic_write(targets[1], lambda tmp: tmp.write_text(render_report(_finite(clean), images), encoding="utf-8"))
+    write_exr(targets[2], {k: np.nan_to_num(v, nan=0.0) for k, v in error_channels(images).items()})
+    return targets
+
+
+def _plain(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON: {type(value).__name__}")
+
+
+def _finite(value):
+    """JSON has no inf or NaN: they become null (documented in the schema as 'none')."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_finite(v) for v in value]
+    return value
+
+
+def render_report(scores: dict, images: dict) -> str:
+    """The report page of :mod:`comparisons.report` for these scores and images."""
+    run, ref, err = images["run"], images["reference"], images["errors"]
+    g = scores["geometry"]["mean"]
+    frame, ref_meta = scores["realtime"], scores["reference"]
+    intro = (
+        f"<p class='note'>{html.escape(scores['note'])}</p>"
+        f"<p>Realtime: frame {frame.get('frame')}, {scores['geometry']['runs']} run(s), seeds {frame.get('seeds')}, "
+        f"settings {html.escape(json.dumps(frame.get('settings')))}. Reference: {ref_meta.get('seeds')} seeds × "
+        f"{ref_meta.get('spp')} spp, meshes at {ref_meta.get('mesh_factor')}× the model resolution.</p>"
+    )
+    geometry_rows = [
+        {"what": "holes (covered reference pixels left empty)", "value": 100 * g["holes"], "unit": "%"},
+        {"what": "extra (covered pixels empty in the reference)", "value": 100 * g["extra"], "unit": "%"},
+    ]
+    for key, label, unit in (
+        ("depth_voxels", "depth error |ΔZ|", "voxels"),
+        ("normal_degrees", "normal error", "degrees"),
+        ("albedo_abs", "albedo error max |Δ| (linear)", ""),
+        ("albedo_delta_e2000", "albedo ΔE2000", ""),
+    ):
+        s = g[key]
+        geometry_rows.append(
+            {"what": label, "value": s["mean"], "median": s["median"], "p95": s["p95"], "p99": s["p99"], "unit": unit}
+        )
+    geometry_rows.append({"what": "depth error, signed mean", "value": g["depth_signed_mean_voxels"], "unit": "voxels"})
+    cols = [("what", "score", ""), ("value", "mean", "{:.4g}"), ("median", "median", "{:.4g}")]
+    cols += [("p95", "p95", "{:.4g}"), ("p99", "p99", "{:.4g}"), ("unit", "unit", "")]
+    sections = [
+        ("What was compared", intro),
+        ("Geometry: gbuffer against the reference AOVs", report.table(geometry_rows, cols)),
+    ]
+    if "decomposition" in scores["geometry"]:
+        rows = [{"image": k, **v} for k, v in scores["geometry"]["decomposition"].items()]
+        dcols = [
+            ("image", "image", ""),
+            ("mse_measured", "MSE measured", "{:.4g}"),
+            ("bias2", "bias² (unbiased)", "{:.4g}"),
+        ]
+        dcols += [("bias2_stderr", "± s.e.", "{:.2g}"), ("noise", "noise (variance)", "{:.4g}")]
+        dcols += [("reference_noise", "reference noise", "{:.4g}"), ("mse", "MSE (bias² + noise)", "{:.4g}")]
+        dcols += [("bias_below_noise", "bias below the noise", "")]
+        text = (
+            "<p>Across the runs: bias² = (mean − reference)² − noise/K − reference noise, so the reference's own noise "
+            "is subtracted rather than counted as error; 'bias below the noise' means bias² is under two standard "
+            "errors.</p>"
+        )
+        sections.append(("Bias and noise across runs", text + report.table(rows, dcols)))
+    a = scores["albedo_image"]
+    arow = [{**a, "rel_mse_label": f"ε = {a['rel_mse_epsilon']:g}", "smape_label": f"ε = {a['smape_epsilon']:g}"}]
+    acols = [("pixels", "pixels", "{:,}"), ("mse", "MSE", "{:.4g}"), ("rel_mse", "relMSE", "{:.4g}")]
+    acols += [("rel_mse_label", "relMSE ε", ""), ("smape", "SMAPE", "{:.4g}"), ("smape_label", "SMAPE ε", "")]
+    acols += [
+        ("psnr", "PSNR (dB)", "{:.2f}"),
+        ("flip_ldr", "FLIP (LDR)", "{:.4f}"),
+        ("delta_e2000", "ΔE2000", "{:.3f}"),
+    ]
+    sections.append(("Albedo image metrics (run 0, pixels both cover)", report.table(arow, acols)))
+    covered, covered_ref = run["coverage"][..., None] > 0, ref["coverage"][..., None] > 0
+    side = "".join(
+        (
+            report.png_figure(report.image_png(linear_to_srgb(vec(run, "albedo", "RGB"))), "realtime albedo (run 0)"),
+            report.png_figure(report.image_png(linear_to_srgb(vec(ref, "albedo", "RGB"))), "reference albedo"),
+            report.png_figure(
+                report.image_png(np.where(covered, 0.5 + 0.5 * vec(run, "N", "XYZ"), 0)), "realtime normal"
+            ),
+            report.png_figure(
+                report.image_png(np.where(covered_ref, 0.5 + 0.5 * vec(ref, "N", "XYZ"), 0)), "reference normal"
+            ),
+            report.linear_canvas(
+                np.stack([ref[c] for c in "RGB"], -1), "reference radiance (no realtime radiance yet)"
+            ),
+        )
+    )
+    sections.append(("Side by side (the exposure slider applies to radiance)", f"<div class='row'>{side}</div>"))
+    maps = "".join(
+        (
+            report.png_figure(plots.heatmap(err["depth"], "depth error", "voxels"), "|ΔZ| in voxels"),
+            report.png_figure(plots.heatmap(err["normal"], "normal error", "degrees"), "normal angle error"),
+            report.png_figure(plots.heatmap(err["delta_e"], "albedo ΔE2000", "ΔE2000"), "albedo ΔE2000"),
+            report.png_figure(
+                plots.heatmap(err["coverage"], "coverage: -1 hole, +1 extra", "", 1.0, "coolwarm"), "coverage"
+            ),
+        )
+    )
+    sections.append(("Error maps (run 0; grey: not defined there)", f"<div class='row'>{maps}</div>"))
+    for setting, rows in scores.get("sweeps", {}).items():
+        figures = "".join(
+            report.png_figure(plots.sweep_plot(rows, setting, [(key, label)], label), label)
+            for key, label in SWEEP_METRICS
+        )
+        scols = [("value", setting, "{}")] + [(k, label, "{:.4g}") for k, label in SWEEP_METRICS]
+        sections.append((f"Sweep: {setting}", f"<div class='row'>{figures}</div>" + report.table(rows, scols)))
+    return report.page("claybench: realtime against ground truth", sections, scores)
+
+
+SWEEP_METRICS = (
+    ("holes", "holes (fraction)"),
+    ("extra", "extra (fraction)"),
+    ("depth_voxels", "depth error, mean |ΔZ| (voxels)"),
+    ("normal_degrees", "normal error, mean (degrees)"),
+    ("albedo_delta_e2000", "albedo ΔE2000, mean"),
+    ("splats", "kept splats"),
+)
+
+
+def sweep_row(value, geometry: dict, splats: float) -> dict:
+    """One sweep row: the setting's value and the mean geometry scores, flattened to numbers."""
+    m = geometry["mean"]
+    return {
+        "value": value,
+        "holes": m["holes"],
+        "extra": m["extra"],
+        "depth_voxels": m["depth_voxels"]["mean"],
+        "normal_degrees": m["normal_degrees"]["mean"],
+        "albedo_delta_e2000": m["albedo_delta_e2000"]["mean"],
+        "splats": splats,
+    }

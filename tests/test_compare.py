@@ -1,0 +1,138 @@
+"""Comparisons: geometry scores on constructed gbuffers, `claybench score` end to end, and the report in Chromium."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+from PIL import Image
+from typer.testing import CliRunner
+
+from claybench.cli import app
+from comparisons.geometry import score_geometry, score_run
+
+runner = CliRunner()
+
+
+def cli(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def plane_channels(depth: float, coverage: np.ndarray, albedo=(0.5, 0.4, 0.3)) -> dict:
+    h, w = coverage.shape
+    out = {"Z": np.where(coverage > 0, depth, 0.0), "coverage": coverage.astype(np.float64)}
+    out.update({f"N.{c}": np.where(coverage > 0, v, 0.0) for c, v in zip("XYZ", (0.0, 0.0, 1.0), strict=True)})
+    out.update({f"albedo.{c}": np.where(coverage > 0, v, 0.0) for c, v in zip("RGB", albedo, strict=True)})
+    out["roughness"] = np.full((h, w), 0.5)
+    out["instance"] = np.where(coverage > 0, 0, 0xFFFFFFFF).astype(np.uint32)
+    for key in list(out):
+        if key not in ("instance",):
+            out[f"var.{key}"] = np.zeros((h, w))
+    return out
+
+
+def test_geometry_scores_count_holes_extras_and_depth_in_voxels():
+    cover = np.zeros((20, 30))
+    cover[5:15, 5:25] = 1.0
+    cover[5:15, 4] = 0.5  # an edge column: neither hole nor extra
+    reference = plane_channels(2.0, cover)
+    run_cover = (cover >= 1).astype(float)
+    run_cover[6, 6] = 0  # one hole
+    run_cover[0, 0:4] = 1  # four extra pixels
+    run = plane_channels(2.0 + 0.01, run_cover)
+    s = score_run(run, reference, instance_voxel=[0.02])
+    assert s["holes"] == pytest.approx(1 / 200)
+    assert s["extra"] == pytest.approx(4 / run_cover.sum())
+    assert s["depth_voxels"]["mean"] == pytest.approx(0.5) and s["depth_signed_mean_voxels"] == pytest.approx(0.5)
+    assert s["normal_degrees"]["max"] == pytest.approx(0.0, abs=1e-6) and s["albedo_abs"]["max"] == pytest.approx(0)
+    runs = [plane_channels(2.0 + d, cover >= 1) for d in (0.0, 0.02)]
+    g = score_geometry(runs, reference, [0.02])
+    assert g["mean"]["depth_voxels"]["mean"] == pytest.approx(0.5)
+    depth = g["decomposition"]["depth"]
+    assert depth["noise"] == pytest.approx(0.02**2 / 2) and depth["bias2"] == pytest.approx(0.01**2 - 0.02**2 / 4)
+
+
+@pytest.fixture(scope="module")
+def scored(tmp_path_factory):
+    out = tmp_path_factory.mktemp("score")
+    args = ("score", "tiny", "--out", out, "--runs", 2, "--spp", 4, "--seeds", 2, "--scale", 0.25, "--mesh-factor", 1)
+    first = cli(*args)
+    assert first.exit_code == 0, first.output
+    second = cli(*args[:3], out / "again", *args[4:])
+    assert second.exit_code == 0, second.output
+    return out, first.output, second.output
+
+
+def test_score_runs_end_to_end_and_caches_the_reference(scored):
+    out, first, second = scored
+    assert "cached reference" not in first and "cached reference" in second
+    scores = json.loads((out / "scores.json").read_text())
+    assert scores["format"] == "claybench-scores" and scores["version"] == 1 and scores["lighting"] is False
+    g = scores["geometry"]
+    assert g["runs"] == 2 and len(g["per_run"]) == 2
+    assert 0 <= g["mean"]["holes"] < 0.02 and g["mean"]["depth_voxels"]["median"] < 2.0
+    assert set(g["decomposition"]) == {"coverage", "depth", "albedo"}
+    assert {"mse", "rel_mse", "rel_mse_epsilon", "smape", "smape_epsilon", "psnr", "flip_ldr", "delta_e2000"} <= set(
+        scores["albedo_image"]
+    )
+    assert set(scores["sweeps"]) == {"lod_bias", "keep", "jitter"}
+    lod = scores["sweeps"]["lod_bias"]
+    assert [r["value"] for r in lod] == sorted(r["value"] for r in lod)
+    assert lod[-1]["splats"] < lod[0]["splats"]  # coarser levels draw fewer splats
+    assert (out / "errors.exr").is_file() and (out / "report.html").stat().st_size > 10_000
+
+
+def test_compare_reads_the_folders_and_refuses_mismatches(tmp_path):
+    gt = cli("gt", "tiny", "--spp", 2, "--seeds", 2, "--scale", 0.25, "--mesh-factor", 1, "--out", tmp_path / "gt")
+    assert gt.exit_code == 0, gt.output
+    assert cli("frame", "tiny", "--out", tmp_path / "full").exit_code == 0
+    r = cli("compare", tmp_path / "full", tmp_path / "gt", "--out", tmp_path / "cmp")
+    assert r.exit_code == 2 and "resolution" in r.output  # 640x360 against 160x90
+    r = cli("compare", tmp_path / "nowhere", tmp_path / "gt", "--out", tmp_path / "cmp")
+    assert r.exit_code == 2 and "frame.json" in r.output
+    assert cli("frame", "tiny", "--out", tmp_path / "rt", "--runs", 2, "--scale", 0.25).exit_code == 0
+    r = cli("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "cmp")
+    assert r.exit_code == 0, r.output
+    scores = json.loads((tmp_path / "cmp" / "scores.json").read_text())
+    assert scores["geometry"]["runs"] == 2 and scores["sweeps"] == {}
+    before = {p.name: p.read_bytes() for p in (tmp_path / "cmp").iterdir()}
+    assert cli("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "cmp").exit_code == 2
+    assert {p.name: p.read_bytes() for p in (tmp_path / "cmp").iterdir()} == before
+
+
+CHROMIUM = next((p for p in (shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome")) if p), None)
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here (.ci/run installs Debian's chromium package)")
+def test_report_renders_in_headless_chromium(scored, tmp_path):
+    out, _, _ = scored
+    page = (out / "report.html").resolve().as_uri()
+    flags = [
+        CHROMIUM,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--hide-scrollbars",
+        "--virtual-time-budget=20000",
+    ]
+    dom = subprocess.run(
+        [*flags, "--enable-logging=stderr", "--v=0", "--dump-dom", page], capture_output=True, text=True, timeout=120
+    )
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    body = re.search(r"<body([^>]*)>", dom.stdout).group(1)
+    attrs = dict(re.findall(r'data-([a-z]+)="([^"]*)"', body))
+    assert attrs.get("ready") == "1" and attrs.get("errors") == "0", attrs
+    images = len(re.findall(r"<img ", dom.stdout))
+    assert images >= 8 and attrs.get("images") == str(images)  # every inlined image decoded
+    assert "Uncaught" not in dom.stderr and not re.search(r"CONSOLE\(\d+\)].*[Ee]rror", dom.stderr)
+    shot = tmp_path / "report.png"
+    run = subprocess.run(
+        [*flags, "--window-size=1400,2200", f"--screenshot={shot}", page], capture_output=True, text=True, timeout=120
+    )
+    assert run.returncode == 0 and shot.is_file(), run.stderr[-2000:]
+    pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=np.float64)
+    assert pixels.shape[:2] == (2200, 1400) and pixels.std() > 20  # not a blank page
