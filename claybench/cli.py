@@ -205,7 +205,8 @@ def demo(
     out.rule("report: realtime against the ground-truth preview (claybench score default for the full one)")
     preview = scene.model_copy(update={"camera": scene.camera.scaled(0.25)})
     realtime_frame(preview, out_dir / "report" / "realtime", SplatSettings(), 0, 2, 0, overwrite)
-    report = compare_step(preview, out_dir / "report" / "realtime", out_dir / "gt", out_dir / "report", True, overwrite)
+    rt_dir, report_dir = out_dir / "report" / "realtime", out_dir / "report"
+    report = compare_step(preview, rt_dir, out_dir / "gt", report_dir, True, None, overwrite)
     out.print(f"[bold]report:[/] {report.resolve()}")
 
 
@@ -444,20 +445,36 @@ def points_table(models: dict, seconds: float) -> Table:
     return table
 
 
+CropOption = Annotated[str | None, typer.Option(help="Score only the pixels of this crop: y0,y1,x0,x1.")]
+
+
+def parse_crop(text: str | None) -> tuple[int, int, int, int] | None:
+    if text is None:
+        return None
+    try:
+        box = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        box = ()
+    if len(box) != 4:
+        raise ClaybenchError(f"crop: {text!r} is not four integers y0,y1,x0,x1")
+    return box
+
+
 @app.command()
 @reports_errors
 def compare(
     realtime_dir: Annotated[Path, typer.Argument(help="A folder written by `claybench frame`.")],
     reference_dir: Annotated[Path, typer.Argument(help="A folder written by `claybench gt`.")],
     out_dir: Annotated[Path, typer.Option("--out", help="Output folder.")] = Path("out/compare"),
+    crop: CropOption = None,
     overwrite: Overwrite = False,
 ) -> None:
-    """Score a realtime frame against its ground truth: scores.json, report.html and errors.exr."""
+    """Score a realtime frame against its ground truth: scores.json, report.html, errors.exr and heatmap PNGs."""
     from comparisons.score import OUTPUTS, write_outputs
     from comparisons.score import compare as run_compare
 
     refuse_existing([out_dir / name for name in OUTPUTS], overwrite)
-    scores, images = run_compare(realtime_dir, reference_dir)
+    scores, images = run_compare(realtime_dir, reference_dir, box=parse_crop(crop))
     print_scores(scores)
     for path in write_outputs(scores, images, out_dir, overwrite):
         out.print(f"wrote {path}")
@@ -493,15 +510,17 @@ def score(
     mesh_factor: Annotated[float, typer.Option(min=0.125, max=8.0, help="Ground-truth mesh resolution.")] = 2.0,
     scale: Annotated[float, typer.Option(min=0.01, max=4.0, help="Image size as a multiple of the camera's.")] = 1.0,
     sweep: Annotated[bool, typer.Option(help="Also sweep LOD bias, keep rate and jitter.")] = True,
+    crop: CropOption = None,
     overwrite: Overwrite = False,
 ) -> None:
     """Realtime, then ground truth (cached), then compare, end to end; with the splatter setting sweeps."""
     scene = open_scene(file)
     folder = Path(file).parent if Path(file).exists() else Path.cwd()
-    score_scene(scene, file, folder, out_dir, runs, spp, seeds, mesh_factor, scale, sweep, overwrite)
+    box = parse_crop(crop)
+    score_scene(scene, file, folder, out_dir, runs, spp, seeds, mesh_factor, scale, sweep, box, overwrite)
 
 
-def score_scene(scene, source, folder, out_dir, runs, spp, seeds, mesh_factor, scale, sweep, overwrite) -> Path:
+def score_scene(scene, source, folder, out_dir, runs, spp, seeds, mesh_factor, scale, sweep, box, overwrite) -> Path:
     """The body of ``claybench score``; returns the report's path."""
     from comparisons.score import OUTPUTS
     from offline.reference_cache import is_cached, reference_dir, reference_key
@@ -520,16 +539,17 @@ def score_scene(scene, source, folder, out_dir, runs, spp, seeds, mesh_factor, s
     else:
         ground_truth(scene, source, folder, ref_dir, spp, seeds, 8, 0.5, mesh_factor, 1.0, True)
     out.rule("compare")
-    return compare_step(scene, out_dir / "realtime", ref_dir, out_dir, sweep, overwrite)
+    return compare_step(scene, out_dir / "realtime", ref_dir, out_dir, sweep, box, overwrite)
 
 
-def compare_step(scene: Scene, realtime_dir: Path, ref_dir: Path, out_dir: Path, sweep: bool, overwrite: bool) -> Path:
+def compare_step(scene: Scene, realtime_dir: Path, ref_dir: Path, out_dir: Path, sweep: bool, box, overwrite) -> Path:
     """Compare (with the sweeps when asked), print the scores, write the outputs; returns the report's path."""
     from comparisons.score import compare as run_compare
     from comparisons.score import write_outputs
 
-    sweeps = splat_sweeps(scene, ref_dir) if sweep else None
-    scores, images = run_compare(realtime_dir, ref_dir, sweeps)
+    scores, images = run_compare(realtime_dir, ref_dir, box=box)
+    if sweep:
+        scores["sweeps"] = splat_sweeps(scene, ref_dir, box)
     print_scores(scores)
     written = write_outputs(scores, images, out_dir, overwrite)
     for path in written:
@@ -545,12 +565,13 @@ SWEEPS = {
 SWEEP_RUNS = 2
 
 
-def splat_sweeps(scene: Scene, ref_dir: Path) -> dict:
+def splat_sweeps(scene: Scene, ref_dir: Path, box=None) -> dict:
     """Each splatter setting of :data:`SWEEPS` varied alone, :data:`SWEEP_RUNS` runs each, scored against the
     reference's AOVs."""
     import dataclasses
 
     from comparisons.geometry import score_geometry
+    from comparisons.metrics import crop
     from comparisons.score import sweep_row
     from offline.reference import read_reference
     from realtime.gbuffer import channels
@@ -558,6 +579,7 @@ def splat_sweeps(scene: Scene, ref_dir: Path) -> dict:
     from realtime.splat import SplatScene, SplatSettings
 
     reference, _ = read_reference(ref_dir)
+    reference = {k: crop(v, box) for k, v in reference.items()}
     models = build_points(scene)
     points = SplatScene.of(models)
     voxel = frame_meta(scene, models, SplatSettings(), 0, 1, 0)["instance_voxel"]
@@ -569,7 +591,8 @@ def splat_sweeps(scene: Scene, ref_dir: Path) -> dict:
             for value in values:
                 settings = dataclasses.replace(SplatSettings(), **{setting: value})
                 gbuffers = render_runs(points, scene, settings, 100, SWEEP_RUNS, 0)
-                geometry = score_geometry([channels(gb) for gb in gbuffers], reference, voxel)
+                runs = [{k: crop(v, box) for k, v in channels(gb).items()} for gb in gbuffers]
+                geometry = score_geometry(runs, reference, voxel)
                 rows.append(sweep_row(value, geometry, float(np.mean([gb.stats["splats"] for gb in gbuffers]))))
                 progress.advance(task)
             out_rows[setting] = rows

@@ -15,9 +15,11 @@ with the image metrics (:mod:`comparisons.metrics`) over the pixels both cover. 
   ``decomposition`` of ``coverage``, ``depth`` (metres²) and ``albedo``, each as :class:`Decomposition`.as_dict;
 - ``albedo_image``: ``mse``, ``rel_mse`` with ``rel_mse_epsilon``, ``smape`` with ``smape_epsilon``, ``psnr``,
   ``flip_ldr``, ``delta_e2000``, over ``pixels`` pixels (run 0, sRGB display values for PSNR, FLIP and ΔE);
+- ``crop``: ``[y0, y1, x0, x1]`` when the scores cover a crop, else null;
 - ``sweeps``: lists of rows (``setting``, ``value``, and the mean geometry scores flattened), when given.
 
-Outputs: ``scores.json``, ``report.html``, ``errors.exr`` (run 0: ``depth_voxels``, ``normal_degrees``,
+Outputs: ``scores.json``, ``report.html``, the heatmaps ``error_depth.png``, ``error_normal.png``,
+``error_albedo.png`` and ``error_coverage.png``, and ``errors.exr`` (run 0: ``depth_voxels``, ``normal_degrees``,
 ``albedo_abs``, ``albedo_delta_e2000``, ``coverage`` = -1 hole / +1 extra; with ≥ 2 runs ``albedo.bias.R`` …,
 ``albedo.noise.R`` …, ``coverage.bias``, ``coverage.noise``).
 """
@@ -40,7 +42,13 @@ from .decompose import decompose
 from .geometry import error_maps, reference_masks, score_geometry, vec
 
 FORMAT = "claybench-scores"
-OUTPUTS = ("scores.json", "report.html", "errors.exr")
+HEATMAPS = {  # error map → (file, title, unit, colour-bar top (None: the 99th percentile), colour map)
+    "depth": ("error_depth.png", "depth error |ΔZ|", "voxels", None, "magma"),
+    "normal": ("error_normal.png", "normal error", "degrees", None, "magma"),
+    "delta_e": ("error_albedo.png", "albedo ΔE2000", "ΔE2000", None, "magma"),
+    "coverage": ("error_coverage.png", "coverage: -1 hole, +1 extra", "", 1.0, "coolwarm"),
+}
+OUTPUTS = ("scores.json", "report.html", "errors.exr", *(v[0] for v in HEATMAPS.values()))
 NOTE = (
     "The realtime frame has no lighting yet: this report scores what exists, the gbuffer (coverage, depth, normals, "
     "albedo) against the ground truth's AOVs, and the albedo image with the image metrics."
@@ -74,13 +82,23 @@ def check_same_view(frame: dict, ref_meta: dict, realtime_dir: Path, reference_d
         )
 
 
-def compare(realtime_dir: Path, reference_dir: Path, sweeps: dict | None = None) -> tuple[dict, dict]:
-    """(scores, per-pixel images) of the realtime folder against the reference folder (module docstring)."""
+def compare(
+    realtime_dir: Path, reference_dir: Path, sweeps: dict | None = None, box: tuple[int, int, int, int] | None = None
+) -> tuple[dict, dict]:
+    """(scores, per-pixel images) of the realtime folder against the reference folder (module docstring), over the
+    crop ``box`` (y0, y1, x0, x1) when given."""
     from offline.reference import read_reference
 
     runs, frame = read_runs(realtime_dir)
     reference, ref_meta = read_reference(reference_dir)
     check_same_view(frame, ref_meta, Path(realtime_dir), Path(reference_dir))
+    if box is not None:
+        h, w = reference["coverage"].shape
+        y0, y1, x0, x1 = box
+        if not (0 <= y0 < y1 <= h and 0 <= x0 < x1 <= w):
+            raise ClaybenchError(f"crop: {box} is not inside the {w}x{h} image (y0 < y1 <= {h}, x0 < x1 <= {w})")
+        runs = [{k: metrics.crop(v, box) for k, v in r.items()} for r in runs]
+        reference = {k: metrics.crop(v, box) for k, v in reference.items()}
     voxel = frame["instance_voxel"]
     scores = {
         "format": FORMAT,
@@ -91,6 +109,7 @@ def compare(realtime_dir: Path, reference_dir: Path, sweeps: dict | None = None)
         "note": NOTE,
         "geometry": score_geometry(runs, reference, voxel),
         "albedo_image": albedo_image_scores(runs[0], reference),
+        "crop": list(box) if box is not None else None,
         "sweeps": sweeps or {},
     }
     images = {"run": runs[0], "reference": reference, "errors": error_maps(runs[0], reference, voxel)}
@@ -129,15 +148,24 @@ def error_channels(images: dict) -> dict[str, np.ndarray]:
     return out
 
 
+def error_heatmaps(images: dict) -> dict[str, bytes]:
+    """PNG heatmaps, with colour bars, of run 0's error maps (:data:`HEATMAPS`)."""
+    e = images["errors"]
+    return {key: plots.heatmap(e[key], title, unit, top, cmap) for key, (_, title, unit, top, cmap) in HEATMAPS.items()}
+
+
 def write_outputs(scores: dict, images: dict, out_dir: Path, overwrite: bool = False) -> list[Path]:
-    """``scores.json``, ``report.html`` and ``errors.exr``; refuses to replace files unless asked."""
+    """``scores.json``, ``report.html``, ``errors.exr`` and the heatmap PNGs; refuses to replace files unless asked."""
     out_dir = Path(out_dir)
     targets = [out_dir / name for name in OUTPUTS]
     refuse_existing(targets, overwrite)
-    clean = json.loads(json.dumps(scores, default=_plain), parse_constant=lambda c: None)
-    atomic_write(targets[0], lambda tmp: tmp.write_text(json.dumps(_finite(clean), indent=1) + "\n"))
-    atomic_write(targets[1], lambda tmp: tmp.write_text(render_report(_finite(clean), images), encoding="utf-8"))
+    clean = _finite(json.loads(json.dumps(scores, default=_plain)))
+    heatmaps = error_heatmaps(images)
+    atomic_write(targets[0], lambda tmp: tmp.write_text(json.dumps(clean, indent=1) + "\n"))
+    atomic_write(targets[1], lambda tmp: tmp.write_text(render_report(clean, images, heatmaps), encoding="utf-8"))
     write_exr(targets[2], {k: np.nan_to_num(v, nan=0.0) for k, v in error_channels(images).items()})
+    for key, (name, *_rest) in HEATMAPS.items():
+        atomic_write(out_dir / name, lambda tmp, data=heatmaps[key]: tmp.write_bytes(data))
     return targets
 
 
@@ -158,9 +186,9 @@ def _finite(value):
     return value
 
 
-def render_report(scores: dict, images: dict) -> str:
-    """The report page of :mod:`comparisons.report` for these scores and images."""
-    run, ref, err = images["run"], images["reference"], images["errors"]
+def render_report(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
+    """The report page of :mod:`comparisons.report` for these scores, images and error heatmaps."""
+    run, ref = images["run"], images["reference"]
     g = scores["geometry"]["mean"]
     frame, ref_meta = scores["realtime"], scores["reference"]
     intro = (
@@ -233,16 +261,7 @@ def render_report(scores: dict, images: dict) -> str:
         )
     )
     sections.append(("Side by side (the exposure slider applies to radiance)", f"<div class='row'>{side}</div>"))
-    maps = "".join(
-        (
-            report.png_figure(plots.heatmap(err["depth"], "depth error", "voxels"), "|ΔZ| in voxels"),
-            report.png_figure(plots.heatmap(err["normal"], "normal error", "degrees"), "normal angle error"),
-            report.png_figure(plots.heatmap(err["delta_e"], "albedo ΔE2000", "ΔE2000"), "albedo ΔE2000"),
-            report.png_figure(
-                plots.heatmap(err["coverage"], "coverage: -1 hole, +1 extra", "", 1.0, "coolwarm"), "coverage"
-            ),
-        )
-    )
+    maps = "".join(report.png_figure(heatmaps[key], HEATMAPS[key][1]) for key in HEATMAPS)
     sections.append(("Error maps (run 0; grey: not defined there)", f"<div class='row'>{maps}</div>"))
     for setting, rows in scores.get("sweeps", {}).items():
         figures = "".join(

@@ -174,18 +174,19 @@ def _split(table, index, cells, begin, end, size, origin, h, dims, band, slack):
     offset = [dr.gather(UInt32, flat_offset, child_id[j]) for j in range(ROW)]
     busy = dr.compress(live[0] | live[1] | live[2] | live[3])
     pick = lambda x: dr.gather(type(x), x, busy)  # noqa: E731
-    _write_pass(
-        table,
-        index,
-        pick(p_begin),
-        pick(p_end),
-        tuple(pick(c) for c in centres),
-        radius,
-        [pick(r) for r in restart],
-        [pick(o) for o in offset],
-        [pick(lv) for lv in live],
-        out,
-    )
+    if dr.width(busy):  # no live child anywhere (the model has no surface here): nothing to write
+        _write_pass(
+            table,
+            index,
+            pick(p_begin),
+            pick(p_end),
+            tuple(pick(c) for c in centres),
+            radius,
+            [pick(r) for r in restart],
+            [pick(o) for o in offset],
+            [pick(lv) for lv in live],
+            out,
+        )
     flat_live = dr.zeros(Bool, n_lanes * ROW)
     flat_cells = dr.zeros(Array3u, n_lanes * ROW)
     for j in range(ROW):
@@ -259,10 +260,11 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
         cells, begin, end = dr.zeros(Array3u, 0), dr.zeros(UInt32, 0), dr.zeros(UInt32, 0)
     n_blocks = dr.width(cells)
     distance, material = _leaf_samples(table, index, cells, begin, end, origin, h)
-    x, _, y, z = sample_coordinates(dr.arange(UInt32, n_blocks * SAMPLES_PER_BLOCK), n_blocks)
-    core = (x < BLOCK) & (y < BLOCK) & (z < BLOCK)
-    voxels = dr.count(core & (dr.abs(distance) <= BAND_VOXELS * h))
-    dr.eval(voxels)
+    voxels = 0
+    if n_blocks:  # a model with no surface at this resolution has no blocks
+        x, _, y, z = sample_coordinates(dr.arange(UInt32, n_blocks * SAMPLES_PER_BLOCK), n_blocks)
+        core = (x < BLOCK) & (y < BLOCK) & (z < BLOCK)
+        voxels = int(dr.count(core & (dr.abs(distance) <= BAND_VOXELS * h))[0])
     dr.sync_thread()
     elapsed = time.perf_counter() - start_time
     lo, hi = model.bounds()
@@ -270,7 +272,7 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
         ElementCount=table.count,
         BlockCount=n_blocks,
         BlockEvalCount=int(dr.sum(end - begin)[0]) if n_blocks else 0,
-        VoxelCount=int(voxels[0]) if n_blocks else 0,
+        VoxelCount=voxels,
         EvaluatorTime=elapsed,
         Resolution=int(round(float(np.max(hi - lo)) / h)),
         CellEvalCount=cell_evals,

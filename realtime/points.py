@@ -235,9 +235,8 @@ def _clusters(field: SparseField, b, c) -> tuple[np.ndarray, np.ndarray, int]:
 
 def build(field: SparseField) -> tuple[PointCloud, SurfacePoints]:
     """The point cloud of ``field`` (module docstring), and its unpacked points for measuring the packing."""
-    b, c = _active_cells(field)
-    n = dr.width(b)
-    if n == 0:
+    b, c = _active_cells(field) if field.block_count else (UInt32(), UInt32())
+    if dr.width(b) == 0:
         empty = PointCloud(
             field.voxel_size, UInt32(), UInt32(), UInt32(), UInt32(), Array3f(), Array3f(), Array3f(),
             Float(), 0, UInt32(), UInt32(), Array3f(), Array3f(),

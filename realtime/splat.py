@@ -307,11 +307,15 @@ def _visible_lanes(points: SplatScene, scene: Scene, settings: SplatSettings, vi
     clusters."""
     groups = _group_lanes(points, scene)
     g = groups[1]
+    if dr.width(g) == 0:  # only models without a surface
+        return groups, UInt32(), {"group_pairs": 0, "visible_groups": 0, "cluster_pairs": 0}
     in_view = _in_view(
         dr.gather(Array3f, points.group_lo, g), dr.gather(Array3f, points.group_hi, g),
         dr.gather(UInt32, points.group_level, g), groups, view, settings, inst_arrays,
     )  # fmt: skip
     visible_groups = dr.compress(in_view)
+    if dr.width(visible_groups) == 0:
+        return groups, UInt32(), {"group_pairs": dr.width(g), "visible_groups": 0, "cluster_pairs": 0}
     lanes = _cluster_lanes(points, groups, visible_groups)
     c = lanes[1]
     cone = (dr.gather(Array3f, points.cone_axis, c), dr.gather(Float, points.cone_cos, c))
@@ -351,10 +355,12 @@ def splat(
         kept, writes = _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, (w, h))
         clock.lap("splat", buffer, kept, writes)
         kept, writes = int(kept[0]), int(writes[0])
-    if settings.fill_gaps:
+    if settings.fill_gaps and n_visible:
         buffer = _fill_gaps(buffer, view, (w, h))
         clock.lap("fill", buffer)
-    gbuffer = _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, (w, h))
+    gbuffer = (
+        _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, (w, h)) if n_visible else _empty(w, h)
+    )
     clock.lap("resolve")
     visited = (
         int(dr.sum(dr.gather(UInt32, points.cluster_count, dr.gather(UInt32, lanes[1], visible)))[0])
@@ -365,6 +371,14 @@ def splat(
     if profile:
         gbuffer.stats["ms"] = clock.ms
     return gbuffer
+
+
+def _empty(w: int, h: int) -> GBuffer:
+    """The gbuffer of a frame in which nothing is drawn."""
+    zeros, ids = np.zeros((h, w), dtype=np.float32), np.full((h, w), NO_ID, dtype=np.uint32)
+    rgb = np.zeros((h, w, 3), dtype=np.float32)
+    cov = np.zeros((h, w), dtype=bool)
+    return GBuffer(zeros, rgb, rgb.copy(), zeros.copy(), ids, ids.copy(), cov, {"covered_pixels": 0})
 
 
 class _Clock:

@@ -91,7 +91,10 @@ def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     assert len(pngs) == 3 * len(builtin.get("default").models)
     channels = read_exr(tmp_path / "gt" / "reference.exr")
     assert channels["R"].shape == (90, 160) and "fog.R" in channels and "direct.light_1.var.G" in channels
-    assert channels["coverage"].mean() > 0.9 and np.all(channels["var.R"] >= 0)
+    assert 0.2 < channels["coverage"].mean() < 0.8 and np.all(channels["var.R"] >= 0)  # sky above, no fog box
+    scores = json.loads((tmp_path / "report" / "scores.json").read_text())
+    assert scores["geometry"]["mean"]["holes"] < 0.01 and set(scores["sweeps"]) == {"lod_bias", "keep", "jitter"}
+    assert str((tmp_path / "report" / "report.html").resolve()) in r.output.replace("\n", "")
     assert "ground-truth meshes" in r.output and "160x90" in r.output
     gbuffer = read_exr(tmp_path / "frame" / "gbuffer_0.exr")
     assert gbuffer["Z"].shape == (360, 640) and gbuffer["instance"].dtype == np.uint32

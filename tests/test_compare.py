@@ -99,9 +99,17 @@ def test_compare_reads_the_folders_and_refuses_mismatches(tmp_path):
     assert r.exit_code == 0, r.output
     scores = json.loads((tmp_path / "cmp" / "scores.json").read_text())
     assert scores["geometry"]["runs"] == 2 and scores["sweeps"] == {}
+    assert all((tmp_path / "cmp" / f"error_{n}.png").is_file() for n in ("depth", "normal", "albedo", "coverage"))
     before = {p.name: p.read_bytes() for p in (tmp_path / "cmp").iterdir()}
     assert cli("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "cmp").exit_code == 2
     assert {p.name: p.read_bytes() for p in (tmp_path / "cmp").iterdir()} == before
+    r = cli("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "crop", "--crop", "10,60,20,140")
+    assert r.exit_code == 0, r.output
+    cropped = json.loads((tmp_path / "crop" / "scores.json").read_text())
+    assert cropped["crop"] == [10, 60, 20, 140] and cropped["albedo_image"]["pixels"] <= 50 * 120
+    for bad in ("1,2,3", "10,5,0,10", "0,10,0,999"):
+        r = cli("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "bad", "--crop", bad)
+        assert r.exit_code == 2 and "crop" in r.output and not (tmp_path / "bad").exists()
 
 
 CHROMIUM = next((p for p in (shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome")) if p), None)

@@ -91,11 +91,16 @@ def sparse_sign_changes(field):
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(models(max_edits=8))
 def test_no_surface_voxel_is_missed(model):
-    """The sign-change voxels of the sparse blocks are exactly those of a dense brute-force grid: no holes."""
+    """The sign-change voxels of the sparse blocks are exactly those of a dense brute-force grid: no holes (and no
+    blocks at all for a model carved away whole)."""
     field, _ = evaluate(model, 24)
-    dense = dense_sign_changes(model, field)
-    assert dense, "the model should have a surface"
-    assert sparse_sign_changes(field) == dense
+    assert sparse_sign_changes(field) == dense_sign_changes(model, field)
+
+
+def test_a_model_carved_away_whole_has_no_blocks():
+    carved = (Ellipsoid(radii=(0.25,) * 3), Ellipsoid(radii=(0.5,) * 3, op="subtract"))
+    field, stats = evaluate(Model(name="carved", edits=carved, resolution=32))
+    assert field.block_count == 0 and stats.BlockCount == 0 and stats.VoxelCount == 0
 
 
 def test_builtin_tiny_matches_brute_force_and_culls():

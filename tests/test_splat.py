@@ -206,3 +206,18 @@ def test_camera_frame_projection_is_the_splatters(blob_points):
     x, y, _ = CameraFrame.of(cam).project(np.array([[0.3, 0.1, 0.0]]))
     ys, xs = np.nonzero(gb.coverage)
     assert np.all(np.abs(xs + 0.5 - x[0]) <= 1.0) and np.all(np.abs(ys + 0.5 - y[0]) <= 1.0)
+
+
+def test_nothing_to_draw_gives_an_empty_gbuffer(blob_points):
+    """A view away from every model, and a model carved away whole, draw nothing and say so."""
+    away = view((1, 0.3, 0.2), 3.0).model_copy(
+        update={"camera": Camera(position=(0, 0, 3), target=(0, 0, 6), resolution=(32, 24))}
+    )
+    gb = splat(blob_points, away)
+    assert not gb.coverage.any() and gb.stats["splats"] == 0 and np.all(gb.point == NO_ID)
+    carved = Model(
+        name="carved", edits=(Ellipsoid(radii=(0.2,) * 3), Ellipsoid(radii=(0.4,) * 3, op="subtract")), resolution=16
+    )
+    scene = Scene(models=(carved,), instances=(Instance(model="carved"),), camera=Camera(resolution=(32, 24)))
+    gb = splat(SplatScene.of({"carved": build_lods(carved)}), scene)
+    assert not gb.coverage.any() and gb.stats["group_pairs"] == 0
