@@ -17,6 +17,11 @@ import json
 
 import numpy as np
 
+from shared_scene.imageio import linear_to_srgb
+
+from .geometry import vec
+from .plots import sweep_plot
+
 SCRIPT = """
 const errors = [];
 window.addEventListener('error', e => {
@@ -128,3 +133,108 @@ def page(title: str, sections: list[tuple[str, str]], scores: dict) -> str:
         f"<body data-ready='0' data-errors='0'><h1>{html.escape(title)}</h1>{slider}{''.join(parts)}"
         f"<script type='application/json' id='scores'>{data}</script><script>{SCRIPT}</script></body></html>"
     )
+
+
+SWEEP_METRICS = (
+    ("holes", "holes (fraction)"),
+    ("extra", "extra (fraction)"),
+    ("depth_voxels", "depth error, mean |ΔZ| (voxels)"),
+    ("normal_degrees", "normal error, mean (degrees)"),
+    ("albedo_delta_e2000", "albedo ΔE2000, mean"),
+    ("splats", "kept splats"),
+)
+
+
+def render(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
+    """The claybench report of ``scores`` (the scores.json document of :mod:`comparisons.score`), its images and
+    its error heatmaps (titled by :data:`comparisons.score.HEATMAPS`)."""
+    sections = [
+        ("What was compared", _intro(scores)),
+        ("Geometry: gbuffer against the reference AOVs", _geometry(scores["geometry"]["mean"])),
+    ]
+    if "decomposition" in scores["geometry"]:
+        sections.append(("Bias and noise across runs", _decomposition(scores["geometry"]["decomposition"])))
+    sections.append(("Albedo image metrics (run 0, pixels both cover)", _albedo(scores["albedo_image"])))
+    sections.append(("Side by side (the exposure slider applies to radiance)", _side_by_side(images)))
+    maps = "".join(png_figure(data, title) for title, data in heatmaps.items())
+    sections.append(("Error maps (run 0; grey: not defined there)", f"<div class='row'>{maps}</div>"))
+    for setting, rows in scores.get("sweeps", {}).items():
+        sections.append((f"Sweep: {setting}", _sweep(setting, rows)))
+    return page("claybench: realtime against ground truth", sections, scores)
+
+
+def _intro(scores: dict) -> str:
+    frame, ref = scores["realtime"], scores["reference"]
+    return (
+        f"<p class='note'>{html.escape(scores['note'])}</p>"
+        f"<p>Realtime: frame {frame.get('frame')}, {scores['geometry']['runs']} run(s), seeds {frame.get('seeds')}, "
+        f"settings {html.escape(json.dumps(frame.get('settings')))}. Reference: {ref.get('seeds')} seeds × "
+        f"{ref.get('spp')} spp, meshes at {ref.get('mesh_factor')}× the model resolution. Crop: "
+        f"{scores.get('crop') or 'none'}.</p>"
+    )
+
+
+def _geometry(g: dict) -> str:
+    rows = [
+        {"what": "holes (covered reference pixels left empty)", "value": 100 * g["holes"], "unit": "%"},
+        {"what": "extra (covered pixels empty in the reference)", "value": 100 * g["extra"], "unit": "%"},
+    ]
+    for key, label, unit in (
+        ("depth_voxels", "depth error |ΔZ|", "voxels"),
+        ("normal_degrees", "normal error", "degrees"),
+        ("albedo_abs", "albedo error max |Δ| (linear)", ""),
+        ("albedo_delta_e2000", "albedo ΔE2000", ""),
+    ):
+        s = g[key]
+        rows.append({"what": label, "value": s["mean"], **{k: s[k] for k in ("median", "p95", "p99")}, "unit": unit})
+    rows.append({"what": "depth error, signed mean", "value": g["depth_signed_mean_voxels"], "unit": "voxels"})
+    cols = [("what", "score", ""), ("value", "mean", "{:.4g}"), ("median", "median", "{:.4g}")]
+    cols += [("p95", "p95", "{:.4g}"), ("p99", "p99", "{:.4g}"), ("unit", "unit", "")]
+    return table(rows, cols)
+
+
+def _decomposition(parts: dict) -> str:
+    rows = [{"image": k, **v} for k, v in parts.items()]
+    cols = [("image", "image", ""), ("mse_measured", "MSE measured", "{:.4g}")]
+    cols += [("bias2", "bias² (unbiased)", "{:.4g}"), ("bias2_stderr", "± s.e.", "{:.2g}")]
+    cols += [("noise", "noise (variance)", "{:.4g}"), ("reference_noise", "reference noise", "{:.4g}")]
+    cols += [("mse", "MSE (bias² + noise)", "{:.4g}"), ("bias_below_noise", "bias below the noise", "")]
+    text = (
+        "<p>Across the runs: bias² = (mean − reference)² − noise/K − reference noise, so the reference's own noise "
+        "is subtracted rather than counted as error; 'bias below the noise' means bias² is under two standard "
+        "errors.</p>"
+    )
+    return text + table(rows, cols)
+
+
+def _albedo(a: dict) -> str:
+    row = {**a, "rel_mse_label": f"ε = {a['rel_mse_epsilon']:g}", "smape_label": f"ε = {a['smape_epsilon']:g}"}
+    cols = [("pixels", "pixels", "{:,}"), ("mse", "MSE", "{:.4g}"), ("rel_mse", "relMSE", "{:.4g}")]
+    cols += [("rel_mse_label", "relMSE ε", ""), ("smape", "SMAPE", "{:.4g}"), ("smape_label", "SMAPE ε", "")]
+    cols += [("psnr", "PSNR (dB)", "{:.2f}"), ("flip_ldr", "FLIP (LDR)", "{:.4f}"), ("delta_e2000", "ΔE2000", "{:.3f}")]
+    return table([row], cols)
+
+
+def _side_by_side(images: dict) -> str:
+    run, ref = images["run"], images["reference"]
+
+    def normals(channels):
+        covered = channels["coverage"][..., None] > 0
+        return image_png(np.where(covered, 0.5 + 0.5 * vec(channels, "N", "XYZ"), 0.0))
+
+    figures = (
+        png_figure(image_png(linear_to_srgb(vec(run, "albedo", "RGB"))), "realtime albedo (run 0)"),
+        png_figure(image_png(linear_to_srgb(vec(ref, "albedo", "RGB"))), "reference albedo"),
+        png_figure(normals(run), "realtime normal"),
+        png_figure(normals(ref), "reference normal"),
+        linear_canvas(np.stack([ref[c] for c in "RGB"], -1), "reference radiance (no realtime radiance yet)"),
+    )
+    return f"<div class='row'>{''.join(figures)}</div>"
+
+
+def _sweep(setting: str, rows: list[dict]) -> str:
+    figures = "".join(
+        png_figure(sweep_plot(rows, setting, [(key, label)], label), label) for key, label in SWEEP_METRICS
+    )
+    cols = [("value", setting, "{}")] + [(k, label, "{:.4g}") for k, label in SWEEP_METRICS]
+    return f"<div class='row'>{figures}</div>" + table(rows, cols)

@@ -26,7 +26,6 @@ Outputs: ``scores.json``, ``report.html``, the heatmaps ``error_depth.png``, ``e
 
 from __future__ import annotations
 
-import html
 import json
 from pathlib import Path
 
@@ -149,9 +148,11 @@ def error_channels(images: dict) -> dict[str, np.ndarray]:
 
 
 def error_heatmaps(images: dict) -> dict[str, bytes]:
-    """PNG heatmaps, with colour bars, of run 0's error maps (:data:`HEATMAPS`)."""
+    """PNG heatmaps, with colour bars, of run 0's error maps (:data:`HEATMAPS`), by title."""
     e = images["errors"]
-    return {key: plots.heatmap(e[key], title, unit, top, cmap) for key, (_, title, unit, top, cmap) in HEATMAPS.items()}
+    return {
+        title: plots.heatmap(e[key], title, unit, top, cmap) for key, (_, title, unit, top, cmap) in HEATMAPS.items()
+    }
 
 
 def write_outputs(scores: dict, images: dict, out_dir: Path, overwrite: bool = False) -> list[Path]:
@@ -162,10 +163,10 @@ def write_outputs(scores: dict, images: dict, out_dir: Path, overwrite: bool = F
     clean = _finite(json.loads(json.dumps(scores, default=_plain)))
     heatmaps = error_heatmaps(images)
     atomic_write(targets[0], lambda tmp: tmp.write_text(json.dumps(clean, indent=1) + "\n"))
-    atomic_write(targets[1], lambda tmp: tmp.write_text(render_report(clean, images, heatmaps), encoding="utf-8"))
+    atomic_write(targets[1], lambda tmp: tmp.write_text(report.render(clean, images, heatmaps), encoding="utf-8"))
     write_exr(targets[2], {k: np.nan_to_num(v, nan=0.0) for k, v in error_channels(images).items()})
-    for key, (name, *_rest) in HEATMAPS.items():
-        atomic_write(out_dir / name, lambda tmp, data=heatmaps[key]: tmp.write_bytes(data))
+    for name, title, *_ in HEATMAPS.values():
+        atomic_write(out_dir / name, lambda tmp, data=heatmaps[title]: tmp.write_bytes(data))
     return targets
 
 
@@ -184,103 +185,6 @@ def _finite(value):
     if isinstance(value, list):
         return [_finite(v) for v in value]
     return value
-
-
-def render_report(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
-    """The report page of :mod:`comparisons.report` for these scores, images and error heatmaps."""
-    run, ref = images["run"], images["reference"]
-    g = scores["geometry"]["mean"]
-    frame, ref_meta = scores["realtime"], scores["reference"]
-    intro = (
-        f"<p class='note'>{html.escape(scores['note'])}</p>"
-        f"<p>Realtime: frame {frame.get('frame')}, {scores['geometry']['runs']} run(s), seeds {frame.get('seeds')}, "
-        f"settings {html.escape(json.dumps(frame.get('settings')))}. Reference: {ref_meta.get('seeds')} seeds × "
-        f"{ref_meta.get('spp')} spp, meshes at {ref_meta.get('mesh_factor')}× the model resolution.</p>"
-    )
-    geometry_rows = [
-        {"what": "holes (covered reference pixels left empty)", "value": 100 * g["holes"], "unit": "%"},
-        {"what": "extra (covered pixels empty in the reference)", "value": 100 * g["extra"], "unit": "%"},
-    ]
-    for key, label, unit in (
-        ("depth_voxels", "depth error |ΔZ|", "voxels"),
-        ("normal_degrees", "normal error", "degrees"),
-        ("albedo_abs", "albedo error max |Δ| (linear)", ""),
-        ("albedo_delta_e2000", "albedo ΔE2000", ""),
-    ):
-        s = g[key]
-        geometry_rows.append(
-            {"what": label, "value": s["mean"], "median": s["median"], "p95": s["p95"], "p99": s["p99"], "unit": unit}
-        )
-    geometry_rows.append({"what": "depth error, signed mean", "value": g["depth_signed_mean_voxels"], "unit": "voxels"})
-    cols = [("what", "score", ""), ("value", "mean", "{:.4g}"), ("median", "median", "{:.4g}")]
-    cols += [("p95", "p95", "{:.4g}"), ("p99", "p99", "{:.4g}"), ("unit", "unit", "")]
-    sections = [
-        ("What was compared", intro),
-        ("Geometry: gbuffer against the reference AOVs", report.table(geometry_rows, cols)),
-    ]
-    if "decomposition" in scores["geometry"]:
-        rows = [{"image": k, **v} for k, v in scores["geometry"]["decomposition"].items()]
-        dcols = [
-            ("image", "image", ""),
-            ("mse_measured", "MSE measured", "{:.4g}"),
-            ("bias2", "bias² (unbiased)", "{:.4g}"),
-        ]
-        dcols += [("bias2_stderr", "± s.e.", "{:.2g}"), ("noise", "noise (variance)", "{:.4g}")]
-        dcols += [("reference_noise", "reference noise", "{:.4g}"), ("mse", "MSE (bias² + noise)", "{:.4g}")]
-        dcols += [("bias_below_noise", "bias below the noise", "")]
-        text = (
-            "<p>Across the runs: bias² = (mean − reference)² − noise/K − reference noise, so the reference's own noise "
-            "is subtracted rather than counted as error; 'bias below the noise' means bias² is under two standard "
-            "errors.</p>"
-        )
-        sections.append(("Bias and noise across runs", text + report.table(rows, dcols)))
-    a = scores["albedo_image"]
-    arow = [{**a, "rel_mse_label": f"ε = {a['rel_mse_epsilon']:g}", "smape_label": f"ε = {a['smape_epsilon']:g}"}]
-    acols = [("pixels", "pixels", "{:,}"), ("mse", "MSE", "{:.4g}"), ("rel_mse", "relMSE", "{:.4g}")]
-    acols += [("rel_mse_label", "relMSE ε", ""), ("smape", "SMAPE", "{:.4g}"), ("smape_label", "SMAPE ε", "")]
-    acols += [
-        ("psnr", "PSNR (dB)", "{:.2f}"),
-        ("flip_ldr", "FLIP (LDR)", "{:.4f}"),
-        ("delta_e2000", "ΔE2000", "{:.3f}"),
-    ]
-    sections.append(("Albedo image metrics (run 0, pixels both cover)", report.table(arow, acols)))
-    covered, covered_ref = run["coverage"][..., None] > 0, ref["coverage"][..., None] > 0
-    side = "".join(
-        (
-            report.png_figure(report.image_png(linear_to_srgb(vec(run, "albedo", "RGB"))), "realtime albedo (run 0)"),
-            report.png_figure(report.image_png(linear_to_srgb(vec(ref, "albedo", "RGB"))), "reference albedo"),
-            report.png_figure(
-                report.image_png(np.where(covered, 0.5 + 0.5 * vec(run, "N", "XYZ"), 0)), "realtime normal"
-            ),
-            report.png_figure(
-                report.image_png(np.where(covered_ref, 0.5 + 0.5 * vec(ref, "N", "XYZ"), 0)), "reference normal"
-            ),
-            report.linear_canvas(
-                np.stack([ref[c] for c in "RGB"], -1), "reference radiance (no realtime radiance yet)"
-            ),
-        )
-    )
-    sections.append(("Side by side (the exposure slider applies to radiance)", f"<div class='row'>{side}</div>"))
-    maps = "".join(report.png_figure(heatmaps[key], HEATMAPS[key][1]) for key in HEATMAPS)
-    sections.append(("Error maps (run 0; grey: not defined there)", f"<div class='row'>{maps}</div>"))
-    for setting, rows in scores.get("sweeps", {}).items():
-        figures = "".join(
-            report.png_figure(plots.sweep_plot(rows, setting, [(key, label)], label), label)
-            for key, label in SWEEP_METRICS
-        )
-        scols = [("value", setting, "{}")] + [(k, label, "{:.4g}") for k, label in SWEEP_METRICS]
-        sections.append((f"Sweep: {setting}", f"<div class='row'>{figures}</div>" + report.table(rows, scols)))
-    return report.page("claybench: realtime against ground truth", sections, scores)
-
-
-SWEEP_METRICS = (
-    ("holes", "holes (fraction)"),
-    ("extra", "extra (fraction)"),
-    ("depth_voxels", "depth error, mean |ΔZ| (voxels)"),
-    ("normal_degrees", "normal error, mean (degrees)"),
-    ("albedo_delta_e2000", "albedo ΔE2000, mean"),
-    ("splats", "kept splats"),
-)
 
 
 def sweep_row(value, geometry: dict, splats: float) -> dict:
