@@ -24,6 +24,7 @@ Float, UInt32, Array3f, Array3u = _m.Float, _m.UInt32, _m.Array3f, _m.Array3u
 
 NEWTON_STEPS = 4
 NEWTON_TOLERANCE = 1e-5  # voxels: a point this close to the zero set takes no further step
+GRADIENT_STEP = 0.02  # voxels: the central-difference step of the exact field's gradient
 CORNERS = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)])  # (x, y, z) offsets
 CUBE_EDGES = [(i, i | (1 << a)) for a in range(3) for i in range(8) if not i & (1 << a)]
 
@@ -55,8 +56,7 @@ def _active_cells(field: SparseField):
     neg = corners < 0
     active = neg.any(-1) & ~neg.all(-1)
     b, z, y, x = np.nonzero(active)
-    blocks = np.stack([c.numpy() for c in field.block], -1).astype(np.int64)
-    nodes = blocks[b] * BLOCK + np.stack([x, y, z], -1)
+    nodes = _block_coords(field)[b] * BLOCK + np.stack([x, y, z], -1)
     return nodes, b, corners[active]
 
 
@@ -72,8 +72,12 @@ def _crossing_mean(values: np.ndarray) -> np.ndarray:
     return total / count[:, None]
 
 
+def _block_coords(field: SparseField) -> np.ndarray:
+    return np.stack([c.numpy() for c in field.block], -1).astype(np.int64)
+
+
 def _block_keys(field: SparseField) -> tuple[np.ndarray, np.ndarray]:
-    blocks = np.stack([c.numpy() for c in field.block], -1).astype(np.int64)
+    blocks = _block_coords(field)
     key = _key(blocks, np.array(field.dims) // BLOCK + 2)
     order = np.argsort(key)
     return key[order], order
@@ -121,27 +125,47 @@ def exact_field(field: SparseField, table: EditTable, p: np.ndarray, offsets=(np
 
 
 def gradient(field: SparseField, table: EditTable, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(f, ∇f) of the exact field at ``p`` by central differences of step 0.02 voxel (small against curvature,
-    large against float32 rounding of the distances)."""
-    e = 0.02 * field.voxel_size
+    """(f, ∇f) of the exact field at ``p`` by central differences of step :data:`GRADIENT_STEP` voxel (small
+    against curvature, large against float32 rounding of the distances)."""
+    e = GRADIENT_STEP * field.voxel_size
     offsets = [np.zeros(3)] + [s * e * np.eye(3)[a] for a in range(3) for s in (1.0, -1.0)]
     f = exact_field(field, table, p, offsets)
     return f[0], np.stack([(f[1 + 2 * a] - f[2 + 2 * a]) / (2 * e) for a in range(3)], -1)
 
 
 def _project(field: SparseField, table: EditTable, p: np.ndarray, blocks: np.ndarray) -> np.ndarray:
-    """Newton steps onto the zero set, each point kept inside its own block (where its list is exact)."""
-    lo = field.origin + np.stack([c.numpy() for c in field.block], -1)[blocks] * BLOCK * field.voxel_size
-    hi = lo + BLOCK * field.voxel_size
-    todo = np.arange(len(p))
-    for _ in range(NEWTON_STEPS):
-        f, grad = gradient(field, table, p[todo])
-        step = f[:, None] * grad / np.maximum(np.sum(grad * grad, -1, keepdims=True), 1e-12)
-        p[todo] = np.clip(p[todo] - step, lo[todo], hi[todo])
-        todo = todo[np.abs(f) > NEWTON_TOLERANCE * field.voxel_size]  # converged points stop early
-        if not todo.size:
-            break
-    return p
+    """Newton steps onto the zero set in one Dr.Jit loop, each point folding its own block's list (exact there) and
+    kept inside that block; the gradient is the central difference of :func:`gradient`. A point whose |f| is
+    within the tolerance takes no further step."""
+    if not len(p):
+        return p
+    order = np.argsort(blocks, kind="stable")  # the lanes of a packet fold the same list
+    b = UInt32(np.ascontiguousarray(blocks[order], dtype=np.uint32))
+    begin, end = dr.gather(UInt32, field.edit_begin, b), dr.gather(UInt32, field.edit_end, b)
+    h = field.voxel_size
+    lo = Array3f(
+        *(Float(np.ascontiguousarray(c)) for c in (field.origin + _block_coords(field)[blocks[order]] * BLOCK * h).T)
+    )
+    hi = lo + BLOCK * h
+    e = GRADIENT_STEP * h
+    axes = [Array3f(*(e if i == a else 0.0 for i in range(3))) for a in range(3)]
+    tolerance = NEWTON_TOLERANCE * h
+
+    def step(i, x, done):
+        probes = (x, *(x + s * d for d in axes for s in (1.0, -1.0)))
+        f = [sample.distance for sample in fold_points(table, probes, field.edit_index, begin, end)]
+        g = Array3f(*((f[1 + 2 * a] - f[2 + 2 * a]) / (2 * e) for a in range(3)))
+        done |= dr.abs(f[0]) <= tolerance
+        moved = dr.clip(x - g * (f[0] / dr.maximum(dr.squared_norm(g), 1e-12)), lo, hi)
+        return i + 1, dr.select(done, x, moved), done
+
+    x = device_points(p[order])
+    _, x, _ = dr.while_loop(
+        (UInt32(0), x, dr.zeros(_m.Bool, len(p))), lambda i, x, done: (i < NEWTON_STEPS) & ~done, step
+    )
+    out = np.empty_like(p)
+    out[order] = np.stack([c.numpy() for c in x], -1)
+    return out
 
 
 def surface_nets(field: SparseField, table: EditTable) -> Mesh:
