@@ -30,7 +30,8 @@ Per frame, for every (instance, group) pair of every LOD level, then for the clu
 - Resolve: each pixel's winning slot gives back (instance, cluster, point); the gbuffer holds its world normal,
   albedo, roughness, instance and point id, coverage, and the view depth where the pixel's ray (through its sample
   position: the pixel centre less the frame jitter) meets the point's tangent plane, clamped to the point's depth ±
-  ``footprint`` pixels' width (a splat is a small disc facing along its normal, not a camera-facing square).
+  8 × the splat's side in pixel widths (a splat is a small disc facing along its normal, not a camera-facing
+  square; the clamp only stops rays that graze the plane).
 
 Slots: the i-th visible (instance, cluster) pair owns the :data:`CLUSTER_SIZE` slots from ``256 i``, one per point
 position in the cluster; a splat's key carries its slot, from which the resolve recovers what it drew.
@@ -61,6 +62,7 @@ Float, UInt32, UInt64, Bool, Array3f = _m.Float, _m.UInt32, _m.UInt64, _m.Bool, 
 MIN_KEEP = 0.25
 BATCHES = 16  # lanes per (instance, cluster) pair, each walking CLUSTER_SIZE / BATCHES points
 GAP_DEPTH_PIXELS = 4.0  # a gap's two neighbours lie on one surface when their depths differ by less than this
+GRAZING_SLOPE = 8.0  # the resolve trusts a splat's tangent plane up to this depth change per pixel width
 MAX_FOOTPRINT = 16  # pixels: the largest splat side, for points whose voxels cover more than `spacing` pixels
 BACKFACE_MARGIN = 0.05  # cos of 87°: points facing further away than this are dropped (normals carry ~2° of error)
 EMPTY = 0xFFFFFFFFFFFFFFFF
@@ -466,7 +468,7 @@ def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, s
             px -= radius * disc_r * dr.cos(phi)
             py -= radius * disc_r * dr.sin(phi)
         key = (UInt64(dr.reinterpret_array(UInt32, depth)) << 32) | UInt64(slot)
-        side = UInt32(dr.clip(dr.ceil(fp * s_l / view.spacing), fp, MAX_FOOTPRINT))
+        side = _splat_side(s_l, fp, view)
         x0 = _m.Int32(dr.floor(px + 0.5 - 0.5 * Float(side)))
         y0 = _m.Int32(dr.floor(py + 0.5 - 0.5 * Float(side)))
         base = active & (side == fp)
@@ -492,6 +494,11 @@ def _splat_points(points, settings, view, inst_arrays, lanes, visible, buffer, s
     return dr.sum(kept), dr.sum(writes)
 
 
+def _splat_side(s_l, footprint: int, view: _View):
+    """The splat's side in pixels, for a level whose voxel covers ``s_l`` pixels (module docstring)."""
+    return UInt32(dr.clip(dr.ceil(footprint * s_l / view.spacing), footprint, MAX_FOOTPRINT))
+
+
 def _fill_gaps(buffer, view: _View, size):
     """The buffer with one-pixel gaps within a surface closed (module docstring)."""
     w, h = size
@@ -513,7 +520,7 @@ def _fill_gaps(buffer, view: _View, size):
 
 def _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, size) -> GBuffer:
     """The gbuffer of the winning keys (module docstring)."""
-    sr, rot, tr, _ = inst_arrays
+    sr, rot, tr, scale_buf = inst_arrays
     lane_inst, lane_cluster, _, _ = lanes
     w, h = size
     covered = buffer != UInt64(EMPTY)
@@ -533,7 +540,9 @@ def _resolve(points, settings, view, inst_arrays, lanes, visible, buffer, size) 
     ray = view.vec("forward") + sx * view.vec("right") + sy * view.vec("up")  # depth 1 along forward
     eye = view.vec("position")
     plane_depth = dr.dot(world - eye, normal) / dr.dot(ray, normal)
-    reach = settings.footprint * point_depth / view.f_px
+    s_l = dr.gather(Float, points.cluster_voxel, cluster, covered) * dr.gather(Float, scale_buf, inst, covered)
+    side = _splat_side(s_l * view.f_px / point_depth, settings.footprint, view)
+    reach = GRAZING_SLOPE * Float(side) * point_depth / view.f_px
     depth = dr.select(
         dr.isfinite(plane_depth), dr.clip(plane_depth, point_depth - reach, point_depth + reach), point_depth
     )

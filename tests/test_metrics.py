@@ -66,6 +66,18 @@ def test_flip_is_zero_for_equal_images_grows_with_error_and_refuses_bad_input():
         flip_map(ref[..., :2], ref[..., :2], hdr=False)
 
 
+def test_flip_exiting_the_process_becomes_an_error(monkeypatch):
+    """flip-evaluator calls sys.exit on arguments it refuses; the metric raises instead of ending the run."""
+    import sys
+
+    import flip_evaluator
+
+    monkeypatch.setattr(flip_evaluator, "evaluate", lambda *a, **k: sys.exit(1))
+    ref = RNG.uniform(0.2, 0.8, (8, 8, 3))
+    with pytest.raises(ValueError, match="FLIP refused"):
+        flip(ref, ref, hdr=True)
+
+
 def synthetic(bias: float, sigma: float, sigma_ref: float, runs: int, shape=(40, 50, 3)):
     truth = RNG.uniform(0.2, 1.0, shape)
     x = truth + bias + RNG.normal(0, sigma, (runs, *shape))

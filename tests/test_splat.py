@@ -89,7 +89,8 @@ def test_coverage_matches_the_exact_silhouette(blob_points, distance):
 
 def test_depth_and_normals_agree_with_sphere_tracing(blob_points):
     """Two pixels away from silhouettes and depth steps (where a nearer splat's footprint overlaps the farther
-    surface by design): view depth within a voxel, normals within a few degrees, material as the field's."""
+    surface by design): view depth within a fraction of a voxel, normals within a few degrees, material as the
+    field's."""
     voxel = float(np.max(np.subtract(*BLOB.bounds()[::-1]))) / BLOB.resolution
     errors, angles, albedo = [], [], []
     for direction in DIRECTIONS:
@@ -103,7 +104,7 @@ def test_depth_and_normals_agree_with_sphere_tracing(blob_points):
         albedo.append(np.abs(gb.albedo - exact.albedo)[inner].max(-1))
     errors, angles, albedo = np.concatenate(errors), np.concatenate(angles), np.concatenate(albedo)
     assert len(errors) > 10000
-    assert np.median(errors) < 0.3 and np.percentile(errors, 99) < 2.0
+    assert np.median(errors) < 0.1 and np.percentile(errors, 99) < 1.0
     assert np.median(angles) < 2.0 and np.percentile(angles, 95) < 10.0
     assert np.median(albedo) < 0.01 and np.percentile(albedo, 95) < 0.05
 
