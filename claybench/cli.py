@@ -557,46 +557,15 @@ def compare_step(scene: Scene, realtime_dir: Path, ref_dir: Path, out_dir: Path,
     return written[1]
 
 
-SWEEPS = {
-    "lod_bias": [-1.0, -0.5, 0.0, 0.5, 1.0, 2.0],
-    "keep": [0.25, 0.5, 1.0, 2.0],
-    "jitter": [False, True],
-}
-SWEEP_RUNS = 2
-
-
 def splat_sweeps(scene: Scene, ref_dir: Path, box=None) -> dict:
-    """Each splatter setting of :data:`SWEEPS` varied alone, :data:`SWEEP_RUNS` runs each, scored against the
-    reference's AOVs."""
-    import dataclasses
-
-    from comparisons.geometry import score_geometry
-    from comparisons.metrics import crop
-    from comparisons.score import sweep_row
+    """:func:`comparisons.sweeps.splat_sweeps` against the reference folder, with a progress bar."""
+    from comparisons import sweeps
     from offline.reference import read_reference
-    from realtime.gbuffer import channels
-    from realtime.runs import build_points, frame_meta, render_runs
-    from realtime.splat import SplatScene, SplatSettings
 
     reference, _ = read_reference(ref_dir)
-    reference = {k: crop(v, box) for k, v in reference.items()}
-    models = build_points(scene)
-    points = SplatScene.of(models)
-    voxel = frame_meta(scene, models, SplatSettings(), 0, 1, 0)["instance_voxel"]
-    out_rows = {}
     with Progress(console=err, transient=True) as progress:
-        task = progress.add_task("sweeping splatter settings", total=sum(len(v) for v in SWEEPS.values()))
-        for setting, values in SWEEPS.items():
-            rows = []
-            for value in values:
-                settings = dataclasses.replace(SplatSettings(), **{setting: value})
-                gbuffers = render_runs(points, scene, settings, 100, SWEEP_RUNS, 0)
-                runs = [{k: crop(v, box) for k, v in channels(gb).items()} for gb in gbuffers]
-                geometry = score_geometry(runs, reference, voxel)
-                rows.append(sweep_row(value, geometry, float(np.mean([gb.stats["splats"] for gb in gbuffers]))))
-                progress.advance(task)
-            out_rows[setting] = rows
-    return out_rows
+        task = progress.add_task("sweeping splatter settings", total=sweeps.step_count())
+        return sweeps.splat_sweeps(scene, reference, box, on_step=lambda: progress.advance(task))
 
 
 def main() -> None:

@@ -185,17 +185,3 @@ def _finite(value):
     if isinstance(value, list):
         return [_finite(v) for v in value]
     return value
-
-
-def sweep_row(value, geometry: dict, splats: float) -> dict:
-    """One sweep row: the setting's value and the mean geometry scores, flattened to numbers."""
-    m = geometry["mean"]
-    return {
-        "value": value,
-        "holes": m["holes"],
-        "extra": m["extra"],
-        "depth_voxels": m["depth_voxels"]["mean"],
-        "normal_degrees": m["normal_degrees"]["mean"],
-        "albedo_delta_e2000": m["albedo_delta_e2000"]["mean"],
-        "splats": splats,
-    }
