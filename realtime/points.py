@@ -20,8 +20,8 @@ Packing (8 bytes per point). ``geometry``: the position quantised in the cluster
 0-17) and the octahedral normal at 7 bits per component (bits 18-31). ``material``: the field's own word
 (:func:`realtime.sparse_field.pack_material`: sRGB8 albedo, roughness8). Roughness travels in the material word,
 where it keeps 8 bits, rather than in the geometry word, where it would leave the normal 4 bits fewer.
-Decode errors: position ≤ half a quantisation step (box extent / 126 per axis); normal ≤ about 1.5°
-(:func:`decode_error` measures both).
+Decode errors: position ≤ half a quantisation step (box extent / 126 per axis); normal ≤ 1.9° (measured over
+200k random directions: 0.67° mean; :func:`decode_error` measures both on a cloud).
 """
 
 from __future__ import annotations
@@ -78,8 +78,8 @@ class PointCloud:
 
     @property
     def bytes_per_point(self) -> float:
-        """Storage of the points themselves (geometry + material words); cluster records excluded."""
-        return 8.0
+        """Storage of the points themselves (the geometry and material words); cluster records excluded."""
+        return float(dr.itemsize_v(self.geometry) + dr.itemsize_v(self.material))
 
     def cluster_of_point(self):
         """UInt32 cluster index of every point (expanded from the cluster ranges)."""
