@@ -107,6 +107,11 @@ def test_compare_reads_the_folders_and_refuses_mismatches(tmp_path):
     assert r.exit_code == 0, r.output
     cropped = json.loads((tmp_path / "crop" / "scores.json").read_text())
     assert cropped["crop"] == [10, 60, 20, 140] and cropped["albedo_image"]["pixels"] <= 50 * 120
+    assert cli("frame", "tiny", "--out", tmp_path / "one", "--scale", 0.25).exit_code == 0
+    r = cli("compare", tmp_path / "one", tmp_path / "gt", "--out", tmp_path / "cmp_one")
+    assert r.exit_code == 0, r.output
+    single = json.loads((tmp_path / "cmp_one" / "scores.json").read_text())
+    assert single["geometry"]["runs"] == 1 and "decomposition" not in single["geometry"]
     for bad in ("1,2,3", "10,5,0,10", "0,10,0,999"):
         r = cli("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "bad", "--crop", bad)
         assert r.exit_code == 2 and "crop" in r.output and not (tmp_path / "bad").exists()
