@@ -26,7 +26,7 @@ from .mesh import Mesh, MeshError
 from .translate import ModelMesh
 
 MESH_FORMAT = 1  # bump when meshing changes what a cached file would contain
-BYTES_PER_BLOCK = 10_000  # peak bytes per band block while meshing: head_50k at 1024³ peaked at 18.3 GB, 1.87M blocks
+BYTES_PER_BLOCK = 6_000  # peak bytes per band block while meshing: head_50k at 1024³ peaked at 10.6 GB, 1.87M blocks
 DEFAULT_MEMORY_CAP = 16 * 2**30
 
 _VERTEX = np.dtype(

@@ -30,7 +30,7 @@ def mesh_job(name: str, queue) -> None:
 
     model = next(m for s in builtin.names() for m in builtin.get(s).models if m.name == name)
     start = time.perf_counter()
-    mm = model_mesh(model, memory_cap=22 * 2**30)  # the 50k model at 1024³ needs ~18 GB: above the default cap
+    mm = model_mesh(model)  # the 50k model at 1024³: about 10.6 GB, under the default cap
     queue.put(
         {
             "Job": f"mesh {name}",
