@@ -88,6 +88,8 @@ def sample_coordinates(index, block_count: int):
 
 def node_position(origin: np.ndarray, voxel_size: float, node):
     """``origin + node · voxel_size`` in float32, with opaque constants so one kernel serves every grid."""
+    if dr.width(node) == 0:  # Dr.Jit refuses arithmetic between empty arrays and scalars
+        return Array3f()
     o = Array3f(*(dr.opaque(Float, float(x)) for x in origin))
     return o + Array3f(node) * dr.opaque(Float, voxel_size)
 

@@ -78,7 +78,6 @@ def dense_sign_changes(model, field):
 
 
 def sparse_sign_changes(field):
-    nodes, _ = stored_samples(field)
     d = field.block_samples(field.distance.numpy())  # [block, z, y, x]
     found = set()
     blocks = np.stack([c.numpy() for c in field.block], -1).astype(np.int64) * BLOCK
