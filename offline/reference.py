@@ -12,7 +12,6 @@ albedo.B``, ``roughness``, ``coverage``, and each AOV's variance of the mean ove
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from shared_scene.errors import ClaybenchError
-from shared_scene.files import atomic_write, refuse_existing
+from shared_scene.files import read_document, refuse_existing, write_document
 from shared_scene.imageio import linear_to_srgb, read_exr, write_exr, write_png
 from shared_scene.scene import Scene
 
@@ -114,22 +113,16 @@ def write_reference(ref: ReferenceSet, out_dir: Path, meta: dict, overwrite: boo
     write_png(targets[2], linear_to_srgb(np.repeat(ao.mean[..., None], 3, -1)))
     write_png(targets[3], 0.5 + 0.5 * aov.normal)
     write_png(targets[4], linear_to_srgb(aov.albedo))
-    document = {"format": FORMAT, "version": 1, "spp": rad.spp, "seeds": rad.seeds, "ao_distance": ref.ao_distance}
-    atomic_write(targets[5], lambda tmp: tmp.write_text(json.dumps({**document, **meta}, indent=1) + "\n"))
+    fields = {"spp": rad.spp, "seeds": rad.seeds, "ao_distance": ref.ao_distance, **meta}
+    write_document(targets[5], FORMAT, fields)
     return targets
 
 
 def read_reference(folder: Path) -> tuple[dict[str, np.ndarray], dict]:
     """(the EXR planes, the reference.json document) of a folder :func:`write_reference` wrote."""
     folder = Path(folder)
-    meta_path, exr = folder / OUTPUTS[5], folder / OUTPUTS[0]
-    for path in (meta_path, exr):
-        if not path.is_file():
-            raise ClaybenchError(f"{path}: no such file; is {folder} the output of `claybench gt`?")
-    try:
-        meta = json.loads(meta_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ClaybenchError(f"{meta_path}: not JSON ({exc.msg}, line {exc.lineno})") from None
-    if meta.get("format") != FORMAT:
-        raise ClaybenchError(f"{meta_path}: format: not a {FORMAT} document")
+    meta = read_document(folder / OUTPUTS[5], FORMAT, "claybench gt")
+    exr = folder / OUTPUTS[0]
+    if not exr.is_file():
+        raise ClaybenchError(f"{exr}: no such file; is {folder} the output of `claybench gt`?")
     return read_exr(exr), meta

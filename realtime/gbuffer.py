@@ -9,14 +9,13 @@ ground truth's AOV channels (:mod:`offline.reference`), so a comparison reads bo
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from shared_scene.errors import ClaybenchError
-from shared_scene.files import atomic_write, refuse_existing
+from shared_scene.files import read_document, refuse_existing, write_document
 from shared_scene.imageio import linear_to_srgb, read_exr, write_exr, write_png
 
 NO_ID = 0xFFFFFFFF
@@ -61,8 +60,7 @@ def write_runs(runs: list[GBuffer], out_dir: Path, meta: dict, overwrite: bool =
     first = runs[0]
     write_png(out_dir / PREVIEWS[0], linear_to_srgb(first.albedo))
     write_png(out_dir / PREVIEWS[1], np.where(first.coverage[..., None], 0.5 + 0.5 * first.normal, 0.0))
-    document = {"format": FORMAT, "version": 1, "runs": len(runs), **meta}
-    atomic_write(out_dir / META, lambda tmp: tmp.write_text(json.dumps(document, indent=1) + "\n"))
+    write_document(out_dir / META, FORMAT, {"runs": len(runs), **meta})
     return targets
 
 
@@ -70,14 +68,9 @@ def read_runs(folder: Path) -> tuple[list[dict[str, np.ndarray]], dict]:
     """(the runs' EXR planes, the frame.json document) of a folder :func:`write_runs` wrote."""
     folder = Path(folder)
     meta_path = folder / META
-    if not meta_path.is_file():
-        raise ClaybenchError(f"{meta_path}: no such file; is {folder} the output of `claybench frame`?")
-    try:
-        meta = json.loads(meta_path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ClaybenchError(f"{meta_path}: not JSON ({exc.msg}, line {exc.lineno})") from None
-    if meta.get("format") != FORMAT or not isinstance(meta.get("runs"), int) or meta["runs"] < 1:
-        raise ClaybenchError(f"{meta_path}: format: not a {FORMAT} document with runs >= 1")
+    meta = read_document(meta_path, FORMAT, "claybench frame")
+    if not isinstance(meta.get("runs"), int) or meta["runs"] < 1:
+        raise ClaybenchError(f"{meta_path}: runs: must be an integer >= 1")
     runs = []
     for k in range(meta["runs"]):
         path = folder / f"gbuffer_{k}.exr"

@@ -3,6 +3,7 @@ replaced only when the caller says so, so a failed or refused write never damage
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from collections.abc import Callable, Iterable
@@ -40,3 +41,24 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def write_document(path: Path, fmt: str, fields: dict) -> None:
+    """Write ``{"format": fmt, "version": 1, **fields}`` as indented JSON, atomically."""
+    document = {"format": fmt, "version": 1, **fields}
+    atomic_write(path, lambda tmp: tmp.write_text(json.dumps(document, indent=1) + "\n"))
+
+
+def read_document(path: Path, fmt: str, producer: str) -> dict:
+    """The JSON document :func:`write_document` wrote at ``path``; a missing file, bad JSON or another format is a
+    :class:`ClaybenchError` naming the file (and ``producer``, the command that writes such folders)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ClaybenchError(f"{path}: no such file; is {path.parent} the output of `{producer}`?")
+    try:
+        document = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ClaybenchError(f"{path}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    if not isinstance(document, dict) or document.get("format") != fmt:
+        raise ClaybenchError(f"{path}: format: not a {fmt} document")
+    return document
