@@ -18,6 +18,8 @@ import numpy as np
 from shared_scene.camera import CameraFrame
 from shared_scene.scene import Camera
 
+from .render import mean_and_variance
+
 MAX_RAYS = 1 << 22  # camera rays traced at once
 
 
@@ -30,15 +32,11 @@ class AOVs:
     coverage: np.ndarray  # (H, W) fraction of the pixel's rays that hit
 
 
-def aov_mean_and_variance(runs: list[AOVs]) -> tuple[AOVs, AOVs]:
-    """The mean of K independent AOV renders and the unbiased variance of that mean, field by field (as
-    :func:`offline.render.mean_and_variance` does for radiance)."""
-    k = len(runs)
-    fields = AOVs.__dataclass_fields__
-    stacks = {f: np.stack([getattr(r, f) for r in runs]) for f in fields}
-    mean = {f: v.mean(0) for f, v in stacks.items()}
-    variance = {f: ((v - mean[f]) ** 2).sum(0) / (k * (k - 1)) for f, v in stacks.items()}
-    return AOVs(**mean), AOVs(**variance)
+def aov_mean_and_variance(runs: list[AOVs], spp: int) -> tuple[AOVs, AOVs]:
+    """The mean of K independent AOV renders and the unbiased variance of that mean, field by field, by
+    :func:`offline.render.mean_and_variance`."""
+    fields = {f: mean_and_variance([getattr(r, f) for r in runs], spp) for f in AOVs.__dataclass_fields__}
+    return AOVs(**{f: r.mean for f, r in fields.items()}), AOVs(**{f: r.variance for f, r in fields.items()})
 
 
 def _row_bands(camera: Camera, spp: int) -> list[tuple[int, int]]:

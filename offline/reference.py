@@ -84,7 +84,7 @@ def render_reference(
     surfaces = mitsuba_scene(scene.model_copy(update={"fog": None}), folder, meshes, spp, max_depth=1)
     ao = [render_ao(surfaces, scene.camera, spp, ao_distance, seed=2 * k + 1) for k in range(seeds)]
     aovs, aov_variance = aov_mean_and_variance(
-        [render_aovs(surfaces, scene.camera, spp, seed=2 * k) for k in range(seeds)]
+        [render_aovs(surfaces, scene.camera, spp, seed=2 * k) for k in range(seeds)], spp
     )
     refs = {name: mean_and_variance(imgs, spp) for name, imgs in images.items()}
     return ReferenceSet(refs, mean_and_variance(ao, spp), aovs, aov_variance, ao_distance)
