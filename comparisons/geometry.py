@@ -21,7 +21,7 @@ import numpy as np
 
 from shared_scene.imageio import linear_to_srgb
 
-from .decompose import decompose
+from .decompose import Decomposition, decompose
 from .metrics import delta_e2000_map
 
 NO_ID = 0xFFFFFFFF
@@ -100,27 +100,27 @@ def score_run(run: dict, reference: dict, instance_voxel: list[float]) -> dict:
 
 
 def score_geometry(runs: list[dict], reference: dict, instance_voxel: list[float]) -> dict:
-    """Per-run scores, their mean over the runs, and (for ≥ 2 runs) the bias/noise split of coverage, depth (in
-    world units) and albedo (module docstring)."""
+    """Per-run scores and their mean over the runs (module docstring)."""
     per_run = [score_run(r, reference, instance_voxel) for r in runs]
-    out = {"runs": len(runs), "per_run": per_run, "mean": _mean_scores(per_run)}
-    if len(runs) >= 2:
-        covered_ref, _ = reference_masks(reference)
-        all_covered = covered_ref & np.all([np.asarray(r["coverage"]) > 0 for r in runs], axis=0)
-        coverage = np.stack([np.asarray(r["coverage"], dtype=np.float64) for r in runs])
-        out["decomposition"] = {
-            "coverage": decompose(coverage, reference["coverage"], reference["var.coverage"]).as_dict(),
-            "depth": decompose(
-                np.stack([r["Z"] for r in runs]), reference["Z"], reference["var.Z"], all_covered
-            ).as_dict(),
-            "albedo": decompose(
-                np.stack([vec(r, "albedo", "RGB") for r in runs]),
-                vec(reference, "albedo", "RGB"),
-                vec(reference, "var.albedo", "RGB"),
-                all_covered,
-            ).as_dict(),
-        }
-    return out
+    return {"runs": len(runs), "per_run": per_run, "mean": _mean_scores(per_run)}
+
+
+def decompositions(runs: list[dict], reference: dict) -> dict[str, Decomposition]:
+    """The bias/noise split over ≥ 2 runs of coverage (every pixel), depth (in world units) and albedo (the pixels
+    covered in the reference and in every run)."""
+    covered_ref, _ = reference_masks(reference)
+    all_covered = covered_ref & np.all([np.asarray(r["coverage"]) > 0 for r in runs], axis=0)
+    coverage = np.stack([np.asarray(r["coverage"], dtype=np.float64) for r in runs])
+    return {
+        "coverage": decompose(coverage, reference["coverage"], reference["var.coverage"]),
+        "depth": decompose(np.stack([r["Z"] for r in runs]), reference["Z"], reference["var.Z"], all_covered),
+        "albedo": decompose(
+            np.stack([vec(r, "albedo", "RGB") for r in runs]),
+            vec(reference, "albedo", "RGB"),
+            vec(reference, "var.albedo", "RGB"),
+            all_covered,
+        ),
+    }
 
 
 def _mean_scores(per_run: list[dict]) -> dict:

@@ -37,8 +37,7 @@ from shared_scene.files import atomic_write, refuse_existing
 from shared_scene.imageio import linear_to_srgb, write_exr
 
 from . import metrics, plots, report
-from .decompose import decompose
-from .geometry import error_maps, reference_masks, score_geometry, vec
+from .geometry import decompositions, error_maps, reference_masks, score_geometry, vec
 
 FORMAT = "claybench-scores"
 HEATMAPS = {  # error map → (file, title, unit, colour-bar top (None: the 99th percentile), colour map)
@@ -113,19 +112,9 @@ def compare(
     }
     images = {"run": runs[0], "reference": reference, "errors": error_maps(runs[0], reference, voxel)}
     if len(runs) >= 2:
-        covered_ref, _ = reference_masks(reference)
-        albedo = decompose(
-            np.stack([vec(r, "albedo", "RGB") for r in runs]),
-            vec(reference, "albedo", "RGB"),
-            vec(reference, "var.albedo", "RGB"),
-            covered_ref,
-        )
-        coverage = decompose(
-            np.stack([np.asarray(r["coverage"], dtype=np.float64) for r in runs]),
-            reference["coverage"],
-            reference["var.coverage"],
-        )
-        images["decomposition"] = {"albedo": albedo, "coverage": coverage}
+        parts = decompositions(runs, reference)
+        scores["geometry"]["decomposition"] = {k: d.as_dict() for k, d in parts.items()}
+        images["decomposition"] = parts
     return scores, images
 
 

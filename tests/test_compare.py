@@ -13,7 +13,7 @@ from PIL import Image
 from typer.testing import CliRunner
 
 from claybench.cli import app
-from comparisons.geometry import score_geometry, score_run
+from comparisons.geometry import decompositions, score_geometry, score_run
 
 runner = CliRunner()
 
@@ -52,8 +52,8 @@ def test_geometry_scores_count_holes_extras_and_depth_in_voxels():
     runs = [plane_channels(2.0 + d, cover >= 1) for d in (0.0, 0.02)]
     g = score_geometry(runs, reference, [0.02])
     assert g["mean"]["depth_voxels"]["mean"] == pytest.approx(0.5)
-    depth = g["decomposition"]["depth"]
-    assert depth["noise"] == pytest.approx(0.02**2 / 2) and depth["bias2"] == pytest.approx(0.01**2 - 0.02**2 / 4)
+    depth = decompositions(runs, reference)["depth"]
+    assert depth.noise == pytest.approx(0.02**2 / 2) and depth.bias2 == pytest.approx(0.01**2 - 0.02**2 / 4)
 
 
 @pytest.fixture(scope="module")
