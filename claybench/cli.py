@@ -199,14 +199,14 @@ def demo(
             )
     out.print(eval_table(evaluator_rows(scene, None, None), title="evaluator: default scene"))
     out.rule("realtime gbuffer (claybench frame default)")
-    realtime_frame(scene, out_dir / "frame", SplatSettings(), 0, 1, 0, overwrite)
+    points = realtime_frame(scene, out_dir / "frame", SplatSettings(), 0, 1, 0, overwrite)
     out.rule("ground-truth preview (claybench gt default for the full reference)")
     ground_truth(scene, "default", Path.cwd(), out_dir / "gt", 16, 2, 8, 0.5, 0.5, 0.25, overwrite)
     out.rule("report: realtime against the ground-truth preview (claybench score default for the full one)")
     preview = scene.model_copy(update={"camera": scene.camera.scaled(0.25)})
-    realtime_frame(preview, out_dir / "report" / "realtime", SplatSettings(), 0, 2, 0, overwrite)
     rt_dir, report_dir = out_dir / "report" / "realtime", out_dir / "report"
-    report = compare_step(preview, rt_dir, out_dir / "gt", report_dir, True, None, overwrite)
+    realtime_frame(preview, rt_dir, SplatSettings(), 0, 2, 0, overwrite, points)
+    report = compare_step(preview, points, rt_dir, out_dir / "gt", report_dir, True, None, overwrite)
     out.print(f"[bold]report:[/] {report.resolve()}")
 
 
@@ -395,24 +395,17 @@ def frame(
 
 
 def realtime_frame(
-    scene: Scene, out_dir: Path, settings, seed: int, runs: int, frame_index: int, overwrite: bool
-) -> None:
-    """Points, runs and gbuffers of ``scene``, with the tables of what was built and how long it took."""
-    import drjit as dr
-
+    scene: Scene, out_dir: Path, settings, seed: int, runs: int, frame_index: int, overwrite: bool, points=None
+):
+    """Runs and gbuffers of ``scene``, with the tables of what was built and how long it took; the points are
+    built (and their table printed) unless ``points``, a ``SplatScene`` of the same models, is given. Returns the
+    points, for the next frame of the same models."""
     from realtime.gbuffer import outputs, write_runs
-    from realtime.runs import build_points, frame_meta, render_runs
-    from realtime.splat import SplatScene
+    from realtime.runs import frame_meta, render_runs
 
     refuse_existing([out_dir / name for name in outputs(runs)], overwrite)
-    with Progress(console=err, transient=True) as progress:
-        progress.add_task("building points", total=None)
-        start = time.perf_counter()
-        models = build_points(scene)
-        dr.sync_thread()
-        elapsed = time.perf_counter() - start
-    out.print(points_table(models, elapsed))
-    points = SplatScene.of(models)
+    if points is None:
+        points = scene_points(scene)
     start = time.perf_counter()
     render_runs(points, scene, settings, seed, 1, frame_index)
     first = time.perf_counter() - start
@@ -427,9 +420,27 @@ def realtime_frame(
         f"{st['splats']:,} splats kept, {st['covered_pixels'] / (w * h):.1%} of pixels covered; splat + resolve "
         f"{again * 1e3:.1f} ms a run (first call, with kernel compilation, {first * 1e3:.0f} ms)"
     )
-    meta = frame_meta(scene, models, settings, seed, runs, frame_index)
+    meta = frame_meta(scene, points, settings, seed, runs, frame_index)
     for path in write_runs(gbuffers, out_dir, meta, overwrite):
         out.print(f"wrote {path}")
+    return points
+
+
+def scene_points(scene: Scene):
+    """Every model's LOD point clouds as one ``SplatScene``, with a progress bar and the table of the levels."""
+    import drjit as dr
+
+    from realtime.runs import build_points
+    from realtime.splat import SplatScene
+
+    with Progress(console=err, transient=True) as progress:
+        progress.add_task("building points", total=None)
+        start = time.perf_counter()
+        models = build_points(scene)
+        dr.sync_thread()
+        elapsed = time.perf_counter() - start
+    out.print(points_table(models, elapsed))
+    return SplatScene.of(models)
 
 
 def points_table(models: dict, seconds: float) -> Table:
@@ -530,7 +541,7 @@ def score_scene(scene, source, folder, out_dir, runs, spp, seeds, mesh_factor, s
     refuse_existing([out_dir / n for n in OUTPUTS] + [out_dir / "realtime" / n for n in frame_outputs(runs)], overwrite)
     scene = scene.model_copy(update={"camera": scene.camera.scaled(scale)})
     out.rule("realtime")
-    realtime_frame(scene, out_dir / "realtime", SplatSettings(), 0, runs, 0, overwrite)
+    points = realtime_frame(scene, out_dir / "realtime", SplatSettings(), 0, runs, 0, overwrite)
     out.rule("ground truth")
     settings = {"spp": spp, "seeds": seeds, "max_depth": 8, "ao_distance": 0.5, "mesh_factor": mesh_factor}
     ref_dir = reference_dir(reference_key(scene, folder, settings))
@@ -539,17 +550,18 @@ def score_scene(scene, source, folder, out_dir, runs, spp, seeds, mesh_factor, s
     else:
         ground_truth(scene, source, folder, ref_dir, spp, seeds, 8, 0.5, mesh_factor, 1.0, True)
     out.rule("compare")
-    return compare_step(scene, out_dir / "realtime", ref_dir, out_dir, sweep, box, overwrite)
+    return compare_step(scene, points, out_dir / "realtime", ref_dir, out_dir, sweep, box, overwrite)
 
 
-def compare_step(scene: Scene, realtime_dir: Path, ref_dir: Path, out_dir: Path, sweep: bool, box, overwrite) -> Path:
-    """Compare (with the sweeps when asked), print the scores, write the outputs; returns the report's path."""
+def compare_step(scene: Scene, points, realtime_dir: Path, ref_dir: Path, out_dir: Path, sweep: bool, box, overwrite):
+    """Compare (with the sweeps of ``scene``'s ``points`` when asked), print the scores, write the outputs; returns
+    the report's path."""
     from comparisons.score import compare as run_compare
     from comparisons.score import write_outputs
 
     scores, images = run_compare(realtime_dir, ref_dir, box=box)
     if sweep:
-        scores["sweeps"] = splat_sweeps(scene, ref_dir, box)
+        scores["sweeps"] = splat_sweeps(scene, points, ref_dir, box)
     print_scores(scores)
     written = write_outputs(scores, images, out_dir, overwrite)
     for path in written:
@@ -557,7 +569,7 @@ def compare_step(scene: Scene, realtime_dir: Path, ref_dir: Path, out_dir: Path,
     return written[1]
 
 
-def splat_sweeps(scene: Scene, ref_dir: Path, box=None) -> dict:
+def splat_sweeps(scene: Scene, points, ref_dir: Path, box=None) -> dict:
     """:func:`comparisons.sweeps.splat_sweeps` against the reference folder, with a progress bar."""
     from comparisons import sweeps
     from offline.reference import read_reference
@@ -565,7 +577,7 @@ def splat_sweeps(scene: Scene, ref_dir: Path, box=None) -> dict:
     reference, _ = read_reference(ref_dir)
     with Progress(console=err, transient=True) as progress:
         task = progress.add_task("sweeping splatter settings", total=sweeps.step_count())
-        return sweeps.splat_sweeps(scene, reference, box, on_step=lambda: progress.advance(task))
+        return sweeps.splat_sweeps(scene, points, reference, box, on_step=lambda: progress.advance(task))
 
 
 def main() -> None:

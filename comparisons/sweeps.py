@@ -12,7 +12,7 @@ from collections.abc import Callable
 import numpy as np
 
 from realtime.gbuffer import channels
-from realtime.runs import build_points, frame_meta, render_runs
+from realtime.runs import instance_voxels, render_runs
 from realtime.splat import SplatScene, SplatSettings
 from shared_scene.scene import Scene
 
@@ -42,13 +42,13 @@ def sweep_row(value, geometry: dict, splats: float) -> dict:
     }
 
 
-def splat_sweeps(scene: Scene, reference: dict, box=None, on_step: Callable[[], None] | None = None) -> dict:
-    """{setting: rows} for the reference's AOV planes (cropped to ``box`` like the runs); ``on_step`` after each
-    value."""
+def splat_sweeps(
+    scene: Scene, points: SplatScene, reference: dict, box=None, on_step: Callable[[], None] | None = None
+) -> dict:
+    """{setting: rows} of ``scene``'s points against the reference's AOV planes (cropped to ``box`` like the
+    runs); ``on_step`` after each value."""
     reference = {k: crop(v, box) for k, v in reference.items()}
-    models = build_points(scene)
-    points = SplatScene.of(models)
-    voxel = frame_meta(scene, models, SplatSettings(), 0, 1, 0)["instance_voxel"]
+    voxel = instance_voxels(scene, points)
     out = {}
     for setting, values in SWEEPS.items():
         rows = []

@@ -24,13 +24,18 @@ def render_runs(points: SplatScene, scene: Scene, settings: SplatSettings, seed:
     return [splat(points, scene, settings, seed + k, frame) for k in range(runs)]
 
 
-def frame_meta(scene: Scene, models: dict[str, ModelPoints], settings: SplatSettings, seed: int, runs: int, frame: int):
-    """What ``frame.json`` records: the frame, its seeds and settings, and each instance's level-0 voxel size in
-    world units (the model's voxel times the instance's scale), the unit of depth errors."""
+def instance_voxels(scene: Scene, points: SplatScene) -> list[float]:
+    """Each instance's level-0 voxel size in world units (its model's voxel times its scale): the unit of depth
+    errors."""
+    return [points.voxel0[i.model] * i.scale for i in scene.instances]
+
+
+def frame_meta(scene: Scene, points: SplatScene, settings: SplatSettings, seed: int, runs: int, frame: int) -> dict:
+    """What ``frame.json`` records: the frame, its seeds and settings, and :func:`instance_voxels`."""
     return {
         "resolution": list(scene.camera.resolution),
         "frame": frame,
         "seeds": [seed + k for k in range(runs)],
         "settings": dataclasses.asdict(settings),
-        "instance_voxel": [models[i.model].levels[0].voxel_size * i.scale for i in scene.instances],
+        "instance_voxel": instance_voxels(scene, points),
     }
