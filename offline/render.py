@@ -46,7 +46,7 @@ def model_mesh(
     evaluation) and a job over ``memory_cap`` is refused before it starts.
     """
     lo, hi = model.bounds()
-    resolution = max(8, round(factor * float(np.max(hi - lo)) / model.voxel_pitch((lo, hi))))
+    resolution = max(8, round(factor * model.sampled_resolution((lo, hi))))
     path = cache_path(model, resolution)
     if cache and path.is_file():
         return read_ply(path)

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-
 from shared_scene.field import EditTable
 from shared_scene.packing import EditColumns
 from shared_scene.scene import Model
@@ -41,8 +39,7 @@ class ModelPoints:
 def level_resolutions(model: Model, resolution: int | None = None, levels: int | None = None) -> list[int]:
     """``resolution`` (default: the model's own sampling) halved per level (module docstring)."""
     if resolution is None:
-        lo, hi = model.bounds()
-        resolution = round(float(np.max(hi - lo)) / model.voxel_pitch((lo, hi)))
+        resolution = round(model.sampled_resolution())
     out = [int(resolution)]
     while len(out) < (levels or MAX_LEVELS) and out[-1] // 2 >= MIN_RESOLUTION:
         out.append(out[-1] // 2)

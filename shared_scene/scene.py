@@ -109,6 +109,12 @@ class Model(Record):
         lo, hi = self.bounds() if bounds is None else bounds
         return float(np.max(hi - lo)) / self.resolution
 
+    def sampled_resolution(self, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> float:
+        """Voxels along the longest side of :meth:`bounds` at :meth:`voxel_pitch` (not rounded: with
+        ``voxel_size`` it need not be whole)."""
+        lo, hi = self.bounds() if bounds is None else bounds
+        return float(np.max(hi - lo)) / self.voxel_pitch((lo, hi))
+
     def grid_dims(self, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[int, int, int]:
         """Voxels per axis covering :meth:`bounds`."""
         lo, hi = self.bounds() if bounds is None else bounds
