@@ -45,8 +45,7 @@ def model_mesh(
     Read from the PLY cache when present (``cache``); otherwise the memory is estimated first (a coarse
     evaluation) and a job over ``memory_cap`` is refused before it starts.
     """
-    lo, hi = model.bounds()
-    resolution = max(8, round(factor * model.sampled_resolution((lo, hi))))
+    resolution = max(8, round(factor * model.sampled_resolution()))
     path = cache_path(model, resolution)
     if cache and path.is_file():
         return read_ply(path)
