@@ -165,7 +165,6 @@ def demo(
     16 spp), and end with the report of realtime against that preview."""
     from shared_scene.field import EditTable
     from shared_scene.imageio import write_png
-    from shared_scene.packing import EditColumns
     from shared_scene.slices import PLANES, field_slice, slice_image
 
     scene = builtin.get("default")
@@ -189,7 +188,7 @@ def demo(
         task = progress.add_task("field slices", total=len(scene.models) * len(PLANES))
         for model in scene.models:
             start = time.perf_counter()
-            table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+            table = EditTable.of(model.edits)
             for plane in PLANES:
                 write_png(target(model, plane), slice_image(field_slice(table, model, plane), model.voxel_pitch()))
                 progress.advance(task)
@@ -203,7 +202,7 @@ def demo(
     out.rule("ground-truth preview (claybench gt default for the full reference)")
     ground_truth(scene, "default", Path.cwd(), out_dir / "gt", 16, 2, 8, 0.5, 0.5, 0.25, overwrite)
     out.rule("report: realtime against the ground-truth preview (claybench score default for the full one)")
-    preview = scene.model_copy(update={"camera": scene.camera.scaled(0.25)})
+    preview = scene.scaled(0.25)
     rt_dir, report_dir = out_dir / "report" / "realtime", out_dir / "report"
     realtime_frame(preview, rt_dir, SplatSettings(), 0, 2, 0, overwrite, points)
     report = compare_step(preview, points, rt_dir, out_dir / "gt", report_dir, True, None, overwrite)
@@ -235,8 +234,8 @@ def eval_(
 def evaluator_rows(scene: Scene, names: list[str] | None, resolution: int | None) -> list[dict]:
     """Evaluate the named models (all by default) and build their points, with a progress bar; one stats row per
     model."""
-    from realtime import evaluate
     from realtime.points import build
+    from shared_scene.field import evaluate
 
     models = [m for m in scene.models if names is None or m.name in names]
     rows = []
@@ -295,7 +294,7 @@ def ground_truth(
 
     refuse_existing([out_dir / name for name in OUTPUTS], overwrite)
     require_supported(scene, folder, source)
-    scene = scene.model_copy(update={"camera": scene.camera.scaled(scale)})
+    scene = scene.scaled(scale)
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
@@ -389,7 +388,7 @@ def frame(
     from realtime.splat import SplatSettings
 
     scene = open_scene(file)
-    scene = scene.model_copy(update={"camera": scene.camera.scaled(scale)})
+    scene = scene.scaled(scale)
     settings = SplatSettings(lod_bias=lod_bias, keep=keep, footprint=footprint, jitter=jitter)
     realtime_frame(scene, out_dir, settings, seed, runs, frame_index, overwrite)
 
@@ -539,7 +538,7 @@ def score_scene(scene, source, folder, out_dir, runs, spp, seeds, mesh_factor, s
     from realtime.splat import SplatSettings
 
     refuse_existing([out_dir / n for n in OUTPUTS] + [out_dir / "realtime" / n for n in frame_outputs(runs)], overwrite)
-    scene = scene.model_copy(update={"camera": scene.camera.scaled(scale)})
+    scene = scene.scaled(scale)
     out.rule("realtime")
     points = realtime_frame(scene, out_dir / "realtime", SplatSettings(), 0, runs, 0, overwrite)
     out.rule("ground truth")

@@ -19,12 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from realtime.gbuffer import NO_ID
 from shared_scene.imageio import linear_to_srgb
 
 from .decompose import Decomposition, decompose
 from .metrics import delta_e2000_map
-
-NO_ID = 0xFFFFFFFF
 
 
 def vec(channels: dict[str, np.ndarray], prefix: str, names: str) -> np.ndarray:

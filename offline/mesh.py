@@ -15,9 +15,10 @@ from dataclasses import dataclass
 import drjit as dr
 import numpy as np
 
-from realtime.sparse_field import BLOCK, SparseField
 from shared_scene.backend import array_module
 from shared_scene.field import EditTable, device_points, fold_points
+from shared_scene.field.dual_grid import active_cells, corner_indices, crossing_mean, local_voxel
+from shared_scene.field.sparse import BLOCK, SparseField
 
 _m = array_module()
 Float, UInt32, Array3f, Array3u = _m.Float, _m.UInt32, _m.Array3f, _m.Array3u
@@ -25,8 +26,6 @@ Float, UInt32, Array3f, Array3u = _m.Float, _m.UInt32, _m.Array3f, _m.Array3u
 NEWTON_STEPS = 4
 NEWTON_TOLERANCE = 1e-5  # voxels: a point this close to the zero set takes no further step
 GRADIENT_STEP = 0.02  # voxels: the central-difference step of the exact field's gradient
-CORNERS = np.array([[(i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1] for i in range(8)])  # (x, y, z) offsets
-CUBE_EDGES = [(i, i | (1 << a)) for a in range(3) for i in range(8) if not i & (1 << a)]
 
 
 @dataclass(frozen=True)
@@ -50,26 +49,19 @@ class MeshError:
 
 
 def _active_cells(field: SparseField):
-    """Sign-change dual voxels: (lower-corner node (C, 3), block (C,), corner values (C, 8))."""
-    d = field.block_samples(field.distance.numpy())  # [block, z, y, x]
-    corners = np.stack([d[:, z : z + BLOCK, y : y + BLOCK, x : x + BLOCK] for x, y, z in CORNERS], -1)
-    neg = corners < 0
-    active = neg.any(-1) & ~neg.all(-1)
-    b, z, y, x = np.nonzero(active)
-    nodes = _block_coords(field)[b] * BLOCK + np.stack([x, y, z], -1)
-    return nodes, b, corners[active]
+    """Active dual voxels (:mod:`shared_scene.field.dual_grid`): (lower-corner node (C, 3), block (C,), corner
+    distances (C, 8))."""
+    b, c = active_cells(field)
+    values = np.stack([dr.gather(Float, field.distance, i).numpy() for i in corner_indices(field, b, c)], -1)
+    b = b.numpy().astype(np.int64)
+    nodes = _block_coords(field)[b] * BLOCK + np.stack(local_voxel(c.numpy().astype(np.int64)), -1)
+    return nodes, b, values
 
 
 def _crossing_mean(values: np.ndarray) -> np.ndarray:
-    """Mean of the zero crossings on the sign-changing edges of each unit cube, in cell-local coordinates."""
-    total, count = np.zeros((len(values), 3)), np.zeros(len(values))
-    for i, j in CUBE_EDGES:
-        a, b = values[:, i], values[:, j]
-        cross = (a < 0) != (b < 0)
-        t = np.where(cross, a / np.where(cross, a - b, 1.0), 0.0)
-        total += cross[:, None] * (CORNERS[i] + t[:, None] * (CORNERS[j] - CORNERS[i]))
-        count += cross
-    return total / count[:, None]
+    """:func:`shared_scene.field.dual_grid.crossing_mean` in float64 of the (C, 8) corner distances."""
+    mean = crossing_mean([_m.Float64(np.ascontiguousarray(values[:, i], dtype=np.float64)) for i in range(8)])
+    return np.stack([v.numpy() for v in mean], -1)
 
 
 def _block_coords(field: SparseField) -> np.ndarray:
@@ -176,7 +168,7 @@ def surface_nets(field: SparseField, table: EditTable) -> Mesh:
     order = np.argsort(key)
     key, nodes, blocks, values = key[order], nodes[order], blocks[order], values[order]
 
-    local = _crossing_mean(values.astype(np.float64))
+    local = _crossing_mean(values)
     vertices = _project(field, table, field.origin + (nodes + local) * field.voxel_size, blocks)
 
     quads = []

@@ -1,8 +1,8 @@
 """Ground-truth meshes cached on disk as binary PLY, keyed by the model's content and the mesh resolution, and a
 memory estimate that refuses meshing jobs this machine cannot hold.
 
-Cache key: SHA-256 of every edit column (float64 bits) and the resolution; files live in ``$CLAYBENCH_CACHE``
-(default ``~/.cache/claybench``) under ``meshes/``. PLY vertex properties: ``x y z`` (float64), ``red green blue``
+Cache key: SHA-256 of every edit column (float64 bits) and the resolution; files live in
+:func:`shared_scene.cache.cache_folder` ``("meshes")``. PLY vertex properties: ``x y z`` (float64), ``red green blue``
 (linear albedo, float32) and ``roughness`` (float32); faces are ``uint8`` count + three ``uint32`` indices. The
 mesh's measured geometric error sits beside it as JSON.
 """
@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
+from shared_scene.cache import cache_folder
 from shared_scene.errors import ClaybenchError
 from shared_scene.files import atomic_write
 from shared_scene.packing import EditColumns
@@ -35,10 +35,6 @@ _VERTEX = np.dtype(
 _FACE = np.dtype([("n", "u1"), ("v", "<u4", (3,))])
 
 
-def cache_dir() -> Path:
-    return Path(os.environ.get("CLAYBENCH_CACHE", Path.home() / ".cache" / "claybench")) / "meshes"
-
-
 def mesh_key(model: Model, resolution: int) -> str:
     """Content hash of the model's edits and the mesh resolution."""
     digest = hashlib.sha256(f"claybench-mesh-{MESH_FORMAT}-{resolution}".encode())
@@ -49,7 +45,7 @@ def mesh_key(model: Model, resolution: int) -> str:
 
 
 def cache_path(model: Model, resolution: int) -> Path:
-    return cache_dir() / f"{model.name}-{resolution}-{mesh_key(model, resolution)}.ply"
+    return cache_folder("meshes") / f"{model.name}-{resolution}-{mesh_key(model, resolution)}.ply"
 
 
 def write_ply(path: Path, mm: ModelMesh) -> None:

@@ -12,10 +12,8 @@ from pathlib import Path
 import mitsuba as mi
 import numpy as np
 
-from realtime import evaluate
 from shared_scene.errors import ClaybenchError
-from shared_scene.field import EditTable
-from shared_scene.packing import EditColumns
+from shared_scene.field import EditTable, evaluate
 from shared_scene.scene import Model, Scene
 
 from .mesh import exact_samples, mesh_error, surface_nets
@@ -49,7 +47,7 @@ def model_mesh(
     path = cache_path(model, resolution)
     if cache and path.is_file():
         return read_ply(path)
-    table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+    table = EditTable.of(model.edits)
     sizes = [(r, evaluate(model, r, table=table)[1].BlockCount) for r in sorted({min(c, resolution) for c in COARSE})]
     check_memory(model, resolution, estimated_blocks(sizes[0], sizes[-1], resolution), memory_cap)
     field, _ = evaluate(model, resolution, table=table)

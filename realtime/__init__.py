@@ -3,7 +3,7 @@
 Importing it selects the Dr.Jit backend (:mod:`shared_scene.backend`).
 """
 
-from .evaluator import evaluate
-from .sparse_field import EvalStats, SparseField
+from shared_scene.field import evaluate
+from shared_scene.field.sparse import EvalStats, SparseField
 
 __all__ = ["EvalStats", "SparseField", "evaluate"]

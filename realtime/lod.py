@@ -11,13 +11,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from shared_scene.field import EditTable
-from shared_scene.packing import EditColumns
+from shared_scene.field import EditTable, evaluate
+from shared_scene.field.sparse import EvalStats
 from shared_scene.scene import Model
 
-from .evaluator import evaluate
 from .points import PointCloud, build
-from .sparse_field import EvalStats
 
 MIN_RESOLUTION = 16
 MAX_LEVELS = 6
@@ -48,7 +46,7 @@ def level_resolutions(model: Model, resolution: int | None = None, levels: int |
 
 def build_lods(model: Model, resolution: int | None = None, levels: int | None = None) -> ModelPoints:
     """Evaluate ``model`` at every level's resolution and build each level's point cloud."""
-    table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+    table = EditTable.of(model.edits)
     resolutions, clouds, stats = level_resolutions(model, resolution, levels), [], []
     for r in resolutions:
         field, s = evaluate(model, r, table=table)

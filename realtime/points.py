@@ -32,9 +32,10 @@ import drjit as dr
 import numpy as np
 
 from shared_scene.backend import array_module
+from shared_scene.field.dual_grid import CORNERS, active_cells, corner_indices, crossing_mean, local_voxel
+from shared_scene.field.sparse import BLOCK, SparseField, pack_material, unpack_material
 
 from .hilbert import hilbert_index
-from .sparse_field import BLOCK, SparseField, pack_material, sample_index, unpack_material
 
 _m = array_module()
 Float, UInt32, Bool, Array3f, Array2f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f, _m.Array2f
@@ -45,8 +46,6 @@ JUMP_BRICKS = 1
 NEWTON_STEPS = 3
 POSITION_BITS = 6
 NORMAL_BITS = 7
-CORNERS = [((i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1) for i in range(8)]  # (x, y, z) offsets of a voxel's corners
-EDGES = [(i, i | (1 << a)) for a in range(3) for i in range(8) if not i & (1 << a)]
 
 
 @dataclass(frozen=True)
@@ -162,38 +161,11 @@ class SurfacePoints:
     voxel: object  # Array3u: the dual voxel (its lower-corner node) holding the point
 
 
-def _active_cells(field: SparseField):
-    """(block, local cell index c = x + 4y + 16z) of every sign-change dual voxel, as UInt32 arrays."""
-    n = field.block_count * BLOCK**3
-    lane = dr.arange(UInt32, n)
-    b, c = lane // 64, lane % 64
-    x, y, z = c % 4, (c // 4) % 4, c // 16
-    neg = [
-        dr.gather(Float, field.distance, sample_index(b, x + cx, y + cy, z + cz, field.block_count)) < 0
-        for cx, cy, cz in CORNERS
-    ]
-    some, every = Bool(False), Bool(True)
-    for v in neg:
-        some |= v
-        every &= v
-    active = dr.compress(some & ~every)
-    return dr.gather(UInt32, b, active), dr.gather(UInt32, c, active)
-
-
 def _surface_points(field: SparseField, b, c) -> SurfacePoints:
     """Place the points of dual voxels (b, c) on the surface (module docstring)."""
-    x, y, z = c % 4, (c // 4) % 4, c // 16
-    index = [sample_index(b, x + cx, y + cy, z + cz, field.block_count) for cx, cy, cz in CORNERS]
+    index = corner_indices(field, b, c)
     d = [dr.gather(Float, field.distance, i) for i in index]
-    crossing, count = Array3f(0.0), Float(0.0)
-    for i, j in EDGES:
-        cut = (d[i] < 0) != (d[j] < 0)
-        t = d[i] / (d[i] - d[j])
-        a = Array3f(*(float(v) for v in CORNERS[i]))
-        e = Array3f(*(float(v) for v in CORNERS[j]))
-        crossing += dr.select(cut, a + (e - a) * t, 0.0)
-        count += dr.select(cut, 1.0, 0.0)
-    u = crossing / count
+    u = crossing_mean(d)
     for _ in range(NEWTON_STEPS):
         f, g = _trilinear(d, u)
         u = dr.clip(u - g * (f / dr.maximum(dr.squared_norm(g), 1e-20)), 0.0, 1.0)
@@ -204,7 +176,7 @@ def _surface_points(field: SparseField, b, c) -> SurfacePoints:
         a, r = unpack_material(dr.gather(UInt32, field.material, index[i]))
         albedo += w * a
         roughness += w * r
-    node = dr.gather(_m.Array3u, field.block, b) * BLOCK + _m.Array3u(x, y, z)
+    node = dr.gather(_m.Array3u, field.block, b) * BLOCK + _m.Array3u(*local_voxel(c))
     origin = Array3f(*(float(v) for v in field.origin))
     position = origin + (Array3f(node) + u) * field.voxel_size
     return SurfacePoints(position, dr.normalize(g), pack_material(albedo, roughness), node)
@@ -214,7 +186,7 @@ def _clusters(field: SparseField, b, c) -> tuple[np.ndarray, np.ndarray, int]:
     """(Hilbert order of the points, cluster index per ordered point, brick count) (module docstring)."""
     blocks = np.stack([v.numpy() for v in field.block], -1).astype(np.int64)[b.numpy()]
     cn = c.numpy().astype(np.int64)
-    voxels = blocks * BLOCK + np.stack([cn % 4, (cn // 4) % 4, cn // 16], -1)
+    voxels = blocks * BLOCK + np.stack(local_voxel(cn), -1)
     bits = max(1, int(np.ceil(np.log2(max(int(voxels.max(initial=0)) + 1, 2)))))
     order = np.argsort(hilbert_index(voxels, bits), kind="stable")
     brick = blocks[order]
@@ -235,7 +207,7 @@ def _clusters(field: SparseField, b, c) -> tuple[np.ndarray, np.ndarray, int]:
 
 def build(field: SparseField) -> tuple[PointCloud, SurfacePoints]:
     """The point cloud of ``field`` (module docstring), and its unpacked points for measuring the packing."""
-    b, c = _active_cells(field) if field.block_count else (UInt32(), UInt32())
+    b, c = active_cells(field)
     if dr.width(b) == 0:
         empty = PointCloud(
             field.voxel_size, UInt32(), UInt32(), UInt32(), UInt32(), Array3f(), Array3f(), Array3f(),

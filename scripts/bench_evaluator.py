@@ -64,11 +64,10 @@ def brute_force_time(model, field, samples: int) -> float:
     """Seconds to fold the whole list at every node of the dense grid, extrapolated from ``samples`` nodes."""
     import drjit as dr
 
-    from realtime.sparse_field import _m
     from shared_scene.field import EditTable, fold
-    from shared_scene.packing import EditColumns
+    from shared_scene.field.sparse import _m
 
-    table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+    table = EditTable.of(model.edits)
     rng = np.random.default_rng(0)
     nodes = np.stack([rng.integers(0, n, samples) for n in field.dims], -1).astype(np.uint32)
     p = field.node_position(_m.Array3u(*(_m.UInt32(np.ascontiguousarray(nodes[:, i])) for i in range(3))))
@@ -86,7 +85,7 @@ def run_one(name: str, resolution: int, brute_samples: int, queue) -> None:
     """Child process: evaluate twice (cold, warm), time brute force, report the row."""
     import drjit as dr
 
-    from realtime.evaluator import evaluate
+    from shared_scene.field import evaluate
 
     model = load_model(name)
     first, cold = evaluate(model, resolution)

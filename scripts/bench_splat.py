@@ -63,12 +63,12 @@ def main(argv=None) -> int:
 
     import drjit as dr
 
-    from realtime.evaluator import evaluate
     from realtime.lod import build_lods
     from realtime.points import build, decode_error
     from realtime.splat import SplatScene, SplatSettings, splat
     from shared_scene import builtin
     from shared_scene.backend import select
+    from shared_scene.field import evaluate
     from shared_scene.scene import Camera, Instance, Scene
 
     console = Console(width=200)

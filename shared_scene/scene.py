@@ -317,3 +317,7 @@ class Scene(Record):
 
     def edit_count(self) -> int:
         return sum(len(m.edits) for m in self.models)
+
+    def scaled(self, factor: float) -> Scene:
+        """The same scene seen at ``factor`` × the camera's resolution (:meth:`Camera.scaled`)."""
+        return self.scaled(factor)

@@ -18,7 +18,6 @@ from .backend import array_module
 from .camera import CameraFrame
 from .field import EditTable, device_points, evaluate_points, fold
 from .motion import instance_pose
-from .packing import EditColumns
 from .scene import Scene
 
 _m = array_module()
@@ -80,7 +79,7 @@ def sphere_trace(scene: Scene, time: float = 0.0) -> Trace:
     for i, inst in enumerate(scene.instances):
         model = scene.model(inst.model)
         if model.name not in tables:
-            tables[model.name] = EditTable.from_columns(EditColumns.from_edits(model.edits))
+            tables[model.name] = EditTable.of(model.edits)
         table = tables[model.name]
         lo, hi = model.bounds()
         size = float(np.max(hi - lo))

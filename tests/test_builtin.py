@@ -101,10 +101,9 @@ def test_default_scene_round_trips_with_its_sidecar(tmp_path):
 
 def test_tiny_field_has_a_surface_inside_its_bounds():
     from shared_scene.field import EditTable, evaluate_points
-    from shared_scene.packing import EditColumns
 
     model = builtin.get("tiny").models[0]
-    table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+    table = EditTable.of(model.edits)
     lo, hi = model.bounds()
     axes = [np.linspace(a, b, 20) for a, b in zip(lo, hi, strict=True)]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)

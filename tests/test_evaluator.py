@@ -7,12 +7,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from strategies import models
 
-from realtime.evaluator import evaluate
-from realtime.sparse_field import BLOCK, pack_material, sample_coordinates, sample_index, unpack_material
 from shared_scene import builtin
 from shared_scene.backend import array_module
-from shared_scene.field import EDIT_BITS, EditTable, evaluate_points
-from shared_scene.packing import EditColumns
+from shared_scene.field import EDIT_BITS, EditTable, evaluate, evaluate_points
+from shared_scene.field.sparse import BLOCK, pack_material, sample_coordinates, sample_index, unpack_material
 from shared_scene.primitives import Ellipsoid, Stroke
 from shared_scene.scene import Model
 
@@ -32,7 +30,7 @@ def positions(field, nodes: np.ndarray) -> np.ndarray:
 
 
 def brute(model, points):
-    return evaluate_points(EditTable.from_columns(EditColumns.from_edits(model.edits)), points)
+    return evaluate_points(EditTable.of(model.edits), points)
 
 
 def assert_matches_brute_force(model, resolution):

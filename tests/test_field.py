@@ -39,7 +39,6 @@ from reference_field import (
 
 from shared_scene.backend import array_module
 from shared_scene.field import EditTable, blend_weight, evaluate_points, smax, smin
-from shared_scene.packing import EditColumns
 from shared_scene.primitives import (
     OPERATIONS,
     PRIMITIVES,
@@ -61,7 +60,7 @@ LATTICE = 130  # brute-force lattice lines across the largest extent of the loca
 
 def field(edits, points) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The Dr.Jit field of ``edits`` at ``points`` (float32 in, float64 out)."""
-    table = EditTable.from_columns(EditColumns.from_edits(list(edits)))
+    table = EditTable.of(list(edits))
     d, albedo, rough = evaluate_points(table, np.asarray(points, dtype=np.float32))
     return d.astype(np.float64), albedo.astype(np.float64), rough.astype(np.float64)
 

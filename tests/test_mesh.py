@@ -10,15 +10,13 @@ from strategies import models
 
 from offline.mesh import mesh_error, surface_nets, unmatched_edges
 from offline.translate import ModelMesh, mitsuba_mesh
-from realtime import evaluate
-from shared_scene.field import EditTable
-from shared_scene.packing import EditColumns
+from shared_scene.field import EditTable, evaluate
 from shared_scene.primitives import Ellipsoid, Torus
 from shared_scene.scene import Model
 
 
 def build(model, resolution):
-    table = EditTable.from_columns(EditColumns.from_edits(model.edits))
+    table = EditTable.of(model.edits)
     field, _ = evaluate(model, resolution, table=table)
     return field, table, surface_nets(field, table)
 

@@ -8,7 +8,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from strategies import models
 
-from realtime.evaluator import evaluate
 from realtime.hilbert import hilbert_index
 from realtime.lod import build_lods, level_resolutions
 from realtime.points import (
@@ -21,10 +20,9 @@ from realtime.points import (
     octahedral_decode,
     octahedral_encode,
 )
-from realtime.sparse_field import unpack_material
 from shared_scene.backend import array_module
-from shared_scene.field import EditTable, evaluate_points
-from shared_scene.packing import EditColumns
+from shared_scene.field import EditTable, evaluate, evaluate_points
+from shared_scene.field.sparse import unpack_material
 from shared_scene.primitives import Cuboid, Ellipsoid, Torus
 from shared_scene.scene import Model
 
@@ -37,7 +35,7 @@ def np3(v) -> np.ndarray:
 
 
 def table_of(model):
-    return EditTable.from_columns(EditColumns.from_edits(model.edits))
+    return EditTable.of(model.edits)
 
 
 @pytest.mark.parametrize("bits", [1, 2, 4])

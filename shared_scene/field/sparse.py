@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import drjit as dr
 import numpy as np
 
-from shared_scene.backend import array_module
+from ..backend import array_module
 
 _m = array_module()
 Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f

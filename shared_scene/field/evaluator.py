@@ -28,8 +28,9 @@ import time
 import drjit as dr
 import numpy as np
 
-from shared_scene.backend import array_module
-from shared_scene.field import (
+from ..backend import array_module
+from ..scene import Model
+from .fold import (
     ADD,
     PAINT,
     SUBTRACT,
@@ -42,10 +43,7 @@ from shared_scene.field import (
     smax,
     smin,
 )
-from shared_scene.packing import EditColumns
-from shared_scene.scene import Model
-
-from .sparse_field import (
+from .sparse import (
     BLOCK,
     SAMPLES,
     SAMPLES_PER_BLOCK,
@@ -236,7 +234,7 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
 
     ``resolution`` is voxels along the longest side of the bounds (default: the model's own sampling).
     """
-    table = table or EditTable.from_columns(EditColumns.from_edits(model.edits))
+    table = table or EditTable.of(model.edits)
     origin, h, dims, root = grid_for(model, resolution)
     origin_v = Array3f(*(float(x) for x in origin))
     dims_v = Array3u(*(dr.opaque(UInt32, n) for n in dims))

@@ -19,11 +19,11 @@ from dataclasses import dataclass
 import drjit as dr
 import numpy as np
 
-from .backend import array_module
-from .packing import EditColumns
-from .primitives import OPERATIONS, PARAM_STRIDE, rotation_matrix
-from .scene import MAX_EDITS_PER_MODEL
-from .sdf import STROKE_SEGMENTS, primitive_chord_range, primitive_distance
+from ..backend import array_module
+from ..packing import EditColumns
+from ..primitives import OPERATIONS, PARAM_STRIDE, EditBase, rotation_matrix
+from ..scene import MAX_EDITS_PER_MODEL
+from ..sdf import STROKE_SEGMENTS, primitive_chord_range, primitive_distance
 
 _m = array_module()
 Float, UInt32, Bool, Array3f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f
@@ -62,6 +62,11 @@ class EditTable:
     blend: Float
     albedo: Float  # count × 3
     roughness: Float
+
+    @classmethod
+    def of(cls, edits: Sequence[EditBase]) -> EditTable:
+        """The table of an edit list (a model's ``edits``), in fold order."""
+        return cls.from_columns(EditColumns.from_edits(edits))
 
     @classmethod
     def from_columns(cls, cols: EditColumns) -> EditTable:

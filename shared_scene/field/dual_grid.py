@@ -1,0 +1,70 @@
+"""The dual grid of a sparse field: the voxels between its samples, the ones the surface crosses, and where.
+
+A dual voxel is the cube of 2×2×2 samples whose lower corner is node ``4b + (x, y, z)`` of block ``b``; ``c = x + 4y +
+16z`` numbers the 64 of a block, and the block's apron holds all eight corners (:mod:`shared_scene.field.sparse`).
+Corner ``i`` sits at offset ``((i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1)``; :data:`EDGES` are the 12 corner pairs
+that differ along one axis. A voxel is *active* when its corner distances are not all of one sign: the surface
+crosses it, and the point builder and the ground-truth mesher each place one point (vertex) in it, starting from
+:func:`crossing_mean`, the mean of the linear zero crossings ``a + (e - a) d_a / (d_a - d_e)`` on its sign-changing
+edges.
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+
+from ..backend import array_module
+from .sparse import BLOCK, SparseField, sample_index
+
+_m = array_module()
+Float, UInt32, Bool = _m.Float, _m.UInt32, _m.Bool
+
+CORNERS = [((i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1) for i in range(8)]  # (x, y, z) offsets of a voxel's corners
+EDGES = [(i, i | (1 << a)) for a in range(3) for i in range(8) if not i & (1 << a)]
+VOXELS_PER_BLOCK = BLOCK**3
+
+
+def local_voxel(c):
+    """The (x, y, z) offsets in its block of dual voxel ``c = x + 4y + 16z``."""
+    return c % BLOCK, (c // BLOCK) % BLOCK, c // (BLOCK * BLOCK)
+
+
+def corner_indices(field: SparseField, b, c) -> list:
+    """Storage indices of the eight corner samples of dual voxels (b, c), in :data:`CORNERS` order."""
+    x, y, z = local_voxel(c)
+    return [sample_index(b, x + cx, y + cy, z + cz, field.block_count) for cx, cy, cz in CORNERS]
+
+
+def active_cells(field: SparseField):
+    """(block, local voxel c) of every active dual voxel (module docstring) as UInt32 arrays, ordered by block,
+    then c."""
+    if field.block_count == 0:
+        return UInt32(), UInt32()
+    lane = dr.arange(UInt32, field.block_count * VOXELS_PER_BLOCK)
+    b, c = lane // VOXELS_PER_BLOCK, lane % VOXELS_PER_BLOCK
+    some, every = Bool(False), Bool(True)
+    for i in corner_indices(field, b, c):
+        negative = dr.gather(Float, field.distance, i) < 0
+        some |= negative
+        every &= negative
+    active = dr.compress(some & ~every)
+    return dr.gather(UInt32, b, active), dr.gather(UInt32, c, active)
+
+
+def crossing_mean(d: list):
+    """The mean of the zero crossings on the sign-changing edges of voxels with corner distances ``d`` (eight arrays
+    of one float type, :data:`CORNERS` order), in voxel-local coordinates, as a 3-vector of that type."""
+    vector = _vector_of(type(d[0]))
+    crossing, count = vector(0.0), type(d[0])(0.0)
+    for i, j in EDGES:
+        cut = (d[i] < 0) != (d[j] < 0)
+        t = d[i] / (d[i] - d[j])
+        a, e = vector(*(float(v) for v in CORNERS[i])), vector(*(float(v) for v in CORNERS[j]))
+        crossing += dr.select(cut, a + (e - a) * t, 0.0)
+        count += dr.select(cut, 1.0, 0.0)
+    return crossing / count
+
+
+def _vector_of(scalar_array: type) -> type:
+    """The 3-vector type over a Dr.Jit float array type (Float → Array3f, Float64 → Array3f64)."""
+    return _m.Array3f64 if scalar_array is _m.Float64 else _m.Array3f
