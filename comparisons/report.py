@@ -147,7 +147,7 @@ SWEEP_METRICS = (
 
 def render(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
     """The claybench report of ``scores`` (the scores.json document of :mod:`comparisons.score`), its images and
-    its error heatmaps (titled by :data:`comparisons.score.HEATMAPS`)."""
+    its error heatmaps (titled by :data:`comparisons.io.HEATMAPS`)."""
     sections = [
         ("What was compared", _intro(scores)),
         ("Geometry: gbuffer against the reference AOVs", _geometry(scores["geometry"]["mean"])),

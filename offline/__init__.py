@@ -1,8 +1,10 @@
-"""Mitsuba 3 ground truth of the same scene file.
+"""Mitsuba 3 ground truth of the same scene file: ``render_reference(scene, ReferenceSettings(...)) -> ReferenceSet``.
 
-Importing it selects the Dr.Jit backend and sets the matching Mitsuba variant.
+Importing it neither imports the realtime path nor sets a Mitsuba variant: the variant matching the Dr.Jit backend
+is set on first use (:func:`offline.variant.mitsuba_variant`, called where a Mitsuba scene or mesh is built).
 """
 
-from .variant import mitsuba_variant
+from .reference import ReferenceSet, render_reference
+from .settings import ReferenceSettings
 
-mitsuba_variant()
+__all__ = ["ReferenceSet", "ReferenceSettings", "render_reference"]

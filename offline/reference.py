@@ -12,39 +12,94 @@ albedo.B``, ``roughness``, ``coverage``, and each AOV's variance of the mean ove
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from shared_scene.errors import ClaybenchError
-from shared_scene.files import read_document, refuse_existing, write_document
-from shared_scene.imageio import linear_to_srgb, read_exr, write_exr, write_png
+from shared_scene.imageio import exr_plane
+from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
 from .aov import AOVs, aov_mean_and_variance, render_ao, render_aovs
 from .render import Reference, mean_and_variance, model_mesh, render_seed
+from .settings import ReferenceSettings
+from .support import require_supported
 from .translate import Isolate, ModelMesh, emitters, mitsuba_scene
-
-OUTPUTS = ("reference.exr", "radiance.png", "ao.png", "normal.png", "albedo.png", "reference.json")
-FORMAT = "claybench-reference"
-
 
 BLACK = {"type": "diffuse", "reflectance": 0.0}
 
 
 @dataclass(frozen=True)
 class ReferenceSet:
+    """A scene's reference set (module docstring), rendered with ``settings``; ``meshes`` and ``timing``
+    (``meshes_s``, ``render_s``) are empty for a set read back from a folder (:mod:`offline.io`)."""
+
     stages: dict[str, Reference]  # "radiance", "direct.<light>", "fog"
     ao: Reference
     aovs: AOVs  # mean over the seeds
     aov_variance: AOVs  # variance of that mean
-    ao_distance: float
+    settings: ReferenceSettings
+    scene: str  # the name of the scene it renders (a file or a built-in)
+    resolution: tuple[int, int]  # (width, height) after settings.scale
+    meshes: dict[str, ModelMesh] = field(default_factory=dict)
+    timing: dict[str, float] = field(default_factory=dict)
+    source: str = "the reference"  # where it is from, for messages (a folder once read back)
 
     @property
     def radiance(self) -> Reference:
         return self.stages["radiance"]
+
+    def meta(self) -> dict:
+        """The fields of ``reference.json``."""
+        s = self.settings
+        return {
+            "spp": s.spp, "seeds": s.seeds, "ao_distance": s.ao_distance, "scene": self.scene,
+            "resolution": list(self.resolution), "max_depth": s.max_depth, "mesh_factor": s.mesh_factor,
+            "scale": s.scale,
+        }  # fmt: skip
+
+    def channels(self) -> dict[str, np.ndarray]:
+        """The EXR planes (module docstring), as the file stores them (float32)."""
+        rad, ao = self.radiance, self.ao
+        out = {c: rad.mean[..., i] for i, c in enumerate("RGB")}
+        out.update({f"var.{c}": rad.variance[..., i] for i, c in enumerate("RGB")})
+        for name, stage in self.stages.items():
+            if name != "radiance":
+                out.update({f"{name}.{c}": stage.mean[..., i] for i, c in enumerate("RGB")})
+                out.update({f"{name}.var.{c}": stage.variance[..., i] for i, c in enumerate("RGB")})
+        out.update({"AO": ao.mean, "var.AO": ao.variance})
+        for prefix, a in (("", self.aovs), ("var.", self.aov_variance)):
+            out.update({f"{prefix}Z": a.depth, f"{prefix}roughness": a.roughness, f"{prefix}coverage": a.coverage})
+            out.update({f"{prefix}N.{c}": a.normal[..., i] for i, c in enumerate("XYZ")})
+            out.update({f"{prefix}albedo.{c}": a.albedo[..., i] for i, c in enumerate("RGB")})
+        return {k: exr_plane(v) for k, v in out.items()}
+
+    @classmethod
+    def from_channels(cls, planes: dict[str, np.ndarray], meta: dict, source: str) -> ReferenceSet:
+        """The inverse of :meth:`channels` and :meth:`meta`."""
+        settings = ReferenceSettings(**{k: meta[k] for k in ReferenceSettings.__dataclass_fields__})
+
+        def rgb(prefix: str) -> np.ndarray:
+            return np.stack([planes[f"{prefix}{c}"] for c in "RGB"], -1)
+
+        def reference(mean, variance) -> Reference:
+            return Reference(mean, variance, settings.spp, settings.seeds)
+
+        stages = {"radiance": reference(rgb(""), rgb("var."))}
+        names = [k[: -len(".R")] for k in planes if k.endswith(".R") and ".var." not in k]
+        for name in (n for n in names if n.startswith(("direct.", "fog"))):
+            stages[name] = reference(rgb(f"{name}."), rgb(f"{name}.var."))
+
+        def aovs(prefix: str) -> AOVs:
+            normal = np.stack([planes[f"{prefix}N.{c}"] for c in "XYZ"], -1)
+            return AOVs(planes[f"{prefix}Z"], normal, rgb(f"{prefix}albedo."), planes[f"{prefix}roughness"],
+                        planes[f"{prefix}coverage"])  # fmt: skip
+
+        ao = reference(planes["AO"], planes["var.AO"])
+        resolution = tuple(meta["resolution"])
+        return cls(stages, ao, aovs(""), aovs("var."), settings, meta["scene"], resolution, source=source)
 
 
 def stages(scene: Scene, folder: Path, max_depth: int) -> dict[str, tuple[Isolate, int]]:
@@ -60,69 +115,42 @@ def stages(scene: Scene, folder: Path, max_depth: int) -> dict[str, tuple[Isolat
 
 def render_reference(
     scene: Scene,
-    folder: Path,
-    spp: int,
-    seeds: int,
-    ao_distance: float = 0.5,
-    max_depth: int = 8,
-    meshes: dict[str, ModelMesh] | None = None,
-    on_stage: Callable[[str], None] | None = None,
+    settings: ReferenceSettings = ReferenceSettings(),
+    folder: Path = Path("."),
+    source: str = "scene",
+    on_progress: Progress = silent,
 ) -> ReferenceSet:
-    """Every stage over ``seeds`` seeds of ``spp`` samples, AO and the AOVs; ``on_stage(name)`` after each stage."""
-    if seeds < 2:
-        raise ValueError("seeds: at least 2 are needed to estimate the reference's own variance")
-    meshes = meshes or {m.name: model_mesh(m) for m in scene.models}
-    plan = stages(scene, folder, max_depth)
+    """The reference set of ``scene`` (``source`` names it in errors; ``folder`` holds its sidecars): refused by
+    field first when unsupported (:mod:`offline.support`), then meshed (cached) and rendered at
+    ``settings.scale`` × its resolution, every stage over ``settings.seeds`` seeds of ``settings.spp`` samples, with
+    AO and the AOVs. ``on_progress(task, done, total)`` after each mesh and each stage."""
+    require_supported(scene, folder, source)
+    scene = scene.scaled(settings.scale)
+    spp, seeds = settings.spp, settings.seeds
+    start = time.perf_counter()
+    meshes = {}
+    for i, m in enumerate(scene.models):
+        on_progress(f"meshing {m.name}", i, len(scene.models))
+        meshes[m.name] = model_mesh(m, factor=settings.mesh_factor)
+    on_progress("meshing", len(scene.models), len(scene.models))
+    meshed = time.perf_counter()
+    plan = stages(scene, folder, settings.max_depth)
+    task = f"rendering {len(plan)} stages x {seeds} seeds x {spp} spp"
     # One Mitsuba scene (one BVH build) per stage; the seeds only reseed its sampler.
     images: dict[str, list[np.ndarray]] = {}
-    for name, (isolate, depth) in plan.items():
+    for done, (name, (isolate, depth)) in enumerate(plan.items()):
+        on_progress(task, done, len(plan))
         mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
         images[name] = [render_seed(mi_scene, spp, k) for k in range(seeds)]
-        if on_stage is not None:
-            on_stage(name)
+    on_progress(task, len(plan), len(plan))
     # AO and the AOVs see surfaces only: without the fog, whose box would otherwise be hit as geometry.
     surfaces = mitsuba_scene(scene.model_copy(update={"fog": None}), folder, meshes, spp, max_depth=1)
-    ao = [render_ao(surfaces, scene.camera, spp, ao_distance, seed=2 * k + 1) for k in range(seeds)]
+    ao = [render_ao(surfaces, scene.camera, spp, settings.ao_distance, seed=2 * k + 1) for k in range(seeds)]
     aovs, aov_variance = aov_mean_and_variance(
         [render_aovs(surfaces, scene.camera, spp, seed=2 * k) for k in range(seeds)], spp
     )
     refs = {name: mean_and_variance(imgs, spp) for name, imgs in images.items()}
-    return ReferenceSet(refs, mean_and_variance(ao, spp), aovs, aov_variance, ao_distance)
-
-
-def write_reference(ref: ReferenceSet, out_dir: Path, meta: dict, overwrite: bool = False) -> list[Path]:
-    """The EXR (channels in the module docstring), sRGB previews and ``reference.json`` (``meta`` plus spp, seeds
-    and AO distance); refuses to replace files unless asked."""
-    targets = [out_dir / name for name in OUTPUTS]
-    refuse_existing(targets, overwrite)
-    rad, ao, aov = ref.radiance, ref.ao, ref.aovs
-    channels = {c: rad.mean[..., i] for i, c in enumerate("RGB")}
-    channels.update({f"var.{c}": rad.variance[..., i] for i, c in enumerate("RGB")})
-    for name, stage in ref.stages.items():
-        if name != "radiance":
-            channels.update({f"{name}.{c}": stage.mean[..., i] for i, c in enumerate("RGB")})
-            channels.update({f"{name}.var.{c}": stage.variance[..., i] for i, c in enumerate("RGB")})
-    channels.update({"AO": ao.mean, "var.AO": ao.variance})
-    for prefix, a in (("", aov), ("var.", ref.aov_variance)):
-        channels.update({f"{prefix}Z": a.depth, f"{prefix}roughness": a.roughness, f"{prefix}coverage": a.coverage})
-        channels.update({f"{prefix}N.{c}": a.normal[..., i] for i, c in enumerate("XYZ")})
-        channels.update({f"{prefix}albedo.{c}": a.albedo[..., i] for i, c in enumerate("RGB")})
-    comment = f"claybench ground truth: {rad.seeds} seeds x {rad.spp} spp, AO distance {ref.ao_distance}"
-    write_exr(targets[0], channels, comment)
-    write_png(targets[1], linear_to_srgb(rad.mean))
-    write_png(targets[2], linear_to_srgb(np.repeat(ao.mean[..., None], 3, -1)))
-    write_png(targets[3], 0.5 + 0.5 * aov.normal)
-    write_png(targets[4], linear_to_srgb(aov.albedo))
-    fields = {"spp": rad.spp, "seeds": rad.seeds, "ao_distance": ref.ao_distance, **meta}
-    write_document(targets[5], FORMAT, fields)
-    return targets
-
-
-def read_reference(folder: Path) -> tuple[dict[str, np.ndarray], dict]:
-    """(the EXR planes, the reference.json document) of a folder :func:`write_reference` wrote."""
-    folder = Path(folder)
-    meta = read_document(folder / OUTPUTS[5], FORMAT, "claybench gt")
-    exr = folder / OUTPUTS[0]
-    if not exr.is_file():
-        raise ClaybenchError(f"{exr}: no such file; is {folder} the output of `claybench gt`?")
-    return read_exr(exr), meta
+    timing = {"meshes_s": meshed - start, "render_s": time.perf_counter() - meshed}
+    return ReferenceSet(
+        refs, mean_and_variance(ao, spp), aovs, aov_variance, settings, source, scene.camera.resolution, meshes, timing
+    )

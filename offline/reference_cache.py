@@ -1,36 +1,34 @@
-"""Cached reference sets: ``claybench score`` renders the ground truth of a scene once per set of render settings.
+"""Cached reference sets: ``claybench score`` renders the ground truth of a scene once per :class:`ReferenceSettings`.
 
 Key: SHA-256 of the scene document (every field, edits included), the bytes of an environment map if it has one,
-and the render settings (spp, seeds, depth, AO distance, mesh factor, image scale). Folders live in
-``$CLAYBENCH_CACHE/references/<key>`` and hold what ``claybench gt`` writes; a folder counts as cached once its
-``reference.json`` exists (it is written last).
+and ``settings.key()``: the object that steers the render names its result, so the two cannot disagree. Folders live
+in :func:`shared_scene.cache.cache_folder` ``("references")/<key>`` and hold what ``claybench gt`` writes; a folder
+counts as cached once its ``reference.json`` exists (it is written last, :func:`offline.io.is_complete`).
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 from pathlib import Path
 
+from shared_scene.cache import cache_folder
 from shared_scene.scene import Scene
 
-from .mesh_cache import cache_dir
+from .settings import ReferenceSettings
 
-REFERENCE_CACHE_FORMAT = 1
+REFERENCE_CACHE_FORMAT = 2  # 2: the unscaled scene and the settings record (with its scale) make the key
 
 
-def reference_key(scene: Scene, folder: Path, settings: dict) -> str:
+def reference_key(scene: Scene, settings: ReferenceSettings, folder: Path) -> str:
+    """The cache key of ``scene``'s reference set under ``settings`` (``folder`` holds its sidecars)."""
     digest = hashlib.sha256(f"claybench-reference-{REFERENCE_CACHE_FORMAT}".encode())
     digest.update(scene.model_dump_json().encode())
     if scene.environment.type == "envmap":
-        digest.update((folder / scene.environment.path).read_bytes())
-    digest.update(json.dumps(settings, sort_keys=True).encode())
+        digest.update((Path(folder) / scene.environment.path).read_bytes())
+    digest.update(settings.key().encode())
     return digest.hexdigest()[:24]
 
 
-def reference_dir(key: str) -> Path:
-    return cache_dir().parent / "references" / key
-
-
-def is_cached(folder: Path) -> bool:
-    return (folder / "reference.json").is_file()
+def reference_folder(scene: Scene, settings: ReferenceSettings, folder: Path) -> Path:
+    """Where the cached reference set of ``scene`` under ``settings`` lives."""
+    return cache_folder("references") / reference_key(scene, settings, folder)

@@ -24,6 +24,7 @@ from shared_scene.scene import Camera, Scene
 
 from .mesh import Mesh, MeshError
 from .support import INSIDE, camera_fog_side, require_supported
+from .variant import mitsuba_variant
 
 SKY_RESOLUTION = (512, 257)  # lat-long width, height of the baked gradient sky
 PRINCIPLED = {
@@ -36,6 +37,8 @@ PRINCIPLED = {
 
 
 def sensor(camera: Camera, spp: int, seed: int = 0) -> dict:
+    """The Mitsuba sensor of ``camera`` (a ``load_dict`` dictionary)."""
+    mitsuba_variant()
     w, h = camera.resolution
     out = {
         "type": "perspective" if camera.type == "pinhole" else "thinlens",
@@ -58,6 +61,8 @@ def _any_perpendicular(d: np.ndarray) -> list[float]:
 
 
 def emitters(scene: Scene, folder: Path) -> dict:
+    """The Mitsuba emitters of the scene's lights and environment, by key (``light_<i>``, ``environment``)."""
+    mitsuba_variant()
     out = {}
     for i, light in enumerate(scene.lights):
         colour = np.asarray(light.colour)
@@ -125,6 +130,7 @@ class ModelMesh:
 
 def mitsuba_mesh(name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, exterior=None) -> mi.Mesh:
     """An ``mi.Mesh`` carrying ``vertex_albedo`` and ``vertex_roughness`` for the BSDF's ``mesh_attribute``s."""
+    mitsuba_variant()
     props = mi.Properties()
     props["bsdf"] = bsdf
     if exterior is not None:
@@ -168,6 +174,7 @@ def mitsuba_scene(
     rules out. Surfaces carry no media of their own: volpath keeps the medium a ray is in across them, and only the
     fog box's faces change it."""
     require_supported(scene, folder, "scene")
+    mitsuba_variant()
     fog = medium(scene)
     if fog is not None and isolate.fog_albedo is not None:
         fog = {**fog, "albedo": isolate.fog_albedo}

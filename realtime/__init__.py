@@ -1,9 +1,11 @@
-"""The Dreams-style realtime path in Dr.Jit: evaluator, point clouds, splatter, deferred frame.
+"""The Dreams-style realtime path in Dr.Jit: point clouds with LODs, the compute splatter, the frame.
 
+``render_frames(scene, FrameSettings(...), runs) -> Frames``; ``build_points(scene)`` once per scene when several
+calls splat the same models. The field's sparse evaluator both sides use lives in :mod:`shared_scene.field`.
 Importing it selects the Dr.Jit backend (:mod:`shared_scene.backend`).
 """
 
-from shared_scene.field import evaluate
-from shared_scene.field.sparse import EvalStats, SparseField
+from .frames import Frames, build_points, render_frames
+from .settings import FrameSettings
 
-__all__ = ["EvalStats", "SparseField", "evaluate"]
+__all__ = ["FrameSettings", "Frames", "build_points", "render_frames"]

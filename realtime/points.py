@@ -18,7 +18,7 @@ with the union of their boxes: the splatter culls groups first and looks at the 
 
 Packing (8 bytes per point). ``geometry``: the position quantised in the cluster's box to 6 bits per axis (bits
 0-17) and the octahedral normal at 7 bits per component (bits 18-31). ``material``: the field's own word
-(:func:`realtime.sparse_field.pack_material`: sRGB8 albedo, roughness8). Roughness travels in the material word,
+(:func:`shared_scene.field.sparse.pack_material`: sRGB8 albedo, roughness8). Roughness travels in the material word,
 where it keeps 8 bits, rather than in the geometry word, where it would leave the normal 4 bits fewer.
 Decode errors: position ≤ half a quantisation step (box extent / 126 per axis); normal ≤ 1.9° (measured over
 200k random directions: 0.67° mean; :func:`decode_error` measures both on a cloud).

@@ -64,12 +64,13 @@ def brute_force_time(model, field, samples: int) -> float:
     """Seconds to fold the whole list at every node of the dense grid, extrapolated from ``samples`` nodes."""
     import drjit as dr
 
+    from shared_scene.backend import array_module
     from shared_scene.field import EditTable, fold
-    from shared_scene.field.sparse import _m
 
     table = EditTable.of(model.edits)
     rng = np.random.default_rng(0)
     nodes = np.stack([rng.integers(0, n, samples) for n in field.dims], -1).astype(np.uint32)
+    _m = array_module()
     p = field.node_position(_m.Array3u(*(_m.UInt32(np.ascontiguousarray(nodes[:, i])) for i in range(3))))
     best = float("inf")
     for _ in range(2):
@@ -160,7 +161,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from claybench.tables import eval_table
+    from claybench.console import eval_table
 
     console = Console(width=200)
     jobs = [(m, args.resolution) for m in args.models] + [(f"spheres_{n}", 512) for n in args.spheres]

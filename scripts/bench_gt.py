@@ -43,23 +43,18 @@ def mesh_job(name: str, queue) -> None:
 
 
 def reference_job(spp: int, seeds: int, queue) -> None:
-    from offline.reference import render_reference
-    from offline.render import model_mesh
+    from offline import ReferenceSettings, render_reference
     from shared_scene import builtin
 
     scene = builtin.get("default")
-    start = time.perf_counter()
-    meshes = {m.name: model_mesh(m) for m in scene.models}
-    meshed = time.perf_counter()
-    ref = render_reference(scene, Path.cwd(), spp // seeds, seeds, meshes=meshes)
-    done = time.perf_counter()
+    ref = render_reference(scene, ReferenceSettings(spp=spp // seeds, seeds=seeds), Path.cwd(), "default")
     w, h = scene.camera.resolution
     queue.put(
         {
             "Job": f"default {w}x{h} x {spp} spp",
-            "Seconds": done - start,
-            "MeshSeconds": meshed - start,
-            "RenderSeconds": done - meshed,
+            "Seconds": ref.timing["meshes_s"] + ref.timing["render_s"],
+            "MeshSeconds": ref.timing["meshes_s"],
+            "RenderSeconds": ref.timing["render_s"],
             "Stages": sorted(ref.stages),
             "Seeds": seeds,
             "NoiseFloorRms": float(ref.radiance.variance.mean() ** 0.5),

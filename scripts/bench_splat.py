@@ -65,7 +65,8 @@ def main(argv=None) -> int:
 
     from realtime.lod import build_lods
     from realtime.points import build, decode_error
-    from realtime.splat import SplatScene, SplatSettings, splat
+    from realtime.settings import FrameSettings
+    from realtime.splat import SplatScene, splat
     from shared_scene import builtin
     from shared_scene.backend import select
     from shared_scene.field import evaluate
@@ -104,7 +105,7 @@ def main(argv=None) -> int:
     raw5m = raw_scatter_rate(5_000_000, pixels)
     rows = []
     for footprint in (1, 2):
-        settings = SplatSettings(footprint=footprint)
+        settings = FrameSettings(footprint=footprint)
         start = time.perf_counter()
         splat(points, scene, settings, seed=0, frame=0)
         first = time.perf_counter() - start

@@ -43,10 +43,15 @@ def _umask() -> int:
     return mask
 
 
+def document(fmt: str, fields: dict) -> dict:
+    """``{"format": fmt, "version": 1, **fields}``: a JSON document beside outputs."""
+    return {"format": fmt, "version": 1, **fields}
+
+
 def write_document(path: Path, fmt: str, fields: dict) -> None:
-    """Write ``{"format": fmt, "version": 1, **fields}`` as indented JSON, atomically."""
-    document = {"format": fmt, "version": 1, **fields}
-    atomic_write(path, lambda tmp: tmp.write_text(json.dumps(document, indent=1) + "\n"))
+    """Write :func:`document` as indented JSON, atomically."""
+    text = json.dumps(document(fmt, fields), indent=1) + "\n"
+    atomic_write(path, lambda tmp: tmp.write_text(text))
 
 
 def read_document(path: Path, fmt: str, producer: str) -> dict:
@@ -56,9 +61,9 @@ def read_document(path: Path, fmt: str, producer: str) -> dict:
     if not path.is_file():
         raise ClaybenchError(f"{path}: no such file; is {path.parent} the output of `{producer}`?")
     try:
-        document = json.loads(path.read_text())
+        found = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise ClaybenchError(f"{path}: not JSON ({exc.msg}, line {exc.lineno})") from None
-    if not isinstance(document, dict) or document.get("format") != fmt:
+    if not isinstance(found, dict) or found.get("format") != fmt:
         raise ClaybenchError(f"{path}: format: not a {fmt} document")
-    return document
+    return found

@@ -23,6 +23,12 @@ def write_png(path: Path, image: np.ndarray) -> None:
     atomic_write(Path(path), lambda tmp: Image.fromarray(np.ascontiguousarray(image)).save(tmp, format="PNG"))
 
 
+def exr_plane(a) -> np.ndarray:
+    """A plane as an EXR file stores it: unsigned integers as uint32, everything else as float32, contiguous."""
+    a = np.asarray(a)
+    return np.ascontiguousarray(a, dtype=np.uint32 if a.dtype.kind == "u" else np.float32)
+
+
 def write_exr(path: Path, channels: dict[str, np.ndarray], comment: str = "") -> None:
     """Write single-channel (H, W) planes under their names (``R``, ``var.R``, ``N.X`` …), ZIP-compressed: unsigned
     integer planes as UINT channels (ids stay exact), every other plane as float32.
@@ -31,11 +37,7 @@ def write_exr(path: Path, channels: dict[str, np.ndarray], comment: str = "") ->
     """
     import OpenEXR
 
-    def plane(a) -> np.ndarray:
-        a = np.asarray(a)
-        return np.ascontiguousarray(a, dtype=np.uint32 if a.dtype.kind == "u" else np.float32)
-
-    planes = {name: plane(a) for name, a in channels.items()}
+    planes = {name: exr_plane(a) for name, a in channels.items()}
     shapes = {a.shape for a in planes.values()}
     if len(shapes) != 1 or len(next(iter(shapes))) != 2:
         raise ValueError(f"{path}: every channel must be one (H, W) plane of the same size, got {sorted(shapes)}")

@@ -320,4 +320,4 @@ class Scene(Record):
 
     def scaled(self, factor: float) -> Scene:
         """The same scene seen at ``factor`` × the camera's resolution (:meth:`Camera.scaled`)."""
-        return self.scaled(factor)
+        return self.model_copy(update={"camera": self.camera.scaled(factor)})

@@ -38,3 +38,17 @@ def scene_summary(scene: Scene) -> dict:
         "environment": scene.environment.type,
         "fog": None if scene.fog is None else {"sigma_s": scene.fog.sigma_s, "sigma_a": scene.fog.sigma_a},
     }
+
+
+def builtin_summary(name: str) -> dict:
+    """A built-in scene's name, description, edit count, models (name, edit count) and instance count."""
+    from . import builtin
+
+    scene = builtin.get(name)
+    return {
+        "name": name,
+        "description": builtin.BUILTINS[name].description,
+        "edit_count": scene.edit_count(),
+        "models": [{"name": m.name, "edit_count": len(m.edits)} for m in scene.models],
+        "instances": len(scene.instances),
+    }

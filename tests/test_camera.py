@@ -6,9 +6,11 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-import offline  # noqa: E402,F401  (sets the Mitsuba variant of the backend)
+from offline.variant import mitsuba_variant
 from shared_scene.camera import CameraFrame
 from shared_scene.scene import Camera
+
+mitsuba_variant()
 
 CAMERAS = [
     Camera(position=(0.3, 1.2, 3.5), target=(0.0, 0.4, 0.0), fov_y=40.0, resolution=(64, 36)),

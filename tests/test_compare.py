@@ -1,4 +1,4 @@
-"""Comparisons: geometry scores on constructed gbuffers, `claybench score` end to end, and the report in Chromium."""
+"""Comparisons: geometry scores on constructed gbuffers, scoring a scene end to end, and the report in Chromium."""
 
 from __future__ import annotations
 
@@ -12,8 +12,11 @@ import pytest
 from PIL import Image
 from typer.testing import CliRunner
 
+from claybench import pipeline
 from claybench.cli import app
 from comparisons.geometry import decompositions, score_geometry, score_run
+from offline import ReferenceSettings
+from shared_scene import builtin
 
 runner = CliRunner()
 
@@ -59,17 +62,13 @@ def test_geometry_scores_count_holes_extras_and_depth_in_voxels():
 @pytest.fixture(scope="module")
 def scored(tmp_path_factory):
     out = tmp_path_factory.mktemp("score")
-    args = ("score", "tiny", "--out", out, "--runs", 2, "--spp", 4, "--seeds", 2, "--scale", 0.25, "--mesh-factor", 1)
-    first = cli(*args)
-    assert first.exit_code == 0, first.output
-    second = cli(*args[:3], out / "again", *args[4:])
-    assert second.exit_code == 0, second.output
-    return out, first.output, second.output
+    reference = ReferenceSettings(spp=4, seeds=2, mesh_factor=1.0, scale=0.25)
+    report = pipeline.score_scene(builtin.get("tiny"), out, runs=2, reference=reference)
+    return out, report
 
 
-def test_score_runs_end_to_end_and_caches_the_reference(scored):
-    out, first, second = scored
-    assert "cached reference" not in first and "cached reference" in second
+def test_score_scene_scores_geometry_and_sweeps_the_splatter(scored):
+    out, report = scored
     scores = json.loads((out / "scores.json").read_text())
     assert scores["format"] == "claybench-scores" and scores["version"] == 1 and scores["lighting"] is False
     g = scores["geometry"]
@@ -83,7 +82,17 @@ def test_score_runs_end_to_end_and_caches_the_reference(scored):
     lod = scores["sweeps"]["lod_bias"]
     assert [r["value"] for r in lod] == sorted(r["value"] for r in lod)
     assert lod[-1]["splats"] < lod[0]["splats"]  # coarser levels draw fewer splats
-    assert (out / "errors.exr").is_file() and (out / "report.html").stat().st_size > 10_000
+    assert (out / "errors.exr").is_file() and report.stat().st_size > 10_000
+
+
+def test_score_command_caches_the_reference(tmp_path):
+    args = ("score", "tiny", "--runs", 2, "--spp", 2, "--seeds", 2, "--scale", 0.25, "--mesh-factor", 1, "--no-sweep")
+    first = cli(*args, "--out", tmp_path / "first")
+    assert first.exit_code == 0, first.output
+    second = cli(*args, "--out", tmp_path / "again")
+    assert second.exit_code == 0, second.output
+    assert "cached reference" in second.output and "report.html" in second.output
+    assert cli(*args, "--out", tmp_path / "again").exit_code == 2  # no silent overwrite
 
 
 def test_compare_reads_the_folders_and_refuses_mismatches(tmp_path):
@@ -122,7 +131,7 @@ CHROMIUM = next((p for p in (shutil.which(n) for n in ("chromium", "chromium-bro
 
 @pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here (.ci/run installs Debian's chromium package)")
 def test_report_renders_in_headless_chromium(scored, tmp_path):
-    out, _, _ = scored
+    out, _ = scored
     page = (out / "report.html").resolve().as_uri()
     flags = [
         CHROMIUM,

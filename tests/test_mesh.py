@@ -10,9 +10,12 @@ from strategies import models
 
 from offline.mesh import mesh_error, surface_nets, unmatched_edges
 from offline.translate import ModelMesh, mitsuba_mesh
+from offline.variant import mitsuba_variant
 from shared_scene.field import EditTable, evaluate
 from shared_scene.primitives import Ellipsoid, Torus
 from shared_scene.scene import Model
+
+mitsuba_variant()
 
 
 def build(model, resolution):

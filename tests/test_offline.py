@@ -13,8 +13,10 @@ from offline import aov, render
 from offline.aov import ambient_occlusion, render_aovs
 from offline.reference import render_reference
 from offline.render import model_mesh, spp_passes
+from offline.settings import ReferenceSettings
 from offline.support import unsupported
 from offline.translate import Isolate, emitters, mitsuba_scene, sensor
+from offline.variant import mitsuba_variant
 from shared_scene.errors import ClaybenchError, SceneError
 from shared_scene.lights import gradient_sky_radiance, spot_falloff
 from shared_scene.primitives import Cuboid, Ellipsoid
@@ -31,6 +33,8 @@ from shared_scene.scene import (
     Spot,
     Sun,
 )
+
+mitsuba_variant()
 
 HERE = Path(".")
 
@@ -204,7 +208,7 @@ def test_single_scattered_fog_matches_the_closed_form():
         environment=ConstantEnvironment(radiance=(0, 0, 0)),
         fog=Fog(sigma_s=sigma_s, sigma_a=sigma_a, bounds=Box(min=(-50, -50, -depth), max=(50, 50, 0.001))),
     )
-    ref = render_reference(scene, HERE, spp=32, seeds=4)
+    ref = render_reference(scene, ReferenceSettings(spp=32, seeds=4), HERE)
     fog = ref.stages["fog"]
     sigma_t = sigma_s + sigma_a
     expected = irradiance * sigma_s * (1 - np.exp(-2 * sigma_t * depth)) / (8 * np.pi * sigma_t)
@@ -229,7 +233,7 @@ def test_direct_stages_add_up_to_one_bounce_radiance():
         ),
         environment=GradientSky(),
     )
-    ref = render_reference(scene, HERE, spp=16, seeds=3, max_depth=2)
+    ref = render_reference(scene, ReferenceSettings(spp=16, seeds=3, max_depth=2), HERE)
     total = ref.stages["radiance"]
     parts = [ref.stages[k] for k in ("direct.light_0", "direct.light_1", "direct.environment")]
     diff = total.mean - sum(p.mean for p in parts)
@@ -342,7 +346,7 @@ def test_ao_and_aovs_ignore_the_fog_box():
             "fog": Fog(sigma_s=0.1, bounds=Box(min=(-5, -5, -5), max=(5, 5, 5))),
         }
     )
-    ref = render_reference(wide, HERE, spp=2, seeds=2, ao_distance=20.0)
+    ref = render_reference(wide, ReferenceSettings(spp=2, seeds=2, ao_distance=20.0), HERE)
     corner = ref.aovs.coverage[:2, :2]  # beyond the slab's edge at this field of view
     assert np.all(corner == 0.0) and np.all(ref.aovs.coverage[6:10, 6:10] == 1.0)
     assert np.all(ref.ao.mean[6:10, 6:10] == 1.0)  # nothing above the slab within 20 m but the box's faces

@@ -5,9 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from realtime.gbuffer import NO_ID, read_runs, write_runs
+from realtime.frames import Frames
+from realtime.gbuffer import NO_ID
+from realtime.io import read_frames, write_frames
 from realtime.lod import build_lods
-from realtime.splat import SplatScene, SplatSettings, splat
+from realtime.settings import FrameSettings
+from realtime.splat import SplatScene, splat
 from shared_scene.camera import CameraFrame
 from shared_scene.motion import axis_angle_matrix, instance_pose
 from shared_scene.primitives import Cuboid, Ellipsoid, Torus
@@ -96,7 +99,7 @@ def test_depth_and_normals_agree_with_sphere_tracing(blob_points):
     for direction in DIRECTIONS:
         scene = view(direction, 1.6)
         exact = sphere_trace(scene)
-        gb = splat(blob_points, scene, SplatSettings(jitter=False), seed=1)
+        gb = splat(blob_points, scene, FrameSettings(jitter=False), seed=1)
         inner = exact.hit & ~grow(depth_edges(exact.depth, exact.hit, 4 * voxel), 2) & gb.coverage
         errors.append(np.abs(gb.depth - exact.depth)[inner] / voxel)
         cos = np.clip((gb.normal * exact.normal).sum(-1), -1, 1)[inner]
@@ -124,12 +127,14 @@ def test_gbuffer_carries_ids_and_material(blob_points, tmp_path):
     assert np.all((gb.instance == 0) == gb.coverage) and np.all((gb.point == NO_ID) == ~gb.coverage)
     assert gb.point[gb.coverage].max() < blob_points.point_total
     other = splat(blob_points, scene, seed=1)
-    write_runs([gb, other], tmp_path, {"frame": 0})
-    (first, second), meta = read_runs(tmp_path)
-    assert meta["runs"] == 2 and meta["frame"] == 0
+    write_frames(Frames([gb, other], {"runs": 2, "frame": 0}), tmp_path)
+    frames = read_frames(tmp_path)
+    (first, second), meta = frames.channels(), frames.meta
+    assert meta["runs"] == 2 and meta["frame"] == 0 and frames.source == str(tmp_path)
     assert first["point"].dtype == np.uint32 and np.array_equal(first["point"], gb.point)
     assert np.allclose(first["Z"], gb.depth) and np.allclose(first["N.Y"], gb.normal[..., 1])
     assert np.array_equal(second["coverage"] > 0, other.coverage)
+    assert all(np.array_equal(a, b) for a, b in zip(first.values(), gb.channels().values(), strict=True))
 
 
 def test_instances_with_rigid_transforms_and_motion(blob_points):
@@ -145,7 +150,7 @@ def test_instances_with_rigid_transforms_and_motion(blob_points):
         ),
     )
     scene = Scene(models=(BLOB,), instances=instances, camera=cam)
-    settings = SplatSettings(jitter=False, frame_dt=0.1)
+    settings = FrameSettings(jitter=False, frame_dt=0.1)
     gb = splat(blob_points, scene, settings, frame=5)
     exact = sphere_trace(scene, time=0.5)
     assert not np.any(exact.hit & ~gb.coverage)
@@ -203,7 +208,7 @@ def test_camera_frame_projection_is_the_splatters(blob_points):
     points = SplatScene.of({"dot": build_lods(tiny)})
     cam = Camera(position=(0.2, 0.5, 3.0), target=(0, 0, 0), fov_y=30.0, resolution=(64, 48))
     scene = Scene(models=(tiny,), instances=(Instance(model="dot"),), camera=cam)
-    gb = splat(points, scene, SplatSettings(jitter=False, footprint=1))
+    gb = splat(points, scene, FrameSettings(jitter=False, footprint=1))
     x, y, _ = CameraFrame.of(cam).project(np.array([[0.3, 0.1, 0.0]]))
     ys, xs = np.nonzero(gb.coverage)
     assert np.all(np.abs(xs + 0.5 - x[0]) <= 1.0) and np.all(np.abs(ys + 0.5 - y[0]) <= 1.0)

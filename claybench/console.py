@@ -1,0 +1,218 @@
+"""What the CLI shows: rich tables (shared with the benchmark scripts) and :class:`Listener`, which prints the
+pipeline's events (:mod:`claybench.pipeline`) and draws its progress bars."""
+
+from __future__ import annotations
+
+import numpy as np
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.rule import Rule
+from rich.table import Table
+
+from shared_scene.summary import model_summary
+
+from . import pipeline
+
+EVAL_COLUMNS = (
+    ("Model", "{}"),
+    ("ElementCount", "{:,}"),
+    ("BlockCount", "{:,}"),
+    ("BlockEvalCount", "{:,}"),
+    ("VoxelCount", "{:,}"),
+    ("EvaluatorTime", "{:.3f} s"),
+    ("ClusterCount", "{:,}"),
+    ("BrickCount", "{:,}"),
+    ("TimePerPrimPerBlock", "{:.2e} s"),
+    ("CullingEfficiency", "{:.2%}"),
+)
+
+
+def eval_table(rows: list[dict], title: str = "evaluator", extra: tuple[tuple[str, str], ...] = ()) -> Table:
+    """The seed's evaluator columns (plus ``extra``), one row per model; missing values print as '-'."""
+    columns = EVAL_COLUMNS + extra
+    table = Table(title=title)
+    for name, _ in columns:
+        table.add_column(name, justify="left" if name == "Model" else "right")
+    for row in rows:
+        table.add_row(*(fmt.format(row[name]) if row.get(name) is not None else "-" for name, fmt in columns))
+    return table
+
+
+def models_table(scene) -> Table:
+    """Per model: edits, operations, voxel size, grid and voxels."""
+    table = Table(title="models")
+    for col in ("model", "edits", "add/sub/paint", "voxel size", "grid", "voxels"):
+        table.add_column(col, justify="left" if col == "model" else "right")
+    for m in scene.models:
+        s = model_summary(m)
+        ops = s["operations"]
+        table.add_row(
+            s["name"],
+            f"{s['edit_count']:,}",
+            f"{ops.get('add', 0)}/{ops.get('subtract', 0)}/{ops.get('paint', 0)}",
+            f"{s['voxel_size']:.4g} m",
+            "×".join(map(str, s["grid"])),
+            f"{s['voxel_count']:,}",
+        )
+    return table
+
+
+def scene_table(scene, summary: dict) -> Table:
+    """Instances, camera, lights, environment and fog of :func:`shared_scene.summary.scene_summary`."""
+    table = Table(title="scene", show_header=False)
+    cam = summary["camera"]
+    table.add_row("instances", f"{len(scene.instances)} ({sum(i['moving'] for i in summary['instances'])} moving)")
+    table.add_row("camera", f"{cam['type']}, fov_y {cam['fov_y']}°, {cam['resolution'][0]}×{cam['resolution'][1]}")
+    table.add_row("lights", ", ".join(summary["lights"]) or "none")
+    table.add_row("environment", summary["environment"])
+    table.add_row("fog", "none" if scene.fog is None else f"σs {scene.fog.sigma_s} /m, σa {scene.fog.sigma_a} /m")
+    return table
+
+
+def builtins_table(rows: list[dict]) -> Table:
+    """The rows of :func:`shared_scene.summary.builtin_summary`."""
+    table = Table(title="built-in scenes")
+    for col in ("name", "edits", "models", "instances", "description"):
+        table.add_column(col, justify="right" if col in ("edits", "instances") else "left")
+    for r in rows:
+        models = ", ".join(f"{m['name']} ({m['edit_count']:,})" for m in r["models"])
+        table.add_row(r["name"], f"{r['edit_count']:,}", models, str(r["instances"]), r["description"])
+    return table
+
+
+def points_table(models: dict, seconds: float) -> Table:
+    """Per model and LOD level: resolution, points, clusters, bricks and cluster fill."""
+    table = Table(title=f"point clouds (one per LOD level, each evaluated anew), built in {seconds:.2f} s")
+    for col in ("model", "level", "resolution", "points", "clusters", "bricks", "fill"):
+        table.add_column(col, justify="left" if col == "model" else "right")
+    for name, mp in models.items():
+        for level, (res, cloud) in enumerate(zip(mp.resolutions, mp.levels, strict=True)):
+            fill = cloud.point_count / max(1, 256 * cloud.cluster_total)
+            row = (name, str(level), str(res), f"{cloud.point_count:,}", f"{cloud.cluster_total:,}")
+            table.add_row(*row, f"{cloud.brick_count:,}", f"{fill:.0%}")
+    return table
+
+
+def mesh_table(meshes: dict, mesh_factor: float) -> Table:
+    """Each ground-truth mesh's size and its measured error against the exact field."""
+    table = Table(title=f"ground-truth meshes at {mesh_factor:g}x: error vs the exact field (mesh voxels, degrees)")
+    columns = ("model", "vertices", "faces", "|f| vertex max", "|f| centroid mean", "|f| centroid p99")
+    for col in (*columns, "normal mean", "normal p99"):
+        table.add_column(col, justify="left" if col == "model" else "right")
+    for name, mm in meshes.items():
+        e = mm.error
+        stats = (
+            ("-",) * 5
+            if e is None
+            else (
+                f"{e.vertex_max:.2g}",
+                f"{e.centroid_mean:.3f}",
+                f"{e.centroid_p99:.3f}",
+                f"{e.normal_mean_deg:.2f}°",
+                f"{e.normal_p99_deg:.1f}°",
+            )
+        )
+        table.add_row(name, f"{len(mm.mesh.vertices):,}", f"{len(mm.mesh.faces):,}", *stats)
+    return table
+
+
+def scores_table(scores) -> Table:
+    """The geometry scores' means over the runs."""
+    g = scores.geometry["mean"]
+    table = Table(title=f"geometry against the reference AOVs (mean of {scores.geometry['runs']} run(s))")
+    for col in ("score", "mean", "median", "p95", "unit"):
+        table.add_column(col, justify="left" if col in ("score", "unit") else "right")
+    table.add_row("holes", f"{100 * g['holes']:.3f}", "", "", "% of covered reference pixels")
+    table.add_row("extra", f"{100 * g['extra']:.3f}", "", "", "% of covered realtime pixels")
+    for key, label, unit in (
+        ("depth_voxels", "depth |dZ|", "voxels"),
+        ("normal_degrees", "normal", "degrees"),
+        ("albedo_delta_e2000", "albedo dE2000", ""),
+    ):
+        s = g[key]
+        fmt = [("-" if s[k] is None else f"{s[k]:.3g}") for k in ("mean", "median", "p95")]
+        table.add_row(label, *fmt, unit)
+    return table
+
+
+def frame_line(event: pipeline.FramesRendered) -> str:
+    """What a frame drew and how long it took."""
+    meta, st = event.frames.meta, event.frames.runs[0].stats
+    w, h = meta["resolution"]
+    return (
+        f"frame {meta['frame']} (seed {meta['seeds'][0]}) at {w}x{h}: {st['visible_groups']:,} of "
+        f"{st['group_pairs']:,} (instance, group) pairs and {st['visible_clusters']:,} of their "
+        f"{st['cluster_pairs']:,} clusters drawn, {st['splats']:,} splats kept, "
+        f"{st['covered_pixels'] / (w * h):.1%} of pixels covered; splat + resolve {event.run_ms:.1f} ms a run "
+        f"(first call, with kernel compilation, {event.first_ms:.0f} ms)"
+    )
+
+
+def reference_line(reference) -> str:
+    """How long a reference set took and its noise floor."""
+    s, (w, h) = reference.settings, reference.resolution
+    noise = float(np.sqrt(reference.radiance.variance.mean()))
+    return (
+        f"meshes in {reference.timing['meshes_s']:.1f} s (cached ones are read back); {w}x{h}, {s.seeds} seeds x "
+        f"{s.spp} spp in {reference.timing['render_s']:.1f} s; radiance noise floor (rms std of the mean) {noise:.3g}"
+    )
+
+
+class Listener:
+    """Prints the pipeline's events on ``out`` and draws their progress on ``err`` (a bar per task, cleared when
+    the next event prints)."""
+
+    def __init__(self, out: Console, err: Console):
+        self.out, self.err = out, err
+        self.progress: Progress | None = None
+        self.tasks: dict = {}
+
+    def __call__(self, event) -> None:
+        if isinstance(event, pipeline.Progressed):
+            self.advance(event.task, event.done, event.total)
+            return
+        self.clear()
+        for line in self.render(event):
+            self.out.print(line)
+
+    def render(self, event) -> list:
+        """What an event prints (tables or lines)."""
+        if isinstance(event, pipeline.Section):
+            return [Rule(event.title)]
+        if isinstance(event, pipeline.ModelsListed):
+            return [models_table(event.scene)]
+        if isinstance(event, pipeline.SlicesWritten):
+            e = event
+            return [f"{e.model}: {e.count} slices in {e.seconds:.2f} s, wrote {e.folder}/slice_{e.model}_*.png"]
+        if isinstance(event, pipeline.EvaluatorRows):
+            return [eval_table(event.rows, title=event.title)]
+        if isinstance(event, pipeline.PointsBuilt):
+            return [points_table(event.models, event.seconds)]
+        if isinstance(event, pipeline.FramesRendered):
+            return [frame_line(event)]
+        if isinstance(event, pipeline.ReferenceRendered):
+            ref = event.reference
+            return [mesh_table(ref.meshes, ref.settings.mesh_factor), reference_line(ref)]
+        if isinstance(event, pipeline.ReferenceCached):
+            return [f"cached reference: {event.folder}"]
+        if isinstance(event, pipeline.Scored):
+            return [scores_table(event.scores), f"[dim]{event.scores.note}[/]"]
+        if isinstance(event, pipeline.Wrote):
+            return [f"wrote {path}" for path in event.paths]
+        raise TypeError(f"no way to show {type(event).__name__}")
+
+    def advance(self, task: str, done: int, total: int) -> None:
+        """Show ``task`` at ``done`` of ``total``."""
+        if self.progress is None:
+            columns = (TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(), TextColumn("eta"))
+            self.progress = Progress(*columns, TimeRemainingColumn(), console=self.err, transient=True)
+            self.progress.start()
+        if task not in self.tasks:
+            self.tasks[task] = self.progress.add_task(task, total=total)
+        self.progress.update(self.tasks[task], completed=done, total=total)
+
+    def clear(self) -> None:
+        """Take the progress bars off the screen."""
+        if self.progress is not None:
+            self.progress.stop()
+            self.progress, self.tasks = None, {}

@@ -1,0 +1,300 @@
+"""The pipeline: the stages composed into what a user runs, over values, with the reference cache.
+
+Each function takes a :class:`shared_scene.Scene` and the stage settings (:class:`realtime.FrameSettings`,
+:class:`offline.ReferenceSettings`, :class:`comparisons.ScoreSettings`), writes its outputs (never over existing
+files without ``overwrite``; every target is checked before any work starts) and returns what it made. It reports
+what it does through ``listen(event)``, one of the event records below, so that only the CLI knows how to show it
+(:mod:`claybench.console`); the default listener ignores everything.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import drjit as dr
+
+from comparisons import Scores, ScoreSettings, score
+from comparisons.io import OUTPUTS as SCORE_OUTPUTS
+from comparisons.io import write_scores
+from offline import ReferenceSet, ReferenceSettings, render_reference
+from offline.io import OUTPUTS as REFERENCE_OUTPUTS
+from offline.io import is_complete, read_reference, write_reference
+from offline.reference_cache import reference_folder
+from offline.support import require_supported
+from realtime import Frames, FrameSettings, build_points, render_frames
+from realtime.io import outputs as frame_outputs
+from realtime.io import write_frames
+from realtime.lod import ModelPoints
+from realtime.points import build
+from realtime.splat import SplatScene
+from shared_scene import Scene, builtin
+from shared_scene.field import EditTable, evaluate
+from shared_scene.files import refuse_existing
+from shared_scene.imageio import write_png
+from shared_scene.slices import PLANES, field_slice, slice_image
+from tuning.sweeps import splat_sweeps
+
+
+@dataclass(frozen=True)
+class Section:
+    title: str
+
+
+@dataclass(frozen=True)
+class Progressed:
+    task: str
+    done: int
+    total: int
+
+
+@dataclass(frozen=True)
+class ModelsListed:
+    scene: Scene
+
+
+@dataclass(frozen=True)
+class SlicesWritten:
+    model: str
+    count: int
+    seconds: float
+    folder: Path
+
+
+@dataclass(frozen=True)
+class EvaluatorRows:
+    rows: list[dict]
+    title: str
+
+
+@dataclass(frozen=True)
+class PointsBuilt:
+    models: dict[str, ModelPoints]
+    seconds: float  # after dr.sync_thread()
+
+
+@dataclass(frozen=True)
+class FramesRendered:
+    frames: Frames
+    first_ms: float  # the first call, kernel compilation included
+    run_ms: float  # each run after it
+
+
+@dataclass(frozen=True)
+class ReferenceRendered:
+    reference: ReferenceSet
+
+
+@dataclass(frozen=True)
+class ReferenceCached:
+    folder: Path
+
+
+@dataclass(frozen=True)
+class Scored:
+    scores: Scores
+
+
+@dataclass(frozen=True)
+class Wrote:
+    paths: list[Path]
+
+
+Listener = Callable[[object], None]
+
+
+def ignore(event: object) -> None:
+    """The default listener."""
+
+
+def _progress(listen: Listener):
+    return lambda task, done, total: listen(Progressed(task, done, total))
+
+
+def scene_points(scene: Scene, listen: Listener = ignore) -> SplatScene:
+    """Every model's LOD point clouds, packed for the splatter."""
+    listen(Progressed("building points", 0, 1))
+    start = time.perf_counter()
+    models = build_points(scene)
+    dr.sync_thread()
+    listen(Progressed("building points", 1, 1))
+    listen(PointsBuilt(models, time.perf_counter() - start))
+    return SplatScene.of(models)
+
+
+def realtime_frames(
+    scene: Scene,
+    out_dir: Path,
+    settings: FrameSettings = FrameSettings(),
+    runs: int = 1,
+    seed: int = 0,
+    frame: int = 0,
+    points: SplatScene | None = None,
+    overwrite: bool = False,
+    listen: Listener = ignore,
+) -> tuple[Frames, SplatScene]:
+    """``runs`` runs of ``frame`` written to ``out_dir`` (:mod:`realtime.io`), timed: a first call (kernel
+    compilation included), then the runs. The points are built unless given; returns them for the next frame."""
+    refuse_existing([Path(out_dir) / name for name in frame_outputs(runs)], overwrite)
+    if points is None:
+        points = scene_points(scene, listen)
+    start = time.perf_counter()
+    render_frames(scene, settings, 1, seed, frame, points)
+    first = time.perf_counter() - start
+    start = time.perf_counter()
+    frames = render_frames(scene, settings, runs, seed, frame, points)
+    again = (time.perf_counter() - start) / runs
+    listen(FramesRendered(frames, first * 1e3, again * 1e3))
+    listen(Wrote(write_frames(frames, out_dir, overwrite)))
+    return frames, points
+
+
+def ground_truth(
+    scene: Scene,
+    out_dir: Path,
+    settings: ReferenceSettings = ReferenceSettings(),
+    folder: Path = Path("."),
+    source: str = "scene",
+    overwrite: bool = False,
+    listen: Listener = ignore,
+) -> ReferenceSet:
+    """The reference set of ``scene`` (``source`` names it in errors, ``folder`` holds its sidecars), written to
+    ``out_dir`` (:mod:`offline.io`), which becomes its ``source``."""
+    refuse_existing([Path(out_dir) / name for name in REFERENCE_OUTPUTS], overwrite)
+    reference = render_reference(scene, settings, folder, source, _progress(listen))
+    written = write_reference(reference, out_dir, overwrite)
+    reference = dataclasses.replace(reference, source=str(out_dir))
+    listen(ReferenceRendered(reference))
+    listen(Wrote(written))
+    return reference
+
+
+def cached_reference(
+    scene: Scene,
+    settings: ReferenceSettings = ReferenceSettings(),
+    folder: Path = Path("."),
+    source: str = "scene",
+    listen: Listener = ignore,
+) -> ReferenceSet:
+    """The reference set of ``scene`` under ``settings`` from the cache (:mod:`offline.reference_cache`), rendered
+    into it first when absent."""
+    require_supported(scene, folder, source)
+    cached = reference_folder(scene, settings, folder)
+    if is_complete(cached):
+        listen(ReferenceCached(cached))
+        return read_reference(cached)
+    return ground_truth(scene, cached, settings, folder, source, overwrite=True, listen=listen)
+
+
+def compare(
+    frames: Frames,
+    reference: ReferenceSet,
+    out_dir: Path,
+    settings: ScoreSettings = ScoreSettings(),
+    sweep: tuple[Scene, SplatScene] | None = None,
+    overwrite: bool = False,
+    listen: Listener = ignore,
+) -> Path:
+    """Score ``frames`` against ``reference`` and write the outputs (:mod:`comparisons.io`), with the splatter
+    sweeps of ``sweep`` = (scene, points) when given; returns the report's path."""
+    refuse_existing([Path(out_dir) / name for name in SCORE_OUTPUTS], overwrite)
+    scores = score(frames, reference, settings)
+    if sweep is not None:
+        rows = splat_sweeps(*sweep, reference, settings, _progress(listen))
+        scores = dataclasses.replace(scores, sweeps=rows)
+    listen(Scored(scores))
+    written = write_scores(scores, out_dir, overwrite)
+    listen(Wrote(written))
+    return written[1]
+
+
+def score_scene(
+    scene: Scene,
+    out_dir: Path,
+    runs: int = 4,
+    reference: ReferenceSettings = ReferenceSettings(),
+    frame: FrameSettings = FrameSettings(),
+    scoring: ScoreSettings = ScoreSettings(),
+    sweep: bool = True,
+    folder: Path = Path("."),
+    source: str = "scene",
+    overwrite: bool = False,
+    listen: Listener = ignore,
+) -> Path:
+    """End to end: ``runs`` realtime runs at ``reference.scale`` × the camera's resolution, the cached ground truth,
+    the comparison (with the splatter sweeps when ``sweep``); returns the report's path."""
+    out_dir = Path(out_dir)
+    targets = [out_dir / n for n in SCORE_OUTPUTS] + [out_dir / "realtime" / n for n in frame_outputs(runs)]
+    refuse_existing(targets, overwrite)
+    view = scene.scaled(reference.scale)
+    listen(Section("realtime"))
+    frames, points = realtime_frames(view, out_dir / "realtime", frame, runs, overwrite=overwrite, listen=listen)
+    listen(Section("ground truth"))
+    ref = cached_reference(scene, reference, folder, source, listen)
+    listen(Section("compare"))
+    return compare(frames, ref, out_dir, scoring, (view, points) if sweep else None, overwrite, listen)
+
+
+def evaluator_rows(
+    scene: Scene, names: list[str] | None = None, resolution: int | None = None, listen: Listener = ignore
+) -> list[dict]:
+    """Evaluate the named models (all by default) and build their points: one row of the seed's stats per model."""
+    models = [m for m in scene.models if names is None or m.name in names]
+    rows = []
+    for i, m in enumerate(models):
+        listen(Progressed("evaluating", i, len(models)))
+        field, stats = evaluate(m, resolution)
+        cloud, _ = build(field)
+        stats.ClusterCount, stats.BrickCount = cloud.cluster_total, cloud.brick_count
+        rows.append({"Model": m.name, **stats.row()})
+    listen(Progressed("evaluating", len(models), len(models)))
+    return rows
+
+
+def slice_targets(scene: Scene, out_dir: Path) -> list[Path]:
+    return [Path(out_dir) / f"slice_{m.name}_{plane}.png" for m in scene.models for plane in PLANES]
+
+
+def field_slices(scene: Scene, out_dir: Path, listen: Listener = ignore) -> None:
+    """PNG slices of every model's field through its centre, one per plane of :data:`shared_scene.slices.PLANES`."""
+    done = 0
+    for model in scene.models:
+        start = time.perf_counter()
+        table = EditTable.of(model.edits)
+        for plane in PLANES:
+            listen(Progressed("field slices", done, len(scene.models) * len(PLANES)))
+            target = Path(out_dir) / f"slice_{model.name}_{plane}.png"
+            write_png(target, slice_image(field_slice(table, model, plane), model.voxel_pitch()))
+            done += 1
+        listen(Progressed("field slices", done, len(scene.models) * len(PLANES)))
+        listen(SlicesWritten(model.name, len(PLANES), time.perf_counter() - start, Path(out_dir)))
+
+
+DEMO_REFERENCE = ReferenceSettings(spp=16, seeds=2, mesh_factor=0.5, scale=0.25)  # the preview of `claybench demo`
+
+
+def demo(out_dir: Path = Path("out/demo"), overwrite: bool = False, listen: Listener = ignore) -> Path:
+    """The main job on the default scene: its models, PNG slices of its field, the evaluator, the realtime gbuffer,
+    a small ground-truth preview (:data:`DEMO_REFERENCE`), and the report of realtime against that preview;
+    returns the report's path."""
+    out_dir = Path(out_dir)
+    scene = builtin.get("default")
+    listen(Section("claybench demo: the default scene"))
+    listen(ModelsListed(scene))
+    rt_dir, report_dir = out_dir / "report" / "realtime", out_dir / "report"
+    targets = slice_targets(scene, out_dir) + [out_dir / "frame" / n for n in frame_outputs(1)]
+    targets += [out_dir / "gt" / n for n in REFERENCE_OUTPUTS] + [rt_dir / n for n in frame_outputs(2)]
+    refuse_existing(targets + [report_dir / n for n in SCORE_OUTPUTS], overwrite)
+    field_slices(scene, out_dir, listen)
+    listen(EvaluatorRows(evaluator_rows(scene, listen=listen), "evaluator: default scene"))
+    listen(Section("realtime gbuffer (claybench frame default)"))
+    _, points = realtime_frames(scene, out_dir / "frame", overwrite=overwrite, listen=listen)
+    listen(Section("ground-truth preview (claybench gt default for the full reference)"))
+    reference = ground_truth(scene, out_dir / "gt", DEMO_REFERENCE, Path.cwd(), "default", overwrite, listen)
+    listen(Section("report: realtime against the ground-truth preview (claybench score default for the full one)"))
+    preview = scene.scaled(DEMO_REFERENCE.scale)
+    frames, _ = realtime_frames(preview, rt_dir, runs=2, points=points, overwrite=overwrite, listen=listen)
+    return compare(frames, reference, report_dir, sweep=(preview, points), overwrite=overwrite, listen=listen)

@@ -1,0 +1,59 @@
+"""Realtime frames on disk: an EXR per run (``gbuffer_<k>.exr``, channels in :mod:`realtime.gbuffer`), PNG previews
+of the first run, and ``frame.json`` (what was rendered: runs, frame, seeds, settings, each instance's voxel size)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from shared_scene.errors import ClaybenchError
+from shared_scene.files import read_document, refuse_existing, write_document
+from shared_scene.imageio import linear_to_srgb, read_exr, write_exr, write_png
+
+from .frames import Frames
+from .gbuffer import GBuffer
+
+FORMAT = "claybench-frame"
+PREVIEWS = ("albedo.png", "normal.png")
+META = "frame.json"
+
+
+def outputs(runs: int) -> list[str]:
+    """The file names a frame of ``runs`` runs writes."""
+    return [f"gbuffer_{k}.exr" for k in range(runs)] + list(PREVIEWS) + [META]
+
+
+def write_frames(frames: Frames, out_dir: Path, overwrite: bool = False) -> list[Path]:
+    """Every run's EXR, the first run's previews and ``frame.json`` (written last); refuses to replace files unless
+    asked."""
+    out_dir = Path(out_dir)
+    targets = [out_dir / name for name in outputs(len(frames.runs))]
+    refuse_existing(targets, overwrite)
+    for k, gb in enumerate(frames.runs):
+        write_exr(targets[k], gb.channels(), f"claybench realtime gbuffer, run {k}")
+    first = frames.runs[0]
+    write_png(out_dir / PREVIEWS[0], linear_to_srgb(first.albedo))
+    write_png(out_dir / PREVIEWS[1], np.where(first.coverage[..., None], 0.5 + 0.5 * first.normal, 0.0))
+    write_document(out_dir / META, FORMAT, frames.meta)
+    return targets
+
+
+def read_frames(folder: Path) -> Frames:
+    """The frames of a folder :func:`write_frames` wrote."""
+    folder = Path(folder)
+    meta_path = folder / META
+    meta = read_document(meta_path, FORMAT, "claybench frame")
+    if not isinstance(meta.get("runs"), int) or meta["runs"] < 1:
+        raise ClaybenchError(f"{meta_path}: runs: must be an integer >= 1")
+    runs = []
+    for k in range(meta["runs"]):
+        path = folder / f"gbuffer_{k}.exr"
+        if not path.is_file():
+            raise ClaybenchError(f"{path}: no such file ({meta_path} lists {meta['runs']} runs)")
+        try:
+            runs.append(GBuffer.from_channels(read_exr(path)))
+        except KeyError as exc:
+            raise ClaybenchError(f"{path}: channel {exc.args[0]} is missing") from None
+    meta = {k: v for k, v in meta.items() if k not in ("format", "version")}
+    return Frames(runs, meta, str(folder))

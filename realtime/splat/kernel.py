@@ -1,0 +1,144 @@
+"""The splat kernel: every point of the visible clusters → ``scatter_reduce(Min)`` of ``depth bits << 32 | slot``
+into the frame's UInt64 buffer, then the gap fill (the :mod:`realtime.splat` docstring has the formulas)."""
+
+from __future__ import annotations
+
+import math
+
+import drjit as dr
+
+from shared_scene.backend import array_module
+
+from ..points import CLUSTER_SIZE, POSITION_BITS, geometry_fields
+from ..sampling import uniform
+from ..settings import FrameSettings
+from .cull import Visible, level_depths
+from .scene import InstancePoses, SplatScene, apply
+from .view import View
+
+_m = array_module()
+Float, UInt32, UInt64, Bool, Array3f = _m.Float, _m.UInt32, _m.UInt64, _m.Bool, _m.Array3f
+
+MIN_KEEP = 0.25
+BATCHES = 16  # lanes per (instance, cluster) pair, each walking CLUSTER_SIZE / BATCHES points
+GAP_DEPTH_PIXELS = 4.0  # a gap's two neighbours lie on one surface when their depths differ by less than this
+MAX_FOOTPRINT = 16  # pixels: the largest splat side, for points whose voxels cover more than `spacing` pixels
+BACKFACE_MARGIN = 0.05  # cos of 87°: points facing further away than this are dropped (normals carry ~2° of error)
+EMPTY = 0xFFFFFFFFFFFFFFFF
+
+
+def splat_points(
+    points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer, size
+):
+    """Splat the points of the visible lanes; returns the kept splats and their pixel writes (module docstring).
+
+    Each visible (instance, cluster) pair gets :data:`BATCHES` consecutive SIMD lanes that load its transform and
+    box once; at step i lane j splats point ``i · BATCHES + j``, so the per-point work is one gather of the geometry
+    word, the arithmetic and the writes, and neighbouring lanes write neighbouring pixels (points in Hilbert order),
+    which keeps the atomics coherent."""
+    lanes = visible.lanes
+    w, h = size
+    batch = dr.arange(UInt32, visible.width() * BATCHES)
+    vis = batch // BATCHES
+    lane = dr.gather(UInt32, visible.index, vis)
+    inst = dr.gather(UInt32, lanes.instance, lane)
+    cluster = dr.gather(UInt32, lanes.index, lane)
+    count = dr.gather(UInt32, points.cluster_count, cluster)
+    begin = dr.gather(UInt32, points.cluster_begin, cluster)
+    lo = dr.gather(Array3f, points.box_lo, cluster)
+    step = (dr.gather(Array3f, points.box_hi, cluster) - lo) / float((1 << POSITION_BITS) - 1)
+    m = poses.linear_rows(inst)
+    origin = apply(m, lo) + dr.gather(Array3f, poses.translation, inst)
+    axes = [Array3f(m[r].x * step.x, m[r].y * step.y, m[r].z * step.z) for r in range(3)]  # world = origin + A q
+    rotation = poses.rotation_rows(inst)
+    scale = dr.gather(Float, poses.scale, inst)
+    voxel0, levels = dr.gather(Float, lanes.voxel0, lane), dr.gather(UInt32, lanes.levels, lane)
+    level = dr.gather(UInt32, points.cluster_level, cluster)
+    z_lo, z_hi = level_depths(level, levels, voxel0, scale, view)
+    voxel_px = dr.gather(Float, points.cluster_voxel, cluster) * scale * view.f_px  # s_l · depth
+    phase = uniform(view.seed, view.frame_index, inst, cluster)
+    eye, forward, right, up = (view.vec(n) for n in ("position", "forward", "right", "up"))
+    tx, ty = view.tx, view.ty
+    jx, jy = view.jitter
+    fp = settings.footprint
+    offset = batch % BATCHES
+
+    def write(key, x, y, on):
+        on &= (x >= 0) & (x < w) & (y >= 0) & (y < h)
+        dr.scatter_reduce(dr.ReduceOp.Min, buffer, key, UInt32(y) * w + UInt32(x), on)
+
+    def body(i, kept, writes):
+        k = i * BATCHES + offset
+        active = k < count
+        q, normal = geometry_fields(dr.gather(UInt32, points.geometry, begin + k, active))
+        world = origin + apply(axes, q)
+        rel = world - eye
+        depth = dr.dot(rel, forward)
+        active &= depth > view.near
+        active &= dr.dot(apply(rotation, normal), rel) <= BACKFACE_MARGIN * dr.norm(rel) + view.aperture
+        active &= (depth >= z_lo) & (depth < z_hi)
+        s_l = voxel_px / depth
+        rate = dr.clip(view.keep * dr.square(s_l / view.spacing), MIN_KEEP, 1.0)
+        kf = Float(k)
+        active &= dr.floor(phase + (kf + 1.0) * rate) > dr.floor(phase + kf * rate)
+        px = (dr.dot(rel, right) / depth / tx + 1.0) * (0.5 * w) + jx
+        py = (1.0 - dr.dot(rel, up) / depth / ty) * (0.5 * h) + jy
+        slot = vis * CLUSTER_SIZE + k
+        if view.thin:
+            u1, u2 = (
+                uniform(view.seed, view.frame_index, 0x1E45, slot),
+                uniform(view.seed, view.frame_index, 0x1E46, slot),
+            )
+            radius = view.aperture * (1.0 - view.focus / depth) * view.f_px / view.focus
+            disc_r, phi = dr.sqrt(u1), 2.0 * math.pi * u2
+            px -= radius * disc_r * dr.cos(phi)
+            py -= radius * disc_r * dr.sin(phi)
+        key = (UInt64(dr.reinterpret_array(UInt32, depth)) << 32) | UInt64(slot)
+        side = splat_side(s_l, fp, view)
+        x0 = _m.Int32(dr.floor(px + 0.5 - 0.5 * Float(side)))
+        y0 = _m.Int32(dr.floor(py + 0.5 - 0.5 * Float(side)))
+        base = active & (side == fp)
+        for dy in range(fp):
+            for dx in range(fp):
+                write(key, x0 + dx, y0 + dy, base)
+
+        def grown(j):
+            write(key, x0 + _m.Int32(j % side), y0 + _m.Int32(j // side), Bool(True))
+            return (j + 1,)
+
+        dr.while_loop((dr.zeros(UInt32, dr.width(k)),), lambda j: active & (side > fp) & (j < side * side), grown)
+        kept += dr.select(active, 1, 0)
+        writes += dr.select(active, side * side, 0)
+        return i + 1, kept, writes
+
+    zeros = dr.zeros(UInt32, dr.width(batch))
+    _, kept, writes = dr.while_loop(
+        (UInt32(0), zeros, UInt32(zeros)),
+        lambda i, kept, writes: i * BATCHES + offset < count,
+        body,
+    )
+    return dr.sum(kept), dr.sum(writes)
+
+
+def splat_side(s_l, footprint: int, view: View):
+    """The splat's side in pixels, for a level whose voxel covers ``s_l`` pixels (module docstring)."""
+    return UInt32(dr.clip(dr.ceil(footprint * s_l / view.spacing), footprint, MAX_FOOTPRINT))
+
+
+def fill_gaps(buffer, view: View, size):
+    """The buffer with one-pixel gaps within a surface closed (module docstring)."""
+    w, h = size
+    pixel = dr.arange(UInt32, w * h)
+    x, y = _m.Int32(pixel % w), _m.Int32(pixel // w)
+    empty = dr.gather(UInt64, buffer, pixel) == UInt64(EMPTY)
+    out = dr.gather(UInt64, buffer, pixel)
+    for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        inside = (x - dx >= 0) & (x + dx < w) & (y - dy >= 0) & (y + dy < h) & (y + dy >= 0) & (y - dy < h)
+        a = dr.gather(UInt64, buffer, UInt32((y - dy) * w + (x - dx)), empty & inside)
+        b = dr.gather(UInt64, buffer, UInt32((y + dy) * w + (x + dx)), empty & inside)
+        za = dr.reinterpret_array(Float, UInt32(a >> 32))
+        zb = dr.reinterpret_array(Float, UInt32(b >> 32))
+        both = (a != UInt64(EMPTY)) & (b != UInt64(EMPTY))
+        close = dr.abs(za - zb) < GAP_DEPTH_PIXELS * dr.minimum(za, zb) / view.f_px
+        out = dr.select(empty & inside & both & close, dr.minimum(out, dr.minimum(a, b)), out)
+    return out

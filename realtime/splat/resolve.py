@@ -1,0 +1,71 @@
+"""The resolve: each pixel's winning key → the gbuffer (the :mod:`realtime.splat` docstring, "Resolve")."""
+
+from __future__ import annotations
+
+import drjit as dr
+import numpy as np
+
+from shared_scene.backend import array_module
+
+from ..gbuffer import NO_ID, GBuffer
+from ..points import CLUSTER_SIZE, decode
+from ..settings import FrameSettings
+from .cull import Visible
+from .kernel import EMPTY, splat_side
+from .scene import InstancePoses, SplatScene, apply
+from .view import View
+
+_m = array_module()
+Float, UInt32, UInt64, Array3f = _m.Float, _m.UInt32, _m.UInt64, _m.Array3f
+
+GRAZING_SLOPE = 8.0  # the resolve trusts a splat's tangent plane up to this depth change per pixel width
+
+
+def resolve(
+    points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer, size
+) -> GBuffer:
+    """The gbuffer of the winning keys (module docstring)."""
+    w, h = size
+    covered = buffer != UInt64(EMPTY)
+    slot = UInt32(buffer & UInt64(NO_ID))
+    point_depth = dr.reinterpret_array(Float, UInt32(buffer >> 32))
+    lane = dr.gather(UInt32, visible.index, slot // CLUSTER_SIZE, covered)
+    inst = dr.gather(UInt32, visible.lanes.instance, lane, covered)
+    cluster = dr.gather(UInt32, visible.lanes.index, lane, covered)
+    point = dr.gather(UInt32, points.cluster_begin, cluster, covered) + slot % CLUSTER_SIZE
+    position, normal, albedo, roughness = decode(points, point, cluster, covered)
+    normal = apply(poses.rotation_rows(inst), normal)
+    world = poses.to_world(inst, position)
+    pixel = dr.arange(UInt32, w * h)
+    sx = ((Float(pixel % w) + 0.5 - view.jitter[0]) * (2.0 / w) - 1.0) * view.tx
+    sy = (1.0 - (Float(pixel // w) + 0.5 - view.jitter[1]) * (2.0 / h)) * view.ty
+    ray = view.vec("forward") + sx * view.vec("right") + sy * view.vec("up")  # depth 1 along forward
+    eye = view.vec("position")
+    plane_depth = dr.dot(world - eye, normal) / dr.dot(ray, normal)
+    s_l = dr.gather(Float, points.cluster_voxel, cluster, covered) * dr.gather(Float, poses.scale, inst, covered)
+    side = splat_side(s_l * view.f_px / point_depth, settings.footprint, view)
+    reach = GRAZING_SLOPE * Float(side) * point_depth / view.f_px
+    depth = dr.select(
+        dr.isfinite(plane_depth), dr.clip(plane_depth, point_depth - reach, point_depth + reach), point_depth
+    )
+    channels = {
+        "depth": dr.select(covered, depth, 0.0),
+        "normal": dr.select(covered, normal, 0.0),
+        "albedo": dr.select(covered, albedo, 0.0),
+        "roughness": dr.select(covered, roughness, 0.0),
+        "instance": dr.select(covered, inst, NO_ID),
+        "point": dr.select(covered, point, NO_ID),
+        "coverage": covered,
+    }
+    dr.eval(*channels.values())
+    images = {k: v.numpy().reshape(h, w) for k, v in channels.items() if not isinstance(v, Array3f)}
+    images.update({k: dr.ravel(v).numpy().reshape(h, w, 3) for k, v in channels.items() if isinstance(v, Array3f)})
+    return GBuffer(**images, stats={"covered_pixels": int(images["coverage"].sum())})
+
+
+def empty_gbuffer(w: int, h: int) -> GBuffer:
+    """The gbuffer of a frame in which nothing is drawn."""
+    zeros, ids = np.zeros((h, w), dtype=np.float32), np.full((h, w), NO_ID, dtype=np.uint32)
+    rgb = np.zeros((h, w, 3), dtype=np.float32)
+    cov = np.zeros((h, w), dtype=bool)
+    return GBuffer(zeros, rgb, rgb.copy(), zeros.copy(), ids, ids.copy(), cov, {"covered_pixels": 0})

@@ -1,0 +1,142 @@
+"""The library API: settings records name their results, stages over values equal the same stages read back from
+their folders, the pipeline caches references, layers import forward only, and the README's snippet runs."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from claybench import pipeline
+from comparisons import ScoreSettings, score
+from offline import ReferenceSettings
+from offline.io import read_reference
+from offline.reference_cache import reference_key
+from realtime import FrameSettings
+from realtime.io import read_frames
+from shared_scene import builtin
+from shared_scene.errors import ClaybenchError
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = builtin.get("tiny")
+SMALL = ReferenceSettings(spp=3, seeds=2, mesh_factor=1.0, scale=0.25)  # no other test uses it: not cached yet
+
+
+def changed(value):
+    """A different valid value of a settings field."""
+    return (not value) if isinstance(value, bool) else value * 2 if value else 1
+
+
+@pytest.mark.parametrize("name", [f.name for f in dataclasses.fields(ReferenceSettings)])
+def test_every_reference_setting_changes_the_cache_key(name):
+    base = ReferenceSettings(scale=0.5)
+    other = base.replace(**{name: changed(getattr(base, name))})
+    assert reference_key(TINY, other, ROOT) != reference_key(TINY, base, ROOT)
+    assert reference_key(TINY, ReferenceSettings(scale=0.5), ROOT) == reference_key(TINY, base, ROOT)
+
+
+def test_keys_follow_content_not_identity():
+    assert FrameSettings().key() == FrameSettings().key() != FrameSettings(keep=0.5).key()
+    assert FrameSettings().key() != ReferenceSettings().key()  # the class name is part of the key
+    moved = TINY.model_copy(update={"camera": TINY.camera.model_copy(update={"fov_y": 41.0})})
+    assert reference_key(moved, SMALL, ROOT) != reference_key(TINY, SMALL, ROOT)
+    assert ScoreSettings(crop=(0, 4, 0, 4)).key() != ScoreSettings().key()
+
+
+def test_settings_errors_name_the_field():
+    with pytest.raises(ClaybenchError, match="ReferenceSettings.seeds"):
+        ReferenceSettings(seeds=1)
+    with pytest.raises(ClaybenchError, match="FrameSettings.footprint"):
+        FrameSettings(footprint=9)
+    with pytest.raises(ClaybenchError, match="crop"):
+        ScoreSettings(crop=(1, 2, 3))
+
+
+def test_importing_offline_neither_imports_realtime_nor_sets_a_variant():
+    code = (
+        "import sys, offline, offline.io, offline.reference_cache, mitsuba as mi; "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] == 'realtime'), mi.variant())"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["[]", "None"]
+
+
+def test_layers_import_forward_only():
+    """No module imports a layer above its own (DESIGN.md: shared_scene → realtime | offline → comparisons →
+    tuning → claybench)."""
+    rank = {"shared_scene": 0, "realtime": 1, "offline": 1, "comparisons": 2, "tuning": 3, "claybench": 4}
+    pattern = re.compile(r"^\s*(?:from|import)\s+(\w+)", re.MULTILINE)
+    for package, level in rank.items():
+        for path in (ROOT / package).rglob("*.py"):
+            for imported in pattern.findall(path.read_text()):
+                if imported in rank and imported != package:
+                    assert rank[imported] < level, f"{path.relative_to(ROOT)} imports {imported}"
+
+
+class Events(list):
+    def __call__(self, event):
+        self.append(event)
+
+    def of(self, kind):
+        return [e for e in self if isinstance(e, kind)]
+
+
+@pytest.fixture(scope="module")
+def pipeline_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pipeline")
+    events = Events()
+    report = pipeline.score_scene(TINY, out / "first", runs=2, reference=SMALL, sweep=False, listen=events)
+    again = Events()
+    pipeline.score_scene(TINY, out / "again", runs=2, reference=SMALL, sweep=False, listen=again)
+    return out, report, events, again
+
+
+def test_score_scene_writes_the_report_and_caches_the_reference(pipeline_run):
+    out, report, events, again = pipeline_run
+    assert report == out / "first" / "report.html" and report.is_file()
+    assert not events.of(pipeline.ReferenceCached) and len(events.of(pipeline.ReferenceRendered)) == 1
+    assert len(again.of(pipeline.ReferenceCached)) == 1 and not again.of(pipeline.ReferenceRendered)
+    first = json.loads((out / "first" / "scores.json").read_text())
+    assert first == json.loads((out / "again" / "scores.json").read_text())  # seeded: same inputs, same scores
+    assert first["reference"]["scale"] == SMALL.scale and first["realtime"]["resolution"] == [160, 90]
+    (frames,) = events.of(pipeline.FramesRendered)
+    assert frames.first_ms > 0 and frames.run_ms > 0 and len(events.of(pipeline.PointsBuilt)) == 1
+
+
+def test_scores_from_values_equal_scores_of_the_folders_read_back(pipeline_run):
+    out, _, events, _ = pipeline_run
+    (rendered,) = events.of(pipeline.ReferenceRendered)
+    reference = read_reference(Path(rendered.reference.source))
+    frames = read_frames(out / "first" / "realtime")
+    assert reference.meta() == rendered.reference.meta()
+    for name, plane in rendered.reference.channels().items():
+        assert np.array_equal(plane, reference.channels()[name]), name
+    from_folders = score(frames, reference).to_json()
+    assert from_folders == json.loads((out / "first" / "scores.json").read_text())
+
+
+def test_compare_refuses_another_view(pipeline_run, tmp_path):
+    out, _, events, _ = pipeline_run
+    (rendered,) = events.of(pipeline.ReferenceRendered)
+    frames = read_frames(out / "first" / "realtime")
+    wider = dataclasses.replace(rendered.reference, resolution=(161, 90))
+    with pytest.raises(ClaybenchError, match="resolution"):
+        pipeline.compare(frames, wider, tmp_path / "cmp")
+    assert not (tmp_path / "cmp").exists()
+
+
+def test_the_readme_snippet_runs_as_written():
+    readme = (ROOT / "README.md").read_text()
+    section = readme[readme.index("## Python API") :]
+    snippet = re.search(r"```python\n(.*?)```", section, re.DOTALL).group(1)
+    run = subprocess.run([sys.executable, "-c", snippet], capture_output=True, text=True, cwd=ROOT, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    holes = float(run.stdout.strip().splitlines()[-1])
+    assert 0.0 <= holes < 0.02
