@@ -1,5 +1,5 @@
 """What the CLI shows: rich tables (shared with the benchmark scripts) and :class:`Listener`, which prints the
-pipeline's events (:mod:`claybench.pipeline`) and draws its progress bars."""
+pipeline's events (:mod:`claybench.events`) and draws its progress bars."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from rich.table import Table
 
 from shared_scene.summary import model_summary
 
-from . import pipeline
+from . import events
 
 EVAL_COLUMNS = (
     ("Model", "{}"),
@@ -135,7 +135,7 @@ def scores_table(scores) -> Table:
     return table
 
 
-def frame_line(event: pipeline.FramesRendered) -> str:
+def frame_line(event: events.FramesRendered) -> str:
     """What a frame drew and how long it took."""
     meta, st = event.frames.meta, event.frames.runs[0].stats
     w, h = meta["resolution"]
@@ -168,7 +168,7 @@ class Listener:
         self.tasks: dict = {}
 
     def __call__(self, event) -> None:
-        if isinstance(event, pipeline.Progressed):
+        if isinstance(event, events.Progressed):
             self.advance(event.task, event.done, event.total)
             return
         self.clear()
@@ -177,27 +177,27 @@ class Listener:
 
     def render(self, event) -> list:
         """What an event prints (tables or lines)."""
-        if isinstance(event, pipeline.Section):
+        if isinstance(event, events.Section):
             return [Rule(event.title)]
-        if isinstance(event, pipeline.ModelsListed):
+        if isinstance(event, events.ModelsListed):
             return [models_table(event.scene)]
-        if isinstance(event, pipeline.SlicesWritten):
+        if isinstance(event, events.SlicesWritten):
             e = event
             return [f"{e.model}: {e.count} slices in {e.seconds:.2f} s, wrote {e.folder}/slice_{e.model}_*.png"]
-        if isinstance(event, pipeline.EvaluatorRows):
+        if isinstance(event, events.EvaluatorRows):
             return [eval_table(event.rows, title=event.title)]
-        if isinstance(event, pipeline.PointsBuilt):
+        if isinstance(event, events.PointsBuilt):
             return [points_table(event.models, event.seconds)]
-        if isinstance(event, pipeline.FramesRendered):
+        if isinstance(event, events.FramesRendered):
             return [frame_line(event)]
-        if isinstance(event, pipeline.ReferenceRendered):
+        if isinstance(event, events.ReferenceRendered):
             ref = event.reference
             return [mesh_table(ref.meshes, ref.settings.mesh_factor), reference_line(ref)]
-        if isinstance(event, pipeline.ReferenceCached):
+        if isinstance(event, events.ReferenceCached):
             return [f"cached reference: {event.folder}"]
-        if isinstance(event, pipeline.Scored):
+        if isinstance(event, events.Scored):
             return [scores_table(event.scores), f"[dim]{event.scores.note}[/]"]
-        if isinstance(event, pipeline.Wrote):
+        if isinstance(event, events.Wrote):
             return [f"wrote {path}" for path in event.paths]
         raise TypeError(f"no way to show {type(event).__name__}")
 
@@ -205,7 +205,8 @@ class Listener:
         """Show ``task`` at ``done`` of ``total``."""
         if self.progress is None:
             columns = (TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(), TextColumn("eta"))
-            self.progress = Progress(*columns, TimeRemainingColumn(), console=self.err, transient=True)
+            quiet = not self.err.is_terminal  # no bars in logs and pipes
+            self.progress = Progress(*columns, TimeRemainingColumn(), console=self.err, transient=True, disable=quiet)
             self.progress.start()
         if task not in self.tasks:
             self.tasks[task] = self.progress.add_task(task, total=total)

@@ -3,21 +3,19 @@
 Each function takes a :class:`shared_scene.Scene` and the stage settings (:class:`realtime.FrameSettings`,
 :class:`offline.ReferenceSettings`, :class:`comparisons.ScoreSettings`), writes its outputs (never over existing
 files without ``overwrite``; every target is checked before any work starts) and returns what it made. It reports
-what it does through ``listen(event)``, one of the event records below, so that only the CLI knows how to show it
-(:mod:`claybench.console`); the default listener ignores everything.
+what it does through ``listen(event)``, one of the records of :mod:`claybench.events`, so that only the CLI knows how
+to show it (:mod:`claybench.console`); the default listener ignores everything.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 
 import drjit as dr
 
-from comparisons import Scores, ScoreSettings, score
+from comparisons import ScoreSettings, score
 from comparisons.io import OUTPUTS as SCORE_OUTPUTS
 from comparisons.io import write_scores
 from offline import ReferenceSet, ReferenceSettings, render_reference
@@ -28,7 +26,6 @@ from offline.support import require_supported
 from realtime import Frames, FrameSettings, build_points, render_frames
 from realtime.io import outputs as frame_outputs
 from realtime.io import write_frames
-from realtime.lod import ModelPoints
 from realtime.points import build
 from realtime.splat import SplatScene
 from shared_scene import Scene, builtin
@@ -38,76 +35,21 @@ from shared_scene.imageio import write_png
 from shared_scene.slices import PLANES, field_slice, slice_image
 from tuning.sweeps import splat_sweeps
 
-
-@dataclass(frozen=True)
-class Section:
-    title: str
-
-
-@dataclass(frozen=True)
-class Progressed:
-    task: str
-    done: int
-    total: int
-
-
-@dataclass(frozen=True)
-class ModelsListed:
-    scene: Scene
-
-
-@dataclass(frozen=True)
-class SlicesWritten:
-    model: str
-    count: int
-    seconds: float
-    folder: Path
-
-
-@dataclass(frozen=True)
-class EvaluatorRows:
-    rows: list[dict]
-    title: str
-
-
-@dataclass(frozen=True)
-class PointsBuilt:
-    models: dict[str, ModelPoints]
-    seconds: float  # after dr.sync_thread()
-
-
-@dataclass(frozen=True)
-class FramesRendered:
-    frames: Frames
-    first_ms: float  # the first call, kernel compilation included
-    run_ms: float  # each run after it
-
-
-@dataclass(frozen=True)
-class ReferenceRendered:
-    reference: ReferenceSet
-
-
-@dataclass(frozen=True)
-class ReferenceCached:
-    folder: Path
-
-
-@dataclass(frozen=True)
-class Scored:
-    scores: Scores
-
-
-@dataclass(frozen=True)
-class Wrote:
-    paths: list[Path]
-
-
-Listener = Callable[[object], None]
-
-
-def ignore(event: object) -> None:
-    """The default listener."""
+from .events import (
+    EvaluatorRows,
+    FramesRendered,
+    Listener,
+    ModelsListed,
+    PointsBuilt,
+    Progressed,
+    ReferenceCached,
+    ReferenceRendered,
+    Scored,
+    Section,
+    SlicesWritten,
+    Wrote,
+    ignore,
+)
 
 
 def _progress(listen: Listener):

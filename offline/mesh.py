@@ -52,6 +52,8 @@ def _active_cells(field: SparseField):
     """Active dual voxels (:mod:`shared_scene.field.dual_grid`): (lower-corner node (C, 3), block (C,), corner
     distances (C, 8))."""
     b, c = active_cells(field)
+    if dr.width(b) == 0:
+        return np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros((0, 8), dtype=np.float32)
     values = np.stack([dr.gather(Float, field.distance, i).numpy() for i in corner_indices(field, b, c)], -1)
     b = b.numpy().astype(np.int64)
     nodes = _block_coords(field)[b] * BLOCK + np.stack(local_voxel(c.numpy().astype(np.int64)), -1)
@@ -163,6 +165,8 @@ def _project(field: SparseField, table: EditTable, p: np.ndarray, blocks: np.nda
 def surface_nets(field: SparseField, table: EditTable) -> Mesh:
     """The closed, consistently wound triangle mesh of the zero set of ``field`` (see the module docstring)."""
     nodes, blocks, values = _active_cells(field)
+    if len(nodes) == 0:  # the surface misses every stored block
+        return Mesh(np.zeros((0, 3)), np.zeros((0, 3), dtype=np.uint32), np.zeros(0, dtype=np.int64))
     dims = np.array(field.dims, dtype=np.int64) + BLOCK
     key = _key(nodes, dims)
     order = np.argsort(key)

@@ -1,5 +1,5 @@
 """The ground-truth reference set of a scene, each noisy reference with the variance of its mean over K independent
-seeds (see :mod:`offline.render`), written as one EXR plus PNG previews.
+seeds (see :mod:`offline.render`), written by :mod:`offline.io` as one EXR plus PNG previews.
 
 Stages: ``radiance`` (full path tracing); ``direct.<light>`` for each light and the environment (that emitter
 alone, one bounce, fog attenuating but not scattering); ``fog`` (single scattering in the fog from every emitter,

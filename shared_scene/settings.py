@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+from typing import Self
 
 
 @dataclasses.dataclass(frozen=True)
@@ -25,6 +26,6 @@ class Settings:
         text = json.dumps({"settings": type(self).__name__, **self.as_dict()}, sort_keys=True)
         return hashlib.sha256(text.encode()).hexdigest()[:24]
 
-    def replace(self, **changes) -> Settings:
+    def replace(self, **changes) -> Self:
         """A copy with ``changes`` applied (and validated again)."""
         return dataclasses.replace(self, **changes)

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from claybench import pipeline
+from claybench import events, pipeline
 from comparisons import ScoreSettings, score
 from offline import ReferenceSettings
 from offline.io import read_reference
@@ -80,7 +80,7 @@ def test_layers_import_forward_only():
                     assert rank[imported] < level, f"{path.relative_to(ROOT)} imports {imported}"
 
 
-class Events(list):
+class Log(list):
     def __call__(self, event):
         self.append(event)
 
@@ -91,28 +91,28 @@ class Events(list):
 @pytest.fixture(scope="module")
 def pipeline_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("pipeline")
-    events = Events()
-    report = pipeline.score_scene(TINY, out / "first", runs=2, reference=SMALL, sweep=False, listen=events)
-    again = Events()
+    log = Log()
+    report = pipeline.score_scene(TINY, out / "first", runs=2, reference=SMALL, sweep=False, listen=log)
+    again = Log()
     pipeline.score_scene(TINY, out / "again", runs=2, reference=SMALL, sweep=False, listen=again)
-    return out, report, events, again
+    return out, report, log, again
 
 
 def test_score_scene_writes_the_report_and_caches_the_reference(pipeline_run):
-    out, report, events, again = pipeline_run
+    out, report, log, again = pipeline_run
     assert report == out / "first" / "report.html" and report.is_file()
-    assert not events.of(pipeline.ReferenceCached) and len(events.of(pipeline.ReferenceRendered)) == 1
-    assert len(again.of(pipeline.ReferenceCached)) == 1 and not again.of(pipeline.ReferenceRendered)
+    assert not log.of(events.ReferenceCached) and len(log.of(events.ReferenceRendered)) == 1
+    assert len(again.of(events.ReferenceCached)) == 1 and not again.of(events.ReferenceRendered)
     first = json.loads((out / "first" / "scores.json").read_text())
     assert first == json.loads((out / "again" / "scores.json").read_text())  # seeded: same inputs, same scores
     assert first["reference"]["scale"] == SMALL.scale and first["realtime"]["resolution"] == [160, 90]
-    (frames,) = events.of(pipeline.FramesRendered)
-    assert frames.first_ms > 0 and frames.run_ms > 0 and len(events.of(pipeline.PointsBuilt)) == 1
+    (frames,) = log.of(events.FramesRendered)
+    assert frames.first_ms > 0 and frames.run_ms > 0 and len(log.of(events.PointsBuilt)) == 1
 
 
 def test_scores_from_values_equal_scores_of_the_folders_read_back(pipeline_run):
-    out, _, events, _ = pipeline_run
-    (rendered,) = events.of(pipeline.ReferenceRendered)
+    out, _, log, _ = pipeline_run
+    (rendered,) = log.of(events.ReferenceRendered)
     reference = read_reference(Path(rendered.reference.source))
     frames = read_frames(out / "first" / "realtime")
     assert reference.meta() == rendered.reference.meta()
@@ -123,8 +123,8 @@ def test_scores_from_values_equal_scores_of_the_folders_read_back(pipeline_run):
 
 
 def test_compare_refuses_another_view(pipeline_run, tmp_path):
-    out, _, events, _ = pipeline_run
-    (rendered,) = events.of(pipeline.ReferenceRendered)
+    out, _, log, _ = pipeline_run
+    (rendered,) = log.of(events.ReferenceRendered)
     frames = read_frames(out / "first" / "realtime")
     wider = dataclasses.replace(rendered.reference, resolution=(161, 90))
     with pytest.raises(ClaybenchError, match="resolution"):
