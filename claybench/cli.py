@@ -6,6 +6,7 @@ from __future__ import annotations
 import functools
 import json
 import sys
+import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -14,7 +15,7 @@ from rich.console import Console
 
 from shared_scene import ClaybenchError, Scene, builtin, load, save
 from shared_scene.backend import BackendUnavailable
-from shared_scene.files import atomic_write, refuse_existing
+from shared_scene.files import atomic_write, check_targets
 from shared_scene.summary import builtin_summary, scene_summary
 
 from .console import Listener, builtins_table, eval_table, models_table, scene_table
@@ -35,20 +36,54 @@ Seeds = Annotated[int, typer.Option(min=2, help="Ground truth: independent seeds
 MeshFactor = Annotated[
     float, typer.Option(min=0.125, max=8.0, help="Ground-truth mesh resolution as a multiple of each model's own.")
 ]
+MaxHours = Annotated[
+    float, typer.Option(min=0.0, help="Refuse a ground truth estimated (from a pilot pass) to take longer.")
+]
+MemoryLimit = Annotated[
+    float | None, typer.Option(min=0.0, help="GiB a job may use (default: the memory available now).")
+]
 CropOption = Annotated[str | None, typer.Option(help="Score only the pixels of this crop: y0,y1,x0,x1.")]
 
 
+DEBUG = {"on": False}  # --debug: let a bug's traceback through
+
+
+@app.callback()
+def options(debug: Annotated[bool, typer.Option("--debug", help="Show the traceback of an internal error.")] = False):
+    """claybench: Dreams-style realtime SDF rendering in Dr.Jit, scored against Mitsuba 3 ground truth."""
+    DEBUG["on"] = debug
+
+
+def show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    err.print(f"[yellow]warning:[/] {message}", markup=True, highlight=False, soft_wrap=True)
+
+
 def reports_errors(command):
-    """Turn claybench's own errors into one message on stderr and exit code 2."""
+    """The one error boundary: claybench's own errors and the system's (a file that cannot be read or written) are one
+    message on stderr and exit code 2; anything else is a bug, one line and exit code 1 (its traceback with
+    ``--debug``). Warnings print on one line."""
 
     @functools.wraps(command)
     def wrapper(*args, **kwargs):
         try:
-            return command(*args, **kwargs)
-        except (ClaybenchError, BackendUnavailable) as exc:
+            with warnings.catch_warnings():
+                warnings.showwarning = show_warning
+                return command(*args, **kwargs)
+        except (ClaybenchError, BackendUnavailable, OSError) as exc:
             listen.clear()
-            err.print(f"[bold red]error:[/] {exc}", markup=True, highlight=False, soft_wrap=True)
+            message = f"{exc.filename}: {exc.strerror}" if isinstance(exc, OSError) and exc.filename else str(exc)
+            err.print(f"[bold red]error:[/] {message}", markup=True, highlight=False, soft_wrap=True)
             raise typer.Exit(2) from None
+        except Exception as exc:
+            listen.clear()
+            if DEBUG["on"]:
+                raise
+            err.print(
+                f"[bold red]internal error[/] (a bug in claybench): {type(exc).__name__}: {exc}; "
+                "run again with --debug for the traceback",
+                markup=True, highlight=False, soft_wrap=True,
+            )  # fmt: skip
+            raise typer.Exit(1) from None
 
     return wrapper
 
@@ -60,6 +95,11 @@ def open_scene(arg: str) -> tuple[Scene, Path]:
     if not Path(arg).exists() and not arg.endswith(".json"):
         raise ClaybenchError(f"{arg}: no such file, and not a built-in scene ({', '.join(builtin.names())})")
     return load(arg), Path(arg).parent
+
+
+def gib(value: float | None) -> int | None:
+    """``--memory-limit`` in bytes."""
+    return None if value is None else int(value * 2**30)
 
 
 def parse_crop(text: str | None) -> tuple[int, int, int, int] | None:
@@ -77,8 +117,12 @@ def parse_crop(text: str | None) -> tuple[int, int, int, int] | None:
 @app.command()
 @reports_errors
 def validate(file: FileArg) -> None:
-    """Check a scene file (and its sidecars) against the format; exit code 2 names the file and field."""
-    scene, _ = open_scene(file)
+    """Check a scene file (and its sidecars) against the format, and that the ground truth can render it; exit code
+    2 names the file and field."""
+    from offline.support import require_supported
+
+    scene, folder = open_scene(file)
+    require_supported(scene, folder, file)
     out.print(
         f"{file}: valid ({len(scene.models)} models, {scene.edit_count():,} edits, {len(scene.instances)} instances)"
     )
@@ -150,8 +194,9 @@ def demo(out_dir: Annotated[Path, OutDir()] = Path("out/demo"), overwrite: Overw
 def eval_(
     file: FileArg,
     model: Annotated[str | None, typer.Option(help="Model name (default: every model).")] = None,
-    resolution: Annotated[int | None, typer.Option(min=8, max=4096, help="Voxels along the longest side.")] = None,
+    resolution: Annotated[int | None, typer.Option(min=8, help="Voxels along the longest side.")] = None,
     json_path: Annotated[Path | None, typer.Option("--json", help="Also write the rows as JSON here.")] = None,
+    memory_limit: MemoryLimit = None,
     overwrite: Overwrite = False,
 ) -> None:
     """Run the hierarchical evaluator and print the seed's stats table."""
@@ -161,8 +206,9 @@ def eval_(
     if model is not None and model not in {m.name for m in scene.models}:
         raise ClaybenchError(f"{file}: no model {model!r} (models: {', '.join(m.name for m in scene.models)})")
     if json_path is not None:
-        refuse_existing([json_path], overwrite)
-    rows = pipeline.evaluator_rows(scene, [model] if model else None, resolution, listen)
+        check_targets([json_path], overwrite)
+    limits = pipeline.Limits(memory_bytes=gib(memory_limit))
+    rows = pipeline.evaluator_rows(scene, [model] if model else None, resolution, limits, listen)
     listen.clear()
     out.print(eval_table(rows, title=f"evaluator: {file}"))
     if json_path is not None:
@@ -181,6 +227,8 @@ def gt(
     ao_distance: Annotated[float, typer.Option(min=0.0, help="Ambient-occlusion ray length (m).")] = 0.5,
     mesh_factor: MeshFactor = 2.0,
     scale: Scale = 1.0,
+    max_hours: MaxHours = 8.0,
+    memory_limit: MemoryLimit = None,
     overwrite: Overwrite = False,
 ) -> None:
     """Render Mitsuba ground truth: radiance, AO and AOVs with per-pixel variance, as EXR plus PNG previews."""
@@ -190,7 +238,8 @@ def gt(
 
     scene, folder = open_scene(file)
     settings = ReferenceSettings(spp, seeds, max_depth, ao_distance, mesh_factor, scale)
-    pipeline.ground_truth(scene, out_dir, settings, folder, file, overwrite, listen)
+    limits = pipeline.Limits(max_hours, gib(memory_limit))
+    pipeline.ground_truth(scene, out_dir, settings, folder, file, overwrite, limits, listen)
 
 
 @app.command()
@@ -206,6 +255,7 @@ def frame(
     footprint: Annotated[int, typer.Option(min=1, max=4, help="Splat side in pixels.")] = 2,
     jitter: Annotated[bool, typer.Option(help="Per-frame sub-pixel jitter.")] = True,
     scale: Scale = 1.0,
+    memory_limit: MemoryLimit = None,
     overwrite: Overwrite = False,
 ) -> None:
     """Build the LOD point clouds, splat the frame once per run, and write the gbuffers (EXR per run, PNG previews,
@@ -216,7 +266,9 @@ def frame(
 
     scene, _ = open_scene(file)
     settings = FrameSettings(lod_bias=lod_bias, keep=keep, footprint=footprint, jitter=jitter)
-    pipeline.realtime_frames(scene.scaled(scale), out_dir, settings, runs, seed, frame_index, None, overwrite, listen)
+    limits = pipeline.Limits(memory_bytes=gib(memory_limit))
+    view = scene.scaled(scale)
+    pipeline.realtime_frames(view, out_dir, settings, runs, seed, frame_index, None, overwrite, limits, listen)
 
 
 @app.command()
@@ -252,6 +304,8 @@ def score(
     scale: Scale = 1.0,
     sweep: Annotated[bool, typer.Option(help="Also sweep LOD bias, keep rate and jitter.")] = True,
     crop: CropOption = None,
+    max_hours: MaxHours = 8.0,
+    memory_limit: MemoryLimit = None,
     overwrite: Overwrite = False,
 ) -> None:
     """Realtime, then ground truth (cached), then compare, end to end; with the splatter setting sweeps."""
@@ -263,9 +317,10 @@ def score(
     scene, folder = open_scene(file)
     reference = ReferenceSettings(spp=spp, seeds=seeds, mesh_factor=mesh_factor, scale=scale)
     scoring = ScoreSettings(crop=parse_crop(crop))
+    limits = pipeline.Limits(max_hours, gib(memory_limit))
     pipeline.score_scene(
         scene, out_dir, runs, reference, scoring=scoring, sweep=sweep, folder=folder, source=file,
-        overwrite=overwrite, listen=listen,
+        overwrite=overwrite, limits=limits, listen=listen,
     )  # fmt: skip
 
 

@@ -135,6 +135,13 @@ def scores_table(scores) -> Table:
     return table
 
 
+def duration(seconds: float) -> str:
+    """Seconds, minutes or hours, whichever reads best."""
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    return f"{seconds / 60:.0f} min" if seconds < 7200 else f"{seconds / 3600:.1f} h"
+
+
 def frame_line(event: events.FramesRendered) -> str:
     """What a frame drew and how long it took."""
     meta, st = event.frames.meta, event.frames.runs[0].stats
@@ -193,6 +200,12 @@ class Listener:
         if isinstance(event, events.ReferenceRendered):
             ref = event.reference
             return [mesh_table(ref.meshes, ref.settings.mesh_factor), reference_line(ref)]
+        if isinstance(event, events.ReferencePlanned):
+            p = event.plan
+            return [
+                f"plan: {p.stages} stages x {p.seeds} seeds x {p.spp} spp over {p.pixels:,} pixels, {p.passes} passes, "
+                f"about {duration(p.seconds)} ({p.paths_per_second:.3g} paths/s measured on a 1-spp pilot)"
+            ]
         if isinstance(event, events.ReferenceCached):
             return [f"cached reference: {event.folder}"]
         if isinstance(event, events.Scored):

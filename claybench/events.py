@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from comparisons import Scores
     from offline import ReferenceSet
+    from offline.reference import RenderPlan
     from realtime import Frames
     from realtime.lod import ModelPoints
     from shared_scene import Scene
@@ -61,6 +62,11 @@ class FramesRendered:
     frames: Frames
     first_ms: float  # the first call, kernel compilation included
     run_ms: float  # each run after it
+
+
+@dataclass(frozen=True)
+class ReferencePlanned:
+    plan: RenderPlan
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import drjit as dr
@@ -29,8 +31,10 @@ from realtime.io import write_frames
 from realtime.points import build
 from realtime.splat import SplatScene
 from shared_scene import Scene, builtin
+from shared_scene.errors import ClaybenchError, ClaybenchWarning
 from shared_scene.field import EditTable, evaluate
-from shared_scene.files import refuse_existing
+from shared_scene.field.sizing import POINTS_BYTES_PER_BLOCK, estimated_blocks, require_memory
+from shared_scene.files import check_targets
 from shared_scene.imageio import write_png
 from shared_scene.slices import PLANES, field_slice, slice_image
 from tuning.sweeps import splat_sweeps
@@ -43,6 +47,7 @@ from .events import (
     PointsBuilt,
     Progressed,
     ReferenceCached,
+    ReferencePlanned,
     ReferenceRendered,
     Scored,
     Section,
@@ -52,12 +57,26 @@ from .events import (
 )
 
 
+@dataclass(frozen=True)
+class Limits:
+    """What a job may cost before it is refused: hours of ground-truth rendering (estimated from a pilot pass) and
+    bytes of memory (None: the memory available now)."""
+
+    max_hours: float | None = 8.0
+    memory_bytes: int | None = None
+
+
 def _progress(listen: Listener):
     return lambda task, done, total: listen(Progressed(task, done, total))
 
 
-def scene_points(scene: Scene, listen: Listener = ignore) -> SplatScene:
-    """Every model's LOD point clouds, packed for the splatter."""
+def scene_points(scene: Scene, listen: Listener = ignore, memory_limit: int | None = None) -> SplatScene:
+    """Every model's LOD point clouds, packed for the splatter; refused first when their estimated memory exceeds
+    ``memory_limit`` (default: the memory available)."""
+    blocks = sum(estimated_blocks(m, round(m.sampled_resolution())) for m in scene.models)
+    require_memory(
+        "building the point clouds", blocks * POINTS_BYTES_PER_BLOCK, memory_limit, "lower the models' resolution"
+    )
     listen(Progressed("building points", 0, 1))
     start = time.perf_counter()
     models = build_points(scene)
@@ -76,13 +95,14 @@ def realtime_frames(
     frame: int = 0,
     points: SplatScene | None = None,
     overwrite: bool = False,
+    limits: Limits = Limits(),
     listen: Listener = ignore,
 ) -> tuple[Frames, SplatScene]:
     """``runs`` runs of ``frame`` written to ``out_dir`` (:mod:`realtime.io`), timed: a first call (kernel
     compilation included), then the runs. The points are built unless given; returns them for the next frame."""
-    refuse_existing([Path(out_dir) / name for name in frame_outputs(runs)], overwrite)
+    check_targets([Path(out_dir) / name for name in frame_outputs(runs)], overwrite)
     if points is None:
-        points = scene_points(scene, listen)
+        points = scene_points(scene, listen, limits.memory_bytes)
     start = time.perf_counter()
     render_frames(scene, settings, 1, seed, frame, points)
     first = time.perf_counter() - start
@@ -101,12 +121,16 @@ def ground_truth(
     folder: Path = Path("."),
     source: str = "scene",
     overwrite: bool = False,
+    limits: Limits = Limits(),
     listen: Listener = ignore,
 ) -> ReferenceSet:
     """The reference set of ``scene`` (``source`` names it in errors, ``folder`` holds its sidecars), written to
-    ``out_dir`` (:mod:`offline.io`), which becomes its ``source``."""
-    refuse_existing([Path(out_dir) / name for name in REFERENCE_OUTPUTS], overwrite)
-    reference = render_reference(scene, settings, folder, source, _progress(listen))
+    ``out_dir`` (:mod:`offline.io`), which becomes its ``source``; refused before its first pass beyond ``limits``."""
+    check_targets([Path(out_dir) / name for name in REFERENCE_OUTPUTS], overwrite)
+    reference = render_reference(
+        scene, settings, folder, source, _progress(listen), lambda plan: listen(ReferencePlanned(plan)),
+        limits.max_hours, limits.memory_bytes,
+    )  # fmt: skip
     written = write_reference(reference, out_dir, overwrite)
     reference = dataclasses.replace(reference, source=str(out_dir))
     listen(ReferenceRendered(reference))
@@ -119,16 +143,22 @@ def cached_reference(
     settings: ReferenceSettings = ReferenceSettings(),
     folder: Path = Path("."),
     source: str = "scene",
+    limits: Limits = Limits(),
     listen: Listener = ignore,
 ) -> ReferenceSet:
     """The reference set of ``scene`` under ``settings`` from the cache (:mod:`offline.reference_cache`), rendered
-    into it first when absent."""
+    into it first when absent or damaged (a warning says so)."""
     require_supported(scene, folder, source)
     cached = reference_folder(scene, settings, folder)
     if is_complete(cached):
-        listen(ReferenceCached(cached))
-        return read_reference(cached)
-    return ground_truth(scene, cached, settings, folder, source, overwrite=True, listen=listen)
+        try:
+            reference = read_reference(cached)
+        except ClaybenchError as exc:
+            warnings.warn(f"damaged cache entry: {exc}; rendering it again", ClaybenchWarning, stacklevel=2)
+        else:
+            listen(ReferenceCached(cached))
+            return reference
+    return ground_truth(scene, cached, settings, folder, source, overwrite=True, limits=limits, listen=listen)
 
 
 def compare(
@@ -142,7 +172,7 @@ def compare(
 ) -> Path:
     """Score ``frames`` against ``reference`` and write the outputs (:mod:`comparisons.io`), with the splatter
     sweeps of ``sweep`` = (scene, points) when given; returns the report's path."""
-    refuse_existing([Path(out_dir) / name for name in SCORE_OUTPUTS], overwrite)
+    check_targets([Path(out_dir) / name for name in SCORE_OUTPUTS], overwrite)
     scores = score(frames, reference, settings)
     if sweep is not None:
         rows = splat_sweeps(*sweep, reference, settings, _progress(listen))
@@ -164,31 +194,43 @@ def score_scene(
     folder: Path = Path("."),
     source: str = "scene",
     overwrite: bool = False,
+    limits: Limits = Limits(),
     listen: Listener = ignore,
 ) -> Path:
     """End to end: ``runs`` realtime runs at ``reference.scale`` × the camera's resolution, the cached ground truth,
     the comparison (with the splatter sweeps when ``sweep``); returns the report's path."""
     out_dir = Path(out_dir)
     targets = [out_dir / n for n in SCORE_OUTPUTS] + [out_dir / "realtime" / n for n in frame_outputs(runs)]
-    refuse_existing(targets, overwrite)
+    check_targets(targets, overwrite)
     view = scene.scaled(reference.scale)
     listen(Section("realtime"))
-    frames, points = realtime_frames(view, out_dir / "realtime", frame, runs, overwrite=overwrite, listen=listen)
+    frames, points = realtime_frames(
+        view, out_dir / "realtime", frame, runs, overwrite=overwrite, limits=limits, listen=listen
+    )
     listen(Section("ground truth"))
-    ref = cached_reference(scene, reference, folder, source, listen)
+    ref = cached_reference(scene, reference, folder, source, limits, listen)
     listen(Section("compare"))
     return compare(frames, ref, out_dir, scoring, (view, points) if sweep else None, overwrite, listen)
 
 
 def evaluator_rows(
-    scene: Scene, names: list[str] | None = None, resolution: int | None = None, listen: Listener = ignore
+    scene: Scene,
+    names: list[str] | None = None,
+    resolution: int | None = None,
+    limits: Limits = Limits(),
+    listen: Listener = ignore,
 ) -> list[dict]:
-    """Evaluate the named models (all by default) and build their points: one row of the seed's stats per model."""
-    models = [m for m in scene.models if names is None or m.name in names]
+    """Evaluate the named models (all by default) and build their points: one row of the seed's stats per model;
+    each refused first when its estimated memory exceeds ``limits``."""
+    models = [m if resolution is None else m.at_resolution(resolution) for m in scene.models]
+    models = [m for m in models if names is None or m.name in names]
     rows = []
     for i, m in enumerate(models):
+        blocks = estimated_blocks(m, round(m.sampled_resolution()))
+        what = f"evaluating model {m.name!r}"
+        require_memory(what, blocks * POINTS_BYTES_PER_BLOCK, limits.memory_bytes, "lower --resolution")
         listen(Progressed("evaluating", i, len(models)))
-        field, stats = evaluate(m, resolution)
+        field, stats = evaluate(m)
         cloud, _ = build(field)
         stats.ClusterCount, stats.BrickCount = cloud.cluster_total, cloud.brick_count
         rows.append({"Model": m.name, **stats.row()})
@@ -229,13 +271,13 @@ def demo(out_dir: Path = Path("out/demo"), overwrite: bool = False, listen: List
     rt_dir, report_dir = out_dir / "report" / "realtime", out_dir / "report"
     targets = slice_targets(scene, out_dir) + [out_dir / "frame" / n for n in frame_outputs(1)]
     targets += [out_dir / "gt" / n for n in REFERENCE_OUTPUTS] + [rt_dir / n for n in frame_outputs(2)]
-    refuse_existing(targets + [report_dir / n for n in SCORE_OUTPUTS], overwrite)
+    check_targets(targets + [report_dir / n for n in SCORE_OUTPUTS], overwrite)
     field_slices(scene, out_dir, listen)
     listen(EvaluatorRows(evaluator_rows(scene, listen=listen), "evaluator: default scene"))
     listen(Section("realtime gbuffer (claybench frame default)"))
     _, points = realtime_frames(scene, out_dir / "frame", overwrite=overwrite, listen=listen)
     listen(Section("ground-truth preview (claybench gt default for the full reference)"))
-    reference = ground_truth(scene, out_dir / "gt", DEMO_REFERENCE, Path.cwd(), "default", overwrite, listen)
+    reference = ground_truth(scene, out_dir / "gt", DEMO_REFERENCE, Path.cwd(), "default", overwrite, listen=listen)
     listen(Section("report: realtime against the ground-truth preview (claybench score default for the full one)"))
     preview = scene.scaled(DEMO_REFERENCE.scale)
     frames, _ = realtime_frames(preview, rt_dir, runs=2, points=points, overwrite=overwrite, listen=listen)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shared_scene.files import atomic_write, refuse_existing
+from shared_scene.files import atomic_write, check_targets
 from shared_scene.imageio import write_exr
 
 from . import plots, report
@@ -53,7 +53,7 @@ def write_scores(scores: Scores, out_dir: Path, overwrite: bool = False) -> list
     """Every output (module docstring); refuses to replace files unless asked. Returns :data:`OUTPUTS`' paths."""
     out_dir = Path(out_dir)
     targets = [out_dir / name for name in OUTPUTS]
-    refuse_existing(targets, overwrite)
+    check_targets(targets, overwrite)
     doc = scores.to_json()
     heatmaps = error_heatmaps(scores.images)
     atomic_write(targets[0], lambda tmp: tmp.write_text(json.dumps(doc, indent=1) + "\n"))

@@ -100,16 +100,27 @@ def flip(test, ref, hdr: bool, mask=None, box=None) -> float:
     return _mean(flip_map(test, ref, hdr), mask, box)
 
 
-def delta_e2000_map(test_srgb: np.ndarray, ref_srgb: np.ndarray) -> np.ndarray:
-    """CIEDE2000 per pixel (H, W) between two sRGB display images in [0, 1]."""
+def _colour():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # colour-science warns that SciPy is absent; ΔE2000 does not need it
         import colour
+    return colour
 
-        def lab(srgb):
-            return colour.XYZ_to_Lab(colour.sRGB_to_XYZ(np.clip(np.asarray(srgb, dtype=np.float64), 0.0, 1.0)))
 
-        return np.asarray(colour.delta_E(lab(test_srgb), lab(ref_srgb), method="CIE 2000"), dtype=np.float64)
+def srgb_to_lab(srgb: np.ndarray) -> np.ndarray:
+    """CIELAB (D65) of sRGB display values, clipped to [0, 1]."""
+    colour = _colour()
+    return colour.XYZ_to_Lab(colour.sRGB_to_XYZ(np.clip(np.asarray(srgb, dtype=np.float64), 0.0, 1.0)))
+
+
+def delta_e2000_lab(lab_a: np.ndarray, lab_b: np.ndarray) -> np.ndarray:
+    """CIEDE2000 (Sharma, Wu and Dalal 2005) between CIELAB colours, along the last axis."""
+    return np.asarray(_colour().delta_E(lab_a, lab_b, method="CIE 2000"), dtype=np.float64)
+
+
+def delta_e2000_map(test_srgb: np.ndarray, ref_srgb: np.ndarray) -> np.ndarray:
+    """CIEDE2000 per pixel (H, W) between two sRGB display images in [0, 1]."""
+    return delta_e2000_lab(srgb_to_lab(test_srgb), srgb_to_lab(ref_srgb))
 
 
 def delta_e2000(test_srgb, ref_srgb, mask=None, box=None) -> float:

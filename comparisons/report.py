@@ -5,7 +5,8 @@ under one exposure slider (``L · 2^EV``, then sRGB-encoded, as the PNG previews
 normals) as PNG; the error heatmaps; the
 setting sweeps when there are any. The page records its own health for tests: ``body[data-ready]`` once every image
 has loaded and every canvas is drawn, ``body[data-images]`` the number of images loaded, and ``body[data-errors]``
-the number of script errors.
+the number of script errors; each canvas keeps the pixels it drew as a PNG data URL in ``data-drawn``, so a test
+reads what the browser drew, not a flag.
 """
 
 from __future__ import annotations
@@ -47,6 +48,7 @@ function draw(canvas, ev) {
     img.data[4 * i + 3] = 255;
   }
   ctx.putImageData(img, 0, 0);
+  canvas.dataset.drawn = canvas.toDataURL('image/png');
 }
 function redraw() {
   const ev = +document.getElementById('ev').value;

@@ -38,6 +38,7 @@ from realtime.frames import Frames
 from realtime.io import FORMAT as FRAME_FORMAT
 from shared_scene.errors import ClaybenchError
 from shared_scene.files import document
+from shared_scene.identity import differences
 from shared_scene.imageio import linear_to_srgb
 from shared_scene.settings import Settings
 
@@ -113,11 +114,27 @@ def albedo_image_scores(run: dict, reference: dict) -> dict:
     }
 
 
-def check_same_view(frames: Frames, reference: ReferenceSet) -> None:
+def check_same_render(frames: Frames, reference: ReferenceSet) -> None:
+    """Refuse to compare renderings of different things (:mod:`shared_scene.identity`), naming both and what
+    differs."""
     if list(frames.meta.get("resolution", [])) != list(reference.resolution):
         raise ClaybenchError(
             f"{frames.source}/frame.json: resolution: {frames.meta.get('resolution')} differs from "
             f"{reference.source}/reference.json's {list(reference.resolution)}; render both from the same camera"
+        )
+    for what, found, name in (
+        (frames, frames.meta.get("identity"), "frame.json"),
+        (reference, reference.identity, "reference.json"),
+    ):
+        if not isinstance(found, dict) or set(found) != {"scene", "camera", "time", "moving"}:
+            raise ClaybenchError(
+                f"{what.source}/{name}: identity: missing or malformed (written before claybench recorded what it "
+                "rendered?); render it again"
+            )
+    diffs = differences(frames.meta["identity"], reference.identity)
+    if diffs:
+        raise ClaybenchError(
+            f"{frames.source} and {reference.source} render {'; '.join(diffs)}: they cannot be compared"
         )
 
 
@@ -131,7 +148,7 @@ def check_crop(crop: Crop | None, shape: tuple[int, int]) -> None:
 
 def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = ScoreSettings()) -> Scores:
     """The :class:`Scores` of ``frames`` against ``reference`` (module docstring), over ``settings.crop``."""
-    check_same_view(frames, reference)
+    check_same_render(frames, reference)
     box = settings.crop
     ref = reference.channels()
     check_crop(box, ref["coverage"].shape)

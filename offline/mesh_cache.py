@@ -1,10 +1,11 @@
 """Ground-truth meshes cached on disk as binary PLY, keyed by the model's content and the mesh resolution, and a
-memory estimate that refuses meshing jobs this machine cannot hold.
+record beside each that detects a damaged entry.
 
 Cache key: SHA-256 of every edit column (float64 bits) and the resolution; files live in
 :func:`shared_scene.cache.cache_folder` ``("meshes")``. PLY vertex properties: ``x y z`` (float64), ``red green blue``
-(linear albedo, float32) and ``roughness`` (float32); faces are ``uint8`` count + three ``uint32`` indices. The
-mesh's measured geometric error sits beside it as JSON.
+(linear albedo, float32) and ``roughness`` (float32); faces are ``uint8`` count + three ``uint32`` indices. Beside it,
+a JSON record (written last) holds the file's SHA-256 and the mesh's measured geometric error; a file that does not
+match its record is rebuilt, with a warning naming it.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from shared_scene.cache import cache_folder
-from shared_scene.errors import ClaybenchError
+from shared_scene.errors import DamagedEntry
 from shared_scene.files import atomic_write
 from shared_scene.packing import EditColumns
 from shared_scene.scene import Model
@@ -25,9 +26,7 @@ from shared_scene.scene import Model
 from .mesh import Mesh, MeshError
 from .translate import ModelMesh
 
-MESH_FORMAT = 1  # bump when meshing changes what a cached file would contain
-BYTES_PER_BLOCK = 6_000  # peak bytes per band block while meshing: head_50k at 1024³ peaked at 10.6 GB, 1.87M blocks
-DEFAULT_MEMORY_CAP = 16 * 2**30
+MESH_FORMAT = 2  # bump when meshing changes what a cached file would contain (2: the hash beside it)
 
 _VERTEX = np.dtype(
     [("x", "<f8"), ("y", "<f8"), ("z", "<f8"), ("red", "<f4"), ("green", "<f4"), ("blue", "<f4"), ("roughness", "<f4")]
@@ -64,48 +63,41 @@ def write_ply(path: Path, mm: ModelMesh) -> None:
         + f"element face {len(f)}\nproperty list uchar uint vertex_indices\nend_header\n"
     )
 
-    def write(tmp: Path) -> None:
-        with open(tmp, "wb") as out:
-            out.write(header.encode("ascii"))
-            out.write(v.tobytes())
-            out.write(f.tobytes())
+    data = header.encode("ascii") + v.tobytes() + f.tobytes()
+    record = {"sha256": hashlib.sha256(data).hexdigest(), "error": asdict(mm.error) if mm.error else None}
+    atomic_write(path, lambda tmp: tmp.write_bytes(data))
+    atomic_write(record_path(path), lambda tmp: tmp.write_text(json.dumps(record)))  # last: the entry is complete
 
-    if mm.error is not None:
-        atomic_write(path.with_suffix(".json"), lambda tmp: tmp.write_text(json.dumps(asdict(mm.error))))
-    atomic_write(path, write)
+
+def record_path(path: Path) -> Path:
+    """The JSON beside a cached PLY: its SHA-256 and the mesh's measured error."""
+    return path.with_suffix(".json")
 
 
 def read_ply(path: Path) -> ModelMesh:
-    """A PLY written by :func:`write_ply` (the block of each vertex is not stored: it is set to 0)."""
-    data = path.read_bytes()
-    end = data.index(b"end_header\n") + len(b"end_header\n")
-    lines = data[:end].decode("ascii").splitlines()
-    counts = {ln.split()[1]: int(ln.split()[2]) for ln in lines if ln.startswith("element")}
-    v = np.frombuffer(data, _VERTEX, counts["vertex"], end)
-    f = np.frombuffer(data, _FACE, counts["face"], end + v.nbytes)
+    """A PLY written by :func:`write_ply` (the block of each vertex is not stored: it is set to 0); raises
+    :class:`DamagedEntry` saying why when the file is not what :func:`write_ply` recorded beside it: a missing
+    record, another hash (truncated, emptied or edited), a malformed header, non-finite vertices or faces that
+    index past the vertices."""
+    try:
+        record = json.loads(record_path(path).read_text())
+        data = path.read_bytes()
+    except (OSError, ValueError) as exc:
+        raise DamagedEntry(f"unreadable ({exc})") from None
+    if not isinstance(record, dict) or hashlib.sha256(data).hexdigest() != record.get("sha256"):
+        raise DamagedEntry("its content does not match the SHA-256 recorded beside it")
+    try:
+        end = data.index(b"end_header\n") + len(b"end_header\n")
+        lines = data[:end].decode("ascii").splitlines()
+        counts = {ln.split()[1]: int(ln.split()[2]) for ln in lines if ln.startswith("element")}
+        v = np.frombuffer(data, _VERTEX, counts["vertex"], end)
+        f = np.frombuffer(data, _FACE, counts["face"], end + v.nbytes)
+    except (ValueError, KeyError, IndexError) as exc:
+        raise DamagedEntry(f"not a claybench PLY ({exc})") from None
     vertices = np.stack([v[c] for c in "xyz"], -1)
+    if not np.isfinite(vertices).all() or (len(f) and int(f["v"].max()) >= len(v)):
+        raise DamagedEntry("non-finite vertices or out-of-range faces")
     mesh = Mesh(vertices, f["v"].astype(np.uint32), np.zeros(len(v), dtype=np.int64))
-    error_path = path.with_suffix(".json")
-    error = MeshError(**json.loads(error_path.read_text())) if error_path.is_file() else None
+    error = MeshError(**record["error"]) if record.get("error") else None
     albedo = np.stack([v[c] for c in ("red", "green", "blue")], -1).astype(np.float64)
     return ModelMesh(mesh, albedo, v["roughness"].astype(np.float64), error)
-
-
-def estimated_blocks(coarse: tuple[int, int], finer: tuple[int, int], resolution: int) -> float:
-    """Band blocks at ``resolution`` from two coarse (resolution, block count) evaluations: blocks grow as
-    resolution^e, e fitted to the two (between 2, a smooth surface, and 3); fine detail such as fur gives e > 2."""
-    (r1, b1), (r2, b2) = coarse, finer
-    e = 2.0 if r2 == r1 or b1 == 0 else float(np.clip(np.log(max(b2, 1) / b1) / np.log(r2 / r1), 2.0, 3.0))
-    return b2 * (resolution / r2) ** e
-
-
-def check_memory(model: Model, resolution: int, blocks: float, cap: int = DEFAULT_MEMORY_CAP) -> int:
-    """Estimated peak bytes to mesh ``model`` at ``resolution`` with ``blocks`` band blocks; raises
-    :class:`ClaybenchError` above ``cap``."""
-    estimate = int(blocks * BYTES_PER_BLOCK)
-    if estimate > cap:
-        raise ClaybenchError(
-            f"model {model.name!r}: meshing at {resolution}^3 needs about {estimate / 2**30:.1f} GiB "
-            f"(cap {cap / 2**30:.1f} GiB); lower the model's resolution or raise the cap"
-        )
-    return estimate

@@ -13,17 +13,21 @@ albedo.B``, ``roughness``, ``coverage``, and each AOV's variance of the mean ove
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import mitsuba as mi
 import numpy as np
 
+from shared_scene.errors import ClaybenchError
+from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane
 from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
 from .aov import AOVs, aov_mean_and_variance, render_ao, render_aovs
-from .render import Reference, mean_and_variance, model_mesh, render_seed
+from .render import Reference, mean_and_variance, model_mesh, render_seed, spp_passes
 from .settings import ReferenceSettings
 from .support import require_supported
 from .translate import Isolate, ModelMesh, emitters, mitsuba_scene
@@ -43,6 +47,7 @@ class ReferenceSet:
     settings: ReferenceSettings
     scene: str  # the name of the scene it renders (a file or a built-in)
     resolution: tuple[int, int]  # (width, height) after settings.scale
+    identity: dict | None  # what it renders (shared_scene.identity); None in a folder from before it was recorded
     meshes: dict[str, ModelMesh] = field(default_factory=dict)
     timing: dict[str, float] = field(default_factory=dict)
     source: str = "the reference"  # where it is from, for messages (a folder once read back)
@@ -57,7 +62,7 @@ class ReferenceSet:
         return {
             "spp": s.spp, "seeds": s.seeds, "ao_distance": s.ao_distance, "scene": self.scene,
             "resolution": list(self.resolution), "max_depth": s.max_depth, "mesh_factor": s.mesh_factor,
-            "scale": s.scale,
+            "scale": s.scale, "identity": self.identity,
         }  # fmt: skip
 
     def channels(self) -> dict[str, np.ndarray]:
@@ -99,7 +104,50 @@ class ReferenceSet:
 
         ao = reference(planes["AO"], planes["var.AO"])
         resolution = tuple(meta["resolution"])
-        return cls(stages, ao, aovs(""), aovs("var."), settings, meta["scene"], resolution, source=source)
+        identity = meta.get("identity")
+        return cls(stages, ao, aovs(""), aovs("var."), settings, meta["scene"], resolution, identity, source=source)
+
+
+@dataclass(frozen=True)
+class RenderPlan:
+    """What a reference set will cost: ``paths`` camera paths and rays (each stage's seeds × spp × pixels, and the
+    AO and AOV rays counted as paths too, so the estimate errs long) in ``passes`` calls of ``mi.render``, at the
+    rate of a 1-spp pilot of the first stage (rendered twice: the second, after kernel compilation, is timed)."""
+
+    stages: int
+    seeds: int
+    spp: int
+    pixels: int
+    passes: int
+    paths: int
+    paths_per_second: float
+
+    @property
+    def seconds(self) -> float:
+        return self.paths / self.paths_per_second
+
+    @classmethod
+    def measure(cls, mi_scene, stages: int, seeds: int, spp: int) -> RenderPlan:
+        w, h = (int(v) for v in mi_scene.sensors()[0].film().crop_size())
+        for _ in range(2):
+            start = time.perf_counter()
+            np.asarray(mi.render(mi_scene, spp=1, seed=PILOT_SEED))
+            elapsed = time.perf_counter() - start
+        passes = (stages * seeds) * len(spp_passes(w * h, spp))
+        paths = (stages + 2) * seeds * spp * w * h
+        return cls(stages, seeds, spp, w * h, passes, paths, w * h / max(elapsed, 1e-6))
+
+    def require_within(self, max_hours: float | None) -> None:
+        """Refuse a plan estimated above ``max_hours`` (None: no limit), before its first pass."""
+        if max_hours is not None and self.seconds > 3600.0 * max_hours:
+            raise ClaybenchError(
+                f"the reference would take about {self.seconds / 3600:.1f} h ({self.paths:.3g} paths at "
+                f"{self.paths_per_second:.3g}/s), above --max-hours {max_hours:g}: lower --spp, --seeds or "
+                "--scale, or raise --max-hours"
+            )
+
+
+PILOT_SEED = 0x7FFFFFFF  # the pilot's image is thrown away: its seed is one no reference pass uses
 
 
 def stages(scene: Scene, folder: Path, max_depth: int) -> dict[str, tuple[Isolate, int]]:
@@ -119,11 +167,16 @@ def render_reference(
     folder: Path = Path("."),
     source: str = "scene",
     on_progress: Progress = silent,
+    on_plan: Callable[[RenderPlan], None] | None = None,
+    max_hours: float | None = None,
+    memory_limit: int | None = None,
 ) -> ReferenceSet:
     """The reference set of ``scene`` (``source`` names it in errors; ``folder`` holds its sidecars): refused by
-    field first when unsupported (:mod:`offline.support`), then meshed (cached) and rendered at
-    ``settings.scale`` × its resolution, every stage over ``settings.seeds`` seeds of ``settings.spp`` samples, with
-    AO and the AOVs. ``on_progress(task, done, total)`` after each mesh and each stage."""
+    field first when unsupported (:mod:`offline.support`), then meshed (cached; a job estimated above
+    ``memory_limit`` bytes, default the memory available, is refused) and rendered at ``settings.scale`` × its
+    resolution, every stage over ``settings.seeds`` seeds of ``settings.spp`` samples, with AO and the AOVs.
+    Before the first pass, ``on_plan`` gets the :class:`RenderPlan`; an estimate above ``max_hours`` is refused.
+    ``on_progress(task, done, total)`` after each mesh and each stage."""
     require_supported(scene, folder, source)
     scene = scene.scaled(settings.scale)
     spp, seeds = settings.spp, settings.seeds
@@ -131,7 +184,7 @@ def render_reference(
     meshes = {}
     for i, m in enumerate(scene.models):
         on_progress(f"meshing {m.name}", i, len(scene.models))
-        meshes[m.name] = model_mesh(m, factor=settings.mesh_factor)
+        meshes[m.name] = model_mesh(m, factor=settings.mesh_factor, memory_cap=memory_limit)
     on_progress("meshing", len(scene.models), len(scene.models))
     meshed = time.perf_counter()
     plan = stages(scene, folder, settings.max_depth)
@@ -141,6 +194,11 @@ def render_reference(
     for done, (name, (isolate, depth)) in enumerate(plan.items()):
         on_progress(task, done, len(plan))
         mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
+        if done == 0:
+            render_plan = RenderPlan.measure(mi_scene, len(plan), seeds, spp)
+            if on_plan is not None:
+                on_plan(render_plan)
+            render_plan.require_within(max_hours)
         images[name] = [render_seed(mi_scene, spp, k) for k in range(seeds)]
     on_progress(task, len(plan), len(plan))
     # AO and the AOVs see surfaces only: without the fog, whose box would otherwise be hit as geometry.
@@ -152,5 +210,6 @@ def render_reference(
     refs = {name: mean_and_variance(imgs, spp) for name, imgs in images.items()}
     timing = {"meshes_s": meshed - start, "render_s": time.perf_counter() - meshed}
     return ReferenceSet(
-        refs, mean_and_variance(ao, spp), aovs, aov_variance, settings, source, scene.camera.resolution, meshes, timing
-    )
+        refs, mean_and_variance(ao, spp), aovs, aov_variance, settings, source, scene.camera.resolution,
+        identity(scene, 0.0), meshes, timing,
+    )  # fmt: skip

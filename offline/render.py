@@ -6,23 +6,24 @@ unbiased estimate of the mean's variance per pixel and channel: the reference's 
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import mitsuba as mi
 import numpy as np
 
-from shared_scene.errors import ClaybenchError
+from shared_scene.errors import ClaybenchError, ClaybenchWarning, DamagedEntry
 from shared_scene.field import EditTable, evaluate
+from shared_scene.field.sizing import MESHER_BYTES_PER_BLOCK, estimated_blocks, require_memory
 from shared_scene.scene import Model, Scene
 
 from .mesh import exact_samples, mesh_error, surface_nets
-from .mesh_cache import DEFAULT_MEMORY_CAP, cache_path, check_memory, estimated_blocks, read_ply, write_ply
+from .mesh_cache import cache_path, read_ply, write_ply
 from .translate import Isolate, ModelMesh, mitsuba_scene
 
 MESH_RESOLUTION_FACTOR = 2  # ground-truth meshes are this much finer than the model's own sampling
 ERROR_SAMPLE_FACES = 200_000  # faces sampled to measure a mesh's geometric error
-COARSE = (64, 128)  # resolutions of the evaluations that size a meshing job before it runs
 MAX_WAVEFRONT = 1 << 24  # paths per mi.render call: Mitsuba holds all w·h·spp of them in memory at once
 
 
@@ -35,21 +36,26 @@ class Reference:
 
 
 def model_mesh(
-    model: Model, factor: float = MESH_RESOLUTION_FACTOR, cache: bool = True, memory_cap: int = DEFAULT_MEMORY_CAP
+    model: Model, factor: float = MESH_RESOLUTION_FACTOR, cache: bool = True, memory_cap: int | None = None
 ) -> ModelMesh:
     """The model's surface-nets mesh at ``factor`` × its resolution (at least 8 voxels), with the exact material at
     the vertices.
 
     Read from the PLY cache when present (``cache``); otherwise the memory is estimated first (a coarse
-    evaluation) and a job over ``memory_cap`` is refused before it starts.
+    evaluation) and a job over ``memory_cap`` bytes (default: the memory available now) is refused before it
+    starts.
     """
     resolution = max(8, round(factor * model.sampled_resolution()))
     path = cache_path(model, resolution)
     if cache and path.is_file():
-        return read_ply(path)
+        try:
+            return read_ply(path)
+        except DamagedEntry as exc:
+            warnings.warn(f"{path}: damaged cache entry, {exc}; rebuilding it", ClaybenchWarning, stacklevel=2)
     table = EditTable.of(model.edits)
-    sizes = [(r, evaluate(model, r, table=table)[1].BlockCount) for r in sorted({min(c, resolution) for c in COARSE})]
-    check_memory(model, resolution, estimated_blocks(sizes[0], sizes[-1], resolution), memory_cap)
+    blocks = estimated_blocks(model, resolution, table)
+    what, advice = f"meshing model {model.name!r} at {resolution}^3", "lower the model's resolution or --mesh-factor"
+    require_memory(what, blocks * MESHER_BYTES_PER_BLOCK, memory_cap, advice)
     field, _ = evaluate(model, resolution, table=table)
     mesh = surface_nets(field, table)
     if len(mesh.faces) == 0:

@@ -18,6 +18,7 @@ from pathlib import Path
 import mitsuba as mi
 import numpy as np
 
+from shared_scene.errors import ClaybenchError
 from shared_scene.lights import gradient_sky_radiance, latlong_directions
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Scene
@@ -200,4 +201,7 @@ def mitsuba_scene(
             "bsdf": {"type": "null"},
             "interior": fog_obj,
         }
-    return mi.load_dict(doc)
+    try:
+        return mi.load_dict(doc)
+    except RuntimeError as exc:  # Mitsuba's loader reports every failure so (an unreadable bitmap, a bad value)
+        raise ClaybenchError(f"Mitsuba could not load the scene: {str(exc).strip().splitlines()[-1]}") from None

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from shared_scene.identity import identity
 from shared_scene.scene import Scene
 
 from .gbuffer import GBuffer
@@ -59,7 +60,8 @@ def instance_voxels(scene: Scene, points: SplatScene) -> list[float]:
 
 
 def frame_meta(scene: Scene, points: SplatScene, settings: FrameSettings, seed: int, runs: int, frame: int) -> dict:
-    """What ``frame.json`` records: the runs, the frame, its seeds and settings, and :func:`instance_voxels`."""
+    """What ``frame.json`` records: the runs, the frame, its seeds and settings, :func:`instance_voxels`, and the
+    identity of what was rendered (:mod:`shared_scene.identity`)."""
     return {
         "runs": runs,
         "resolution": list(scene.camera.resolution),
@@ -67,4 +69,5 @@ def frame_meta(scene: Scene, points: SplatScene, settings: FrameSettings, seed: 
         "seeds": [seed + k for k in range(runs)],
         "settings": settings.as_dict(),
         "instance_voxel": instance_voxels(scene, points),
+        "identity": identity(scene, frame * settings.frame_dt),
     }

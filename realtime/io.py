@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from shared_scene.errors import ClaybenchError
-from shared_scene.files import read_document, refuse_existing, write_document
+from shared_scene.files import check_targets, read_document, write_document
 from shared_scene.imageio import linear_to_srgb, read_exr, write_exr, write_png
 
 from .frames import Frames
@@ -29,7 +29,7 @@ def write_frames(frames: Frames, out_dir: Path, overwrite: bool = False) -> list
     asked."""
     out_dir = Path(out_dir)
     targets = [out_dir / name for name in outputs(len(frames.runs))]
-    refuse_existing(targets, overwrite)
+    check_targets(targets, overwrite)
     for k, gb in enumerate(frames.runs):
         write_exr(targets[k], gb.channels(), f"claybench realtime gbuffer, run {k}")
     first = frames.runs[0]

@@ -39,6 +39,15 @@ class ClaybenchError(Exception):
     """An error the CLI reports in one clear message with exit code 2, without a traceback."""
 
 
+class DamagedEntry(Exception):
+    """A cache entry that is not what was written (truncated, emptied, edited): the reason; the caller rebuilds it."""
+
+
+class ClaybenchWarning(UserWarning):
+    """Something the user should know that does not stop the work (a damaged cache entry rebuilt); the CLI prints it
+    on one line."""
+
+
 @dataclass(frozen=True)
 class Issue:
     path: str  # field path, "" for the whole document

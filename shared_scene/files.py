@@ -9,16 +9,38 @@ import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-from .errors import ClaybenchError
+from .errors import ClaybenchError, Issue, SceneError
 
 
-def refuse_existing(paths: Iterable[Path], overwrite: bool) -> None:
-    """Raise :class:`ClaybenchError` naming the files that exist, unless ``overwrite``."""
-    if overwrite:
-        return
-    existing = [str(p) for p in paths if Path(p).exists()]
-    if existing:
+def check_targets(paths: Iterable[Path], overwrite: bool) -> None:
+    """Before any work: raise :class:`ClaybenchError` naming the first output that could not be written (its folder
+    is a file, or cannot be created or written; the target is a folder) and, unless ``overwrite``, the outputs that
+    already exist."""
+    paths = [Path(p) for p in paths]
+    for p in paths:
+        if "\0" in str(p):
+            raise ClaybenchError(f"{str(p)!r}: a path may not contain a NUL byte")
+    for folder in dict.fromkeys(p.parent for p in paths):
+        _check_folder(folder)
+    for p in paths:
+        if p.is_dir():
+            raise ClaybenchError(f"{p}: is a folder, not a file claybench can write")
+    existing = [str(p) for p in paths if p.exists()]
+    if existing and not overwrite:
         raise ClaybenchError(f"{', '.join(existing)}: already exists (pass --overwrite to replace)")
+
+
+def _check_folder(folder: Path) -> None:
+    """``folder`` exists as a writable folder, or its nearest existing ancestor is one (so it can be created)."""
+    existing = folder
+    while not existing.exists():
+        if existing.is_symlink() or existing.parent == existing:
+            break
+        existing = existing.parent
+    if not existing.is_dir():
+        raise ClaybenchError(f"{existing}: not a folder, so {folder} cannot hold the outputs")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ClaybenchError(f"{existing}: not writable, so {folder} cannot hold the outputs")
 
 
 def atomic_write(target: Path, write: Callable[[Path], None]) -> None:
@@ -54,16 +76,43 @@ def write_document(path: Path, fmt: str, fields: dict) -> None:
     atomic_write(path, lambda tmp: tmp.write_text(text))
 
 
+class _DuplicateKey(ValueError):
+    pass
+
+
+def _unique_pairs(pairs: list) -> dict:
+    out = {}
+    for key, value in pairs:
+        if key in out:
+            raise _DuplicateKey(key)
+        out[key] = value
+    return out
+
+
+def parse_json(text: str, file: str):
+    """The JSON value of ``text``; a :class:`SceneError` naming ``file`` for malformed JSON, a duplicate key in any
+    object (which plain ``json.loads`` would silently resolve to the last one), nesting deeper than Python's
+    recursion limit, or a number beyond its digit limit."""
+    try:
+        return json.loads(text, object_pairs_hook=_unique_pairs)
+    except _DuplicateKey as exc:
+        raise SceneError(file, [Issue("", f"duplicate key {exc.args[0]!r} in one JSON object")]) from None
+    except json.JSONDecodeError as exc:
+        where = f"line {exc.lineno}, column {exc.colno}"
+        raise SceneError(file, [Issue("", f"malformed JSON at {where}: {exc.msg}")]) from None
+    except RecursionError:
+        raise SceneError(file, [Issue("", "JSON nested too deeply")]) from None
+    except ValueError as exc:  # e.g. an integer beyond Python's digit limit
+        raise SceneError(file, [Issue("", f"unreadable JSON value: {exc}")]) from None
+
+
 def read_document(path: Path, fmt: str, producer: str) -> dict:
     """The JSON document :func:`write_document` wrote at ``path``; a missing file, bad JSON or another format is a
     :class:`ClaybenchError` naming the file (and ``producer``, the command that writes such folders)."""
     path = Path(path)
     if not path.is_file():
         raise ClaybenchError(f"{path}: no such file; is {path.parent} the output of `{producer}`?")
-    try:
-        found = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ClaybenchError(f"{path}: not JSON ({exc.msg}, line {exc.lineno})") from None
+    found = parse_json(path.read_text(), str(path))
     if not isinstance(found, dict) or found.get("format") != fmt:
         raise ClaybenchError(f"{path}: format: not a {fmt} document")
     return found

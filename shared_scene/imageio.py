@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from .errors import ClaybenchError
 from .files import atomic_write
 
 
@@ -56,5 +57,8 @@ def read_exr(path: Path) -> dict[str, np.ndarray]:
     """The planes of an EXR file by channel name (the inverse of :func:`write_exr`)."""
     import OpenEXR
 
-    with OpenEXR.File(str(path), separate_channels=True) as f:
-        return {name: np.array(ch.pixels) for name, ch in f.channels().items()}
+    try:
+        with OpenEXR.File(str(path), separate_channels=True) as f:
+            return {name: np.array(ch.pixels) for name, ch in f.channels().items()}
+    except Exception as exc:  # OpenEXR reports damage as several exception types
+        raise ClaybenchError(f"{path}: not a readable OpenEXR file ({exc})") from None

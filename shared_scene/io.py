@@ -9,17 +9,19 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from pathlib import Path
 
 from pydantic import TypeAdapter, ValidationError
 
 from .errors import Issue, SceneError, from_validation_error
-from .files import atomic_write, refuse_existing
+from .files import atomic_write, check_targets, parse_json
 from .packing import EditColumns
 from .primitives import Edit
 from .scene import MAX_EDITS_PER_MODEL, Scene, relative_path
 
 _EDITS = TypeAdapter(tuple[Edit, ...])
+MAX_SCENE_BYTES = 256 * 2**20  # a scene file larger than this is refused unread (edits belong in sidecars)
 
 
 def _inside(folder: Path, relative: str) -> Path | None:
@@ -35,8 +37,8 @@ def _read_sidecar(file: str, folder: Path, where: str, rel: str) -> list[dict]:
     if not path.is_file():
         raise SceneError(file, [Issue(f"{where}.edits_file", f"sidecar {rel!r} not found")])
     try:
-        cols = EditColumns.load_npz(path)
-    except (ValueError, OSError, EOFError) as exc:
+        cols = EditColumns.load_npz(path, MAX_EDITS_PER_MODEL)
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
         raise SceneError(file, [Issue(f"{where}.edits_file", f"sidecar {rel!r} unreadable: {exc}")]) from None
     if len(cols) > MAX_EDITS_PER_MODEL:
         raise SceneError(
@@ -49,18 +51,22 @@ def _read_sidecar(file: str, folder: Path, where: str, rel: str) -> list[dict]:
 
 
 def _document(path: Path) -> dict:
+    """The scene file's JSON object, read only from a regular file of at most :data:`MAX_SCENE_BYTES`."""
     file = str(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise SceneError(file, [Issue("", "file not found")]) from None
+        if not path.exists():
+            raise SceneError(file, [Issue("", "file not found")])
+        if not path.is_file():
+            raise SceneError(file, [Issue("", "not a regular file")])
+        with path.open("rb") as f:
+            data = f.read(MAX_SCENE_BYTES + 1)
+        if len(data) > MAX_SCENE_BYTES:
+            limit = f"{MAX_SCENE_BYTES // 2**20} MiB"
+            raise SceneError(file, [Issue("", f"larger than {limit}: put large edit lists in .npz sidecars")])
+        text = data.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneError(file, [Issue("", f"cannot read: {exc}")]) from None
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as exc:
-        where = f"line {exc.lineno}, column {exc.colno}"
-        raise SceneError(file, [Issue("", f"malformed JSON at {where}: {exc.msg}")]) from None
+    doc = parse_json(text, file)
     if not isinstance(doc, dict):
         raise SceneError(file, [Issue("", "must be a JSON object")])
     return doc
@@ -110,7 +116,7 @@ def save(scene: Scene, path: str | os.PathLike, overwrite: bool = False) -> list
     path = Path(path)
     sidecars = [(path.parent / m.edits_file, m) for m in scene.models if m.edits_file is not None]
     targets = [path] + [p for p, _ in sidecars]
-    refuse_existing(targets, overwrite)
+    check_targets(targets, overwrite)
     text = to_json(scene)
     for target, model in sidecars:
         atomic_write(target, lambda tmp, m=model: EditColumns.from_edits(m.edits).save_npz(tmp))

@@ -7,6 +7,7 @@ written, ``scale``, ``blend``, ``albedo`` (N, 3), ``roughness``. Floats are floa
 
 from __future__ import annotations
 
+import zipfile
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
@@ -25,6 +26,40 @@ COLUMN_SHAPES = {
     "albedo": (3,),
     "roughness": (),
 }
+
+
+MAX_NAME_CHARS = 32  # the longest primitive or operation name a sidecar may store
+
+
+def check_members(path, max_rows: int) -> None:
+    """Check every column's ``.npy`` header in the sidecar zip (shape, dtype, rows ≤ ``max_rows``) and that the
+    member's declared uncompressed size is exactly the header's plus ``rows × row bytes``, reading headers only:
+    a compression bomb or an oversized column is refused in milliseconds with bounded memory (a zip member never
+    inflates past its declared size)."""
+    rows = None
+    with zipfile.ZipFile(path) as archive:
+        for key, shape in COLUMN_SHAPES.items():
+            try:
+                info = archive.getinfo(f"{key}.npy")
+            except KeyError:
+                raise ValueError(f"missing column {key}") from None
+            with archive.open(info) as member:
+                version = np.lib.format.read_magic(member)
+                read = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+                found, _, dtype = read(member)
+                header = member.tell() if member.seekable() else None
+            if len(found) != 1 + len(shape) or tuple(found[1:]) != shape:
+                raise ValueError(f"column {key}: shape {found}, expected (N, {', '.join(map(str, shape))})")
+            rows = found[0] if rows is None else rows
+            if found[0] != rows or rows > max_rows:
+                raise ValueError(
+                    f"column {key}: {found[0]} edits (one per row in every column), at most {max_rows} per model"
+                )
+            if dtype.kind == "U" and dtype.itemsize > 4 * MAX_NAME_CHARS or dtype.kind not in "Ufiu":
+                raise ValueError(f"column {key}: dtype {dtype} is not a short string or a number")
+            expected = (header or 0) + rows * int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+            if header is not None and info.file_size != expected:
+                raise ValueError(f"column {key}: declares {info.file_size} bytes, its header implies {expected}")
 
 
 @dataclass(frozen=True)
@@ -84,8 +119,11 @@ class EditColumns:
             np.savez_compressed(f, **{f.name: getattr(self, f.name) for f in fields(self)})
 
     @classmethod
-    def load_npz(cls, path) -> EditColumns:
-        """Read a sidecar; raises ValueError naming the column on a missing key or wrong shape."""
+    def load_npz(cls, path, max_rows: int) -> EditColumns:
+        """Read a sidecar; raises ValueError naming the column on a missing key, a wrong shape or dtype, more than
+        ``max_rows`` edits, or a member whose declared size its header does not imply (:func:`check_members`:
+        all before any data is read)."""
+        check_members(path, max_rows)
         with np.load(path, allow_pickle=False) as data:
             missing = [k for k in COLUMN_SHAPES if k not in data]
             if missing:

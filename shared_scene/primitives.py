@@ -48,16 +48,25 @@ Colour = tuple[Unit, Unit, Unit]
 Power = Annotated[float, Field(ge=2, le=16)]
 
 
+MAX_NORMALISED = 1e150  # components of normalised vectors: their squares stay finite in float64
+
+
+def _normalisable(v, what: str, smallest: float):
+    """``v`` unchanged when ``v / |v|`` is exact in float64: no component so large that ``|v|²`` overflows, and
+    ``|v|² ≥ smallest`` (so it neither underflows nor names no direction)."""
+    if any(abs(c) > MAX_NORMALISED for c in v):
+        raise ValueError(f"must be a {what} with components of magnitude at most {MAX_NORMALISED:g}")
+    if sum(c * c for c in v) < smallest:
+        raise ValueError(f"must be a nonzero {what}")
+    return v
+
+
 def _nonzero_quaternion(q):
-    if sum(c * c for c in q) < 1e-12:
-        raise ValueError("must be a nonzero quaternion (w, x, y, z)")
-    return q
+    return _normalisable(q, "quaternion (w, x, y, z)", 1e-12)
 
 
 def _nonzero_vector(v):
-    if sum(c * c for c in v) < 1e-18:
-        raise ValueError("must be a nonzero vector")
-    return v
+    return _normalisable(v, "vector", 1e-18)
 
 
 Quaternion = Annotated[tuple[float, float, float, float], AfterValidator(_nonzero_quaternion)]
@@ -129,6 +138,17 @@ class EditBase(Record):
         """A box (lo, hi) in local coordinates that contains the primitive."""
         raise NotImplementedError
 
+    def distance_floor(self, delta):
+        """A lower bound of the local signed distance at every point ``delta ≥ 0`` outside :meth:`local_bounds`
+        (increasing in ``delta``): ``floor_slope · delta`` unless a bound overrides it."""
+        return self.floor_slope * np.asarray(delta)
+
+    @property
+    def floor_slope(self) -> float | None:
+        """k when :meth:`distance_floor` is ``k · delta``, else None. 1 wherever the distance is exact outside the
+        primitive: the surface lies in the box, so it is at least as far as the box."""
+        return 1.0
+
 
 def world_bounds(edits: Sequence[EditBase]) -> tuple[np.ndarray, np.ndarray]:
     """Boxes (lo, hi), each (N, 3), in world coordinates that contain the placed primitives."""
@@ -163,6 +183,13 @@ class Ellipsoid(EditBase):
 
     def local_bounds(self):
         return _box(self.radii)
+
+    @property
+    def floor_slope(self) -> float:
+        """``min(radii) / max(radii)``. With ``a_i = max(|p_i| - r_i, 0) / r_i`` and at least one a_i > 0 outside
+        the box, ``|p / r|² ≥ Σ_{a_i>0} (1 + a_i)² ≥ 1 + 2|a|₁ + |a|² ≥ (1 + |a|)²``, so the bound
+        ``(|p / r| - 1) · min(r) ≥ |a| · min(r) ≥ delta · min(r) / max(r)``."""
+        return min(self.radii) / max(self.radii)
 
 
 class Cuboid(EditBase):
@@ -275,6 +302,16 @@ class Markoid(EditBase):
 
     def local_bounds(self):
         return _box(self.radii)
+
+    def distance_floor(self, delta):
+        """``((1 + delta / max(radii))^{2/E} - 1) · min(radii)``, E the largest power: outside the box, with a_i as
+        for the ellipsoid and every power ≥ 2, ``H = Σ s_i^{e_i} ≥ Σ_{a_i>0} (1 + a_i)² ≥ (1 + |a|)²``, so
+        ``H^{1/E} - 1 ≥ (1 + |a|)^{2/E} - 1`` and ``|a| ≥ delta / max(radii)``."""
+        return (np.power(1.0 + np.asarray(delta) / max(self.radii), 2.0 / max(self.powers)) - 1.0) * min(self.radii)
+
+    @property
+    def floor_slope(self) -> None:
+        return None
 
 
 class TriangularPrism(EditBase):

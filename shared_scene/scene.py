@@ -12,8 +12,9 @@ from pathlib import PurePosixPath
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
+from .errors import ClaybenchError, from_validation_error
 from .primitives import (
     Direction,
     Edit,
@@ -30,7 +31,8 @@ FORMAT_VERSION = 1
 
 MAX_EDITS_PER_MODEL = 262_144
 MAX_MODEL_RESOLUTION = 2048  # voxels along the longest axis of a model's bounds
-MAX_MODEL_VOXELS = 2**32  # voxel grid cells of one model (32-bit voxel indices)
+MAX_MODEL_VOXELS = 2**32  # voxel grid cells of one model's extent
+MAX_GRID_SIDE = 2**20  # nodes along a side of the evaluator's grid over Model.bounds (UInt32 cell arithmetic)
 MAX_IMAGE_SIDE = 8192
 MAX_INSTANCES = 65_536
 
@@ -87,39 +89,139 @@ class Model(Record):
             raise ValueError("edits: the model has no edits")
         if not any(e.op == "add" for e in self.edits):
             raise ValueError("edits: the model has no 'add' edit, so its surface is empty")
-        dims = self.grid_dims(self.bounds())
-        voxels = int(np.prod(dims, dtype=np.int64))
-        if max(dims) > MAX_MODEL_RESOLUTION:
-            raise ValueError(f"voxel_size: {max(dims)} voxels along the longest side, at most {MAX_MODEL_RESOLUTION}")
+        side = self.sampled_resolution()
+        if side > MAX_MODEL_RESOLUTION + 1e-9:
+            raise ValueError(f"voxel_size: {side:.0f} voxels along the longest side, at most {MAX_MODEL_RESOLUTION}")
+        lo, hi = self.extent()
+        voxels = int(np.prod(np.ceil((hi - lo) / self.voxel_pitch()), dtype=np.int64))
         if voxels > MAX_MODEL_VOXELS:
             raise ValueError(f"voxel_size: {voxels} voxels, at most {MAX_MODEL_VOXELS}")
+        if max(self.grid_dims()) > MAX_GRID_SIDE:
+            raise ValueError(
+                f"edits: the box that holds the surface is {max(self.grid_dims())} voxels wide, at most "
+                f"{MAX_GRID_SIDE} (soft blends far larger than the shapes they join push it out)"
+            )
         return self
 
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """A box containing the surface: the adds' boxes grown by blend / 4 (the most smin can lower the field)."""
-        adds = [e for e in self.edits if e.op == "add"]
-        lo, hi = world_bounds(adds)
-        pad = np.array([e.blend for e in adds])[:, None] / 4.0
-        return (lo - pad).min(axis=0), (hi + pad).max(axis=0)
+    def at_resolution(self, resolution: int) -> Model:
+        """This model sampled at ``resolution`` voxels along its extent's longest side, validated like the file (a
+        :class:`ClaybenchError` naming the limit it breaks)."""
+        try:
+            return Model.model_validate({**dict(self), "voxel_size": None, "resolution": resolution})
+        except ValidationError as exc:
+            issue = from_validation_error("", exc).issues[0]
+            where = f"{issue.path}: " if issue.path else ""
+            raise ClaybenchError(f"resolution {resolution}: model {self.name!r}: {where}{issue.message}") from None
 
-    def voxel_pitch(self, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> float:
-        """Voxel edge length in metres."""
+    def extent(self) -> tuple[np.ndarray, np.ndarray]:
+        """The sculpture's nominal box, which sizes its voxels (``resolution`` of them along its longest side) and
+        frames it: the adds' boxes, each grown by blend / 4. It need not hold the whole surface (:meth:`bounds`
+        does)."""
+        lo, hi = _boxes(self.edits)[0]
+        return lo.copy(), hi.copy()
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """A box that provably contains the surface: the hull of the adds' boxes grown by :func:`surface_margins`."""
+        lo, hi = _boxes(self.edits)[1]
+        return lo.copy(), hi.copy()
+
+    def voxel_pitch(self) -> float:
+        """Voxel edge length in metres: ``voxel_size``, or the longest side of :meth:`extent` / ``resolution``."""
         if self.voxel_size is not None:
             return float(self.voxel_size)
-        lo, hi = self.bounds() if bounds is None else bounds
+        lo, hi = self.extent()
         return float(np.max(hi - lo)) / self.resolution
 
-    def sampled_resolution(self, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> float:
-        """Voxels along the longest side of :meth:`bounds` at :meth:`voxel_pitch` (not rounded: with
-        ``voxel_size`` it need not be whole)."""
-        lo, hi = self.bounds() if bounds is None else bounds
-        return float(np.max(hi - lo)) / self.voxel_pitch((lo, hi))
+    def sampled_resolution(self) -> float:
+        """Voxels along the longest side of :meth:`extent` at :meth:`voxel_pitch` (``resolution``, or, with
+        ``voxel_size``, a number that need not be whole)."""
+        lo, hi = self.extent()
+        return float(np.max(hi - lo)) / self.voxel_pitch()
 
-    def grid_dims(self, bounds: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[int, int, int]:
-        """Voxels per axis covering :meth:`bounds`."""
-        lo, hi = self.bounds() if bounds is None else bounds
-        pitch = self.voxel_pitch((lo, hi))
+    def grid_dims(self) -> tuple[int, int, int]:
+        """Voxels per axis covering :meth:`bounds` at :meth:`voxel_pitch`."""
+        lo, hi = self.bounds()
+        pitch = self.voxel_pitch()
         return tuple(max(1, math.ceil(float(x) / pitch - 1e-9)) for x in hi - lo)
+
+
+_BOX_MEMO: dict[int, tuple] = {}  # id(edits) → (edits, boxes); holding the tuple keeps its id from being reused
+_BOX_MEMO_SIZE = 16
+
+
+def _boxes(edits: tuple) -> tuple:
+    """(:meth:`Model.extent`, :meth:`Model.bounds`) of an edit tuple, memoised by identity (edits are immutable;
+    large models ask for their boxes at every evaluation)."""
+    entry = _BOX_MEMO.get(id(edits))
+    if entry is not None and entry[0] is edits:
+        return entry[1]
+    adds = [e for e in edits if e.op == "add"]
+    lo, hi = world_bounds(adds)
+    pad = np.array([e.blend for e in adds])[:, None] / 4.0
+    extent = ((lo - pad).min(axis=0), (hi + pad).max(axis=0))
+    margins = surface_margins(adds, lo, hi)
+    boxes = (extent, (lo.min(axis=0) - margins[0], hi.max(axis=0) + margins[1]))
+    if len(_BOX_MEMO) >= _BOX_MEMO_SIZE:
+        _BOX_MEMO.pop(next(iter(_BOX_MEMO)))
+    _BOX_MEMO[id(edits)] = (edits, boxes)
+    return boxes
+
+
+SMIN_DROP, SMIN_REACH = 0.25, 1.25  # smin lowers by at most r/4; an add at distance > R + 5r/4 cannot pull below R
+
+
+def surface_margins(adds, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(2, 3) margins, ``[0]`` below and ``[1]`` above the hull [min lo, max hi] of the adds' boxes (lo, hi: each
+    (N, 3)), such that the field is positive at every point beyond them: the surface lies in the hull so grown.
+
+    Proof, for a point p beyond the face ``x = X + m`` of the hull (any face alike). p is at least
+    ``m + g_j`` from add j's box, ``g_j = X - hi_j.x`` its gap to that face, so ``q_j = s_j floor_j((m + g_j) /
+    s_j)`` (scale s_j, :meth:`EditBase.distance_floor`) bounds its world distance d_j from below. Three facts about
+    the fold: ``smin(a, b, r) ≥ min(a, b) - r/4``, with equality to ``min(a, b)`` when ``|a - b| ≥ r``; a subtract
+    never lowers the field (``smax(a, -d, r) ≥ a``); a paint leaves it unchanged. Let N be the smallest set of adds
+    with ``q_j ≤ Q + 5 r_j / 4`` for all j in N, ``Q = Σ_N r_j / 4`` (a least fixed point), and require
+    ``q_j > Q + r_j / 4`` on N. By induction over the fold, ``acc > Q_k`` after each step, Q_k the sum of ``r_j / 4``
+    over the adds of N still to come: an add j in N gives ``acc ≥ min(acc', d_j) - r_j/4 > Q_k`` from
+    ``acc' > Q_k + r_j/4`` and ``d_j ≥ q_j > Q + r_j/4``; an add j outside N has ``d_j > Q_k + 5 r_j / 4``, so either
+    ``|acc' - d_j| ≥ r_j`` and ``acc = min(acc', d_j) > Q_k``, or ``acc' > d_j - r_j > Q_k + r_j/4`` and
+    ``acc ≥ min(acc', d_j) - r_j/4 > Q_k``. The fold starts at +∞ and ends with Q = 0: f(p) > 0. Each margin is
+    the smallest m for which the requirement holds, found by bisection; hard adds alone need none (f = min_j d_j).
+    """
+    blend = np.array([e.blend for e in adds], dtype=np.float64)
+    if not blend.any():
+        return np.zeros((2, 3))
+    linear = np.array([e.floor_slope is not None for e in adds])
+    slope = np.array([e.floor_slope or 0.0 for e in adds])
+    curved = [(i, e) for i, e in enumerate(adds) if e.floor_slope is None]
+
+    def holds(distance: np.ndarray) -> bool:
+        q = np.where(linear, slope * distance, 0.0)  # a linear floor is scale-invariant: s · k (x / s) = k x
+        for i, e in curved:
+            q[i] = e.scale * e.distance_floor(distance[i] / e.scale)
+        # N: adds join in order of q_j - 5 r_j / 4 while that is ≤ the sum of r / 4 over those before them.
+        order = np.argsort(q - SMIN_REACH * blend, kind="stable")
+        key = (q - SMIN_REACH * blend)[order]
+        partial = np.concatenate([[0.0], np.cumsum(SMIN_DROP * blend[order])])
+        closed = np.flatnonzero(key > partial[:-1])
+        count = int(closed[0]) if len(closed) else len(adds)
+        near, total = order[:count], partial[count]
+        return bool(np.all(q[near] > total + SMIN_DROP * blend[near]))
+
+    def margin(gap: np.ndarray) -> float:
+        top = float(blend.max()) * SMIN_REACH
+        while not holds(top + gap):
+            top *= 2.0
+        bottom = 0.0
+        for _ in range(48):
+            mid = 0.5 * (bottom + top)
+            bottom, top = (bottom, mid) if holds(mid + gap) else (mid, top)
+        return top
+
+    out = np.empty((2, 3))
+    for axis in range(3):
+        out[0, axis] = margin(lo[:, axis] - lo[:, axis].min())
+        out[1, axis] = margin(hi[:, axis].max() - hi[:, axis])
+    return out
 
 
 class Motion(Record):
@@ -146,7 +248,7 @@ class Camera(Record):
     type: Literal["pinhole", "thin_lens"] = "pinhole"
     position: Vec3 = (0.0, 1.0, 4.0)
     target: Vec3 = (0.0, 0.5, 0.0)
-    up: Vec3 = (0.0, 1.0, 0.0)
+    up: Direction = (0.0, 1.0, 0.0)
     fov_y: Annotated[float, Field(gt=0, lt=180)] = 40.0
     resolution: tuple[
         Annotated[int, Field(ge=1, le=MAX_IMAGE_SIDE)], Annotated[int, Field(ge=1, le=MAX_IMAGE_SIDE)]
@@ -158,7 +260,10 @@ class Camera(Record):
 
     @model_validator(mode="after")
     def _check(self):
-        forward = np.subtract(self.target, self.position)
+        with np.errstate(over="ignore"):
+            forward = np.subtract(self.target, self.position)
+        if not np.isfinite(forward).all() or np.abs(forward).max() > 1e150:
+            raise ValueError("target: too far from position (target - position overflows when normalised)")
         if np.linalg.norm(forward) < 1e-9:
             raise ValueError("target: must differ from position")
         if np.linalg.norm(np.cross(forward, self.up)) < 1e-9 * np.linalg.norm(forward) * max(
@@ -174,8 +279,11 @@ class Camera(Record):
         return self
 
     def scaled(self, factor: float) -> Camera:
-        """The same view at ``factor`` × the resolution (each side rounded, at least 1 pixel)."""
+        """The same view at ``factor`` × the resolution (each side rounded, at least 1 pixel), validated like the
+        file: a :class:`ValueError` names the resolution a factor would give when it is out of range."""
         w, h = (max(1, round(side * factor)) for side in self.resolution)
+        if max(w, h) > MAX_IMAGE_SIDE:
+            raise ValueError(f"scale {factor:g}: a {w}x{h} image, at most {MAX_IMAGE_SIDE} pixels a side")
         return self.model_copy(update={"resolution": (w, h)})
 
 
@@ -319,5 +427,9 @@ class Scene(Record):
         return sum(len(m.edits) for m in self.models)
 
     def scaled(self, factor: float) -> Scene:
-        """The same scene seen at ``factor`` × the camera's resolution (:meth:`Camera.scaled`)."""
-        return self.model_copy(update={"camera": self.camera.scaled(factor)})
+        """The same scene seen at ``factor`` × the camera's resolution (:meth:`Camera.scaled`); a
+        :class:`ClaybenchError` when that resolution is out of range."""
+        try:
+            return self.model_copy(update={"camera": self.camera.scaled(factor)})
+        except ValueError as exc:
+            raise ClaybenchError(f"camera.resolution: {exc}") from None

@@ -9,7 +9,7 @@ from .scene import Model, Scene
 
 def model_summary(model: Model) -> dict:
     lo, hi = model.bounds()
-    dims = model.grid_dims((lo, hi))
+    dims = model.grid_dims()
     return {
         "name": model.name,
         "edit_count": len(model.edits),
@@ -17,7 +17,7 @@ def model_summary(model: Model) -> dict:
         "primitives": dict(Counter(e.type for e in model.edits)),
         "bounds_min": [float(x) for x in lo],
         "bounds_max": [float(x) for x in hi],
-        "voxel_size": model.voxel_pitch((lo, hi)),
+        "voxel_size": model.voxel_pitch(),
         "grid": list(dims),
         "voxel_count": int(dims[0]) * int(dims[1]) * int(dims[2]),
         "edits_file": model.edits_file,

@@ -21,7 +21,7 @@ from offline.reference_cache import reference_key
 from realtime import FrameSettings
 from realtime.io import read_frames
 from shared_scene import builtin
-from shared_scene.errors import ClaybenchError
+from shared_scene.errors import ClaybenchError, ClaybenchWarning
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = builtin.get("tiny")
@@ -39,6 +39,31 @@ def test_every_reference_setting_changes_the_cache_key(name):
     other = base.replace(**{name: changed(getattr(base, name))})
     assert reference_key(TINY, other, ROOT) != reference_key(TINY, base, ROOT)
     assert reference_key(TINY, ReferenceSettings(scale=0.5), ROOT) == reference_key(TINY, base, ROOT)
+
+
+@pytest.mark.parametrize(
+    "column, value",
+    [("translation", (0.0, 0.0, 1e-6)), ("rotation", (0.0, 1.0, 0.0, 0.0)), ("scale", 0.5), ("blend", 0.07),
+     ("albedo", (0.1, 0.2, 0.3)), ("roughness", 0.01), ("op", "subtract")],
+)  # fmt: skip
+def test_every_edit_column_changes_the_cache_key(column, value):
+    model = TINY.models[0]
+    edits = list(model.edits)
+    edits[-1] = edits[-1].model_copy(update={column: value})
+    changed_scene = TINY.model_copy(update={"models": (model.model_copy(update={"edits": tuple(edits)}),)})
+    assert reference_key(changed_scene, SMALL, ROOT) != reference_key(TINY, SMALL, ROOT)
+
+
+def test_the_environment_maps_bytes_change_the_cache_key(tmp_path):
+    from shared_scene.imageio import write_exr
+    from shared_scene.scene import EnvironmentMap
+
+    scene = TINY.model_copy(update={"environment": EnvironmentMap(path="sky.exr")})
+    keys = []
+    for level in (0.5, 0.6):
+        write_exr(tmp_path / "sky.exr", {c: np.full((4, 8), level) for c in "RGB"})
+        keys.append(reference_key(scene, SMALL, tmp_path))
+    assert keys[0] != keys[1]
 
 
 def test_keys_follow_content_not_identity():
@@ -94,10 +119,13 @@ def pipeline_run(tmp_path_factory):
     log = Log()
     report = pipeline.score_scene(TINY, out / "first", runs=2, reference=SMALL, sweep=False, listen=log)
     again = Log()
-    pipeline.score_scene(TINY, out / "again", runs=2, reference=SMALL, sweep=False, listen=again)
+    with pytest.MonkeyPatch.context() as mp:  # a cache hit renders nothing: rendering now would fail
+        mp.setattr(pipeline, "render_reference", lambda *a, **k: pytest.fail("rendered a cached reference"))
+        pipeline.score_scene(TINY, out / "again", runs=2, reference=SMALL, sweep=False, listen=again)
     return out, report, log, again
 
 
+@pytest.mark.slow
 def test_score_scene_writes_the_report_and_caches_the_reference(pipeline_run):
     out, report, log, again = pipeline_run
     assert report == out / "first" / "report.html" and report.is_file()
@@ -110,6 +138,7 @@ def test_score_scene_writes_the_report_and_caches_the_reference(pipeline_run):
     assert frames.first_ms > 0 and frames.run_ms > 0 and len(log.of(events.PointsBuilt)) == 1
 
 
+@pytest.mark.slow
 def test_scores_from_values_equal_scores_of_the_folders_read_back(pipeline_run):
     out, _, log, _ = pipeline_run
     (rendered,) = log.of(events.ReferenceRendered)
@@ -122,6 +151,18 @@ def test_scores_from_values_equal_scores_of_the_folders_read_back(pipeline_run):
     assert from_folders == json.loads((out / "first" / "scores.json").read_text())
 
 
+def test_a_damaged_cached_reference_is_rendered_again(pipeline_run):
+    _, _, log, _ = pipeline_run
+    (rendered,) = log.of(events.ReferenceRendered)
+    exr = Path(rendered.reference.source) / "reference.exr"
+    exr.write_bytes(exr.read_bytes()[:-64])
+    again = Log()
+    with pytest.warns(ClaybenchWarning, match="reference.exr"):
+        healed = pipeline.cached_reference(TINY, SMALL, listen=again)
+    assert again.of(events.ReferenceRendered) and not again.of(events.ReferenceCached)
+    assert np.array_equal(healed.channels()["R"], rendered.reference.channels()["R"])  # seeded: the same bits
+
+
 def test_compare_refuses_another_view(pipeline_run, tmp_path):
     out, _, log, _ = pipeline_run
     (rendered,) = log.of(events.ReferenceRendered)
@@ -132,6 +173,7 @@ def test_compare_refuses_another_view(pipeline_run, tmp_path):
     assert not (tmp_path / "cmp").exists()
 
 
+@pytest.mark.slow
 def test_the_readme_snippet_runs_as_written():
     readme = (ROOT / "README.md").read_text()
     section = readme[readme.index("## Python API") :]

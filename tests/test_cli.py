@@ -7,6 +7,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from claybench.cli import app
@@ -84,6 +85,7 @@ def test_export_writes_an_editable_copy_and_refuses_to_overwrite(tmp_path):
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
 
 
+@pytest.mark.slow
 def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     r = cli("demo", "--out", tmp_path)
     assert r.exit_code == 0, r.output
@@ -148,6 +150,7 @@ def test_frame_writes_the_gbuffer_and_refuses_to_overwrite(tmp_path):
     assert cli("frame", "tiny", "--out", tmp_path / "x", "--footprint", 9).exit_code == 2
 
 
+@pytest.mark.slow
 def test_gt_writes_the_reference_exr_with_its_variance(tmp_path):
     from shared_scene.imageio import read_exr
 
@@ -180,3 +183,30 @@ def test_gt_writes_the_reference_exr_with_its_variance(tmp_path):
     assert meta["format"] == "claybench-reference" and meta["spp"] == 2 and meta["seeds"] == 2
     assert cli("gt", "tiny", "--spp", 1, "--seeds", 2, "--out", tmp_path).exit_code == 2  # no silent overwrite
     assert cli("gt", "tiny", "--seeds", 1, "--out", tmp_path / "x").exit_code == 2  # one seed has no variance
+
+
+def folder_bytes(folder) -> dict:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_frame_and_gt_give_the_same_bits_for_the_same_seed(tmp_path):
+    for name in ("a", "b"):
+        assert cli("frame", "tiny", "--scale", 0.25, "--runs", 2, "--out", tmp_path / name).exit_code == 0
+    assert folder_bytes(tmp_path / "a") == folder_bytes(tmp_path / "b")
+    assert cli("frame", "tiny", "--scale", 0.25, "--seed", 7, "--out", tmp_path / "c").exit_code == 0
+    assert (tmp_path / "c" / "gbuffer_0.exr").read_bytes() != (tmp_path / "a" / "gbuffer_0.exr").read_bytes()
+    args = ("gt", "tiny", "--spp", 2, "--seeds", 2, "--scale", 0.25, "--mesh-factor", 1)
+    for name in ("g1", "g2"):
+        assert cli(*args, "--out", tmp_path / name).exit_code == 0
+    assert folder_bytes(tmp_path / "g1") == folder_bytes(tmp_path / "g2")
+
+
+def test_overwrite_replaces_and_a_refusal_changes_no_byte(tmp_path):
+    args = ("gt", "tiny", "--seeds", 2, "--scale", 0.25, "--mesh-factor", 1, "--out", tmp_path)
+    assert cli(*args, "--spp", 2).exit_code == 0
+    before = folder_bytes(tmp_path)
+    r = cli(*args, "--spp", 3)
+    assert r.exit_code == 2 and "--overwrite" in r.output and folder_bytes(tmp_path) == before
+    assert cli(*args, "--spp", 3, "--overwrite").exit_code == 0
+    assert json.loads((tmp_path / "reference.json").read_text())["spp"] == 3
+    assert folder_bytes(tmp_path)["reference.exr"] != before["reference.exr"]

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import base64
+import html
+import io
 import json
 import re
 import shutil
 import subprocess
+from html.parser import HTMLParser
 
 import numpy as np
 import pytest
@@ -17,6 +21,7 @@ from claybench.cli import app
 from comparisons.geometry import decompositions, score_geometry, score_run
 from offline import ReferenceSettings
 from shared_scene import builtin
+from shared_scene.imageio import linear_to_srgb
 
 runner = CliRunner()
 
@@ -59,6 +64,23 @@ def test_geometry_scores_count_holes_extras_and_depth_in_voxels():
     assert depth.noise == pytest.approx(0.02**2 / 2) and depth.bias2 == pytest.approx(0.01**2 - 0.02**2 / 4)
 
 
+def test_geometry_scores_measure_tilted_normals_and_shifted_albedo():
+    cover = np.zeros((12, 16))
+    cover[2:10, 3:13] = 1.0
+    reference = plane_channels(2.0, cover, albedo=(0.5, 0.4, 0.3))
+    run = plane_channels(2.0, cover, albedo=(0.55, 0.4, 0.3))
+    tilt = np.radians(10.0)
+    run["N.X"], run["N.Z"] = np.where(cover > 0, np.sin(tilt), 0.0), np.where(cover > 0, np.cos(tilt), 0.0)
+    s = score_run(run, reference, instance_voxel=[0.01])
+    assert s["normal_degrees"]["mean"] == pytest.approx(10.0, abs=1e-6)
+    assert s["albedo_abs"]["max"] == pytest.approx(0.05, abs=1e-9) and s["albedo_abs"]["count"] == 80
+    from comparisons.metrics import delta_e2000_lab, srgb_to_lab
+    from shared_scene.imageio import linear_to_srgb
+
+    expected = delta_e2000_lab(*(srgb_to_lab(linear_to_srgb(np.array(c))) for c in ((0.55, 0.4, 0.3), (0.5, 0.4, 0.3))))
+    assert s["albedo_delta_e2000"]["mean"] == pytest.approx(float(expected), rel=1e-9) and expected > 1.0
+
+
 @pytest.fixture(scope="module")
 def scored(tmp_path_factory):
     out = tmp_path_factory.mktemp("score")
@@ -67,6 +89,7 @@ def scored(tmp_path_factory):
     return out, report
 
 
+@pytest.mark.slow
 def test_score_scene_scores_geometry_and_sweeps_the_splatter(scored):
     out, report = scored
     scores = json.loads((out / "scores.json").read_text())
@@ -85,6 +108,7 @@ def test_score_scene_scores_geometry_and_sweeps_the_splatter(scored):
     assert (out / "errors.exr").is_file() and report.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_score_command_caches_the_reference(tmp_path):
     args = ("score", "tiny", "--runs", 2, "--spp", 2, "--seeds", 2, "--scale", 0.25, "--mesh-factor", 1, "--no-sweep")
     first = cli(*args, "--out", tmp_path / "first")
@@ -92,9 +116,15 @@ def test_score_command_caches_the_reference(tmp_path):
     second = cli(*args, "--out", tmp_path / "again")
     assert second.exit_code == 0, second.output
     assert "cached reference" in second.output and "report.html" in second.output
-    assert cli(*args, "--out", tmp_path / "again").exit_code == 2  # no silent overwrite
+    before = {p: p.read_bytes() for p in (tmp_path / "again").rglob("*") if p.is_file()}
+    assert cli(*args, "--out", tmp_path / "again").exit_code == 2  # no silent overwrite, no byte changed
+    assert {p: p.read_bytes() for p in (tmp_path / "again").rglob("*") if p.is_file()} == before
+    replaced = cli(*args, "--runs", 3, "--out", tmp_path / "again", "--overwrite")
+    assert replaced.exit_code == 0, replaced.output
+    assert json.loads((tmp_path / "again" / "scores.json").read_text())["geometry"]["runs"] == 3
 
 
+@pytest.mark.slow
 def test_compare_reads_the_folders_and_refuses_mismatches(tmp_path):
     gt = cli("gt", "tiny", "--spp", 2, "--seeds", 2, "--scale", 0.25, "--mesh-factor", 1, "--out", tmp_path / "gt")
     assert gt.exit_code == 0, gt.output
@@ -103,6 +133,9 @@ def test_compare_reads_the_folders_and_refuses_mismatches(tmp_path):
     assert r.exit_code == 2 and "resolution" in r.output  # 640x360 against 160x90
     r = cli("compare", tmp_path / "nowhere", tmp_path / "gt", "--out", tmp_path / "cmp")
     assert r.exit_code == 2 and "frame.json" in r.output
+    assert cli("frame", "instances", "--out", tmp_path / "other", "--scale", 0.25).exit_code == 0  # also 160x90
+    r = cli("compare", tmp_path / "other", tmp_path / "gt", "--out", tmp_path / "cmp")
+    assert r.exit_code == 2 and "different scenes" in r.output and str(tmp_path / "other") in r.output
     assert cli("frame", "tiny", "--out", tmp_path / "rt", "--runs", 2, "--scale", 0.25).exit_code == 0
     r = cli("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "cmp")
     assert r.exit_code == 0, r.output
@@ -158,3 +191,59 @@ def test_report_renders_in_headless_chromium(scored, tmp_path):
     assert run.returncode == 0 and shot.is_file(), run.stderr[-2000:]
     pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=np.float64)
     assert pixels.shape[:2] == (2200, 1400) and pixels.std() > 20  # not a blank page
+    check_report_content(dom.stdout, json.loads((out / "scores.json").read_text()))
+
+
+class Tables(HTMLParser):
+    """Every table of a page as rows of cell texts, and every canvas's attributes."""
+
+    def __init__(self):
+        super().__init__()
+        self.tables, self.canvases, self.cell = [], [], None
+
+    def handle_starttag(self, tag, attrs):
+        if tag == "table":
+            self.tables.append([])
+        elif tag == "tr":
+            self.tables[-1].append([])
+        elif tag in ("td", "th"):
+            self.cell = ""
+        elif tag == "canvas":
+            self.canvases.append(dict(attrs))
+
+    def handle_data(self, data):
+        if self.cell is not None:
+            self.cell += data
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th") and self.cell is not None:
+            self.tables[-1][-1].append(self.cell)
+            self.cell = None
+
+
+def check_report_content(dom: str, scores: dict) -> None:
+    """The page's tables say what scores.json says, its notes are there, and each canvas drew its linear image
+    through sRGB (decoded here with numpy, independently of the page's script)."""
+    page = Tables()
+    page.feed(dom)
+    rows = {row[0]: row for table in page.tables for row in table if row}
+    g = scores["geometry"]["mean"]
+    assert rows["holes (covered reference pixels left empty)"][1] == f"{100 * g['holes']:.4g}"
+    assert rows["normal error"][1] == f"{g['normal_degrees']['mean']:.4g}"
+    assert rows["albedo ΔE2000"][2] == f"{g['albedo_delta_e2000']['median']:.4g}"
+    mse = {row[0]: row[1] for table in page.tables for row in table if row and row[0] in ("coverage", "depth")}
+    assert mse["depth"] == f"{scores['geometry']['decomposition']['depth']['mse_measured']:.4g}"
+    albedo = next(table for table in page.tables if table[0][0] == "pixels")
+    assert (
+        albedo[1][0] == f"{scores['albedo_image']['pixels']:,}"
+        and albedo[1][6] == f"{scores['albedo_image']['psnr']:.2f}"
+    )
+    assert html.escape(scores["note"], quote=False) in dom and "Across the runs: bias²" in dom
+    assert page.canvases
+    for canvas in page.canvases:
+        w, h = int(canvas["data-width"]), int(canvas["data-height"])
+        linear = np.frombuffer(base64.b64decode(canvas["data-linear"]), "<f2").astype(np.float64).reshape(h, w, 3)
+        drawn = Image.open(io.BytesIO(base64.b64decode(canvas["data-drawn"].split(",", 1)[1])))
+        drawn = np.asarray(drawn.convert("RGB"), dtype=np.float64)
+        expected = np.round(255 * linear_to_srgb(linear))
+        assert drawn.std() > 0 and np.abs(drawn - expected).max() <= 1.0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from strategies import models
 
 from shared_scene import builtin
@@ -88,9 +88,10 @@ def sparse_sign_changes(field):
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(models(max_edits=8))
 def test_no_surface_voxel_is_missed(model):
-    """The sign-change voxels of the sparse blocks are exactly those of a dense brute-force grid: no holes (and no
-    blocks at all for a model carved away whole)."""
+    """The sign-change voxels of the sparse blocks are exactly those of a dense brute-force grid over the whole
+    of the model's bounds: no holes (and no blocks at all for a model carved away whole)."""
     field, _ = evaluate(model, 24)
+    assume(np.prod(field.dims) < 2e6)  # soft blends on slender bound primitives can make the bounds very loose
     assert sparse_sign_changes(field) == dense_sign_changes(model, field)
 
 

@@ -107,8 +107,7 @@ def test_mesh_cache_round_trips_and_is_keyed_by_content(tmp_path, monkeypatch):
 
     monkeypatch.setenv("CLAYBENCH_CACHE", str(tmp_path))
     first = model_mesh(SPHERE)
-    lo, hi = SPHERE.bounds()
-    path = cache_path(SPHERE, 2 * round(float(np.max(hi - lo)) / SPHERE.voxel_pitch()))
+    path = cache_path(SPHERE, round(2 * SPHERE.sampled_resolution()))
     assert path.is_file()
     again = read_ply(path)
     np.testing.assert_array_equal(again.mesh.vertices, first.mesh.vertices)
@@ -122,11 +121,36 @@ def test_mesh_cache_round_trips_and_is_keyed_by_content(tmp_path, monkeypatch):
     assert cache_path(moved, 96) != cache_path(SPHERE, 96)
 
 
+@pytest.mark.parametrize("damage", ["truncate", "empty", "nan", "record"])
+def test_a_damaged_cached_mesh_is_rebuilt_with_a_warning(tmp_path, monkeypatch, damage):
+    from offline.mesh_cache import cache_path, record_path
+    from offline.render import model_mesh
+    from shared_scene.errors import ClaybenchWarning
+
+    monkeypatch.setenv("CLAYBENCH_CACHE", str(tmp_path))
+    first = model_mesh(SPHERE)
+    path = cache_path(SPHERE, round(2 * SPHERE.sampled_resolution()))
+    data = path.read_bytes()
+    if damage == "truncate":
+        path.write_bytes(data[: len(data) // 2])
+    elif damage == "empty":
+        path.write_bytes(b"")
+    elif damage == "nan":
+        end = data.index(b"end_header\n") + len(b"end_header\n")
+        path.write_bytes(data[:end] + np.float64(np.nan).tobytes() + data[end + 8 :])
+    else:
+        record_path(path).unlink()
+    with pytest.warns(ClaybenchWarning, match=path.name):
+        again = model_mesh(SPHERE)
+    np.testing.assert_array_equal(again.mesh.vertices, first.mesh.vertices)
+    np.testing.assert_array_equal(again.mesh.faces, first.mesh.faces)
+
+
 def test_meshing_past_the_memory_cap_is_refused_before_it_starts(tmp_path, monkeypatch):
     from offline.render import model_mesh
     from shared_scene.errors import ClaybenchError
 
     monkeypatch.setenv("CLAYBENCH_CACHE", str(tmp_path))
-    with pytest.raises(ClaybenchError, match=r"model 'sphere': meshing at 96\^3 needs about .* GiB \(cap"):
+    with pytest.raises(ClaybenchError, match=r"meshing model 'sphere' at 96\^3 needs about .* MiB, more than"):
         model_mesh(SPHERE, memory_cap=1024)
     assert not any(tmp_path.rglob("*.ply"))

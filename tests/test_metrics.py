@@ -114,3 +114,39 @@ def test_decomposition_needs_two_runs_and_matching_shapes():
     mask[:10] = True
     d = decompose(x, ref, ref_var, mask=mask)
     assert d.noise == pytest.approx(np.mean(x.var(0, ddof=1)[:10]))
+
+
+# Sharma, Wu and Dalal (2005), "The CIEDE2000 color-difference formula", Table 1: (Lab 1, Lab 2, ΔE00). Pairs 9-15
+# straddle the hue-angle discontinuities the formula is known to get wrong in careless implementations.
+SHARMA = [
+    ((50.0, 2.6772, -79.7751), (50.0, 0.0, -82.7485), 2.0425),
+    ((50.0, 3.1571, -77.2803), (50.0, 0.0, -82.7485), 2.8615),
+    ((50.0, 2.8361, -74.0200), (50.0, 0.0, -82.7485), 3.4412),
+    ((50.0, 0.0, 0.0), (50.0, -1.0, 2.0), 2.3669),
+    ((50.0, 2.4900, -0.0010), (50.0, -2.4900, 0.0009), 7.1792),
+    ((50.0, 2.4900, -0.0010), (50.0, -2.4900, 0.0011), 7.2195),
+    ((50.0, -0.0010, 2.4900), (50.0, 0.0009, -2.4900), 4.8045),
+    ((50.0, -0.0010, 2.4900), (50.0, 0.0011, -2.4900), 4.7461),
+    ((50.0, 2.5, 0.0), (50.0, 0.0, -2.5), 4.3065),
+    ((50.0, 2.5, 0.0), (73.0, 25.0, -18.0), 27.1492),
+    ((50.0, 2.5, 0.0), (61.0, -5.0, 29.0), 22.8977),
+    ((50.0, 2.5, 0.0), (56.0, -27.0, -3.0), 31.9030),
+    ((50.0, 2.5, 0.0), (58.0, 24.0, 15.0), 19.4535),
+]
+
+
+def test_delta_e2000_matches_the_sharma_test_data():
+    from comparisons.metrics import delta_e2000_lab
+
+    a, b, expected = (np.array(v, dtype=np.float64) for v in zip(*SHARMA, strict=True))
+    np.testing.assert_allclose(delta_e2000_lab(a, b), expected, atol=1e-4)
+    np.testing.assert_allclose(delta_e2000_lab(b, a), expected, atol=1e-4)  # symmetric
+
+
+def test_srgb_to_lab_of_white_and_primaries():
+    from comparisons.metrics import srgb_to_lab
+
+    lab = srgb_to_lab(np.array([[1.0, 1.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]))
+    np.testing.assert_allclose(lab[0], (100.0, 0.0, 0.0), atol=0.01)
+    np.testing.assert_allclose(lab[1], (53.24, 80.09, 67.20), atol=0.05)  # sRGB red under D65
+    np.testing.assert_allclose(lab[2], (87.73, -86.18, 83.18), atol=0.05)

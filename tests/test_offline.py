@@ -164,6 +164,31 @@ def _slab_scene():
     )
 
 
+def test_mean_and_variance_are_the_sample_mean_and_the_variance_of_that_mean():
+    rng = np.random.default_rng(5)
+    images = [rng.normal(size=(3, 4, 3)) for _ in range(5)]
+    ref = render.mean_and_variance(images, spp=7)
+    stack = np.stack(images)
+    np.testing.assert_allclose(ref.mean, stack.mean(0), rtol=1e-12)
+    np.testing.assert_allclose(ref.variance, stack.var(0, ddof=1) / 5, rtol=1e-12)
+    assert (ref.spp, ref.seeds) == (7, 5)
+
+
+def test_the_references_variance_of_the_mean_is_calibrated():
+    """Two independent K-seed references of one scene differ by what their variances say: per pixel and channel
+    ``E[(m1 - m2)²] = E[v1 + v2]``; the two means agree within four standard errors."""
+    scene = _slab_scene()
+    scene = scene.model_copy(update={"camera": scene.camera.model_copy(update={"resolution": (32, 32)})})
+    mi_scene = mitsuba_scene(scene, HERE, {"slab": model_mesh(scene.models[0])}, spp=8, max_depth=3)
+    k = 4
+    images = [render.render_seed(mi_scene, 8, seed) for seed in range(2 * k)]
+    a, b = render.mean_and_variance(images[:k], 8), render.mean_and_variance(images[k:], 8)
+    x, y = ((a.mean - b.mean) ** 2).ravel(), (a.variance + b.variance).ravel()
+    assert y.mean() > 0
+    standard_error = np.sqrt((x.var() + y.var()) / x.size)
+    assert abs(x.mean() - y.mean()) < 4 * standard_error, (x.mean(), y.mean(), standard_error)
+
+
 @pytest.mark.parametrize("max_rays", [aov.MAX_RAYS, 100])
 def test_aovs_of_a_slab_seen_head_on(max_rays, monkeypatch):
     """Exact AOVs of a flat face, whether the rays are traced at once or one image row per band."""
@@ -196,8 +221,29 @@ def test_ambient_occlusion_open_ground_and_wall_foot():
     assert open_ground[0] == 1.0
 
 
-def test_single_scattered_fog_matches_the_closed_form():
-    """Looking down a fog slab of depth L with the sun behind the camera: L_ss = E σs (1 - e^{-2σt L}) / (8π σt)."""
+def test_ambient_occlusion_near_a_wall_is_the_cosine_weighted_closed_form():
+    """On open ground at distance c·D from a tall, wide wall, with AO distance D, a cosine-distributed ray is
+    blocked when its component toward the wall exceeds c: the projected disc's segment, so
+    ``AO = 1 - (acos c - c sqrt(1 - c²)) / π``. Uniform weighting would give ``1 - (1 - c) / 2`` (0.05 higher at
+    c = 0.5), far outside the tolerance."""
+    ground = Cuboid(half_extents=(4.0, 0.1, 4.0), translation=(0, -0.1, 0))
+    wall = Cuboid(half_extents=(0.1, 4.0, 4.0), translation=(0.1, 4.0, 0))
+    model = Model(name="corner", edits=(ground, wall), resolution=96)
+    scene = Scene(models=(model,), instances=(Instance(model="corner"),))
+    mi_scene = mitsuba_scene(scene, HERE, {"corner": model_mesh(model)}, spp=1)
+    c, reach = np.array([0.25, 0.5, 0.75]), 1.0
+    points = np.stack([-c * reach, np.zeros_like(c), np.zeros_like(c)], -1)
+    ao = ambient_occlusion(mi_scene, points, np.tile([0.0, 1.0, 0.0], (len(c), 1)), 40_000, reach, seed=3)
+    expected = 1.0 - (np.arccos(c) - c * np.sqrt(1.0 - c * c)) / np.pi
+    np.testing.assert_allclose(ao, expected, atol=0.012)
+    assert np.all(np.abs(ao - (1.0 - (1.0 - c) / 2.0))[1:] > 0.03)
+
+
+@pytest.mark.parametrize("g", [0.0, 0.5, -0.4])
+def test_single_scattered_fog_matches_the_closed_form(g):
+    """Looking down a fog slab of depth L with the sun behind the camera, light scatters straight back:
+    ``L_ss = E σs p(π) (1 - e^{-2σt L}) / (2σt)`` with the Henyey–Greenstein ``p(π) = (1 - g) / (4π (1 + g)²)``
+    (1 / 4π when isotropic): forward-scattering fog (g > 0) sends less back."""
     sigma_s, sigma_a, depth, irradiance = 0.2, 0.05, 5.0, 3.0
     far_ball = Model(name="ball", edits=(Ellipsoid(radii=(0.1,) * 3, translation=(20, 20, 50)),), resolution=8)
     scene = Scene(
@@ -206,12 +252,13 @@ def test_single_scattered_fog_matches_the_closed_form():
         camera=Camera(position=(0, 0, 0), target=(0, 0, -1), fov_y=2.0, resolution=(8, 8)),
         lights=(Sun(direction=(0, 0, -1), irradiance=irradiance),),
         environment=ConstantEnvironment(radiance=(0, 0, 0)),
-        fog=Fog(sigma_s=sigma_s, sigma_a=sigma_a, bounds=Box(min=(-50, -50, -depth), max=(50, 50, 0.001))),
+        fog=Fog(sigma_s=sigma_s, sigma_a=sigma_a, g=g, bounds=Box(min=(-50, -50, -depth), max=(50, 50, 0.001))),
     )
     ref = render_reference(scene, ReferenceSettings(spp=32, seeds=4), HERE)
     fog = ref.stages["fog"]
     sigma_t = sigma_s + sigma_a
-    expected = irradiance * sigma_s * (1 - np.exp(-2 * sigma_t * depth)) / (8 * np.pi * sigma_t)
+    back = (1 - g) / (4 * np.pi * (1 + g) ** 2)
+    expected = irradiance * sigma_s * back * (1 - np.exp(-2 * sigma_t * depth)) / (2 * sigma_t)
     error = np.sqrt(fog.variance.mean() / fog.variance.size)
     assert abs(fog.mean.mean() - expected) < 4 * error + 2e-3 * expected
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import drjit as dr
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from strategies import models
 
 from realtime.hilbert import hilbert_index
@@ -69,6 +69,7 @@ def dense_sign_change_voxels(model, field) -> int:
 @given(models())
 def test_one_point_per_sign_change_voxel(model):
     field, _ = evaluate(model, 24)
+    assume(np.prod(field.dims) < 2e6)  # a dense count over very loose bounds would take minutes
     cloud, _ = build(field)
     assert cloud.point_count == dense_sign_change_voxels(model, field)
 

@@ -267,7 +267,7 @@ def test_sidecar_with_a_missing_column(tmp_path):
         tmp_path,
         lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="m.npz")),
         "models[0].edits_file",
-        "missing column(s) op",
+        "missing column op",
     )
 
 
@@ -285,12 +285,12 @@ def test_envmap_path(tmp_path, rel, words):
 
 
 def test_too_many_edits_in_a_sidecar(tmp_path):
-    _sidecar(tmp_path, n=MAX_EDITS_PER_MODEL + 1)
+    _sidecar(tmp_path, n=MAX_EDITS_PER_MODEL + 1)  # refused from the column headers, before any data is read
     expect(
         tmp_path,
         lambda d: (d["models"][0].pop("edits"), d["models"][0].update(edits_file="m.npz")),
-        "models[0].edits",
-        f"at most {MAX_EDITS_PER_MODEL}",
+        "models[0].edits_file",
+        f"at most {MAX_EDITS_PER_MODEL} per model",
     )
 
 

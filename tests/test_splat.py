@@ -94,7 +94,7 @@ def test_depth_and_normals_agree_with_sphere_tracing(blob_points):
     """Two pixels away from silhouettes and depth steps (where a nearer splat's footprint overlaps the farther
     surface by design): view depth within a fraction of a voxel, normals within a few degrees, material as the
     field's."""
-    voxel = float(np.max(np.subtract(*BLOB.bounds()[::-1]))) / BLOB.resolution
+    voxel = BLOB.voxel_pitch()
     errors, angles, albedo = [], [], []
     for direction in DIRECTIONS:
         scene = view(direction, 1.6)
@@ -119,6 +119,20 @@ def test_same_seed_same_bits_and_seeds_differ(blob_points):
         assert np.array_equal(getattr(a, name), getattr(b, name))
     c = splat(blob_points, scene, seed=4, frame=2)
     assert not np.array_equal(a.point, c.point)
+
+
+@pytest.mark.parametrize("target", [(0.0, 0.0, 0.0), (0.9, 0.0, 0.0)])  # whole, and half off screen
+def test_culling_is_conservative_and_removes_something(blob_points, target):
+    """Culling changes no pixel (the kernel's per-point tests would reject what it drops), and it does drop
+    clusters: the far side of the blob faces away, and half of it is off screen in the second view."""
+    scene = view((1, 0.3, 0.2), 1.6)
+    scene = scene.model_copy(update={"camera": scene.camera.model_copy(update={"target": target})})
+    culled = splat(blob_points, scene, FrameSettings(), seed=2)
+    every = splat(blob_points, scene, FrameSettings(cull=False), seed=2)
+    for name in ("depth", "normal", "albedo", "instance", "point", "coverage"):
+        assert np.array_equal(getattr(culled, name), getattr(every, name)), name
+    assert every.stats["visible_clusters"] == every.stats["cluster_pairs"]
+    assert culled.stats["visible_clusters"] < 0.8 * every.stats["visible_clusters"]
 
 
 def test_gbuffer_carries_ids_and_material(blob_points, tmp_path):

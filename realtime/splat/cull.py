@@ -92,7 +92,10 @@ def level_depths(level, levels, voxel0, scale, view: View):
 
 def in_view(lo, hi, level, lanes: Lanes, view: View, settings: FrameSettings, poses: InstancePoses, cone=None):
     """Mask of the boxes [lo, hi] (model space) of the lanes' instances that may draw a point (module docstring):
-    in the frustum, at a depth where their level is drawn, and, given ``cone`` (axis, cos), not facing away."""
+    in the frustum, at a depth where their level is drawn, and, given ``cone`` (axis, cos), not facing away; every
+    lane with ``settings.cull`` off (the kernel's per-point tests then decide alone: the same frame, slower)."""
+    if not settings.cull:
+        return dr.full(_m.Bool, True, lanes.width())
     inst = lanes.instance
     scale = dr.gather(Float, poses.scale, inst)
     centre = poses.to_world(inst, (lo + hi) * 0.5)

@@ -134,8 +134,8 @@ def _framing_camera(
     resolution=(640, 360),
     box=None,
 ) -> Camera:
-    """A pinhole camera looking at ``box`` (default: the model's bounds) from (yaw, pitch) degrees, all in view."""
-    lo, hi = (np.asarray(c, dtype=np.float64) for c in (model.bounds() if box is None else box))
+    """A pinhole camera looking at ``box`` (default: the model's extent) from (yaw, pitch) degrees, all in view."""
+    lo, hi = (np.asarray(c, dtype=np.float64) for c in (model.extent() if box is None else box))
     centre = (lo + hi) / 2.0
     radius = float(np.linalg.norm(hi - lo)) / 2.0
     distance = margin * radius / math.sin(math.radians(fov_y) / 2.0)

@@ -64,12 +64,15 @@ EMPTY, SURFACE, FULL = 0, 1, 2
 
 
 def grid_for(model: Model, resolution: int | None) -> tuple[np.ndarray, float, tuple[int, int, int], int]:
-    """(origin, voxel size, node dims, root size in voxels) covering the model's bounds with a 2-voxel margin."""
+    """(origin, voxel size, node dims, root size in voxels) covering the model's bounds (which hold its surface)
+    with a 2-voxel margin, at the model's voxel pitch or ``resolution`` voxels along the longest side of its extent
+    (:meth:`Model.extent`)."""
     lo, hi = model.bounds()
     if resolution is None:
-        h = model.voxel_pitch((lo, hi))
+        h = model.voxel_pitch()
     else:
-        h = float(np.max(hi - lo)) / resolution
+        extent_lo, extent_hi = model.extent()
+        h = float(np.max(extent_hi - extent_lo)) / resolution
     origin = lo - 2.0 * h
     dims = tuple(int(math.ceil(float(x) / h)) + 5 for x in hi - lo)
     root = BLOCK
@@ -265,7 +268,7 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
         voxels = int(dr.count(core & (dr.abs(distance) <= BAND_VOXELS * h))[0])
     dr.sync_thread()
     elapsed = time.perf_counter() - start_time
-    lo, hi = model.bounds()
+    lo, hi = model.extent()
     stats = EvalStats(
         ElementCount=table.count,
         BlockCount=n_blocks,

@@ -1,0 +1,232 @@
+"""Damaged inputs of every class exit with code 2 and one sentence naming the file, without a traceback, within
+bounded memory; a fuzzer over scene documents finds nothing that is neither valid nor a named error."""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from shared_scene import ClaybenchError, builtin, load, save
+from shared_scene.scene import Scene
+
+ROOT = Path(__file__).resolve().parents[1]
+# Runs the CLI in a fresh process and reports its peak resident memory (KiB) on the last line of stderr: VmHWM,
+# the high-water mark of this address space (getrusage's ru_maxrss would carry over the parent's across exec).
+RUN = """
+import re, sys
+from claybench.cli import app
+code = 0
+try:
+    app(sys.argv[1:], prog_name="claybench")
+except SystemExit as exc:
+    code = exc.code if isinstance(exc.code, int) else 1
+peak = re.search(r"VmHWM:\\s+(\\d+)", open("/proc/self/status").read()).group(1)
+print(f"PEAK {peak}", file=sys.stderr)
+sys.exit(code)
+"""
+
+
+def claybench(*args) -> tuple[int, str, int]:
+    """(exit code, stderr without the PEAK line, peak memory in MiB) of ``claybench ARGS`` in a fresh process."""
+    run = subprocess.run(
+        [sys.executable, "-c", RUN, *map(str, args)], capture_output=True, text=True, cwd=ROOT, timeout=600
+    )
+    lines = run.stderr.rstrip().splitlines()
+    peak = int(lines[-1].split()[1]) // 1024 if lines and lines[-1].startswith("PEAK") else -1
+    return run.returncode, "\n".join(lines[:-1]), peak
+
+
+@pytest.fixture(scope="module")
+def baseline_mib() -> int:
+    code, _, peak = claybench("validate", "tiny")
+    assert code == 0
+    return peak
+
+
+@pytest.fixture(scope="module")
+def head(tmp_path_factory) -> Path:
+    """head_1k exported: a scene file with an .npz sidecar."""
+    folder = tmp_path_factory.mktemp("head")
+    save(builtin.get("head_1k"), folder / "scene.json")
+    return folder
+
+
+def refused(args, named: str, baseline: int, extra_mib: int = 150):
+    code, err, peak = claybench(*args)
+    assert code == 2, err
+    assert "Traceback" not in err and named in err, err
+    assert peak < baseline + extra_mib, f"peak {peak} MiB against {baseline} MiB for a valid file"
+    return err
+
+
+def test_a_truncated_sidecar_is_named(head, tmp_path, baseline_mib):
+    data = (head / "head_1k.npz").read_bytes()
+    folder = tmp_path / "cut"
+    folder.mkdir()
+    (folder / "scene.json").write_text((head / "scene.json").read_text())
+    (folder / "head_1k.npz").write_bytes(data[: len(data) // 2])
+    refused(("validate", folder / "scene.json"), "head_1k.npz", baseline_mib)
+    (folder / "head_1k.npz").write_bytes(os.urandom(4096))
+    refused(("validate", folder / "scene.json"), "head_1k.npz", baseline_mib)
+
+
+def test_a_compression_bomb_is_refused_from_its_headers(head, tmp_path, baseline_mib):
+    """A member that declares 400 MB of zeros behind a 1,000-row header: refused before inflating it."""
+    bomb = tmp_path / "bomb"
+    bomb.mkdir()
+    (bomb / "scene.json").write_text((head / "scene.json").read_text())
+    with zipfile.ZipFile(head / "head_1k.npz") as src, zipfile.ZipFile(bomb / "head_1k.npz", "w") as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "params.npy":
+                data += bytes(400 * 2**20)
+            dst.writestr(info.filename, data, compress_type=zipfile.ZIP_DEFLATED)
+    assert (bomb / "head_1k.npz").stat().st_size < 5 * 2**20
+    err = refused(("validate", bomb / "scene.json"), "head_1k.npz", baseline_mib)
+    assert "declares" in err
+
+
+@pytest.mark.parametrize(
+    "text, says",
+    [
+        ('{"format": "claybench-scene", "format": "claybench-scene"}', "duplicate key 'format'"),
+        ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
+        ('{"version": ' + "9" * 5000 + "}", "unreadable JSON value"),
+        ('{"models": [}', "malformed JSON"),
+    ],
+)
+def test_malformed_scene_documents_are_named(tmp_path, baseline_mib, text, says):
+    path = tmp_path / "scene.json"
+    path.write_text(text)
+    err = refused(("validate", path), str(path), baseline_mib)
+    assert says in err
+
+
+def test_values_that_overflow_when_normalised_are_refused(tmp_path):
+    doc = json.loads(save_text(builtin.get("tiny")))
+    doc["lights"][0]["direction"] = [1e200, 0.0, 0.0]
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ClaybenchError, match=r"lights\[0\]\.direction"):
+        load(path)
+    doc["lights"][0]["direction"] = [0.0, -1.0, 0.0]
+    doc["camera"]["target"], doc["camera"]["position"] = [1e308, 0, 0], [-1e308, 0, 0]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(ClaybenchError, match=r"camera.*target"):
+        load(path)
+
+
+def test_outputs_that_cannot_be_written_are_refused_before_any_work(tmp_path, baseline_mib):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    refused(("frame", "tiny", "--out", blocker / "frame"), str(blocker), baseline_mib, extra_mib=400)
+    assert blocker.read_text() == "not a folder"
+    from shared_scene.files import check_targets
+
+    with pytest.raises(ClaybenchError, match="NUL"):
+        check_targets([tmp_path / "x\0y" / "frame.json"], overwrite=False)
+
+
+def test_oversized_requests_are_refused(tmp_path, baseline_mib):
+    refused(("eval", "tiny", "--resolution", 100_000), "resolution 100000", baseline_mib, extra_mib=400)
+    memory = ("--memory-limit", 0.001)  # about 1 MiB: less than the measured bytes per block need
+    refused(("frame", "tiny", *memory, "--out", tmp_path / "m"), "point clouds", baseline_mib, extra_mib=400)
+    refused(("gt", "tiny", *memory, "--out", tmp_path / "m"), "meshing model 'tiny'", baseline_mib, extra_mib=400)
+    assert not (tmp_path / "m").exists()
+    big = builtin.get("tiny")
+    big = big.model_copy(update={"camera": big.camera.model_copy(update={"resolution": (8000, 4500)})})
+    save(big, tmp_path / "big.json")
+    refused(("frame", tmp_path / "big.json", "--scale", 2, "--out", tmp_path / "f"), "8192", baseline_mib, 400)
+    assert not (tmp_path / "f").exists()
+
+
+def test_a_damaged_gbuffer_is_named(tmp_path, baseline_mib):
+    code, err, _ = claybench("frame", "tiny", "--scale", 0.1, "--out", tmp_path / "rt")
+    assert code == 0, err
+    exr = tmp_path / "rt" / "gbuffer_0.exr"
+    exr.write_bytes(exr.read_bytes()[:200])
+    refused(("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "c"), "gbuffer_0.exr", baseline_mib, 400)
+
+
+def test_a_reference_folder_that_is_not_what_was_written_is_named(tmp_path):
+    from offline.io import read_reference
+
+    (tmp_path / "reference.json").write_text('{"format": "claybench-reference", "version": 1, "exr_sha256": "0"}')
+    (tmp_path / "reference.exr").write_bytes(b"\x76\x2f\x31\x01garbage")
+    with pytest.raises(ClaybenchError, match="reference.exr.*SHA-256"):
+        read_reference(tmp_path)
+
+
+def save_text(scene: Scene) -> str:
+    from shared_scene.io import to_json
+
+    return to_json(scene)
+
+
+VALUES = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-(2**70), 2**70),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([1e308, -1e308, 5e-324, 1e-200, 0.0, -0.0]),
+    st.text(max_size=8),
+    st.lists(st.floats(-1e300, 1e300), max_size=5),
+    st.dictionaries(st.text(max_size=4), st.integers(), max_size=2),
+)
+
+
+def _paths(doc, prefix=()):
+    yield prefix
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            yield from _paths(v, (*prefix, k))
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            yield from _paths(v, (*prefix, i))
+
+
+def _parent(doc, path):
+    for key in path[:-1]:
+        doc = doc[key]
+    return doc
+
+
+@st.composite
+def mutated_documents(draw):
+    doc = json.loads(save_text(builtin.get(draw(st.sampled_from(["tiny", "instances"])))))
+    for _ in range(draw(st.integers(1, 4))):
+        paths = [p for p in _paths(doc) if p]
+        path = draw(st.sampled_from(paths))
+        parent, key = _parent(doc, path), path[-1]
+        action = draw(st.sampled_from(["replace", "delete", "duplicate"]))
+        if action == "replace":
+            parent[key] = draw(VALUES)
+        elif action == "delete":
+            del parent[key]
+        elif isinstance(parent, list):
+            parent.append(copy.deepcopy(parent[key]))
+        else:
+            parent[f"{key}_copy" if draw(st.booleans()) else key] = copy.deepcopy(parent[key])
+    return doc
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(mutated_documents())
+def test_every_mutated_scene_is_valid_or_a_named_error(tmp_path, doc):
+    path = tmp_path / "fuzz.json"
+    path.write_text(json.dumps(doc))
+    try:
+        scene = load(path)
+    except ClaybenchError as exc:
+        assert str(path) in str(exc)
+        return
+    assert isinstance(scene, Scene)
