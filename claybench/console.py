@@ -142,6 +142,18 @@ def duration(seconds: float) -> str:
     return f"{seconds / 60:.0f} min" if seconds < 7200 else f"{seconds / 3600:.1f} h"
 
 
+def radiance_table(scores) -> Table:
+    """Each light layer against its reference stage (run 0; bias² and noise over the runs)."""
+    table = Table(title="radiance against the reference stages (pixels both cover)")
+    for col in ("stage", "relMSE", "SMAPE", "PSNR dB", "FLIP HDR", "dE2000", "bias²", "noise"):
+        table.add_column(col, justify="left" if col == "stage" else "right")
+    for stage, s in scores.radiance.items():
+        d = s.get("decomposition", {})
+        values = (s["rel_mse"], s["smape"], s["psnr"], s["flip_hdr"], s["delta_e2000"], d.get("bias2"), d.get("noise"))
+        table.add_row(stage, *("-" if v is None else f"{v:.3g}" for v in values))
+    return table
+
+
 def frame_line(event: events.FramesRendered) -> str:
     """What a frame drew and how long it took."""
     meta, st = event.frames.meta, event.frames.runs[0].stats
@@ -209,7 +221,8 @@ class Listener:
         if isinstance(event, events.ReferenceCached):
             return [f"cached reference: {event.folder}"]
         if isinstance(event, events.Scored):
-            return [scores_table(event.scores), f"[dim]{event.scores.note}[/]"]
+            tables = [scores_table(event.scores)] + ([radiance_table(event.scores)] if event.scores.radiance else [])
+            return [*tables, f"[dim]{event.scores.note}[/]"]
         if isinstance(event, events.Wrote):
             return [f"wrote {path}" for path in event.paths]
         raise TypeError(f"no way to show {type(event).__name__}")

@@ -157,6 +157,8 @@ def render(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
     if "decomposition" in scores["geometry"]:
         sections.append(("Bias and noise across runs", _decomposition(scores["geometry"]["decomposition"])))
     sections.append(("Albedo image metrics (run 0, pixels both cover)", _albedo(scores["albedo_image"])))
+    if scores.get("radiance"):
+        sections.append(("Radiance against the reference stages (run 0, pixels both cover)", _radiance(scores)))
     sections.append(("Side by side (the exposure slider applies to radiance)", _side_by_side(images)))
     maps = "".join(png_figure(data, title) for title, data in heatmaps.items())
     sections.append(("Error maps (run 0; grey: not defined there)", f"<div class='row'>{maps}</div>"))
@@ -217,6 +219,18 @@ def _albedo(a: dict) -> str:
     return table([row], cols)
 
 
+def _radiance(scores: dict) -> str:
+    rows = [{"stage": stage, **s, **s.get("decomposition", {})} for stage, s in scores["radiance"].items()]
+    cols = [("stage", "stage", ""), ("rel_mse", "relMSE", "{:.4g}"), ("smape", "SMAPE", "{:.4g}")]
+    cols += [
+        ("psnr", "PSNR (dB)", "{:.2f}"),
+        ("flip_hdr", "FLIP (HDR)", "{:.4f}"),
+        ("flip_ldr", "FLIP (LDR)", "{:.4f}"),
+    ]
+    cols += [("delta_e2000", "ΔE2000", "{:.3f}"), ("bias2", "bias²", "{:.4g}"), ("noise", "noise", "{:.4g}")]
+    return table(rows, cols)
+
+
 def _side_by_side(images: dict) -> str:
     run, ref = images["run"], images["reference"]
 
@@ -229,8 +243,10 @@ def _side_by_side(images: dict) -> str:
         png_figure(image_png(linear_to_srgb(vec(ref, "albedo", "RGB"))), "reference albedo"),
         png_figure(normals(run), "realtime normal"),
         png_figure(normals(ref), "reference normal"),
-        linear_canvas(np.stack([ref[c] for c in "RGB"], -1), "reference radiance (no realtime radiance yet)"),
+        linear_canvas(np.stack([ref[c] for c in "RGB"], -1), "reference radiance"),
     )
+    if "R" in run:
+        figures = (*figures, linear_canvas(np.stack([run[c] for c in "RGB"], -1), "realtime radiance (run 0)"))
     return f"<div class='row'>{''.join(figures)}</div>"
 
 

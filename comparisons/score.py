@@ -10,7 +10,8 @@ over the pixels both cover. The report says so.
 ``scores.json`` (format ``claybench-scores``, version 1), a stable schema:
 
 - ``realtime``: the frame.json document; ``reference``: the reference.json document;
-- ``lighting``: false while the realtime frame carries no radiance, with ``note`` saying what was scored instead;
+- ``lighting``: whether the realtime frame carries radiance, with ``note`` saying what is and is not in it;
+- ``radiance``: with lighting, {stage: scores} of :mod:`comparisons.radiance` (``radiance``, ``direct.light_<i>``);
 - ``geometry``: ``runs``; ``per_run`` and ``mean``, each with ``holes`` and ``extra`` (fractions), ``depth_voxels``,
   ``normal_degrees``, ``albedo_abs`` and ``albedo_delta_e2000`` (each ``mean``, ``median``, ``p95``, ``p99``, ``max``,
   ``count``, of absolute values), ``depth_signed_mean_voxels``; with ≥ 2 runs ``decomposition`` of ``coverage``,
@@ -44,11 +45,17 @@ from shared_scene.settings import Settings
 
 from . import metrics
 from .geometry import decompositions, error_maps, reference_masks, score_geometry, vec
+from .radiance import score_radiance
 
 FORMAT = "claybench-scores"
 NOTE = (
     "The realtime frame has no lighting yet: this report scores what exists, the gbuffer (coverage, depth, normals, "
     "albedo) against the ground truth's AOVs, and the albedo image with the image metrics."
+)
+LIT_NOTE = (
+    "The realtime frame carries direct light from every light, unshadowed (the imperfect shadow maps are still to "
+    "come), and no environment light (AO and sky are still to come): its radiance and direct.<light> scores include "
+    "those missing parts as bias, over the pixels both images cover. The gbuffer is scored against the AOVs too."
 )
 
 Crop = tuple[int, int, int, int]  # y0, y1, x0, x1
@@ -75,8 +82,12 @@ class Scores:
     crop: Crop | None
     images: dict = field(repr=False)
     sweeps: dict = field(default_factory=dict)
-    lighting: bool = False
+    radiance: dict = field(default_factory=dict)  # comparisons.radiance, when the frame carries light layers
     note: str = NOTE
+
+    @property
+    def lighting(self) -> bool:
+        return bool(self.radiance)
 
     def to_json(self) -> dict:
         """The ``scores.json`` document: plain JSON values, inf and NaN as null."""
@@ -89,6 +100,7 @@ class Scores:
             "note": self.note,
             "geometry": self.geometry,
             "albedo_image": self.albedo_image,
+            "radiance": self.radiance,
             "crop": list(self.crop) if self.crop is not None else None,
             "sweeps": self.sweeps,
         }
@@ -161,6 +173,7 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         parts = decompositions(runs, ref)
         geometry["decomposition"] = {k: d.as_dict() for k, d in parts.items()}
         images["decomposition"] = parts
+    radiance = score_radiance(runs, ref)
     return Scores(
         realtime=document(FRAME_FORMAT, frames.meta),
         reference=document(REFERENCE_FORMAT, reference.meta()),
@@ -168,6 +181,8 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         albedo_image=albedo_image_scores(runs[0], ref),
         crop=box,
         images=images,
+        radiance=radiance,
+        note=LIT_NOTE if radiance else NOTE,
     )
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import mitsuba as mi
 import numpy as np
 
+from shared_scene import lights
 from shared_scene.errors import ClaybenchError
 from shared_scene.lights import gradient_sky_radiance, latlong_directions
 from shared_scene.motion import instance_pose
@@ -56,42 +57,12 @@ def sensor(camera: Camera, spp: int, seed: int = 0) -> dict:
     return out
 
 
-def _any_perpendicular(d: np.ndarray) -> list[float]:
-    up = np.array([0.0, 1.0, 0.0]) if abs(d[1]) < 0.9 * np.linalg.norm(d) else np.array([1.0, 0.0, 0.0])
-    return up.tolist()
-
-
 def emitters(scene: Scene, folder: Path) -> dict:
     """The Mitsuba emitters of the scene's lights and environment, by key (``light_<i>``, ``environment``)."""
     mitsuba_variant()
     out = {}
     for i, light in enumerate(scene.lights):
-        colour = np.asarray(light.colour)
-        if light.type == "sun":
-            out[f"light_{i}"] = {
-                "type": "directional",
-                "direction": list(light.direction),
-                "irradiance": {"type": "rgb", "value": (light.irradiance * colour).tolist()},
-            }
-        elif light.type == "spot":
-            d = np.asarray(light.direction, dtype=np.float64)
-            out[f"light_{i}"] = {
-                "type": "spot",
-                "to_world": mi.ScalarTransform4f().look_at(
-                    origin=list(light.position),
-                    target=(np.asarray(light.position) + d).tolist(),
-                    up=_any_perpendicular(d),
-                ),
-                "intensity": {"type": "rgb", "value": (light.intensity * colour).tolist()},
-                "beam_width": light.inner_angle,
-                "cutoff_angle": light.outer_angle,
-            }
-        else:
-            out[f"light_{i}"] = {
-                "type": "point",
-                "position": list(light.position),
-                "intensity": {"type": "rgb", "value": (light.intensity * colour).tolist()},
-            }
+        out[f"light_{i}"] = lights.emitter(light)
     env = scene.environment
     if env.type == "constant" and not any(env.radiance):
         pass  # a black environment emits nothing; leaving it out keeps Mitsuba from spending light samples on it

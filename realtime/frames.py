@@ -6,13 +6,15 @@ Run k of ``runs`` uses seed ``seed + k``; everything else is shared, so the runs
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from shared_scene.identity import identity
+from shared_scene.imageio import exr_plane
 from shared_scene.scene import Scene
 
+from .frame.shading import direct_light
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
@@ -21,15 +23,24 @@ from .splat import SplatScene, splat
 
 @dataclass(frozen=True)
 class Frames:
-    """``runs`` gbuffers of one frame and what ``frame.json`` records of them (:func:`frame_meta`)."""
+    """``runs`` gbuffers of one frame, each run's light layers (``radiance`` and ``direct.light_<i>``, (H, W, 3);
+    none with lighting off) and what ``frame.json`` records of them (:func:`frame_meta`)."""
 
     runs: list[GBuffer]
     meta: dict
     source: str = "the realtime frames"  # where they are from, for messages (a folder once read back)
+    layers: list[dict[str, np.ndarray]] = field(default_factory=list)
 
     def channels(self) -> list[dict[str, np.ndarray]]:
-        """Each run's EXR planes."""
-        return [gb.channels() for gb in self.runs]
+        """Each run's EXR planes: the gbuffer's, then ``R G B`` (radiance) and ``direct.light_<i>.R …``."""
+        out = []
+        for k, gb in enumerate(self.runs):
+            planes = gb.channels()
+            for name, image in (self.layers[k] if self.layers else {}).items():
+                prefix = "" if name == "radiance" else f"{name}."
+                planes.update({f"{prefix}{c}": exr_plane(image[..., i]) for i, c in enumerate("RGB")})
+            out.append(planes)
+        return out
 
 
 def build_points(scene: Scene) -> dict[str, ModelPoints]:
@@ -50,7 +61,8 @@ def render_frames(
     if points is None:
         points = SplatScene.of(build_points(scene))
     gbuffers = [splat(points, scene, settings, seed + k, frame) for k in range(runs)]
-    return Frames(gbuffers, frame_meta(scene, points, settings, seed, runs, frame))
+    layers = [direct_light(gb, scene) for gb in gbuffers] if settings.lighting else []
+    return Frames(gbuffers, frame_meta(scene, points, settings, seed, runs, frame), layers=layers)
 
 
 def instance_voxels(scene: Scene, points: SplatScene) -> list[float]:

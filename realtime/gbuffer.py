@@ -27,6 +27,7 @@ class GBuffer:
     point: np.ndarray  # (H, W) uint32 index into the splatted points, NO_ID where uncovered
     coverage: np.ndarray  # (H, W) bool
     stats: dict = field(default_factory=dict)
+    position: np.ndarray | None = None  # (H, W, 3) world position of the depth, for shading; not stored in the EXR
 
     def channels(self) -> dict[str, np.ndarray]:
         """The EXR planes (module docstring), as the file stores them."""

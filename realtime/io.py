@@ -15,7 +15,7 @@ from .frames import Frames
 from .gbuffer import GBuffer
 
 FORMAT = "claybench-frame"
-PREVIEWS = ("albedo.png", "normal.png")
+PREVIEWS = ("albedo.png", "normal.png", "radiance.png")  # radiance.png with lighting on
 META = "frame.json"
 
 
@@ -30,11 +30,13 @@ def write_frames(frames: Frames, out_dir: Path, overwrite: bool = False) -> list
     out_dir = Path(out_dir)
     targets = [out_dir / name for name in outputs(len(frames.runs))]
     check_targets(targets, overwrite)
-    for k, gb in enumerate(frames.runs):
-        write_exr(targets[k], gb.channels(), f"claybench realtime gbuffer, run {k}")
+    for k, planes in enumerate(frames.channels()):
+        write_exr(targets[k], planes, f"claybench realtime frame, run {k}")
     first = frames.runs[0]
     write_png(out_dir / PREVIEWS[0], linear_to_srgb(first.albedo))
     write_png(out_dir / PREVIEWS[1], np.where(first.coverage[..., None], 0.5 + 0.5 * first.normal, 0.0))
+    if frames.layers:
+        write_png(out_dir / PREVIEWS[2], linear_to_srgb(frames.layers[0]["radiance"]))
     write_document(out_dir / META, FORMAT, frames.meta)
     return targets
 
@@ -46,14 +48,25 @@ def read_frames(folder: Path) -> Frames:
     meta = read_document(meta_path, FORMAT, "claybench frame")
     if not isinstance(meta.get("runs"), int) or meta["runs"] < 1:
         raise ClaybenchError(f"{meta_path}: runs: must be an integer >= 1")
-    runs = []
+    runs, layers = [], []
     for k in range(meta["runs"]):
         path = folder / f"gbuffer_{k}.exr"
         if not path.is_file():
             raise ClaybenchError(f"{path}: no such file ({meta_path} lists {meta['runs']} runs)")
+        planes = read_exr(path)
         try:
-            runs.append(GBuffer.from_channels(read_exr(path)))
+            runs.append(GBuffer.from_channels(planes))
         except KeyError as exc:
             raise ClaybenchError(f"{path}: channel {exc.args[0]} is missing") from None
+        layers.append(light_layers(planes))
     meta = {k: v for k, v in meta.items() if k not in ("format", "version")}
-    return Frames(runs, meta, str(folder))
+    return Frames(runs, meta, str(folder), layers if all(layers) else [])
+
+
+def light_layers(planes: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The light layers among a run's planes: ``radiance`` from ``R G B``, ``direct.<light>`` from its three."""
+    names = [k[: -len(".R")] for k in planes if k.startswith("direct.") and k.endswith(".R")]
+    out = {name: np.stack([planes[f"{name}.{c}"] for c in "RGB"], -1) for name in names}
+    if {"R", "G", "B"} <= set(planes):
+        out["radiance"] = np.stack([planes[c] for c in "RGB"], -1)
+    return out

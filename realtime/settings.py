@@ -21,6 +21,7 @@ class FrameSettings(Settings):
     jitter: bool = True  # per-frame sub-pixel jitter
     fill_gaps: bool = True  # close one-pixel gaps within a surface (realtime.splat)
     cull: bool = True  # cull groups and clusters (frustum, normal cone, LOD depth range); off: every cluster runs
+    lighting: bool = True  # deferred direct light (realtime.frame.shading); off: the gbuffer alone
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
 
     def __post_init__(self):

@@ -136,6 +136,18 @@ def test_outputs_that_cannot_be_written_are_refused_before_any_work(tmp_path, ba
         check_targets([tmp_path / "x\0y" / "frame.json"], overwrite=False)
 
 
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders: the refusal cannot be seen")
+def test_a_read_only_output_folder_is_refused_before_any_work(tmp_path, baseline_mib):
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o555)
+    try:
+        refused(("frame", "tiny", "--out", locked / "frame"), "not writable", baseline_mib, extra_mib=400)
+    finally:
+        locked.chmod(0o755)
+    assert not any(locked.iterdir())
+
+
 def test_oversized_requests_are_refused(tmp_path, baseline_mib):
     refused(("eval", "tiny", "--resolution", 100_000), "resolution 100000", baseline_mib, extra_mib=400)
     memory = ("--memory-limit", 0.001)  # about 1 MiB: less than the measured bytes per block need

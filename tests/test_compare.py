@@ -93,7 +93,11 @@ def scored(tmp_path_factory):
 def test_score_scene_scores_geometry_and_sweeps_the_splatter(scored):
     out, report = scored
     scores = json.loads((out / "scores.json").read_text())
-    assert scores["format"] == "claybench-scores" and scores["version"] == 1 and scores["lighting"] is False
+    assert scores["format"] == "claybench-scores" and scores["version"] == 1 and scores["lighting"] is True
+    lights = len(builtin.get("tiny").lights)
+    assert set(scores["radiance"]) == {"radiance"} | {f"direct.light_{i}" for i in range(lights)}
+    direct = scores["radiance"]["direct.light_0"]
+    assert direct["pixels"] > 0 and direct["rel_mse"] >= 0 and {"bias2", "noise"} <= set(direct["decomposition"])
     g = scores["geometry"]
     assert g["runs"] == 2 and len(g["per_run"]) == 2
     assert 0 <= g["mean"]["holes"] < 0.02 and g["mean"]["depth_voxels"]["median"] < 2.0

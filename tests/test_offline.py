@@ -29,6 +29,7 @@ from shared_scene.scene import (
     GradientSky,
     Instance,
     Model,
+    Point,
     Scene,
     Spot,
     Sun,
@@ -115,6 +116,36 @@ def test_spot_falloff_is_mitsubas(inner, outer):
     _, weight = spot.sample_direction(it, mi.Point2f(0.5, 0.5))
     emitted = np.asarray(weight)[0] * 4.0 / 5.0  # weight = I · falloff / r², r = 2
     np.testing.assert_allclose(emitted, spot_falloff(np.cos(np.radians(angles)), inner, outer), atol=1e-4)
+
+
+@pytest.mark.parametrize(
+    "light",
+    [
+        Sun(direction=(0.3, -1.0, 0.4), irradiance=2.5, colour=(1.0, 0.9, 0.7)),
+        Spot(position=(0.5, 2.0, -0.3), direction=(0.1, -1.0, 0.2), intensity=7.0, inner_angle=15, outer_angle=40),
+        Point(position=(-1.0, 1.5, 0.5), intensity=4.0, colour=(0.6, 0.8, 1.0)),
+    ],
+)
+def test_each_lights_incident_profile_is_its_mitsuba_emitters(light):
+    """What the realtime shader receives from a light (direction and radiometric weight) is what the ground truth's
+    emitter gives Mitsuba's own light sampling at the same points."""
+    from shared_scene import lights
+    from shared_scene.backend import array_module
+
+    rng = np.random.default_rng(4)
+    p = rng.uniform(-1.0, 1.0, (500, 3)) * [1.5, 0.5, 1.5]
+    emitter = mi.load_dict(lights.emitter(light))
+    it = dr.zeros(mi.SurfaceInteraction3f, len(p))
+    it.p = mi.Point3f(*p.T.astype(np.float32))
+    ds, weight = emitter.sample_direction(it, mi.Point2f(0.5, 0.5))
+    _m = array_module()
+    towards, received = lights.incident(light, _m.Array3f(*(_m.Float(c.astype(np.float32)) for c in p.T)))
+
+    def rows(v) -> np.ndarray:  # a 3-vector of arrays or literals as (N, 3)
+        return np.stack([np.broadcast_to(np.asarray(c), len(p)) for c in v], -1)
+
+    np.testing.assert_allclose(rows(towards), rows(ds.d), atol=1e-5)
+    np.testing.assert_allclose(rows(received), rows(weight), rtol=1e-4, atol=1e-5)
 
 
 def test_gradient_sky_bake_matches_the_shared_profile():

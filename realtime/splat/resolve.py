@@ -49,6 +49,7 @@ def resolve(
         dr.isfinite(plane_depth), dr.clip(plane_depth, point_depth - reach, point_depth + reach), point_depth
     )
     channels = {
+        "position": dr.select(covered, eye + depth * ray, 0.0),
         "depth": dr.select(covered, depth, 0.0),
         "normal": dr.select(covered, normal, 0.0),
         "albedo": dr.select(covered, albedo, 0.0),
@@ -68,4 +69,4 @@ def empty_gbuffer(w: int, h: int) -> GBuffer:
     zeros, ids = np.zeros((h, w), dtype=np.float32), np.full((h, w), NO_ID, dtype=np.uint32)
     rgb = np.zeros((h, w, 3), dtype=np.float32)
     cov = np.zeros((h, w), dtype=bool)
-    return GBuffer(zeros, rgb, rgb.copy(), zeros.copy(), ids, ids.copy(), cov, {"covered_pixels": 0})
+    return GBuffer(zeros, rgb, rgb.copy(), zeros.copy(), ids, ids.copy(), cov, {"covered_pixels": 0}, rgb.copy())

@@ -1,20 +1,11 @@
-"""Light and sky profiles defined once, for both renderers.
-
-Spot falloff (Mitsuba's ``spot``): ``clamp((outer - θ) / (outer - inner), 0, 1)``, θ the angle from the axis.
-Gradient sky: ``ground`` below the horizon, ``lerp(horizon, zenith, sin(elevation))`` above it.
-"""
+"""The gradient sky, defined once for both renderers: ``ground`` below the horizon, ``lerp(horizon, zenith,
+sin(elevation))`` above it, and the lat-long layout the ground truth bakes it into."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .scene import GradientSky
-
-
-def spot_falloff(cos_theta, inner_deg: float, outer_deg: float):
-    """Fraction of the spot's intensity emitted at ``cos θ`` from its axis (numpy or Dr.Jit arrays)."""
-    theta = np.degrees(np.arccos(np.clip(cos_theta, -1.0, 1.0)))
-    return np.clip((outer_deg - theta) / (outer_deg - inner_deg), 0.0, 1.0)
+from ..scene import GradientSky
 
 
 def gradient_sky_radiance(sky: GradientSky, direction: np.ndarray) -> np.ndarray:

@@ -1,0 +1,64 @@
+"""Deferred direct lighting: per covered pixel of the gbuffer, the sum over the scene's lights of the shared BSDF
+(:func:`shared_scene.bsdf.principled_eval`, cosine included) times what the light delivers there
+(:func:`shared_scene.lights.incident`), each light also kept alone as ``direct.light_<i>``.
+
+``L = Σ_k f(wi, wo_k) cos θ_k · E_k(p) · V_k(p)``, with p the pixel's world position, ``wi`` towards the eye (the
+pinhole: a thin lens's blur is the splatter's, its per-sample view directions are not modelled), ``wo_k`` towards
+light k and the shading frame built on the gbuffer normal (the BSDF is isotropic, so any tangent serves).
+Visibility V is 1: the lights are unshadowed until the imperfect shadow maps land, and the environment's light
+(AO and sky) is absent; the scores say both.
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+import numpy as np
+
+from shared_scene import lights
+from shared_scene.backend import array_module
+from shared_scene.bsdf import principled_eval
+from shared_scene.scene import Scene
+
+from ..gbuffer import GBuffer
+
+_m = array_module()
+Float, Array3f = _m.Float, _m.Array3f
+
+
+def _device3(image: np.ndarray):
+    flat = np.asarray(image, dtype=np.float32).reshape(-1, 3)
+    return Array3f(*(Float(np.ascontiguousarray(flat[:, i])) for i in range(3)))
+
+
+def shading_frame(n):
+    """An orthonormal tangent frame (s, t) about the unit normals ``n`` (Duff et al. 2017, branch-free)."""
+    sign = dr.select(n.z >= 0.0, 1.0, -1.0)
+    a = -1.0 / (sign + n.z)
+    b = n.x * n.y * a
+    s = Array3f(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x)
+    t = Array3f(b, sign + n.y * n.y * a, -n.y)
+    return s, t
+
+
+def to_local(v, s, t, n):
+    return Array3f(dr.dot(v, s), dr.dot(v, t), dr.dot(v, n))
+
+
+def direct_light(gbuffer: GBuffer, scene: Scene) -> dict[str, np.ndarray]:
+    """``direct.light_<i>`` (H, W, 3) of each light and their sum ``radiance`` (module docstring); 0 where nothing
+    is drawn."""
+    h, w = gbuffer.depth.shape
+    covered = _m.Bool(np.ascontiguousarray(gbuffer.coverage.ravel()))
+    p, n = _device3(gbuffer.position), dr.normalize(_device3(gbuffer.normal))
+    albedo, roughness = _device3(gbuffer.albedo), Float(np.ascontiguousarray(gbuffer.roughness.ravel(), np.float32))
+    s, t = shading_frame(n)
+    wi = to_local(dr.normalize(Array3f(*(float(v) for v in scene.camera.position)) - p), s, t, n)
+    layers, total = {}, dr.zeros(Array3f, h * w)
+    for k, light in enumerate(scene.lights):
+        towards, received = lights.incident(light, p)
+        value = dr.select(covered, principled_eval(wi, to_local(towards, s, t, n), albedo, roughness) * received, 0.0)
+        total += value
+        layers[f"direct.light_{k}"] = value
+    layers["radiance"] = total
+    dr.eval(*layers.values())
+    return {name: np.stack([c.numpy() for c in v], -1).reshape(h, w, 3) for name, v in layers.items()}
