@@ -19,6 +19,8 @@ import warnings
 
 import numpy as np
 
+from shared_scene.imageio import linear_to_srgb
+
 REL_MSE_EPSILON = 1e-4
 SMAPE_EPSILON = 1e-2
 FLIP_PPD = 67.0  # FLIP's default viewing condition: a 0.7 m view of a 0.7 m wide, 3840-pixel display
@@ -121,6 +123,23 @@ def delta_e2000_lab(lab_a: np.ndarray, lab_b: np.ndarray) -> np.ndarray:
 def delta_e2000_map(test_srgb: np.ndarray, ref_srgb: np.ndarray) -> np.ndarray:
     """CIEDE2000 per pixel (H, W) between two sRGB display images in [0, 1]."""
     return delta_e2000_lab(srgb_to_lab(test_srgb), srgb_to_lab(ref_srgb))
+
+
+def image_metrics(test: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> dict:
+    """The scores of two linear (H, W, 3) images over ``mask``: MSE, relMSE and SMAPE (with their ε) on the linear
+    values; PSNR, LDR-FLIP and ΔE2000 on the display images (sRGB of the values clipped to [0, 1])."""
+    d_test, d_ref = linear_to_srgb(test), linear_to_srgb(ref)
+    return {
+        "pixels": int(np.asarray(mask).sum()),
+        "mse": mse(test, ref, mask),
+        "rel_mse": rel_mse(test, ref, mask),
+        "rel_mse_epsilon": REL_MSE_EPSILON,
+        "smape": smape(test, ref, mask),
+        "smape_epsilon": SMAPE_EPSILON,
+        "psnr": psnr(d_test, d_ref, mask),
+        "flip_ldr": flip(d_test, d_ref, hdr=False, mask=mask),
+        "delta_e2000": delta_e2000(d_test, d_ref, mask),
+    }
 
 
 def delta_e2000(test_srgb, ref_srgb, mask=None, box=None) -> float:

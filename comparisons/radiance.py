@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from shared_scene.imageio import linear_to_srgb
-
 from . import metrics
 from .decompose import decompose
 from .geometry import reference_masks
@@ -35,18 +33,11 @@ def stages_of(run: dict) -> list[str]:
 
 
 def image_scores(test: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> dict:
-    d_test, d_ref = linear_to_srgb(test), linear_to_srgb(ref)
+    """:func:`comparisons.metrics.image_metrics`, HDR-FLIP on the linear radiance, and both images' mean over
+    ``mask``."""
     return {
-        "pixels": int(mask.sum()),
-        "mse": metrics.mse(test, ref, mask),
-        "rel_mse": metrics.rel_mse(test, ref, mask),
-        "rel_mse_epsilon": metrics.REL_MSE_EPSILON,
-        "smape": metrics.smape(test, ref, mask),
-        "smape_epsilon": metrics.SMAPE_EPSILON,
+        **metrics.image_metrics(test, ref, mask),
         "flip_hdr": metrics.flip(test, ref, hdr=True, mask=mask),
-        "psnr": metrics.psnr(d_test, d_ref, mask),
-        "flip_ldr": metrics.flip(d_test, d_ref, hdr=False, mask=mask),
-        "delta_e2000": metrics.delta_e2000(d_test, d_ref, mask),
         "mean": [float(v) for v in test[mask].mean(0)] if mask.any() else None,
         "reference_mean": [float(v) for v in ref[mask].mean(0)] if mask.any() else None,
     }

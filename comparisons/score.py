@@ -3,9 +3,10 @@
 Inputs are values: :class:`realtime.Frames` and :class:`offline.ReferenceSet` of the same scene and camera, rendered
 here or read back from the folders ``claybench frame`` and ``claybench gt`` write (:mod:`realtime.io`,
 :mod:`offline.io`); both are scored through the planes their EXR files hold, so a score from memory equals the score of
-the same frames read back. The realtime frame has no lighting yet, so what exists is scored: the gbuffer against the
-reference AOVs (:mod:`comparisons.geometry`), and the albedo image with the image metrics (:mod:`comparisons.metrics`)
-over the pixels both cover. The report says so.
+the same frames read back. Scored: the gbuffer against the reference AOVs (:mod:`comparisons.geometry`), the albedo
+image with the image metrics (:mod:`comparisons.metrics`) over the pixels both cover, and, when the frame carries
+light (``FrameSettings.lighting``), its radiance and each ``direct.light_<i>`` against the reference stage of that
+name (:mod:`comparisons.radiance`). The note says what the frame still lacks.
 
 ``scores.json`` (format ``claybench-scores``, version 1), a stable schema:
 
@@ -40,7 +41,6 @@ from realtime.io import FORMAT as FRAME_FORMAT
 from shared_scene.errors import ClaybenchError
 from shared_scene.files import document
 from shared_scene.identity import differences
-from shared_scene.imageio import linear_to_srgb
 from shared_scene.settings import Settings
 
 from . import metrics
@@ -111,19 +111,7 @@ def albedo_image_scores(run: dict, reference: dict) -> dict:
     """Image metrics of run 0's albedo against the reference's, over the pixels both cover."""
     covered_ref, _ = reference_masks(reference)
     mask = covered_ref & (np.asarray(run["coverage"]) > 0)
-    a_rt, a_gt = vec(run, "albedo", "RGB"), vec(reference, "albedo", "RGB")
-    d_rt, d_gt = linear_to_srgb(a_rt), linear_to_srgb(a_gt)
-    return {
-        "pixels": int(mask.sum()),
-        "mse": metrics.mse(a_rt, a_gt, mask),
-        "rel_mse": metrics.rel_mse(a_rt, a_gt, mask),
-        "rel_mse_epsilon": metrics.REL_MSE_EPSILON,
-        "smape": metrics.smape(a_rt, a_gt, mask),
-        "smape_epsilon": metrics.SMAPE_EPSILON,
-        "psnr": metrics.psnr(d_rt, d_gt, mask),
-        "flip_ldr": metrics.flip(d_rt, d_gt, hdr=False, mask=mask),
-        "delta_e2000": metrics.delta_e2000(d_rt, d_gt, mask),
-    }
+    return metrics.image_metrics(vec(run, "albedo", "RGB"), vec(reference, "albedo", "RGB"), mask)
 
 
 def check_same_render(frames: Frames, reference: ReferenceSet) -> None:
