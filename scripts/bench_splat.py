@@ -30,26 +30,9 @@ TARGETS = {"splats_per_second / raw_scatter_per_second": 0.7, "bytes_per_point":
 
 def raw_scatter_rate(count: int, pixels: int, repeats: int = 5) -> float:
     """Keys per second of ``scatter_reduce(Min)`` of ``count`` precomputed keys at sorted pixel indices (best run)."""
-    import drjit as dr
+    from bench_common import raw_scatter_seconds
 
-    from shared_scene.backend import array_module
-
-    m = array_module()
-    rng = np.random.default_rng(0)
-    index = m.UInt32(np.sort(rng.integers(0, pixels, count)).astype(np.uint32))
-    key = m.UInt64(rng.integers(0, 2**63, count, dtype=np.uint64))
-    dr.eval(index, key)
-    best = np.inf
-    for _ in range(repeats):
-        buffer = dr.full(m.UInt64, 0xFFFFFFFFFFFFFFFF, pixels)
-        dr.eval(buffer)
-        dr.sync_thread()
-        start = time.perf_counter()
-        dr.scatter_reduce(dr.ReduceOp.Min, buffer, key, index)
-        dr.eval(buffer)
-        dr.sync_thread()
-        best = min(best, time.perf_counter() - start)
-    return count / best
+    return count / min(raw_scatter_seconds(count, pixels, repeats))
 
 
 def main(argv=None) -> int:

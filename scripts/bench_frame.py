@@ -1,0 +1,114 @@
+"""Benchmark of the lit realtime frame, stage by stage, in milliseconds and in units of C measured in the same run.
+
+C is the median time of ``scatter_reduce(Min)`` of 5M sorted UInt64 keys into a 1280×720 buffer (machines of one
+kind differ several-fold on the same Dr.Jit work; ratios to C travel between them). Scenes, at 1280×720: the
+default scene, and ``head_1k`` under a sun, 4 spots and 2 point lights. Per scene: the point build once (kernel
+compilation included), one warm-up frame (reported apart: compilation), then ``--frames`` frames, each stage
+synchronised before and after, medians. Stages: ``splat`` (culling, splatting, gap fill, resolve) and ``shading``
+(deferred direct light of every light, with the gbuffer's upload). Shadows, AO, fog and TAA are not built yet, so
+the "frame" is splat + shading.
+
+    python scripts/bench_frame.py [--frames 5] [--json PATH]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from rich.console import Console
+from rich.table import Table
+
+FRAME_TARGET_C = 12.0  # the whole lit frame, shadows included, on 2 CPU cores
+
+
+def lights_scene():
+    from shared_scene import builtin
+    from shared_scene.scene import Point, Spot, Sun
+
+    scene = builtin.get("head_1k")
+    spots = tuple(
+        Spot(position=(1.2 * np.cos(a), 1.0, 1.2 * np.sin(a)), direction=(-np.cos(a), -0.8, -np.sin(a)), intensity=6.0)
+        for a in np.linspace(0.3, 2.8, 4)
+    )
+    points = (Point(position=(0.8, 0.6, 0.9), intensity=2.0), Point(position=(-0.9, 0.2, 0.8), intensity=2.0))
+    return scene.model_copy(update={"lights": (Sun(direction=(-0.3, -1.0, -0.4)), *spots, *points)})
+
+
+def timed(fn) -> tuple[object, float]:
+    import drjit as dr
+
+    dr.sync_thread()
+    start = time.perf_counter()
+    out = fn()
+    dr.sync_thread()
+    return out, (time.perf_counter() - start) * 1e3
+
+
+def bench_scene(name: str, scene, frames: int) -> dict:
+    from realtime import FrameSettings, build_points
+    from realtime.frame.shading import direct_light
+    from realtime.splat import SplatScene, splat
+
+    scene = scene.scaled(1280 / scene.camera.resolution[0])
+    points, build_ms = timed(lambda: SplatScene.of(build_points(scene)))
+    settings = FrameSettings()
+    gb, first_splat = timed(lambda: splat(points, scene, settings, 0, 0))
+    _, first_shading = timed(lambda: direct_light(gb, scene))
+    stages = {"splat": [], "shading": []}
+    for f in range(1, frames + 1):
+        gb, ms = timed(lambda f=f: splat(points, scene, settings, 0, f))
+        stages["splat"].append(ms)
+        _, ms = timed(lambda gb=gb: direct_light(gb, scene))
+        stages["shading"].append(ms)
+    medians = {k: float(np.median(v)) for k, v in stages.items()}
+    return {
+        "scene": name,
+        "resolution": list(scene.camera.resolution),
+        "lights": len(scene.lights),
+        "points": points.point_total,
+        "build_ms": build_ms,
+        "first_frame_ms": {"splat": first_splat, "shading": first_shading},
+        "median_ms": medians,
+        "frame_ms": sum(medians.values()),
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--frames", type=int, default=5)
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+    from bench_common import raw_scatter_seconds
+
+    from shared_scene import builtin
+    from shared_scene.backend import select
+
+    c_ms = float(np.median(raw_scatter_seconds(5_000_000, 1280 * 720, repeats=7))) * 1e3
+    rows = [bench_scene("default", builtin.get("default"), args.frames)]
+    rows.append(bench_scene("head_1k, sun + 4 spots + 2 points", lights_scene(), args.frames))
+    table = Table(title=f"lit frame at 1280x720 ({select().name}); C = {c_ms:.1f} ms (5M sorted scatter_reduce(Min))")
+    for col in ("scene", "lights", "points", "stage", "median ms", "in C", "first call ms"):
+        table.add_column(col, justify="left" if col in ("scene", "stage") else "right")
+    for r in rows:
+        for stage, ms in [*r["median_ms"].items(), ("frame", r["frame_ms"])]:
+            first = r["first_frame_ms"].get(stage)
+            table.add_row(
+                r["scene"], str(r["lights"]), f"{r['points']:,}", stage, f"{ms:.1f}", f"{ms / c_ms:.2f}",
+                "-" if first is None else f"{first:.0f}",
+            )  # fmt: skip
+    Console(width=160).print(table)
+    print(f"target: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C; shadows are not built yet")
+    if args.json:
+        args.json.write_text(json.dumps({"c_ms": c_ms, "target_c": FRAME_TARGET_C, "scenes": rows}, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
