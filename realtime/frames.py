@@ -15,6 +15,8 @@ from shared_scene.imageio import exr_plane
 from shared_scene.scene import Scene
 
 from .frame.shading import direct_light
+from .frame.shadows import spot_shadow_map
+from .frame.shadows import visibility as shadow_visibility
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
@@ -61,8 +63,29 @@ def render_frames(
     if points is None:
         points = SplatScene.of(build_points(scene))
     gbuffers = [splat(points, scene, settings, seed + k, frame) for k in range(runs)]
-    layers = [direct_light(gb, scene) for gb in gbuffers] if settings.lighting else []
+    layers = (
+        [lit(gb, points, scene, settings, seed + k, frame) for k, gb in enumerate(gbuffers)]
+        if settings.lighting
+        else []
+    )
     return Frames(gbuffers, frame_meta(scene, points, settings, seed, runs, frame), layers=layers)
+
+
+def lit(gbuffer: GBuffer, points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int) -> dict:
+    """The light layers of one run: each spot's shadow map looked up at the covered pixels (with shadows on), then
+    the deferred direct light."""
+    visibility = {}
+    if settings.shadows:
+        covered = gbuffer.coverage
+        for k, light in enumerate(scene.lights):
+            if light.type == "spot":
+                shadow = spot_shadow_map(points, scene, light, settings, seed, frame)
+                v = np.ones(covered.shape)
+                v[covered] = shadow_visibility(
+                    shadow, gbuffer.position[covered], gbuffer.normal[covered], settings.shadow_bias
+                )
+                visibility[k] = v
+    return direct_light(gbuffer, scene, visibility)
 
 
 def instance_voxels(scene: Scene, points: SplatScene) -> list[float]:

@@ -22,11 +22,16 @@ class FrameSettings(Settings):
     fill_gaps: bool = True  # close one-pixel gaps within a surface (realtime.splat)
     cull: bool = True  # cull groups and clusters (frustum, normal cone, LOD depth range); off: every cluster runs
     lighting: bool = True  # deferred direct light (realtime.frame.shading); off: the gbuffer alone
+    shadows: bool = True  # shadow maps for the spot lights (realtime.frame.shadows); off: every light unshadowed
+    shadow_resolution: int = 256  # texels along a side of a spot's shadow map
+    shadow_bias: float = 1.5  # depth bias in texels at the texel's depth, scaled by 1 + tan θ
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
 
     def __post_init__(self):
         if not 1 <= self.footprint <= 4:
             raise ClaybenchError(f"FrameSettings.footprint: must be 1 to 4 pixels, not {self.footprint}")
+        if not 8 <= self.shadow_resolution <= 8192:
+            raise ClaybenchError(f"FrameSettings.shadow_resolution: must be 8 to 8192, not {self.shadow_resolution}")
         for name in ("keep", "spacing", "frame_dt"):
             if not getattr(self, name) > 0:
                 raise ClaybenchError(f"FrameSettings.{name}: must be > 0, not {getattr(self, name)}")

@@ -4,9 +4,9 @@ C is the median time of ``scatter_reduce(Min)`` of 5M sorted UInt64 keys into a 
 kind differ several-fold on the same Dr.Jit work; ratios to C travel between them). Scenes, at 1280×720: the
 default scene, and ``head_1k`` under a sun, 4 spots and 2 point lights. Per scene: the point build once (kernel
 compilation included), one warm-up frame (reported apart: compilation), then ``--frames`` frames, each stage
-synchronised before and after, medians. Stages: ``splat`` (culling, splatting, gap fill, resolve) and ``shading``
-(deferred direct light of every light, with the gbuffer's upload). Shadows, AO, fog and TAA are not built yet, so
-the "frame" is splat + shading.
+synchronised before and after, medians. Stages: ``splat`` (culling, splatting, gap fill, resolve), ``shadows``
+(each spot's shadow map splatted and looked up) and ``shading`` (deferred direct light of every light, with the
+gbuffer's upload). Sun and point-light shadows, AO, fog and TAA are not built yet, so the "frame" is these three.
 
     python scripts/bench_frame.py [--frames 5] [--json PATH]
 """
@@ -49,6 +49,20 @@ def timed(fn) -> tuple[object, float]:
     return out, (time.perf_counter() - start) * 1e3
 
 
+def spot_visibility(gb, points, scene, settings, frame: int) -> dict:
+    """Each spot's shadow map, looked up at the covered pixels (realtime.frames.lit, timed on its own)."""
+    from realtime.frame.shadows import spot_shadow_map, visibility
+
+    out = {}
+    for k, light in enumerate(scene.lights):
+        if light.type == "spot":
+            shadow = spot_shadow_map(points, scene, light, settings, 0, frame)
+            v = np.ones(gb.coverage.shape)
+            v[gb.coverage] = visibility(shadow, gb.position[gb.coverage], gb.normal[gb.coverage], settings.shadow_bias)
+            out[k] = v
+    return out
+
+
 def bench_scene(name: str, scene, frames: int) -> dict:
     from realtime import FrameSettings, build_points
     from realtime.frame.shading import direct_light
@@ -58,12 +72,15 @@ def bench_scene(name: str, scene, frames: int) -> dict:
     points, build_ms = timed(lambda: SplatScene.of(build_points(scene)))
     settings = FrameSettings()
     gb, first_splat = timed(lambda: splat(points, scene, settings, 0, 0))
-    _, first_shading = timed(lambda: direct_light(gb, scene))
-    stages = {"splat": [], "shading": []}
+    vis, first_shadows = timed(lambda: spot_visibility(gb, points, scene, settings, 0))
+    _, first_shading = timed(lambda: direct_light(gb, scene, vis))
+    stages = {"splat": [], "shadows": [], "shading": []}
     for f in range(1, frames + 1):
         gb, ms = timed(lambda f=f: splat(points, scene, settings, 0, f))
         stages["splat"].append(ms)
-        _, ms = timed(lambda gb=gb: direct_light(gb, scene))
+        vis, ms = timed(lambda gb=gb, f=f: spot_visibility(gb, points, scene, settings, f))
+        stages["shadows"].append(ms)
+        _, ms = timed(lambda gb=gb, vis=vis: direct_light(gb, scene, vis))
         stages["shading"].append(ms)
     medians = {k: float(np.median(v)) for k, v in stages.items()}
     return {
@@ -72,7 +89,7 @@ def bench_scene(name: str, scene, frames: int) -> dict:
         "lights": len(scene.lights),
         "points": points.point_total,
         "build_ms": build_ms,
-        "first_frame_ms": {"splat": first_splat, "shading": first_shading},
+        "first_frame_ms": {"splat": first_splat, "shadows": first_shadows, "shading": first_shading},
         "median_ms": medians,
         "frame_ms": sum(medians.values()),
     }
@@ -104,7 +121,9 @@ def main(argv=None) -> int:
                 "-" if first is None else f"{first:.0f}",
             )  # fmt: skip
     Console(width=160).print(table)
-    print(f"target: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C; shadows are not built yet")
+    print(
+        f"target: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C; sun and point shadows not built yet"
+    )
     if args.json:
         args.json.write_text(json.dumps({"c_ms": c_ms, "target_c": FRAME_TARGET_C, "scenes": rows}, indent=1) + "\n")
     return 0

@@ -12,7 +12,7 @@ from realtime import FrameSettings, render_frames
 from shared_scene.backend import array_module
 from shared_scene.bsdf import principled_eval
 from shared_scene.primitives import Cuboid
-from shared_scene.scene import Camera, ConstantEnvironment, Instance, Model, Point, Scene, Sun
+from shared_scene.scene import Camera, ConstantEnvironment, Instance, Model, Point, Scene, Spot, Sun
 
 _m = array_module()
 SUN = Sun(direction=(-0.3, -0.2, -1.0), irradiance=2.0, colour=(1.0, 0.9, 0.8))
@@ -83,3 +83,66 @@ def test_direct_light_agrees_with_the_reference_direct_stage(light):
     difference = np.abs(rt.mean(axis=(0, 1)) - gt.mean(axis=(0, 1)))
     assert np.all(difference < 4 * standard_error + 0.015 * gt.mean(axis=(0, 1))), (difference, standard_error)
     assert np.abs(rt - gt).mean() < 0.05 * gt.mean() + 4 * np.sqrt(stage.variance[inner].mean())
+
+
+def test_a_spot_shadow_map_shadows_what_the_exact_sphere_shadows():
+    """A ball over a slab under a spot: per covered pixel of the slab, the map's visibility against the exact one
+    (the segment to the light against the analytic ball). Off the shadow's edge they agree everywhere: every
+    disagreement lies within 4 pixels of the exact edge, and the shadow is there (the map's shadow is larger: its
+    area is measured, not asserted, while the imperfect maps are unfinished). The ball's lit top is not shadowed by
+    itself, and the shading uses the map."""
+    from realtime import build_points
+    from realtime.frame.shadows import spot_shadow_map, visibility
+    from realtime.splat import SplatScene
+    from shared_scene.primitives import Ellipsoid
+
+    centre, radius = np.array([0.0, 0.45, 0.0]), 0.25
+    model = Model(
+        name="ball_on_slab",
+        edits=(
+            Cuboid(half_extents=(1.5, 0.05, 1.5), translation=(0.0, -0.05, 0.0), roughness=0.8),
+            Ellipsoid(radii=(radius,) * 3, translation=tuple(centre), roughness=0.8),
+        ),
+        resolution=256,
+    )
+    spot = Spot(position=(0.3, 2.0, 0.2), direction=(-0.15, -1.0, -0.1), intensity=8.0, inner_angle=25, outer_angle=40)
+    scene = Scene(
+        models=(model,),
+        instances=(Instance(model="ball_on_slab"),),
+        camera=Camera(position=(0.0, 3.0, 0.01), target=(0, 0, 0), fov_y=45, resolution=(160, 160)),
+        lights=(spot,),
+        environment=ConstantEnvironment(radiance=(0.0, 0.0, 0.0)),
+    )
+    points = SplatScene.of(build_points(scene))
+    settings = FrameSettings(jitter=False)
+    frames = render_frames(scene, settings, points=points)
+    gb = frames.runs[0]
+    floor = gb.coverage & (gb.position[..., 1] < 0.01)
+    shadow = spot_shadow_map(points, scene, spot, settings, seed=0, frame=0)
+    got = np.ones(floor.shape)
+    got[floor] = visibility(shadow, gb.position[floor], gb.normal[floor], settings.shadow_bias)
+    p = gb.position
+    to_light = np.asarray(spot.position) - p
+    length = np.linalg.norm(to_light, axis=-1)
+    d = to_light / np.maximum(length, 1e-9)[..., None]
+    oc = p - centre
+    b = (oc * d).sum(-1)
+    disc = b * b - ((oc * oc).sum(-1) - radius**2)
+    t = -b - np.sqrt(np.maximum(disc, 0.0))
+    exact = np.where(floor & (disc > 0) & (t > 0) & (t < length), 0.0, 1.0)
+    assert (exact[floor] == 0).sum() > 200  # a real shadow, inside the map
+    edge = np.zeros_like(floor)
+    edge[1:, :] |= exact[1:, :] != exact[:-1, :]
+    edge[:, 1:] |= exact[:, 1:] != exact[:, :-1]
+    near_edge = edge.copy()
+    for _ in range(4):
+        near_edge[1:] |= near_edge[:-1].copy()
+        near_edge[:-1] |= near_edge[1:].copy()
+        near_edge[:, 1:] |= near_edge[:, :-1].copy()
+        near_edge[:, :-1] |= near_edge[:, 1:].copy()
+    wrong = floor & (got != exact)
+    assert not (wrong & ~near_edge).any()
+    assert (got[floor] == 0).sum() >= (exact[floor] == 0).sum()  # larger, never smaller: no leaks
+    top = gb.coverage & (gb.position[..., 1] > centre[1] + 0.1)
+    assert visibility(shadow, gb.position[top], gb.normal[top], settings.shadow_bias).min() == 1.0
+    assert frames.layers[0]["direct.light_0"][floor & (got == 0)].max() == 0.0  # the shading uses the map

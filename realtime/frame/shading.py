@@ -5,8 +5,9 @@
 ``L = Σ_k f(wi, wo_k) cos θ_k · E_k(p) · V_k(p)``, with p the pixel's world position, ``wi`` towards the eye (the
 pinhole: a thin lens's blur is the splatter's, its per-sample view directions are not modelled), ``wo_k`` towards
 light k and the shading frame built on the gbuffer normal (the BSDF is isotropic, so any tangent serves).
-Visibility V is 1: the lights are unshadowed until the imperfect shadow maps land, and the environment's light
-(AO and sky) is absent; the scores say both.
+Visibility V comes from each light's shadow map where it has one (:mod:`realtime.frame.shadows`: spot lights), else
+1 (the sun and point lights stay unshadowed until their maps land); the environment's light (AO and sky) is absent;
+the scores say both.
 """
 
 from __future__ import annotations
@@ -44,9 +45,9 @@ def to_local(v, s, t, n):
     return Array3f(dr.dot(v, s), dr.dot(v, t), dr.dot(v, n))
 
 
-def direct_light(gbuffer: GBuffer, scene: Scene) -> dict[str, np.ndarray]:
+def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict[int, np.ndarray] | None = None) -> dict:
     """``direct.light_<i>`` (H, W, 3) of each light and their sum ``radiance`` (module docstring); 0 where nothing
-    is drawn."""
+    is drawn. ``visibility[k]`` (H, W) multiplies light k where given."""
     h, w = gbuffer.depth.shape
     covered = _m.Bool(np.ascontiguousarray(gbuffer.coverage.ravel()))
     p, n = _device3(gbuffer.position), dr.normalize(_device3(gbuffer.normal))
@@ -57,6 +58,8 @@ def direct_light(gbuffer: GBuffer, scene: Scene) -> dict[str, np.ndarray]:
     for k, light in enumerate(scene.lights):
         towards, received = lights.incident(light, p)
         value = dr.select(covered, principled_eval(wi, to_local(towards, s, t, n), albedo, roughness) * received, 0.0)
+        if visibility and k in visibility:
+            value *= Float(np.ascontiguousarray(visibility[k].ravel(), dtype=np.float32))
         total += value
         layers[f"direct.light_{k}"] = value
     layers["radiance"] = total
