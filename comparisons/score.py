@@ -53,9 +53,10 @@ NOTE = (
     "albedo) against the ground truth's AOVs, and the albedo image with the image metrics."
 )
 LIT_NOTE = (
-    "The realtime frame carries direct light from every light, unshadowed (the imperfect shadow maps are still to "
-    "come), and no environment light (AO and sky are still to come): its radiance and direct.<light> scores include "
-    "those missing parts as bias, over the pixels both images cover. The gbuffer is scored against the AOVs too."
+    "The realtime frame carries direct light from every light, spot lights shadowed by shadow maps, the sun and point "
+    "lights not yet shadowed, and no environment light or fog (AO, sky and fog are still to come): its radiance and "
+    "direct.<light> scores include those missing parts as bias, over the pixels both images cover. The gbuffer is "
+    "scored against the AOVs too."
 )
 
 Crop = tuple[int, int, int, int]  # y0, y1, x0, x1
