@@ -11,25 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from shared_scene.imageio import stage_image, stage_names
+
 from . import metrics
 from .decompose import decompose
 from .geometry import reference_masks
-
-
-def stage_planes(channels: dict, stage: str, variance: bool = False) -> np.ndarray | None:
-    """The (H, W, 3) image of ``stage`` (``radiance``: ``R G B``; else ``<stage>.R …``), or its ``var.`` planes."""
-    prefix = "" if stage == "radiance" else f"{stage}."
-    names = [f"{prefix}{'var.' if variance else ''}{c}" for c in "RGB"]
-    if not all(n in channels for n in names):
-        return None
-    return np.stack([np.asarray(channels[n], dtype=np.float64) for n in names], -1)
-
-
-def stages_of(run: dict) -> list[str]:
-    """The light layers a run carries: ``radiance`` and its ``direct.<light>`` stages."""
-    if not {"R", "G", "B"} <= set(run):
-        return []
-    return ["radiance"] + sorted(k[: -len(".R")] for k in run if k.startswith("direct.") and k.endswith(".R"))
 
 
 def image_scores(test: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> dict:
@@ -48,12 +34,12 @@ def score_radiance(runs: list[dict], reference: dict) -> dict:
     covered_ref, _ = reference_masks(reference)
     mask = covered_ref & (np.asarray(runs[0]["coverage"]) > 0)
     out = {}
-    for stage in stages_of(runs[0]):
-        ref, ref_var = stage_planes(reference, stage), stage_planes(reference, stage, variance=True)
+    for stage in sorted(stage_names(runs[0]), key=lambda name: (name != "radiance", name)):
+        ref, ref_var = stage_image(reference, stage), stage_image(reference, stage, variance=True)
         if ref is None or ref_var is None:
             continue
-        images = [stage_planes(r, stage) for r in runs]
-        scores = image_scores(images[0], ref, mask)
+        images = [stage_image(r, stage).astype(np.float64) for r in runs]
+        scores = image_scores(images[0], ref.astype(np.float64), mask)
         if len(runs) >= 2:
             scores["decomposition"] = decompose(np.stack(images), ref, ref_var, mask).as_dict()
         out[stage] = scores

@@ -22,7 +22,7 @@ import numpy as np
 
 from shared_scene.errors import ClaybenchError
 from shared_scene.identity import identity
-from shared_scene.imageio import exr_plane
+from shared_scene.imageio import exr_plane, stage_image, stage_names, stage_prefix
 from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
@@ -67,13 +67,11 @@ class ReferenceSet:
 
     def channels(self) -> dict[str, np.ndarray]:
         """The EXR planes (module docstring), as the file stores them (float32)."""
-        rad, ao = self.radiance, self.ao
-        out = {c: rad.mean[..., i] for i, c in enumerate("RGB")}
-        out.update({f"var.{c}": rad.variance[..., i] for i, c in enumerate("RGB")})
+        ao, out = self.ao, {}
         for name, stage in self.stages.items():
-            if name != "radiance":
-                out.update({f"{name}.{c}": stage.mean[..., i] for i, c in enumerate("RGB")})
-                out.update({f"{name}.var.{c}": stage.variance[..., i] for i, c in enumerate("RGB")})
+            prefix = stage_prefix(name)
+            out.update({f"{prefix}{c}": stage.mean[..., i] for i, c in enumerate("RGB")})
+            out.update({f"{prefix}var.{c}": stage.variance[..., i] for i, c in enumerate("RGB")})
         out.update({"AO": ao.mean, "var.AO": ao.variance})
         for prefix, a in (("", self.aovs), ("var.", self.aov_variance)):
             out.update({f"{prefix}Z": a.depth, f"{prefix}roughness": a.roughness, f"{prefix}coverage": a.coverage})
@@ -89,20 +87,21 @@ class ReferenceSet:
         def rgb(prefix: str) -> np.ndarray:
             return np.stack([planes[f"{prefix}{c}"] for c in "RGB"], -1)
 
-        def reference(mean, variance) -> Reference:
+        def reference(stage: str) -> Reference:
+            mean, variance = stage_image(planes, stage), stage_image(planes, stage, variance=True)
+            if mean is None or variance is None:
+                raise KeyError(f"{stage_prefix(stage)}R")
             return Reference(mean, variance, settings.spp, settings.seeds)
 
-        stages = {"radiance": reference(rgb(""), rgb("var."))}
-        names = [k[: -len(".R")] for k in planes if k.endswith(".R") and ".var." not in k]
-        for name in (n for n in names if n.startswith(("direct.", "fog"))):
-            stages[name] = reference(rgb(f"{name}."), rgb(f"{name}.var."))
+        others = [name for name in stage_names(planes) if name != "radiance"]
+        stages = {"radiance": reference("radiance"), **{name: reference(name) for name in others}}
 
         def aovs(prefix: str) -> AOVs:
             normal = np.stack([planes[f"{prefix}N.{c}"] for c in "XYZ"], -1)
             return AOVs(planes[f"{prefix}Z"], normal, rgb(f"{prefix}albedo."), planes[f"{prefix}roughness"],
                         planes[f"{prefix}coverage"])  # fmt: skip
 
-        ao = reference(planes["AO"], planes["var.AO"])
+        ao = Reference(planes["AO"], planes["var.AO"], settings.spp, settings.seeds)
         resolution = tuple(meta["resolution"])
         identity = meta.get("identity")
         return cls(stages, ao, aovs(""), aovs("var."), settings, meta["scene"], resolution, identity, source=source)

@@ -11,12 +11,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from shared_scene.identity import identity
-from shared_scene.imageio import exr_plane
+from shared_scene.imageio import exr_plane, stage_prefix
 from shared_scene.scene import Scene
 
 from .frame.shading import direct_light
-from .frame.shadows import spot_shadow_map
-from .frame.shadows import visibility as shadow_visibility
+from .frame.shadows import spot_visibilities
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
@@ -39,8 +38,7 @@ class Frames:
         for k, gb in enumerate(self.runs):
             planes = gb.channels()
             for name, image in (self.layers[k] if self.layers else {}).items():
-                prefix = "" if name == "radiance" else f"{name}."
-                planes.update({f"{prefix}{c}": exr_plane(image[..., i]) for i, c in enumerate("RGB")})
+                planes.update({f"{stage_prefix(name)}{c}": exr_plane(image[..., i]) for i, c in enumerate("RGB")})
             out.append(planes)
         return out
 
@@ -72,19 +70,9 @@ def render_frames(
 
 
 def lit(gbuffer: GBuffer, points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int) -> dict:
-    """The light layers of one run: each spot's shadow map looked up at the covered pixels (with shadows on), then
-    the deferred direct light."""
-    visibility = {}
-    if settings.shadows:
-        covered = gbuffer.coverage
-        for k, light in enumerate(scene.lights):
-            if light.type == "spot":
-                shadow = spot_shadow_map(points, scene, light, settings, seed, frame)
-                v = np.ones(covered.shape)
-                v[covered] = shadow_visibility(
-                    shadow, gbuffer.position[covered], gbuffer.normal[covered], settings.shadow_bias
-                )
-                visibility[k] = v
+    """The light layers of one run: the deferred direct light, each spot's visibility from its shadow map (with
+    shadows on)."""
+    visibility = spot_visibilities(gbuffer, points, scene, settings, seed, frame) if settings.shadows else {}
     return direct_light(gbuffer, scene, visibility)
 
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from shared_scene.errors import ClaybenchError
 from shared_scene.files import check_targets, read_document, write_document
-from shared_scene.imageio import linear_to_srgb, read_exr, write_exr, write_png
+from shared_scene.imageio import linear_to_srgb, read_exr, stage_image, stage_names, write_exr, write_png
 
 from .frames import Frames
 from .gbuffer import GBuffer
@@ -64,9 +64,5 @@ def read_frames(folder: Path) -> Frames:
 
 
 def light_layers(planes: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The light layers among a run's planes: ``radiance`` from ``R G B``, ``direct.<light>`` from its three."""
-    names = [k[: -len(".R")] for k in planes if k.startswith("direct.") and k.endswith(".R")]
-    out = {name: np.stack([planes[f"{name}.{c}"] for c in "RGB"], -1) for name in names}
-    if {"R", "G", "B"} <= set(planes):
-        out["radiance"] = np.stack([planes[c] for c in "RGB"], -1)
-    return out
+    """The light layers among a run's planes (:func:`shared_scene.imageio.stage_names`)."""
+    return {name: stage_image(planes, name) for name in stage_names(planes)}

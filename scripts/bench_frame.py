@@ -49,36 +49,23 @@ def timed(fn) -> tuple[object, float]:
     return out, (time.perf_counter() - start) * 1e3
 
 
-def spot_visibility(gb, points, scene, settings, frame: int) -> dict:
-    """Each spot's shadow map, looked up at the covered pixels (realtime.frames.lit, timed on its own)."""
-    from realtime.frame.shadows import spot_shadow_map, visibility
-
-    out = {}
-    for k, light in enumerate(scene.lights):
-        if light.type == "spot":
-            shadow = spot_shadow_map(points, scene, light, settings, 0, frame)
-            v = np.ones(gb.coverage.shape)
-            v[gb.coverage] = visibility(shadow, gb.position[gb.coverage], gb.normal[gb.coverage], settings.shadow_bias)
-            out[k] = v
-    return out
-
-
 def bench_scene(name: str, scene, frames: int) -> dict:
     from realtime import FrameSettings, build_points
     from realtime.frame.shading import direct_light
+    from realtime.frame.shadows import spot_visibilities
     from realtime.splat import SplatScene, splat
 
     scene = scene.scaled(1280 / scene.camera.resolution[0])
     points, build_ms = timed(lambda: SplatScene.of(build_points(scene)))
     settings = FrameSettings()
     gb, first_splat = timed(lambda: splat(points, scene, settings, 0, 0))
-    vis, first_shadows = timed(lambda: spot_visibility(gb, points, scene, settings, 0))
+    vis, first_shadows = timed(lambda: spot_visibilities(gb, points, scene, settings, 0, 0))
     _, first_shading = timed(lambda: direct_light(gb, scene, vis))
     stages = {"splat": [], "shadows": [], "shading": []}
     for f in range(1, frames + 1):
         gb, ms = timed(lambda f=f: splat(points, scene, settings, 0, f))
         stages["splat"].append(ms)
-        vis, ms = timed(lambda gb=gb, f=f: spot_visibility(gb, points, scene, settings, f))
+        vis, ms = timed(lambda gb=gb, f=f: spot_visibilities(gb, points, scene, settings, 0, f))
         stages["shadows"].append(ms)
         _, ms = timed(lambda gb=gb, vis=vis: direct_light(gb, scene, vis))
         stages["shading"].append(ms)

@@ -24,6 +24,33 @@ def write_png(path: Path, image: np.ndarray) -> None:
     atomic_write(Path(path), lambda tmp: Image.fromarray(np.ascontiguousarray(image)).save(tmp, format="PNG"))
 
 
+LIGHT_STAGE_PREFIXES = ("direct.", "fog")  # the light stages besides radiance, as the reference names them
+
+
+def stage_prefix(stage: str) -> str:
+    """The channel prefix of a light stage: ``radiance`` is ``R G B``, any other stage ``<stage>.R …``; its variance
+    inserts ``var.`` after the prefix."""
+    return "" if stage == "radiance" else f"{stage}."
+
+
+def stage_image(planes: dict[str, np.ndarray], stage: str, variance: bool = False) -> np.ndarray | None:
+    """The (H, W, 3) image of ``stage`` (or of its variance) among ``planes``, None where it is absent."""
+    names = [f"{stage_prefix(stage)}{'var.' if variance else ''}{c}" for c in "RGB"]
+    if not all(n in planes for n in names):
+        return None
+    return np.stack([np.asarray(planes[n]) for n in names], -1)
+
+
+def stage_names(planes: dict[str, np.ndarray]) -> list[str]:
+    """The light stages among ``planes``, in their order: ``radiance`` when ``R G B`` are there, and every
+    ``direct.<light>`` and ``fog`` (their ``var.`` planes and the AOVs are not stages)."""
+    names = ["radiance"] if {"R", "G", "B"} <= set(planes) else []
+    names += [
+        k[: -len(".R")] for k in planes if k.endswith(".R") and ".var." not in k and k.startswith(LIGHT_STAGE_PREFIXES)
+    ]
+    return names
+
+
 def exr_plane(a) -> np.ndarray:
     """A plane as an EXR file stores it: unsigned integers as uint32, everything else as float32, contiguous."""
     a = np.asarray(a)

@@ -17,8 +17,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from shared_scene.camera import CameraFrame
+from shared_scene.lights.spot import perpendicular_up
 from shared_scene.scene import Camera, Scene, Spot
 
+from ..gbuffer import GBuffer
 from ..settings import FrameSettings
 from ..splat import SplatScene, splat
 
@@ -34,11 +36,10 @@ class ShadowMap:
 def spot_camera(light: Spot, resolution: int) -> Camera:
     d = np.asarray(light.direction, dtype=np.float64)
     d /= np.linalg.norm(d)
-    up = (0.0, 1.0, 0.0) if abs(d[1]) < 0.9 else (1.0, 0.0, 0.0)
     return Camera(
         position=light.position,
         target=tuple(np.asarray(light.position) + d),
-        up=up,
+        up=tuple(perpendicular_up(d)),
         fov_y=min(2.0 * (light.outer_angle + CONE_MARGIN_DEG), 179.0),
         resolution=(resolution, resolution),
         near_clip=1e-3,
@@ -53,6 +54,22 @@ def spot_shadow_map(
     view = scene.model_copy(update={"camera": camera})
     gb = splat(points, view, settings.replace(jitter=False), seed, frame)
     return ShadowMap(camera, np.where(gb.coverage, gb.depth, np.inf).astype(np.float64))
+
+
+def spot_visibilities(
+    gbuffer: GBuffer, points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int
+) -> dict[int, np.ndarray]:
+    """{light index: (H, W) visibility} of every spot light, its map looked up at the gbuffer's covered pixels (1
+    elsewhere)."""
+    covered = gbuffer.coverage
+    out = {}
+    for k, light in enumerate(scene.lights):
+        if light.type == "spot":
+            shadow = spot_shadow_map(points, scene, light, settings, seed, frame)
+            v = np.ones(covered.shape)
+            v[covered] = visibility(shadow, gbuffer.position[covered], gbuffer.normal[covered], settings.shadow_bias)
+            out[k] = v
+    return out
 
 
 def visibility(shadow: ShadowMap, positions: np.ndarray, normals: np.ndarray, bias_texels: float) -> np.ndarray:

@@ -35,7 +35,8 @@ def incident(light: Spot, p):
     return towards, Array3f(*(light.intensity * float(c) for c in light.colour)) * (falloff / d2)
 
 
-def _any_perpendicular(d: np.ndarray) -> list[float]:
+def perpendicular_up(d: np.ndarray) -> list[float]:
+    """An up vector for a view along ``d``: +y unless ``d`` is within about 26° of it, then +x."""
     up = np.array([0.0, 1.0, 0.0]) if abs(d[1]) < 0.9 * np.linalg.norm(d) else np.array([1.0, 0.0, 0.0])
     return up.tolist()
 
@@ -48,7 +49,7 @@ def emitter(light: Spot) -> dict:
     return {
         "type": "spot",
         "to_world": mi.ScalarTransform4f().look_at(
-            origin=list(light.position), target=(np.asarray(light.position) + d).tolist(), up=_any_perpendicular(d)
+            origin=list(light.position), target=(np.asarray(light.position) + d).tolist(), up=perpendicular_up(d)
         ),
         "intensity": {"type": "rgb", "value": [light.intensity * c for c in light.colour]},
         "beam_width": light.inner_angle,
