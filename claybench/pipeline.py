@@ -222,8 +222,8 @@ def evaluator_rows(
 ) -> list[dict]:
     """Evaluate the named models (all by default) and build their points: one row of the seed's stats per model;
     each refused first when its estimated memory exceeds ``limits``."""
-    models = [m if resolution is None else m.at_resolution(resolution) for m in scene.models]
-    models = [m for m in models if names is None or m.name in names]
+    models = [m for m in scene.models if names is None or m.name in names]
+    models = [m if resolution is None else m.at_resolution(resolution) for m in models]
     rows = []
     for i, m in enumerate(models):
         blocks = estimated_blocks(m, round(m.sampled_resolution()))
