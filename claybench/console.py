@@ -94,15 +94,16 @@ def points_table(models: dict, seconds: float) -> Table:
 
 
 def mesh_table(meshes: dict, mesh_factor: float) -> Table:
-    """Each ground-truth mesh's size and its measured error against the exact field."""
+    """Each ground-truth mesh's size and its measured error against the exact field; normals area-weighted, the faces
+    at sharp edges apart."""
     table = Table(title=f"ground-truth meshes at {mesh_factor:g}x: error vs the exact field (mesh voxels, degrees)")
     columns = ("model", "vertices", "faces", "|f| vertex max", "|f| centroid mean", "|f| centroid p99")
-    for col in (*columns, "normal mean", "normal p99"):
+    for col in (*columns, "normal mean", "normal p99", "edge faces", "edge normal mean", "edge normal p99"):
         table.add_column(col, justify="left" if col == "model" else "right")
     for name, mm in meshes.items():
         e = mm.error
         stats = (
-            ("-",) * 5
+            ("-",) * 8
             if e is None
             else (
                 f"{e.vertex_max:.2g}",
@@ -110,6 +111,9 @@ def mesh_table(meshes: dict, mesh_factor: float) -> Table:
                 f"{e.centroid_p99:.3f}",
                 f"{e.normal_mean_deg:.2f}°",
                 f"{e.normal_p99_deg:.1f}°",
+                f"{e.edge_faces:,}",
+                "-" if e.edge_normal_mean_deg is None else f"{e.edge_normal_mean_deg:.2f}°",
+                "-" if e.edge_normal_p99_deg is None else f"{e.edge_normal_p99_deg:.1f}°",
             )
         )
         table.add_row(name, f"{len(mm.mesh.vertices):,}", f"{len(mm.mesh.faces):,}", *stats)

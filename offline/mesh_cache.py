@@ -3,7 +3,8 @@ record beside each that detects a damaged entry.
 
 Cache key: SHA-256 of every edit column (float64 bits) and the resolution; files live in
 :func:`shared_scene.cache.cache_folder` ``("meshes")``. PLY vertex properties: ``x y z`` (float64), ``red green blue``
-(linear albedo, float32) and ``roughness`` (float32); faces are ``uint8`` count + three ``uint32`` indices. Beside it,
+(linear albedo, float32), ``roughness`` (float32) and ``sharp`` (uchar: the vertex is on a sharp feature); faces are
+``uint8`` count + three ``uint32`` indices. Beside it,
 a JSON record (written last) holds the file's SHA-256 and the mesh's measured geometric error; a file that does not
 match its record is rebuilt, with a warning naming it.
 """
@@ -26,11 +27,21 @@ from shared_scene.scene import Model
 from .mesh import Mesh, MeshError
 from .translate import ModelMesh
 
-MESH_FORMAT = 2  # bump when meshing changes what a cached file would contain (2: the hash beside it)
+MESH_FORMAT = 3  # bump when meshing changes what a cached file would contain (2: the hash beside it; 3: sharp features)
 
 _VERTEX = np.dtype(
-    [("x", "<f8"), ("y", "<f8"), ("z", "<f8"), ("red", "<f4"), ("green", "<f4"), ("blue", "<f4"), ("roughness", "<f4")]
+    [
+        ("x", "<f8"),
+        ("y", "<f8"),
+        ("z", "<f8"),
+        ("red", "<f4"),
+        ("green", "<f4"),
+        ("blue", "<f4"),
+        ("roughness", "<f4"),
+        ("sharp", "u1"),
+    ]
 )
+_PLY_TYPE = {"<f8": "double", "<f4": "float", "|u1": "uchar"}
 _FACE = np.dtype([("n", "u1"), ("v", "<u4", (3,))])
 
 
@@ -54,12 +65,13 @@ def write_ply(path: Path, mm: ModelMesh) -> None:
     for i, c in enumerate(("red", "green", "blue")):
         v[c] = mm.albedo[:, i]
     v["roughness"] = mm.roughness
+    v["sharp"] = mm.mesh.sharp
     f = np.empty(len(mm.mesh.faces), _FACE)
     f["n"], f["v"] = 3, mm.mesh.faces
     header = (
         "ply\nformat binary_little_endian 1.0\ncomment claybench ground-truth mesh\n"
         f"element vertex {len(v)}\n"
-        + "".join(f"property {'double' if n in 'xyz' else 'float'} {n}\n" for n in _VERTEX.names)
+        + "".join(f"property {_PLY_TYPE[_VERTEX[n].str]} {n}\n" for n in _VERTEX.names)
         + f"element face {len(f)}\nproperty list uchar uint vertex_indices\nend_header\n"
     )
 
@@ -97,7 +109,7 @@ def read_ply(path: Path) -> ModelMesh:
     vertices = np.stack([v[c] for c in "xyz"], -1)
     if not np.isfinite(vertices).all() or (len(f) and int(f["v"].max()) >= len(v)):
         raise DamagedEntry("non-finite vertices or out-of-range faces")
-    mesh = Mesh(vertices, f["v"].astype(np.uint32), np.zeros(len(v), dtype=np.int64))
+    mesh = Mesh(vertices, f["v"].astype(np.uint32), np.zeros(len(v), dtype=np.int64), v["sharp"].astype(bool))
     error = MeshError(**record["error"]) if record.get("error") else None
     albedo = np.stack([v[c] for c in ("red", "green", "blue")], -1).astype(np.float64)
     return ModelMesh(mesh, albedo, v["roughness"].astype(np.float64), error)

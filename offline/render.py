@@ -38,8 +38,8 @@ class Reference:
 def model_mesh(
     model: Model, factor: float = MESH_RESOLUTION_FACTOR, cache: bool = True, memory_cap: int | None = None
 ) -> ModelMesh:
-    """The model's surface-nets mesh at ``factor`` × its resolution (at least 8 voxels), with the exact material at
-    the vertices.
+    """The model's dual-contoured mesh (:func:`offline.mesh.surface_nets`) at ``factor`` × its resolution (at least 8
+    voxels), with the exact material at the vertices.
 
     Read from the PLY cache when present (``cache``); otherwise the memory is estimated first (a coarse
     evaluation) and a job over ``memory_cap`` bytes (default: the memory available now) is refused before it

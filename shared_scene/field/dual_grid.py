@@ -4,9 +4,9 @@ A dual voxel is the cube of 2×2×2 samples whose lower corner is node ``4b + (x
 16z`` numbers the 64 of a block, and the block's apron holds all eight corners (:mod:`shared_scene.field.sparse`).
 Corner ``i`` sits at offset ``((i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1)``; :data:`EDGES` are the 12 corner pairs
 that differ along one axis. A voxel is *active* when its corner distances are not all of one sign: the surface
-crosses it, and the point builder and the ground-truth mesher each place one point (vertex) in it, starting from
-:func:`crossing_mean`, the mean of the linear zero crossings ``a + (e - a) d_a / (d_a - d_e)`` on its sign-changing
-edges.
+crosses it, and the point builder and the ground-truth mesher each place one point (vertex) in it; the point
+builder starts from :func:`crossing_mean`, the mean of the linear zero crossings ``a + (e - a) d_a / (d_a - d_e)`` on
+its sign-changing edges.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from ..backend import array_module
 from .sparse import BLOCK, SparseField, sample_index
 
 _m = array_module()
-Float, UInt32, Bool = _m.Float, _m.UInt32, _m.Bool
+Float, UInt32, Bool, Array3f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f
 
 CORNERS = [((i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1) for i in range(8)]  # (x, y, z) offsets of a voxel's corners
 EDGES = [(i, i | (1 << a)) for a in range(3) for i in range(8) if not i & (1 << a)]
@@ -52,19 +52,13 @@ def active_cells(field: SparseField):
 
 
 def crossing_mean(d: list):
-    """The mean of the zero crossings on the sign-changing edges of voxels with corner distances ``d`` (eight arrays
-    of one float type, :data:`CORNERS` order), in voxel-local coordinates, as a 3-vector of that type."""
-    vector = _vector_of(type(d[0]))
-    crossing, count = vector(0.0), type(d[0])(0.0)
+    """The mean of the zero crossings on the sign-changing edges of voxels with corner distances ``d`` (eight Float
+    arrays, :data:`CORNERS` order), in voxel-local coordinates, as an Array3f."""
+    crossing, count = Array3f(0.0), Float(0.0)
     for i, j in EDGES:
         cut = (d[i] < 0) != (d[j] < 0)
         t = d[i] / (d[i] - d[j])
-        a, e = vector(*(float(v) for v in CORNERS[i])), vector(*(float(v) for v in CORNERS[j]))
+        a, e = Array3f(*(float(v) for v in CORNERS[i])), Array3f(*(float(v) for v in CORNERS[j]))
         crossing += dr.select(cut, a + (e - a) * t, 0.0)
         count += dr.select(cut, 1.0, 0.0)
     return crossing / count
-
-
-def _vector_of(scalar_array: type) -> type:
-    """The 3-vector type over a Dr.Jit float array type (Float → Array3f, Float64 → Array3f64)."""
-    return _m.Array3f64 if scalar_array is _m.Float64 else _m.Array3f
