@@ -42,7 +42,7 @@ FEATURE_SNAP = 0.25  # voxels: a feature point that projection moves further tha
 FEATURE_REACH = 1.5  # voxels: how far outside its cell a feature vertex may sit (where the edge passes just by it)
 SLIVER_AREA = 0.05  # voxels²: a flipped face this small stays (reverting its vertices would bevel the edge instead)
 OFF_SURFACE = 0.01  # voxels: a projected vertex further than this from the zero set tries its other start
-FOLD_REPAIRS = 2  # rounds of returning the feature vertices of flipped faces to their crossing mean
+FOLD_REPAIRS = 2  # rounds of returning the feature vertices of folded faces to the smooth placement
 
 
 @dataclass(frozen=True)
@@ -62,10 +62,10 @@ class MeshError:
     centroid_mean: float
     centroid_p99: float
     centroid_max: float
-    normal_mean_deg: float  # area-weighted, over the faces away from sharp features
+    normal_mean_deg: float  # over the faces away from sharp features
     normal_p99_deg: float
     flipped_faces: int = 0  # faces turned more than 90° from ∇f (folds), of any size
-    edge_faces: int = 0  # faces with a vertex on a sharp feature (Mesh.sharp), measured apart (area-weighted):
+    edge_faces: int = 0  # faces with a vertex on a sharp feature (Mesh.sharp), measured apart:
     edge_normal_mean_deg: float | None = None  # None where there are none
     edge_normal_p99_deg: float | None = None
 
@@ -337,10 +337,11 @@ def surface_nets(field: SparseField, table: EditTable, features: bool = True) ->
     vertices[~placed] = _project(field, table, smooth_start[~placed], blocks[~placed])
     # A smooth vertex left off the surface (a thin sheet's opposite normals) retries from the crossing mean.
     smooth = np.nonzero(~placed)[0]
-    miss = smooth[np.abs(exact_field(field, table, vertices[smooth])[0]) > OFF_SURFACE * h] if features else smooth[:0]
+    off = np.abs(exact_field(field, table, vertices[smooth])[0]) if features else np.zeros(len(smooth))
+    miss, off = smooth[off > OFF_SURFACE * h], off[off > OFF_SURFACE * h]
     if len(miss):
         retry = _project(field, table, corner[miss] + _crossing_mean(values[miss]) * h, blocks[miss])
-        closer = np.abs(exact_field(field, table, retry)[0]) < np.abs(exact_field(field, table, vertices[miss])[0])
+        closer = np.abs(exact_field(field, table, retry)[0]) < off
         vertices[miss[closer]] = retry[closer]
     faces = _triangulate(field, table, quads.ring, vertices, placed, quadrics.normal)
     # A folded face returns its feature vertices that sit outside their cells to the smooth placement, or, where it
@@ -374,9 +375,9 @@ def unmatched_edges(faces: np.ndarray) -> int:
 
 
 def mesh_error(field: SparseField, table: EditTable, mesh: Mesh, max_faces: int | None = None) -> MeshError:
-    """|f| at vertices and face centroids (voxels) and the angle between face normals and ∇f at centroids, weighted
-    by face area (a sliver's normal is noise and shades nothing), apart for faces touching a sharp vertex; over a
-    seeded random subset of ``max_faces`` faces (and their vertices) when given."""
+    """|f| at vertices and face centroids (voxels) and the angle between face normals and ∇f at centroids, apart for
+    faces touching a sharp vertex; over a seeded random subset of ``max_faces`` faces (and their vertices) when
+    given."""
     h = field.voxel_size
     faces = mesh.faces
     if max_faces is not None and len(faces) > max_faces:
@@ -392,9 +393,7 @@ def mesh_error(field: SparseField, table: EditTable, mesh: Mesh, max_faces: int 
     at_edge = mesh.sharp[faces[keep]].any(-1)
     fv = np.abs(exact_field(field, table, mesh.vertices[np.unique(faces)])[0]) / h
     fc = np.abs(f_c) / h
-    area = area[keep]
-    smooth, edge = (angle[at_edge == e] for e in (False, True))
-    smooth_area, edge_area = (area[at_edge == e] for e in (False, True))
+    smooth, edge = angle[~at_edge], angle[at_edge]
     return MeshError(
         vertex_mean=float(fv.mean()),
         vertex_max=float(fv.max()),
@@ -408,10 +407,3 @@ def mesh_error(field: SparseField, table: EditTable, mesh: Mesh, max_faces: int 
         edge_normal_mean_deg=float(edge.mean()) if edge.size else None,
         edge_normal_p99_deg=float(np.percentile(edge, 99)) if edge.size else None,
     )
-
-
-def weighted_percentile(values: np.ndarray, weights: np.ndarray, q: float) -> float:
-    """The smallest value below which at least q % of the total weight lies."""
-    order = np.argsort(values)
-    cumulative = np.cumsum(weights[order])
-    return float(values[order][np.searchsorted(cumulative, q / 100.0 * cumulative[-1])])

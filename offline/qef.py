@@ -12,6 +12,7 @@ sharp (rank ≥ 2) when the normals turn by more than :data:`FEATURE_ANGLE_DEG`.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -45,10 +46,15 @@ class Quadrics:
 
         return cls(ata, vector(n.T * d), vector(p.T), vector(n.T), total(np.ones(len(cell))))
 
+    @cached_property
+    def eigen(self) -> tuple[np.ndarray, np.ndarray]:
+        """``AᵀA``'s eigenvalues (C, 3), ascending, and eigenvectors (C, 3, 3), one per column."""
+        return np.linalg.eigh(self.ata)
+
     def feature_rank(self) -> np.ndarray:
         """(C,) 1 for a smooth cell, 2 for an edge, 3 for a corner: eigenvalues of ``AᵀA`` above
         ``tan²(FEATURE_ANGLE_DEG / 2)`` × the largest (module docstring)."""
-        lam = np.linalg.eigvalsh(self.ata)
+        lam = self.eigen[0]
         ratio = np.tan(np.radians(FEATURE_ANGLE_DEG) / 2) ** 2
         return 1 + np.count_nonzero(lam[:, :2] > ratio * lam[:, 2:3], axis=-1)
 
@@ -58,7 +64,7 @@ class Quadrics:
         or the point nearest the box's centre where the line passes by, so the vertices along an edge keep the order
         of their cells."""
         c = self.mass / self.count[:, None]
-        lam, v = np.linalg.eigh(self.ata)
+        lam, v = self.eigen
         keep = lam > TRUNCATION * lam[:, 2:3]
         inverse = np.where(keep, 1.0 / np.where(keep, lam, 1.0), 0.0)
         residual = self.atb - np.einsum("cij,cj->ci", self.ata, c)

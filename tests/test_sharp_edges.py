@@ -25,8 +25,9 @@ SHIFT = (0.031, -0.017, 0.012)
 HALF = np.array([0.4, 0.3, 0.35])
 
 
-def rotation() -> np.ndarray:
-    r = rotation_matrix(np.array(TILT))
+def rotation(q) -> np.ndarray:
+    """The 3×3 matrix of quaternion ``q`` (w, x, y, z)."""
+    r = rotation_matrix(np.array(q))
     return r[0] if r.ndim == 3 else r
 
 
@@ -55,28 +56,30 @@ def pyramid_edges(half_base: float, height: float, n: int = 30) -> tuple[np.ndar
     return bottom, sides
 
 
+def rowdot(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return np.einsum("ij,ij->i", u, v)
+
+
 def distance_to_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(P,) exact distance from each point to the nearest triangle, brute force (closest point on the plane inside
     the triangle, else on its edges)."""
     a, b, c = (vertices[faces[:, i]] for i in range(3))
     ab, ac = b - a, c - a
     n = np.cross(ab, ac)
-    nn = np.maximum(np.einsum("ij,ij->i", n, n), 1e-300)
-    g = np.array([[np.dot(ab_, ab_), np.dot(ab_, ac_)] for ab_, ac_ in zip(ab, ac, strict=True)])
-    d11 = np.einsum("ij,ij->i", ac, ac)
+    nn = np.maximum(rowdot(n, n), 1e-300)
+    d00, d01, d11 = rowdot(ab, ab), rowdot(ab, ac), rowdot(ac, ac)
+    den = np.maximum(d00 * d11 - d01**2, 1e-300)
     out = np.empty(len(points))
     for k, x in enumerate(points):
-        ax = x - a
-        height = np.einsum("ij,ij->i", ax, n) / nn
-        q = ax - height[:, None] * n
-        d20, d21 = np.einsum("ij,ij->i", q, ab), np.einsum("ij,ij->i", q, ac)
-        den = np.maximum(g[:, 0] * d11 - g[:, 1] ** 2, 1e-300)
-        v, w = (d11 * d20 - g[:, 1] * d21) / den, (g[:, 0] * d21 - g[:, 1] * d20) / den
+        height = rowdot(x - a, n) / nn
+        q = x - a - height[:, None] * n
+        d20, d21 = rowdot(q, ab), rowdot(q, ac)
+        v, w = (d11 * d20 - d01 * d21) / den, (d00 * d21 - d01 * d20) / den
         inside = (v >= 0) & (w >= 0) & (v + w <= 1)
         best = np.where(inside, np.abs(height) * np.sqrt(nn), np.inf)
         for s, e in ((a, b), (b, c), (c, a)):
             se = e - s
-            t = np.clip(np.einsum("ij,ij->i", x - s, se) / np.maximum(np.einsum("ij,ij->i", se, se), 1e-300), 0, 1)
+            t = np.clip(rowdot(x - s, se) / np.maximum(rowdot(se, se), 1e-300), 0, 1)
             best = np.minimum(best, np.linalg.norm(x - (s + t[:, None] * se), axis=-1))
         out[k] = best.min()
     return out
@@ -91,7 +94,7 @@ def mesh_of(edit, resolution: int = 32, features: bool = True):
 
 def test_a_tilted_cube_keeps_its_edges_corners_and_flat_faces():
     field, table, mesh = mesh_of(Cuboid(half_extents=tuple(HALF), rotation=TILT, translation=SHIFT))
-    h, r = field.voxel_size, rotation()
+    h, r = field.voxel_size, rotation(TILT)
     assert unmatched_edges(mesh.faces) == 0
     edges = cube_edges(HALF) @ r.T + np.array(SHIFT)
     distance = distance_to_mesh(edges, mesh.vertices, mesh.faces) / h
@@ -107,7 +110,7 @@ def test_a_tilted_cube_keeps_its_edges_corners_and_flat_faces():
     local = (tri.mean(1) - np.array(SHIFT)) @ r
     face_axis = np.argmax(np.abs(local) / HALF, axis=-1)  # the face plane the centroid lies on
     true = r[:, face_axis].T * np.sign(local[np.arange(len(local)), face_axis])[:, None]
-    angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", normal, true), -1, 1)))
+    angle = np.degrees(np.arccos(np.clip(rowdot(normal, true), -1, 1)))
 
     assert area[angle > 1].sum() < 5e-3 * area.sum()  # measured: 0.25 %, 104 of 6,292 faces
     # mesh_error reports the edge faces apart: there, the bevel's error is several times the features'.
@@ -121,7 +124,7 @@ def test_a_tilted_pyramid_keeps_its_edges():
     near its rim, where the grid's samples miss parts of it)."""
     edit = Pyramid(half_base=0.5, height=0.7, rotation=TILT, translation=SHIFT)
     field, table, mesh = mesh_of(edit)
-    h, r = field.voxel_size, rotation()
+    h, r = field.voxel_size, rotation(TILT)
     bottom, sides = (p @ r.T + np.array(SHIFT) for p in pyramid_edges(0.5, 0.7))
     side, base = (distance_to_mesh(p, mesh.vertices, mesh.faces) / h for p in (sides, bottom))
     assert np.percentile(side, 95) < 0.01 and side.max() < 0.25
@@ -177,9 +180,7 @@ def native_grazing() -> tuple[np.ndarray, np.ndarray]:
 
 def edge_pixels() -> np.ndarray:
     """(H, W) the pixels the cube's visible edges cross."""
-    r = rotation_matrix(np.array(YAW))
-    r = r[0] if r.ndim == 3 else r
-    points = cube_edges(np.full(3, CUBE_HALF), 200) @ r.T + np.array([0.0, CUBE_HALF, 0.0])
+    points = cube_edges(np.full(3, CUBE_HALF), 200) @ rotation(YAW).T + np.array([0.0, CUBE_HALF, 0.0])
     x, y, _ = CameraFrame.of(GRAZING.camera).project(points)
     w, h = GRAZING.camera.resolution
     mask = np.zeros((h, w), dtype=bool)
