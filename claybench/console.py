@@ -94,9 +94,10 @@ def points_table(models: dict, seconds: float) -> Table:
 
 
 def mesh_table(meshes: dict, mesh_factor: float) -> Table:
-    """Each ground-truth mesh's size and its measured error against the exact field, the faces at sharp edges
-    apart."""
-    table = Table(title=f"ground-truth meshes at {mesh_factor:g}x: error vs the exact field (mesh voxels, degrees)")
+    """Each ground-truth mesh's size and its measured error against the exact field; normals area-weighted, the faces
+    at sharp edges apart."""
+    title = f"ground-truth meshes at {mesh_factor:g}x: error vs the exact field (mesh voxels; degrees, by area)"
+    table = Table(title=title)
     columns = ("model", "vertices", "faces", "|f| vertex max", "|f| centroid mean", "|f| centroid p99")
     for col in (*columns, "normal mean", "normal p99", "edge faces", "edge normal mean", "edge normal p99"):
         table.add_column(col, justify="left" if col == "model" else "right")

@@ -62,10 +62,10 @@ class MeshError:
     centroid_mean: float
     centroid_p99: float
     centroid_max: float
-    normal_mean_deg: float  # over the faces away from sharp features
+    normal_mean_deg: float  # area-weighted, over the faces away from sharp features
     normal_p99_deg: float
     flipped_faces: int = 0  # faces turned more than 90° from ∇f (folds), of any size
-    edge_faces: int = 0  # faces with a vertex on a sharp feature (Mesh.sharp), measured apart:
+    edge_faces: int = 0  # faces with a vertex on a sharp feature (Mesh.sharp), measured apart (area-weighted):
     edge_normal_mean_deg: float | None = None  # None where there are none
     edge_normal_p99_deg: float | None = None
 
@@ -375,9 +375,10 @@ def unmatched_edges(faces: np.ndarray) -> int:
 
 
 def mesh_error(field: SparseField, table: EditTable, mesh: Mesh, max_faces: int | None = None) -> MeshError:
-    """|f| at vertices and face centroids (voxels) and the angle between face normals and ∇f at centroids, apart for
-    faces touching a sharp vertex; over a seeded random subset of ``max_faces`` faces (and their vertices) when
-    given."""
+    """|f| at vertices and face centroids (voxels) and the angle between face normals and ∇f at centroids, weighted
+    by face area (a sliver's normal is noise and shades next to nothing: per face, the slivers that dual contouring
+    leaves along an edge line would rule the percentiles), apart for faces touching a sharp vertex; over a seeded
+    random subset of ``max_faces`` faces (and their vertices) when given."""
     h = field.voxel_size
     faces = mesh.faces
     if max_faces is not None and len(faces) > max_faces:
@@ -386,24 +387,35 @@ def mesh_error(field: SparseField, table: EditTable, mesh: Mesh, max_faces: int 
     normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     area = np.linalg.norm(normal, axis=-1)
     keep = area > 0
-    normal = normal[keep] / area[keep, None]
+    normal, area = normal[keep] / area[keep, None], area[keep]
     f_c, grad = gradient(field, table, tri.mean(1)[keep])
     grad /= np.maximum(np.linalg.norm(grad, axis=-1, keepdims=True), 1e-12)
     angle = np.degrees(np.arctan2(np.linalg.norm(np.cross(grad, normal), axis=-1), np.sum(grad * normal, -1)))
     at_edge = mesh.sharp[faces[keep]].any(-1)
     fv = np.abs(exact_field(field, table, mesh.vertices[np.unique(faces)])[0]) / h
     fc = np.abs(f_c) / h
-    smooth, edge = angle[~at_edge], angle[at_edge]
     return MeshError(
         vertex_mean=float(fv.mean()),
         vertex_max=float(fv.max()),
         centroid_mean=float(fc.mean()),
         centroid_p99=float(np.percentile(fc, 99)),
         centroid_max=float(fc.max()),
-        normal_mean_deg=float(smooth.mean()) if smooth.size else 0.0,
-        normal_p99_deg=float(np.percentile(smooth, 99)) if smooth.size else 0.0,
+        normal_mean_deg=_weighted(np.average, angle[~at_edge], area[~at_edge]) or 0.0,
+        normal_p99_deg=_weighted(_weighted_p99, angle[~at_edge], area[~at_edge]) or 0.0,
         flipped_faces=int(np.count_nonzero(angle > 90.0)),
-        edge_faces=int(edge.size),
-        edge_normal_mean_deg=float(edge.mean()) if edge.size else None,
-        edge_normal_p99_deg=float(np.percentile(edge, 99)) if edge.size else None,
+        edge_faces=int(np.count_nonzero(at_edge)),
+        edge_normal_mean_deg=_weighted(np.average, angle[at_edge], area[at_edge]),
+        edge_normal_p99_deg=_weighted(_weighted_p99, angle[at_edge], area[at_edge]),
     )
+
+
+def _weighted(statistic, values: np.ndarray, weights: np.ndarray) -> float | None:
+    """``statistic(values, weights=weights)`` as a float, None where there are no values."""
+    return float(statistic(values, weights=weights)) if values.size else None
+
+
+def _weighted_p99(values: np.ndarray, weights: np.ndarray) -> float:
+    """The smallest value below which at least 99 % of the total weight lies."""
+    order = np.argsort(values)
+    cumulative = np.cumsum(weights[order])
+    return values[order][np.searchsorted(cumulative, 0.99 * cumulative[-1])]
