@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -37,8 +38,10 @@ BLACK = {"type": "diffuse", "reflectance": 0.0}
 
 @dataclass(frozen=True)
 class ReferenceSet:
-    """A scene's reference set (module docstring), rendered with ``settings``; ``meshes`` and ``timing``
-    (``meshes_s``, ``render_s``) are empty for a set read back from a folder (:mod:`offline.io`)."""
+    """A scene's reference set (module docstring), rendered with ``settings``; ``meshes`` and ``timing`` are empty for
+    a set read back from a folder (:mod:`offline.io`). ``timing`` (seconds): ``meshes_s``; ``render_s``, everything
+    after meshing, and its parts ``scenes_s`` (Mitsuba scene and BVH builds), ``pilot_s``, ``<stage>_s`` per stage,
+    ``ao_s`` and ``aovs_s``."""
 
     stages: dict[str, Reference]  # "radiance", "direct.<light>", "fog"
     ao: Reference
@@ -179,35 +182,48 @@ def render_reference(
     require_supported(scene, folder, source)
     scene = scene.scaled(settings.scale)
     spp, seeds = settings.spp, settings.seeds
-    start = time.perf_counter()
+    timing: dict[str, float] = {}
+
+    @contextmanager
+    def clock(key: str):
+        start = time.perf_counter()
+        yield
+        timing[key] = timing.get(key, 0.0) + time.perf_counter() - start
+
     meshes = {}
     for i, m in enumerate(scene.models):
         on_progress(f"meshing {m.name}", i, len(scene.models))
-        meshes[m.name] = model_mesh(m, factor=settings.mesh_factor, memory_cap=memory_limit)
+        with clock("meshes_s"):
+            meshes[m.name] = model_mesh(m, factor=settings.mesh_factor, memory_cap=memory_limit)
     on_progress("meshing", len(scene.models), len(scene.models))
-    meshed = time.perf_counter()
     plan = stages(scene, folder, settings.max_depth)
     task = f"rendering {len(plan)} stages x {seeds} seeds x {spp} spp"
     # One Mitsuba scene (one BVH build) per stage; the seeds only reseed its sampler.
     images: dict[str, list[np.ndarray]] = {}
     for done, (name, (isolate, depth)) in enumerate(plan.items()):
         on_progress(task, done, len(plan))
-        mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
+        with clock("scenes_s"):
+            mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
         if done == 0:
-            render_plan = RenderPlan.measure(mi_scene, len(plan), seeds, spp)
+            with clock("pilot_s"):
+                render_plan = RenderPlan.measure(mi_scene, len(plan), seeds, spp)
             if on_plan is not None:
                 on_plan(render_plan)
             render_plan.require_within(max_hours)
-        images[name] = [render_seed(mi_scene, spp, k) for k in range(seeds)]
+        with clock(f"{name}_s"):
+            images[name] = [render_seed(mi_scene, spp, k) for k in range(seeds)]
     on_progress(task, len(plan), len(plan))
     # AO and the AOVs see surfaces only: without the fog, whose box would otherwise be hit as geometry.
-    surfaces = mitsuba_scene(scene.model_copy(update={"fog": None}), folder, meshes, spp, max_depth=1)
-    ao = [render_ao(surfaces, scene.camera, spp, settings.ao_distance, seed=2 * k + 1) for k in range(seeds)]
-    aovs, aov_variance = aov_mean_and_variance(
-        [render_aovs(surfaces, scene.camera, spp, seed=2 * k) for k in range(seeds)], spp
-    )
+    with clock("scenes_s"):
+        surfaces = mitsuba_scene(scene.model_copy(update={"fog": None}), folder, meshes, spp, max_depth=1)
+    with clock("ao_s"):
+        ao = [render_ao(surfaces, scene.camera, spp, settings.ao_distance, seed=2 * k + 1) for k in range(seeds)]
+    with clock("aovs_s"):
+        aovs, aov_variance = aov_mean_and_variance(
+            [render_aovs(surfaces, scene.camera, spp, seed=2 * k) for k in range(seeds)], spp
+        )
     refs = {name: mean_and_variance(imgs, spp) for name, imgs in images.items()}
-    timing = {"meshes_s": meshed - start, "render_s": time.perf_counter() - meshed}
+    timing["render_s"] = sum(v for k, v in timing.items() if k != "meshes_s")
     return ReferenceSet(
         refs, mean_and_variance(ao, spp), aovs, aov_variance, settings, source, scene.camera.resolution,
         identity(scene, 0.0), meshes, timing,

@@ -1,10 +1,14 @@
-"""Benchmark of the ground truth: the default scene's reference at 640×360 and the 50k-edit model's mesh build.
+"""Benchmark of the ground truth: a scene's reference (default: the demo, 640×360) and the 50k-edit model's mesh.
 
 Each job runs in a fresh process with an empty mesh cache; ``PeakMemoryBytes`` is that process's peak resident
 set. The reference renders every stage (radiance, direct per emitter, fog, AO, AOVs) over ``--seeds`` seeds of
-``--spp / --seeds`` samples each, so the radiance has ``--spp`` samples per pixel in all.
+``--spp / --seeds`` samples each, so the radiance has ``--spp`` samples per pixel in all. Its render time (all
+after meshing) is split into scene builds, the pilot, each stage, AO and AOVs, and set against the denominator of
+issue 12's target: the radiance stage alone, rendered by plain ``mi.render`` on the same meshes at ``--spp``
+(after a 1-spp pass that compiles its kernels, reported apart).
 
-    python scripts/bench_gt.py [--spp 256] [--seeds 4] [--json PATH]
+    python scripts/bench_gt.py [--scene default] [--spp 256] [--seeds 4] [--scale 1] [--mesh-model head_50k]
+                               [--json PATH]
 """
 
 from __future__ import annotations
@@ -42,19 +46,41 @@ def mesh_job(name: str, queue) -> None:
     )
 
 
-def reference_job(spp: int, seeds: int, queue) -> None:
+def reference_job(scene_name: str, spp: int, seeds: int, scale: float, queue) -> None:
+    import numpy as np
+
     from offline import ReferenceSettings, render_reference
+    from offline.render import render_seed
+    from offline.translate import mitsuba_scene
     from shared_scene import builtin
 
-    scene = builtin.get("default")
-    ref = render_reference(scene, ReferenceSettings(spp=spp // seeds, seeds=seeds), Path.cwd(), "default")
-    w, h = scene.camera.resolution
+    scene = builtin.get(scene_name)
+    settings = ReferenceSettings(spp=spp // seeds, seeds=seeds, scale=scale)
+    ref = render_reference(scene, settings, Path.cwd(), scene_name)
+    # The denominator: the radiance stage alone, plain mi.render on the same meshes at the same total spp.
+    scaled = scene.scaled(scale)
+    start = time.perf_counter()
+    plain = mitsuba_scene(scaled, Path.cwd(), ref.meshes, spp, max_depth=settings.max_depth)
+    build = time.perf_counter() - start
+    first = time.perf_counter()
+    np.asarray(render_seed(plain, 1, 0))  # compiles the kernels, so the timed render is run time alone
+    compile_s = time.perf_counter() - first
+    start = time.perf_counter()
+    render_seed(plain, spp, 1)
+    plain_s = time.perf_counter() - start
+    w, h = scaled.camera.resolution
+    t = ref.timing
     queue.put(
         {
-            "Job": f"default {w}x{h} x {spp} spp",
-            "Seconds": ref.timing["meshes_s"] + ref.timing["render_s"],
-            "MeshSeconds": ref.timing["meshes_s"],
-            "RenderSeconds": ref.timing["render_s"],
+            "Job": f"{scene_name} {w}x{h} x {spp} spp",
+            "Seconds": t["meshes_s"] + t["render_s"],
+            "MeshSeconds": t["meshes_s"],
+            "RenderSeconds": t["render_s"],
+            "Split": {k: v for k, v in t.items() if k not in ("meshes_s", "render_s")},
+            "PlainBuildSeconds": build,
+            "PlainFirstPassSeconds": compile_s,
+            "PlainRadianceSeconds": plain_s,
+            "RenderOverPlain": t["render_s"] / plain_s,
             "Stages": sorted(ref.stages),
             "Seeds": seeds,
             "NoiseFloorRms": float(ref.radiance.variance.mean() ** 0.5),
@@ -83,30 +109,42 @@ def run(target, *args) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default="default")
     ap.add_argument("--spp", type=int, default=256)
     ap.add_argument("--seeds", type=int, default=4)
-    ap.add_argument("--mesh-model", default="head_50k")
+    ap.add_argument("--scale", type=float, default=1.0)
+    ap.add_argument("--mesh-model", default="head_50k", help="the model of the mesh-build job ('' skips it)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
-    rows = [run(reference_job, args.spp, args.seeds), run(mesh_job, args.mesh_model)]
+    rows = [run(reference_job, args.scene, args.spp, args.seeds, args.scale)]
+    if args.mesh_model:
+        rows.append(run(mesh_job, args.mesh_model))
+    columns = ("Job", "Seconds", "MeshSeconds", "RenderSeconds", "PlainRadianceSeconds", "RenderOverPlain", "Vertices",
+               "Faces", "PeakMemoryBytes")  # fmt: skip
     table = Table(title="ground-truth benchmark")
-    for col in ("Job", "Seconds", "MeshSeconds", "RenderSeconds", "Vertices", "Faces", "PeakMemoryBytes"):
+    for col in columns:
         table.add_column(col, justify="left" if col == "Job" else "right")
     for r in rows:
-        table.add_row(
-            *(
-                f"{r[c]:,.1f}"
-                if isinstance(r.get(c), float)
-                else f"{r[c]:,}"
-                if isinstance(r.get(c), int)
-                else str(r.get(c, "-"))
-                for c in ("Job", "Seconds", "MeshSeconds", "RenderSeconds", "Vertices", "Faces", "PeakMemoryBytes")
-            )
-        )
-    Console(width=160).print(table)
+        table.add_row(*(cell(r.get(c)) for c in columns))
+    console = Console(width=200)
+    console.print(table)
+    split = Table(
+        title=f"{rows[0]['Job']}: where the render time goes (plain radiance {rows[0]['PlainRadianceSeconds']:.1f} s)"
+    )
+    for col in ("part", "seconds", "x plain radiance"):
+        split.add_column(col, justify="left" if col == "part" else "right")
+    for part, seconds in rows[0]["Split"].items():
+        split.add_row(part, f"{seconds:,.2f}", f"{seconds / rows[0]['PlainRadianceSeconds']:.2f}")
+    console.print(split)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
     return 0
+
+
+def cell(value) -> str:
+    if isinstance(value, float):
+        return f"{value:,.2f}"
+    return f"{value:,}" if isinstance(value, int) else str(value if value is not None else "-")
 
 
 if __name__ == "__main__":
