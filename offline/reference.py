@@ -28,10 +28,11 @@ from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
 from .aov import AOVs, aov_mean_and_variance, render_ao, render_aovs
+from .isolation import StageParameters
 from .render import Reference, mean_and_variance, model_mesh, render_seed, spp_passes
 from .settings import ReferenceSettings
 from .support import require_supported
-from .translate import Isolate, ModelMesh, emitters, mitsuba_scene
+from .translate import Isolate, ModelMesh, emitters, integrator, mitsuba_scene
 
 BLACK = {"type": "diffuse", "reflectance": 0.0}
 
@@ -198,12 +199,21 @@ def render_reference(
     on_progress("meshing", len(scene.models), len(scene.models))
     plan = stages(scene, folder, settings.max_depth)
     task = f"rendering {len(plan)} stages x {seeds} seeds x {spp} spp"
-    # One Mitsuba scene (one BVH build) per stage; the seeds only reseed its sampler.
+    # One Mitsuba scene (one BVH build) for the stages that keep the surfaces' BSDF, isolated through its parameters;
+    # a stage with another BSDF (the fog's black surfaces) gets its own. The seeds only reseed the sampler.
+    with clock("scenes_s"):
+        shared = mitsuba_scene(scene, folder, meshes, spp, max_depth=settings.max_depth)
+        controls = StageParameters(shared, emitters(scene, folder))
     images: dict[str, list[np.ndarray]] = {}
     for done, (name, (isolate, depth)) in enumerate(plan.items()):
         on_progress(task, done, len(plan))
         with clock("scenes_s"):
-            mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
+            if isolate.bsdf is None:
+                mi_scene = shared
+                controls.apply(isolate)
+            else:
+                mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
+            tracer = mi.load_dict(integrator(scene, depth, isolate.hide_emitters))
         if done == 0:
             with clock("pilot_s"):
                 render_plan = RenderPlan.measure(mi_scene, len(plan), seeds, spp)
@@ -211,11 +221,13 @@ def render_reference(
                 on_plan(render_plan)
             render_plan.require_within(max_hours)
         with clock(f"{name}_s"):
-            images[name] = [render_seed(mi_scene, spp, k) for k in range(seeds)]
+            images[name] = [render_seed(mi_scene, spp, k, tracer) for k in range(seeds)]
     on_progress(task, len(plan), len(plan))
-    # AO and the AOVs see surfaces only: without the fog, whose box would otherwise be hit as geometry.
+    # AO and the AOVs see surfaces only: a fog box would be hit as geometry, so it needs a scene without it.
     with clock("scenes_s"):
-        surfaces = mitsuba_scene(scene.model_copy(update={"fog": None}), folder, meshes, spp, max_depth=1)
+        boxed = scene.fog is not None and scene.fog.bounds is not None
+        no_box = scene.model_copy(update={"fog": None})
+        surfaces = mitsuba_scene(no_box, folder, meshes, spp, max_depth=1) if boxed else shared
     with clock("ao_s"):
         ao = [render_ao(surfaces, scene.camera, spp, settings.ao_distance, seed=2 * k + 1) for k in range(seeds)]
     with clock("aovs_s"):

@@ -118,6 +118,15 @@ def mitsuba_mesh(name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, e
     return shape
 
 
+def integrator(scene: Scene, max_depth: int, hide_emitters: bool = False) -> dict:
+    """The path tracer of ``scene`` (``volpath`` with fog, else ``path``) as a ``load_dict`` dictionary."""
+    return {
+        "type": "volpath" if scene.fog is not None else "path",
+        "max_depth": max_depth,
+        "hide_emitters": hide_emitters,
+    }
+
+
 @dataclass(frozen=True)
 class Isolate:
     """What a per-stage reference keeps of the scene.
@@ -156,8 +165,10 @@ def mitsuba_scene(
     lights = emitters(scene, folder)
     if isolate.lights is not None:
         lights = {k: v for k, v in lights.items() if k in isolate.lights}
-    integrator = {"type": "volpath" if fog else "path", "max_depth": max_depth, "hide_emitters": isolate.hide_emitters}
-    doc: dict = {"type": "scene", "integrator": integrator, "sensor": sensor(scene.camera, spp), **lights}
+    doc: dict = {
+        "type": "scene", "integrator": integrator(scene, max_depth, isolate.hide_emitters),
+        "sensor": sensor(scene.camera, spp), **lights,
+    }  # fmt: skip
     if camera_fog_side(scene) == INSIDE:
         doc["sensor"]["medium"] = fog_obj
     for i, inst in enumerate(scene.instances):

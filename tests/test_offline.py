@@ -11,7 +11,7 @@ import pytest
 
 from offline import aov, render
 from offline.aov import ambient_occlusion, render_aovs
-from offline.reference import render_reference
+from offline.reference import render_reference, stages
 from offline.render import model_mesh, spp_passes
 from offline.settings import ReferenceSettings
 from offline.support import unsupported
@@ -428,3 +428,32 @@ def test_ao_and_aovs_ignore_the_fog_box():
     corner = ref.aovs.coverage[:2, :2]  # beyond the slab's edge at this field of view
     assert np.all(corner == 0.0) and np.all(ref.aovs.coverage[6:10, 6:10] == 1.0)
     assert np.all(ref.ao.mean[6:10, 6:10] == 1.0)  # nothing above the slab within 20 m but the box's faces
+
+
+def test_stages_isolated_in_the_shared_scene_match_scenes_of_their_own():
+    """Each stage rendered in the one shared scene, isolated through its parameters (offline.isolation), equals the
+    stage rendered in a scene built with only its emitter and its fog albedo, within the noise."""
+    model = Model(
+        name="m",
+        edits=(Ellipsoid(radii=(0.5, 0.4, 0.5)), Cuboid(half_extents=(1.5, 0.05, 1.5), translation=(0, -0.45, 0))),
+        resolution=24,
+    )
+    scene = Scene(
+        models=(model,),
+        instances=(Instance(model="m"),),
+        camera=Camera(position=(0.5, 1.0, 3.0), target=(0, 0, 0), fov_y=35, resolution=(24, 16)),
+        lights=(
+            Sun(direction=(-0.5, -1, -0.2), irradiance=2.0),
+            Point(position=(1, 1.5, 1), intensity=3.0),
+        ),
+        environment=GradientSky(),
+        fog=Fog(sigma_s=0.1, sigma_a=0.02, g=0.3),
+    )
+    settings = ReferenceSettings(spp=16, seeds=4, max_depth=3)
+    shared = render_reference(scene, settings, HERE)
+    for name, (isolate, depth) in stages(scene, HERE, settings.max_depth).items():
+        own = render.render(scene, HERE, settings.spp, settings.seeds, max_depth=depth, isolate=isolate)
+        stage = shared.stages[name]
+        z = (stage.mean - own.mean) / np.sqrt(stage.variance + own.variance + 1e-12)
+        assert np.mean(np.abs(z) > 4) < 0.02, name
+        assert abs(z.mean()) * np.sqrt(z.size) < 5, name
