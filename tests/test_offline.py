@@ -294,22 +294,31 @@ def test_single_scattered_fog_matches_the_closed_form(g):
     assert abs(fog.mean.mean() - expected) < 4 * error + 2e-3 * expected
 
 
-def test_direct_stages_add_up_to_one_bounce_radiance():
-    """Each light alone, summed over the lights and the sky, is the full one-bounce image: light is linear."""
+def ball_on_a_slab(lights: tuple, resolution: int, fog: Fog | None = None) -> Scene:
+    """A squashed ball on a slab, one model, under ``lights`` and the gradient sky, 24×16 pixels."""
     model = Model(
         name="m",
         edits=(Ellipsoid(radii=(0.5, 0.4, 0.5)), Cuboid(half_extents=(1.5, 0.05, 1.5), translation=(0, -0.45, 0))),
-        resolution=32,
+        resolution=resolution,
     )
-    scene = Scene(
+    return Scene(
         models=(model,),
         instances=(Instance(model="m"),),
         camera=Camera(position=(0.5, 1.0, 3.0), target=(0, 0, 0), fov_y=35, resolution=(24, 16)),
-        lights=(
+        lights=lights,
+        environment=GradientSky(),
+        fog=fog,
+    )
+
+
+def test_direct_stages_add_up_to_one_bounce_radiance():
+    """Each light alone, summed over the lights and the sky, is the full one-bounce image: light is linear."""
+    scene = ball_on_a_slab(
+        (
             Sun(direction=(-0.5, -1, -0.2), irradiance=2.0),
             Spot(position=(1, 2, 1), direction=(-1, -2, -1), intensity=8.0, inner_angle=15, outer_angle=30),
         ),
-        environment=GradientSky(),
+        resolution=32,
     )
     ref = render_reference(scene, ReferenceSettings(spp=16, seeds=3, max_depth=2), HERE)
     total = ref.stages["radiance"]
@@ -433,22 +442,8 @@ def test_ao_and_aovs_ignore_the_fog_box():
 def test_stages_isolated_in_the_shared_scene_match_scenes_of_their_own():
     """Each stage rendered in the one shared scene, isolated through its parameters (offline.isolation), equals the
     stage rendered in a scene built with only its emitter and its fog albedo, within the noise."""
-    model = Model(
-        name="m",
-        edits=(Ellipsoid(radii=(0.5, 0.4, 0.5)), Cuboid(half_extents=(1.5, 0.05, 1.5), translation=(0, -0.45, 0))),
-        resolution=24,
-    )
-    scene = Scene(
-        models=(model,),
-        instances=(Instance(model="m"),),
-        camera=Camera(position=(0.5, 1.0, 3.0), target=(0, 0, 0), fov_y=35, resolution=(24, 16)),
-        lights=(
-            Sun(direction=(-0.5, -1, -0.2), irradiance=2.0),
-            Point(position=(1, 1.5, 1), intensity=3.0),
-        ),
-        environment=GradientSky(),
-        fog=Fog(sigma_s=0.1, sigma_a=0.02, g=0.3),
-    )
+    lights = (Sun(direction=(-0.5, -1, -0.2), irradiance=2.0), Point(position=(1, 1.5, 1), intensity=3.0))
+    scene = ball_on_a_slab(lights, resolution=24, fog=Fog(sigma_s=0.1, sigma_a=0.02, g=0.3))
     settings = ReferenceSettings(spp=16, seeds=4, max_depth=3)
     shared = render_reference(scene, settings, HERE)
     for name, (isolate, depth) in stages(scene, HERE, settings.max_depth).items():
