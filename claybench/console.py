@@ -220,8 +220,9 @@ class Listener:
         if isinstance(event, events.ReferencePlanned):
             p = event.plan
             return [
-                f"plan: {p.stages} stages x {p.seeds} seeds x {p.spp} spp over {p.pixels:,} pixels, {p.passes} passes, "
-                f"about {duration(p.seconds)} ({p.paths_per_second:.3g} paths/s measured on a 1-spp pilot)"
+                f"plan: radiance and one-bounce stages x {p.seeds} seeds x {p.spp} spp over {p.pixels:,} pixels, "
+                f"{p.passes} radiance passes, about {duration(p.seconds)} "
+                f"({p.paths_per_second:.3g} paths/s measured on a 1-spp pilot)"
             ]
         if isinstance(event, events.ReferenceCached):
             return [f"cached reference: {event.folder}"]

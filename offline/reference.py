@@ -3,7 +3,8 @@ seeds (see :mod:`offline.render`), written by :mod:`offline.io` as one EXR plus 
 
 Stages: ``radiance`` (full path tracing); ``direct.<light>`` for each light and the environment (that emitter
 alone, one bounce, fog attenuating but not scattering); ``fog`` (single scattering in the fog from every emitter,
-surfaces black and the environment hidden from camera rays); ``AO``; and the AOVs.
+surfaces black and the environment hidden from camera rays); ``AO``; and the AOVs. Mitsuba path traces the
+radiance; the other stages come from one pass of :mod:`offline.one_bounce` over the same meshes.
 EXR channels: ``R G B`` and ``var.R var.G var.B`` (radiance); ``<stage>.R …`` and ``<stage>.var.R …`` for the
 other stages; ``AO``, ``var.AO``, ``Z`` (view depth), ``N.X N.Y N.Z`` (shading normal), ``albedo.R albedo.G
 albedo.B``, ``roughness``, ``coverage``, and each AOV's variance of the mean over the seeds as ``var.Z``, ``var.N.X``
@@ -27,12 +28,12 @@ from shared_scene.imageio import exr_plane, stage_image, stage_names, stage_pref
 from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
-from .aov import AOVs, aov_mean_and_variance, render_ao, render_aovs
-from .isolation import StageParameters
+from .aov import AOVs, aov_mean_and_variance
+from .one_bounce import render_one_bounce
 from .render import Reference, mean_and_variance, model_mesh, render_seed, spp_passes
 from .settings import ReferenceSettings
 from .support import require_supported
-from .translate import Isolate, ModelMesh, emitters, integrator, mitsuba_scene
+from .translate import PRINCIPLED, Isolate, ModelMesh, emitters, instance_shapes, mitsuba_scene
 
 BLACK = {"type": "diffuse", "reflectance": 0.0}
 
@@ -113,11 +114,11 @@ class ReferenceSet:
 
 @dataclass(frozen=True)
 class RenderPlan:
-    """What a reference set will cost: ``paths`` camera paths and rays (each stage's seeds × spp × pixels, and the
-    AO and AOV rays counted as paths too, so the estimate errs long) in ``passes`` calls of ``mi.render``, at the
-    rate of a 1-spp pilot of the first stage (rendered twice: the second, after kernel compilation, is timed)."""
+    """What a reference set will cost: ``paths`` camera paths (each seed's spp × pixels for the radiance, and as many
+    again for the one-bounce pass, which costs less than a radiance path, so the estimate errs long) in ``passes``
+    calls of ``mi.render``, at the rate of a 1-spp pilot of the radiance (rendered twice: the second, after kernel
+    compilation, is timed)."""
 
-    stages: int
     seeds: int
     spp: int
     pixels: int
@@ -130,15 +131,14 @@ class RenderPlan:
         return self.paths / self.paths_per_second
 
     @classmethod
-    def measure(cls, mi_scene, stages: int, seeds: int, spp: int) -> RenderPlan:
+    def measure(cls, mi_scene, seeds: int, spp: int) -> RenderPlan:
         w, h = (int(v) for v in mi_scene.sensors()[0].film().crop_size())
         for _ in range(2):
             start = time.perf_counter()
             np.asarray(mi.render(mi_scene, spp=1, seed=PILOT_SEED))
             elapsed = time.perf_counter() - start
-        passes = (stages * seeds) * len(spp_passes(w * h, spp))
-        paths = (stages + 2) * seeds * spp * w * h
-        return cls(stages, seeds, spp, w * h, passes, paths, w * h / max(elapsed, 1e-6))
+        passes = seeds * len(spp_passes(w * h, spp))
+        return cls(seeds, spp, w * h, passes, 2 * seeds * spp * w * h, w * h / max(elapsed, 1e-6))
 
     def require_within(self, max_hours: float | None) -> None:
         """Refuse a plan estimated above ``max_hours`` (None: no limit), before its first pass."""
@@ -151,10 +151,13 @@ class RenderPlan:
 
 
 PILOT_SEED = 0x7FFFFFFF  # the pilot's image is thrown away: its seed is one no reference pass uses
+ONE_BOUNCE_SEED = 1 << 16  # seed k of the one-bounce pass draws from PCG32 seed ONE_BOUNCE_SEED + k
 
 
 def stages(scene: Scene, folder: Path, max_depth: int) -> dict[str, tuple[Isolate, int]]:
-    """Each reference stage's isolation and path depth (module docstring)."""
+    """Each reference stage as the Mitsuba render that defines it: its isolation and path depth (module docstring).
+    The reference renders the radiance so; the others are their expectations, estimated in one pass by
+    :mod:`offline.one_bounce` (tests/test_offline.py renders each so and compares)."""
     fog = scene.fog is not None
     out = {"radiance": (Isolate(), max_depth)}
     for key in emitters(scene, folder):
@@ -197,46 +200,37 @@ def render_reference(
         with clock("meshes_s"):
             meshes[m.name] = model_mesh(m, factor=settings.mesh_factor, memory_cap=memory_limit)
     on_progress("meshing", len(scene.models), len(scene.models))
-    plan = stages(scene, folder, settings.max_depth)
-    task = f"rendering {len(plan)} stages x {seeds} seeds x {spp} spp"
-    # One Mitsuba scene (one BVH build) for the stages that keep the surfaces' BSDF, isolated through its parameters;
-    # a stage with another BSDF (the fog's black surfaces) gets its own. The seeds only reseed the sampler.
-    with clock("scenes_s"):
-        shared = mitsuba_scene(scene, folder, meshes, spp, max_depth=settings.max_depth)
-        controls = StageParameters(shared, emitters(scene, folder))
-    images: dict[str, list[np.ndarray]] = {}
-    for done, (name, (isolate, depth)) in enumerate(plan.items()):
-        on_progress(task, done, len(plan))
-        with clock("scenes_s"):
-            if isolate.bsdf is None:
-                mi_scene = shared
-                controls.apply(isolate)
-            else:
-                mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=depth, isolate=isolate)
-            tracer = mi.load_dict(integrator(scene, depth, isolate.hide_emitters))
-        if done == 0:
-            with clock("pilot_s"):
-                render_plan = RenderPlan.measure(mi_scene, len(plan), seeds, spp)
-            if on_plan is not None:
-                on_plan(render_plan)
-            render_plan.require_within(max_hours)
-        with clock(f"{name}_s"):
-            images[name] = [render_seed(mi_scene, spp, k, tracer) for k in range(seeds)]
-    on_progress(task, len(plan), len(plan))
-    # AO and the AOVs see surfaces only: a fog box would be hit as geometry, so it needs a scene without it.
+    task = f"rendering radiance and the one-bounce stages x {seeds} seeds x {spp} spp"
+    # Mitsuba renders the radiance; every other stage comes from one pass of offline.one_bounce through a scene
+    # without the fog box (its fog is in closed form), which is the same scene when there is no box.
     with clock("scenes_s"):
         boxed = scene.fog is not None and scene.fog.bounds is not None
+        shapes = instance_shapes(scene, meshes, mi.load_dict(PRINCIPLED)) if boxed else None  # no media on them
+        mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=settings.max_depth, shapes=shapes)
         no_box = scene.model_copy(update={"fog": None})
-        surfaces = mitsuba_scene(no_box, folder, meshes, spp, max_depth=1) if boxed else shared
-    with clock("ao_s"):
-        ao = [render_ao(surfaces, scene.camera, spp, settings.ao_distance, seed=2 * k + 1) for k in range(seeds)]
-    with clock("aovs_s"):
-        aovs, aov_variance = aov_mean_and_variance(
-            [render_aovs(surfaces, scene.camera, spp, seed=2 * k) for k in range(seeds)], spp
-        )
-    refs = {name: mean_and_variance(imgs, spp) for name, imgs in images.items()}
+        surfaces = mitsuba_scene(no_box, folder, meshes, spp, max_depth=1, shapes=shapes) if boxed else mi_scene
+    with clock("pilot_s"):
+        render_plan = RenderPlan.measure(mi_scene, seeds, spp)
+    if on_plan is not None:
+        on_plan(render_plan)
+    render_plan.require_within(max_hours)
+    on_progress(task, 0, 2)
+    with clock("radiance_s"):
+        radiance = [render_seed(mi_scene, spp, k) for k in range(seeds)]
+    on_progress(task, 1, 2)
+    with clock("one_bounce_s"):
+        runs = [
+            render_one_bounce(surfaces, scene, spp, settings.ao_distance, ONE_BOUNCE_SEED + k) for k in range(seeds)
+        ]
+    on_progress(task, 2, 2)
+    refs = {"radiance": mean_and_variance(radiance, spp)}
+    refs.update({f"direct.{key}": mean_and_variance([r.direct[key] for r in runs], spp) for key in runs[0].direct})
+    if scene.fog is not None:
+        refs["fog"] = mean_and_variance([r.fog for r in runs], spp)
+    ao = mean_and_variance([r.ao for r in runs], spp)
+    aovs, aov_variance = aov_mean_and_variance([r.aovs for r in runs], spp)
     timing["render_s"] = sum(v for k, v in timing.items() if k != "meshes_s")
     return ReferenceSet(
-        refs, mean_and_variance(ao, spp), aovs, aov_variance, settings, source, scene.camera.resolution,
+        refs, ao, aovs, aov_variance, settings, source, scene.camera.resolution,
         identity(scene, 0.0), meshes, timing,
     )  # fmt: skip

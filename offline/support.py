@@ -3,6 +3,10 @@
 - The camera must not sit on a face of the fog box: the medium its rays start in would be ambiguous, and rays
   leaving the face would never cross it.
 - An environment map must exist and be a readable EXR.
+- Fog everywhere (no bounds) may not meet an environment that emits and a light together: Mitsuba's ``volpath``
+  then under-weights the environment's light by about the chance of picking it among the emitters (measured with
+  a sun and a constant sky: the in-scattered light of both is 0.066 against 0.102 for the sum of each alone; with
+  a box of fog, or one emitter, the light adds up).
 
 Instances may cross the fog box freely: surfaces are opaque and carry no media, so volpath keeps the medium a ray
 is in across them and only the box's faces change it (tested: a slab in a fog box against the closed form).
@@ -59,7 +63,17 @@ def unsupported(scene: Scene, folder: Path) -> list[Issue]:
             issues.append(Issue("environment.path", f"no such file: {path}"))
         elif _magic(path) != EXR_MAGIC:
             issues.append(Issue("environment.path", f"{path} is not an OpenEXR file"))
+    if scene.fog is not None and scene.fog.bounds is None and scene.lights and _emits(env):
+        issues.append(
+            Issue(
+                "fog.bounds", "fog everywhere with the environment and a light: give the fog a box (module docstring)"
+            )
+        )
     return issues
+
+
+def _emits(env) -> bool:
+    return env.type != "constant" or any(env.radiance)
 
 
 def require_supported(scene: Scene, folder: Path, source: str) -> None:

@@ -142,6 +142,18 @@ class Isolate:
     hide_emitters: bool = False
 
 
+def instance_shapes(scene: Scene, meshes: dict[str, ModelMesh], bsdf: mi.BSDF, exterior=None) -> dict[str, mi.Mesh]:
+    """One ``mi.Mesh`` per instance (``instance_<i>``) at its t = 0 pose, all with ``bsdf`` and the ``exterior``
+    medium (the fog when it fills all space). Mitsuba scenes of the same surfaces may share them, and so build them
+    once."""
+    shapes = {}
+    for i, inst in enumerate(scene.instances):
+        mm = meshes[inst.model]
+        vertices = instance_pose(inst, 0.0).apply(mm.mesh.vertices)
+        shapes[f"instance_{i}"] = mitsuba_mesh(f"instance_{i}", vertices, mm, bsdf, exterior)
+    return shapes
+
+
 def mitsuba_scene(
     scene: Scene,
     folder: Path,
@@ -149,11 +161,13 @@ def mitsuba_scene(
     spp: int,
     max_depth: int = 8,
     isolate: Isolate = Isolate(),
+    shapes: dict[str, mi.Mesh] | None = None,
 ) -> mi.Scene:
     """The Mitsuba scene of ``scene`` with one mesh per instance, path traced (``volpath`` with fog); render it with
     ``mi.render(..., seed=k)`` for independent seeds. Raises :class:`SceneError` for what :mod:`offline.support`
     rules out. Surfaces carry no media of their own: volpath keeps the medium a ray is in across them, and only the
-    fog box's faces change it."""
+    fog box's faces change it. ``shapes``: :func:`instance_shapes` already built for these surfaces, their BSDF and
+    their medium (default: built here)."""
     require_supported(scene, folder, "scene")
     mitsuba_variant()
     fog = medium(scene)
@@ -161,7 +175,6 @@ def mitsuba_scene(
         fog = {**fog, "albedo": isolate.fog_albedo}
     fog_obj = mi.load_dict(fog) if fog else None
     everywhere = scene.fog is not None and scene.fog.bounds is None
-    bsdf_obj = mi.load_dict(isolate.bsdf or PRINCIPLED)
     lights = emitters(scene, folder)
     if isolate.lights is not None:
         lights = {k: v for k, v in lights.items() if k in isolate.lights}
@@ -171,10 +184,10 @@ def mitsuba_scene(
     }  # fmt: skip
     if camera_fog_side(scene) == INSIDE:
         doc["sensor"]["medium"] = fog_obj
-    for i, inst in enumerate(scene.instances):
-        mm = meshes[inst.model]
-        vertices = instance_pose(inst, 0.0).apply(mm.mesh.vertices)
-        doc[f"instance_{i}"] = mitsuba_mesh(f"instance_{i}", vertices, mm, bsdf_obj, fog_obj if everywhere else None)
+    if shapes is None:
+        bsdf = mi.load_dict(isolate.bsdf or PRINCIPLED)
+        shapes = instance_shapes(scene, meshes, bsdf, fog_obj if everywhere else None)
+    doc.update(shapes)
     if scene.fog is not None and not everywhere:
         lo, hi = np.asarray(scene.fog.bounds.min), np.asarray(scene.fog.bounds.max)
         doc["fog_box"] = {

@@ -9,8 +9,9 @@ import mitsuba as mi
 import numpy as np
 import pytest
 
-from offline import aov, render
-from offline.aov import ambient_occlusion, render_aovs
+from offline import one_bounce, render
+from offline.aov import ambient_occlusion
+from offline.one_bounce import render_one_bounce
 from offline.reference import render_reference, stages
 from offline.render import model_mesh, spp_passes
 from offline.settings import ReferenceSettings
@@ -38,6 +39,9 @@ from shared_scene.scene import (
 mitsuba_variant()
 
 HERE = Path(".")
+# A pixel's difference over its standard error estimated from 4 seeds is Student-t with about 3 degrees of freedom
+# (the noisier side dominates): |t| > 6 has probability 0.9 %, so a per-pixel check allows 2 % of pixels past it.
+T3_TAIL = 6.0
 
 
 def test_diffuse_plane_under_the_sun_gives_rho_e_over_pi():
@@ -220,13 +224,13 @@ def test_the_references_variance_of_the_mean_is_calibrated():
     assert abs(x.mean() - y.mean()) < 4 * standard_error, (x.mean(), y.mean(), standard_error)
 
 
-@pytest.mark.parametrize("max_rays", [aov.MAX_RAYS, 100])
+@pytest.mark.parametrize("max_rays", [one_bounce.MAX_RAYS, 100])
 def test_aovs_of_a_slab_seen_head_on(max_rays, monkeypatch):
     """Exact AOVs of a flat face, whether the rays are traced at once or one image row per band."""
-    monkeypatch.setattr(aov, "MAX_RAYS", max_rays)
+    monkeypatch.setattr(one_bounce, "MAX_RAYS", max_rays)
     scene = _slab_scene()
     meshes = {"slab": model_mesh(scene.models[0])}
-    aovs = render_aovs(mitsuba_scene(scene, HERE, meshes, spp=4), scene.camera, spp=4)
+    aovs = render_one_bounce(mitsuba_scene(scene, HERE, meshes, spp=4), scene, 4, ao_distance=1.0, seed=0).aovs
     assert aovs.depth.shape == (16, 16) and aovs.normal.shape == (16, 16, 3)
     c = (slice(2, 14), slice(2, 14))
     np.testing.assert_allclose(aovs.depth[c], 2.95, atol=1e-4)  # view depth of the face at z = 0.05
@@ -320,13 +324,13 @@ def test_direct_stages_add_up_to_one_bounce_radiance():
         ),
         resolution=32,
     )
-    ref = render_reference(scene, ReferenceSettings(spp=16, seeds=3, max_depth=2), HERE)
+    ref = render_reference(scene, ReferenceSettings(spp=16, seeds=4, max_depth=2), HERE)
     total = ref.stages["radiance"]
     parts = [ref.stages[k] for k in ("direct.light_0", "direct.light_1", "direct.environment")]
     diff = total.mean - sum(p.mean for p in parts)
     sigma = np.sqrt(total.variance + sum(p.variance for p in parts))
     assert abs(diff.mean()) < 4 * np.sqrt((sigma**2).sum()) / diff.size
-    assert np.mean(np.abs(diff) > 5 * sigma + 1e-6) < 0.01
+    assert np.mean(np.abs(diff) > T3_TAIL * sigma + 1e-6) < 0.02
 
 
 def test_mesh_resolution_n_and_2n_differ_by_less_than_the_noise():
@@ -379,7 +383,8 @@ def test_surfaces_in_a_fog_box_see_the_sun_through_it():
 
 
 def test_unsupported_combinations_are_named_before_rendering(tmp_path):
-    """A camera on a face of the fog box, and a missing or non-EXR environment map, are refused by field."""
+    """A camera on a face of the fog box, a missing or non-EXR environment map, and fog everywhere with a sky and a
+    light together, are refused by field."""
     slab = _slab_scene()
     on_face = slab.model_copy(update={"fog": Fog(bounds=Box(min=(-5, -5, -5), max=(5, 5, 3)))})
     assert [i.path for i in unsupported(on_face, tmp_path)] == ["camera.position"]
@@ -391,6 +396,12 @@ def test_unsupported_combinations_are_named_before_rendering(tmp_path):
     assert "not an OpenEXR file" in unsupported(envmap, tmp_path)[0].message
     inside = slab.model_copy(update={"fog": Fog(bounds=Box(min=(-5, -5, -5), max=(5, 5, 5)))})
     assert unsupported(slab, tmp_path) == [] and unsupported(inside, tmp_path) == []
+    sun = (Sun(direction=(0, -1, 0)),)
+    everywhere = slab.model_copy(update={"fog": Fog(), "lights": sun, "environment": GradientSky()})
+    assert [i.path for i in unsupported(everywhere, tmp_path)] == ["fog.bounds"]
+    dark = everywhere.model_copy(update={"environment": ConstantEnvironment(radiance=(0, 0, 0))})
+    boxed = everywhere.model_copy(update={"fog": Fog(bounds=Box(min=(-5, -5, -5), max=(5, 5, 5)))})
+    assert unsupported(dark, tmp_path) == [] and unsupported(boxed, tmp_path) == []
 
 
 def test_a_model_without_surface_is_refused():
@@ -439,16 +450,42 @@ def test_ao_and_aovs_ignore_the_fog_box():
     assert np.all(ref.ao.mean[6:10, 6:10] == 1.0)  # nothing above the slab within 20 m but the box's faces
 
 
-def test_stages_isolated_in_the_shared_scene_match_scenes_of_their_own():
-    """Each stage rendered in the one shared scene, isolated through its parameters (offline.isolation), equals the
-    stage rendered in a scene built with only its emitter and its fog albedo, within the noise."""
-    lights = (Sun(direction=(-0.5, -1, -0.2), irradiance=2.0), Point(position=(1, 1.5, 1), intensity=3.0))
-    scene = ball_on_a_slab(lights, resolution=24, fog=Fog(sigma_s=0.1, sigma_a=0.02, g=0.3))
-    settings = ReferenceSettings(spp=16, seeds=4, max_depth=3)
-    shared = render_reference(scene, settings, HERE)
-    for name, (isolate, depth) in stages(scene, HERE, settings.max_depth).items():
-        own = render.render(scene, HERE, settings.spp, settings.seeds, max_depth=depth, isolate=isolate)
-        stage = shared.stages[name]
+def _each_stage_is_mitsubas(scene: Scene, spp: int = 16) -> None:
+    """Each stage of the reference (all but the radiance from offline.one_bounce) equals the Mitsuba render that
+    defines it (offline.reference.stages) at 4× its spp, within the noise."""
+    settings = ReferenceSettings(spp=spp, seeds=4, max_depth=3)
+    ref = render_reference(scene, settings, HERE)
+    plan = stages(scene, HERE, settings.max_depth)
+    assert set(plan) == set(ref.stages)
+    for name, (isolate, depth) in plan.items():
+        own = render.render(scene, HERE, 4 * spp, settings.seeds, max_depth=depth, isolate=isolate)
+        stage = ref.stages[name]
         z = (stage.mean - own.mean) / np.sqrt(stage.variance + own.variance + 1e-12)
-        assert np.mean(np.abs(z) > 4) < 0.02, name
+        assert np.mean(np.abs(z) > T3_TAIL) < 0.02, name
         assert abs(z.mean()) * np.sqrt(z.size) < 5, name
+
+
+def test_one_bounce_stages_are_mitsubas_stage_renders():
+    """A fog box holding the camera, a sun, a point light, a spot and the sky: every stage is Mitsuba's."""
+    lights = (
+        Sun(direction=(-0.5, -1, -0.2), irradiance=2.0),
+        Point(position=(1, 1.5, 1), intensity=3.0),
+        Spot(position=(1, 2, 1), direction=(-1, -2, -1), intensity=8.0, inner_angle=15, outer_angle=30),
+    )
+    box = Box(min=(-1, -0.3, -1), max=(1.2, 1.5, 4.0))
+    _each_stage_is_mitsubas(
+        ball_on_a_slab(lights, resolution=24, fog=Fog(sigma_s=0.3, sigma_a=0.05, g=-0.2, bounds=box))
+    )
+
+
+@pytest.mark.parametrize("light", ["sun", "point", "sky"])
+def test_one_bounce_stages_in_fog_everywhere_are_mitsubas(light):
+    """Fog everywhere, one emitter at a time. Mitsuba's volpath with a medium everywhere does not add emitters up
+    (beside a sky, a sun loses most of its in-scattered light), while the one-bounce pass is linear in them; each
+    emitter alone is the case where the two must agree."""
+    fog = Fog(sigma_s=0.1, sigma_a=0.02, g=0.3)
+    lights = {"sun": (Sun(direction=(-0.5, -1, -0.2), irradiance=2.0),), "point": (Point(position=(1, 1.5, 1)),)}
+    scene = ball_on_a_slab(lights.get(light, ()), resolution=24, fog=fog)
+    if light != "sky":
+        scene = scene.model_copy(update={"environment": ConstantEnvironment(radiance=(0, 0, 0))})
+    _each_stage_is_mitsubas(scene)
