@@ -4,8 +4,8 @@ Each job runs in a fresh process with an empty mesh cache; ``PeakMemoryBytes`` i
 set. The reference renders every stage (radiance, direct per emitter, fog, AO, AOVs) over ``--seeds`` seeds of
 ``--spp / --seeds`` samples each, so the radiance has ``--spp`` samples per pixel in all. Its render time (all
 after meshing) is split into scene builds, the pilot, the radiance and the one-bounce pass (every other stage, AO
-and AOVs), and set against the denominator of issue 12's target: the radiance stage alone, rendered by plain ``mi.render`` on the same meshes at ``--spp``
-(after a 1-spp pass that compiles its kernels, reported apart).
+and AOVs), and set against the denominator of issue 12's target: the radiance stage alone, rendered by plain
+``mi.render`` on the same meshes at ``--spp`` (after a 1-spp pass that compiles its kernels, reported apart).
 
     python scripts/bench_gt.py [--scene default] [--spp 256] [--seeds 4] [--scale 1] [--mesh-model head_50k]
                                [--json PATH]
