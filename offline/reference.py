@@ -33,7 +33,7 @@ from .one_bounce import render_one_bounce
 from .render import Reference, mean_and_variance, model_mesh, render_seed, spp_passes
 from .settings import ReferenceSettings
 from .support import require_supported
-from .translate import PRINCIPLED, Isolate, ModelMesh, emitters, instance_shapes, mitsuba_scene
+from .translate import Isolate, ModelMesh, emitters, instance_shapes, mitsuba_scene
 
 BLACK = {"type": "diffuse", "reflectance": 0.0}
 
@@ -205,7 +205,7 @@ def render_reference(
     # without the fog box (its fog is in closed form), which is the same scene when there is no box.
     with clock("scenes_s"):
         boxed = scene.fog is not None and scene.fog.bounds is not None
-        shapes = instance_shapes(scene, meshes, mi.load_dict(PRINCIPLED)) if boxed else None  # no media on them
+        shapes = instance_shapes(scene, meshes) if boxed else None  # no media on them
         mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=settings.max_depth, shapes=shapes)
         no_box = scene.model_copy(update={"fog": None})
         surfaces = mitsuba_scene(no_box, folder, meshes, spp, max_depth=1, shapes=shapes) if boxed else mi_scene

@@ -142,10 +142,14 @@ class Isolate:
     hide_emitters: bool = False
 
 
-def instance_shapes(scene: Scene, meshes: dict[str, ModelMesh], bsdf: mi.BSDF, exterior=None) -> dict[str, mi.Mesh]:
-    """One ``mi.Mesh`` per instance (``instance_<i>``) at its t = 0 pose, all with ``bsdf`` and the ``exterior``
-    medium (the fog when it fills all space). Mitsuba scenes of the same surfaces may share them, and so build them
-    once."""
+def instance_shapes(
+    scene: Scene, meshes: dict[str, ModelMesh], bsdf: dict = PRINCIPLED, exterior=None
+) -> dict[str, mi.Mesh]:
+    """One ``mi.Mesh`` per instance (``instance_<i>``) at its t = 0 pose, all with one ``bsdf`` (a ``load_dict``
+    dictionary) and the ``exterior`` medium (the fog when it fills all space). Mitsuba scenes of the same surfaces
+    may share them, and so build them once."""
+    mitsuba_variant()
+    bsdf = mi.load_dict(bsdf)
     shapes = {}
     for i, inst in enumerate(scene.instances):
         mm = meshes[inst.model]
@@ -185,8 +189,7 @@ def mitsuba_scene(
     if camera_fog_side(scene) == INSIDE:
         doc["sensor"]["medium"] = fog_obj
     if shapes is None:
-        bsdf = mi.load_dict(isolate.bsdf or PRINCIPLED)
-        shapes = instance_shapes(scene, meshes, bsdf, fog_obj if everywhere else None)
+        shapes = instance_shapes(scene, meshes, isolate.bsdf or PRINCIPLED, fog_obj if everywhere else None)
     doc.update(shapes)
     if scene.fog is not None and not everywhere:
         lo, hi = np.asarray(scene.fog.bounds.min), np.asarray(scene.fog.bounds.max)
