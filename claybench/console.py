@@ -140,6 +140,16 @@ def scores_table(scores) -> Table:
     return table
 
 
+def shadows_table(scores) -> Table:
+    """Each shadowed light's visibility against the exact field's (comparisons.shadows)."""
+    table = Table(title="shadow maps against exact visibility (covered pixels of every run)")
+    for col in ("light", "pixels", "disagree %", "leak %", "over %", "bias %"):
+        table.add_column(col, justify="left" if col == "light" else "right")
+    for light, s in scores.shadows.items():
+        table.add_row(light, f"{s['pixels']:,}", *(f"{100 * s[k]:.2f}" for k in ("disagree", "leak", "over", "bias")))
+    return table
+
+
 def duration(seconds: float) -> str:
     """Seconds, minutes or hours, whichever reads best."""
     if seconds < 120:
@@ -167,9 +177,15 @@ def frame_line(event: events.FramesRendered) -> str:
         f"frame {meta['frame']} (seed {meta['seeds'][0]}) at {w}x{h}: {st['visible_groups']:,} of "
         f"{st['group_pairs']:,} (instance, group) pairs and {st['visible_clusters']:,} of their "
         f"{st['cluster_pairs']:,} clusters drawn, {st['splats']:,} splats kept, "
-        f"{st['covered_pixels'] / (w * h):.1%} of pixels covered; splat + resolve {event.run_ms:.1f} ms a run "
-        f"(first call, with kernel compilation, {event.first_ms:.0f} ms)"
+        f"{st['covered_pixels'] / (w * h):.1%} of pixels covered; {event.run_ms:.1f} ms a run "
+        f"(first call, with kernel compilation, {event.first_ms:.0f} ms); {stage_ms(meta['timing_ms'])}"
     )
+
+
+def stage_ms(timing: list[dict[str, float]]) -> str:
+    """Each stage's mean milliseconds over the runs."""
+    stages = ", ".join(f"{name} {np.mean([run[name] for run in timing]):.1f}" for name in timing[0])
+    return f"per stage (ms, mean of {len(timing)} runs): {stages}"
 
 
 def reference_line(reference) -> str:
@@ -228,6 +244,7 @@ class Listener:
             return [f"cached reference: {event.folder}"]
         if isinstance(event, events.Scored):
             tables = [scores_table(event.scores)] + ([radiance_table(event.scores)] if event.scores.radiance else [])
+            tables += [shadows_table(event.scores)] if event.scores.shadows else []
             return [*tables, f"[dim]{event.scores.note}[/]"]
         if isinstance(event, events.Wrote):
             return [f"wrote {path}" for path in event.paths]

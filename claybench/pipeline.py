@@ -20,6 +20,7 @@ import drjit as dr
 from comparisons import ScoreSettings, score
 from comparisons.io import OUTPUTS as SCORE_OUTPUTS
 from comparisons.io import write_scores
+from comparisons.shadows import shadow_scores
 from offline import ReferenceSet, ReferenceSettings, render_reference
 from offline.io import OUTPUTS as REFERENCE_OUTPUTS
 from offline.io import is_complete, read_reference, write_reference
@@ -169,11 +170,15 @@ def compare(
     sweep: tuple[Scene, SplatScene] | None = None,
     overwrite: bool = False,
     listen: Listener = ignore,
+    scene: Scene | None = None,
 ) -> Path:
     """Score ``frames`` against ``reference`` and write the outputs (:mod:`comparisons.io`), with the splatter
-    sweeps of ``sweep`` = (scene, points) when given; returns the report's path."""
+    sweeps of ``sweep`` = (scene, points) and the shadow scores against the exact field of ``scene`` (the frames'
+    own, :mod:`comparisons.shadows`) when given; returns the report's path."""
     check_targets([Path(out_dir) / name for name in SCORE_OUTPUTS], overwrite)
     scores = score(frames, reference, settings)
+    if scene is not None:
+        scores = dataclasses.replace(scores, shadows=shadow_scores(frames, scene))
     if sweep is not None:
         rows = splat_sweeps(*sweep, reference, settings, _progress(listen))
         scores = dataclasses.replace(scores, sweeps=rows)
@@ -210,7 +215,7 @@ def score_scene(
     listen(Section("ground truth"))
     ref = cached_reference(scene, reference, folder, source, limits, listen)
     listen(Section("compare"))
-    return compare(frames, ref, out_dir, scoring, (view, points) if sweep else None, overwrite, listen)
+    return compare(frames, ref, out_dir, scoring, (view, points) if sweep else None, overwrite, listen, scene=view)
 
 
 def evaluator_rows(
@@ -281,4 +286,6 @@ def demo(out_dir: Path = Path("out/demo"), overwrite: bool = False, listen: List
     listen(Section("report: realtime against the ground-truth preview (claybench score default for the full one)"))
     preview = scene.scaled(DEMO_REFERENCE.scale)
     frames, _ = realtime_frames(preview, rt_dir, runs=2, points=points, overwrite=overwrite, listen=listen)
-    return compare(frames, reference, report_dir, sweep=(preview, points), overwrite=overwrite, listen=listen)
+    return compare(
+        frames, reference, report_dir, sweep=(preview, points), overwrite=overwrite, listen=listen, scene=preview
+    )

@@ -10,9 +10,12 @@ name (:mod:`comparisons.radiance`). The note says what the frame still lacks.
 
 ``scores.json`` (format ``claybench-scores``, version 1), a stable schema:
 
-- ``realtime``: the frame.json document; ``reference``: the reference.json document;
+- ``realtime``: the frame.json document without its wall times (``timing_ms``: no seed fixes them); ``reference``:
+  the reference.json document;
 - ``lighting``: whether the realtime frame carries radiance, with ``note`` saying what is and is not in it;
 - ``radiance``: with lighting, {stage: scores} of :mod:`comparisons.radiance` (``radiance``, ``direct.light_<i>``);
+- ``shadows``: {``light_<i>``: scores} of :mod:`comparisons.shadows`, the maps against exact visibility, when the
+  comparison was given the scene (``score_scene`` and ``demo``; not ``compare`` of two folders); else empty;
 - ``geometry``: ``runs``; ``per_run`` and ``mean``, each with ``holes`` and ``extra`` (fractions), ``depth_voxels``,
   ``normal_degrees``, ``albedo_abs`` and ``albedo_delta_e2000`` (each ``mean``, ``median``, ``p95``, ``p99``, ``max``,
   ``count``, of absolute values), ``depth_signed_mean_voxels``; with ≥ 2 runs ``decomposition`` of ``coverage``,
@@ -53,9 +56,9 @@ NOTE = (
     "albedo) against the ground truth's AOVs, and the albedo image with the image metrics."
 )
 LIT_NOTE = (
-    "The realtime frame carries direct light from every light, spot lights shadowed by shadow maps, the sun and point "
-    "lights not yet shadowed, and no environment light or fog (AO, sky and fog are still to come): its radiance and "
-    "direct.<light> scores include those missing parts as bias, over the pixels both images cover. The gbuffer is "
+    "The realtime frame carries direct light from every light, each shadowed by its shadow maps (spot maps, sun "
+    "cascades, point-light cubes), and no environment light or fog (AO, sky and fog are still to come): its radiance "
+    "and direct.<light> scores include those missing parts as bias, over the pixels both images cover. The gbuffer is "
     "scored against the AOVs too."
 )
 
@@ -84,6 +87,7 @@ class Scores:
     images: dict = field(repr=False)
     sweeps: dict = field(default_factory=dict)
     radiance: dict = field(default_factory=dict)  # comparisons.radiance, when the frame carries light layers
+    shadows: dict = field(default_factory=dict)  # comparisons.shadows, when the scene was given and maps were used
     note: str = NOTE
 
     @property
@@ -102,6 +106,7 @@ class Scores:
             "geometry": self.geometry,
             "albedo_image": self.albedo_image,
             "radiance": self.radiance,
+            "shadows": self.shadows,
             "crop": list(self.crop) if self.crop is not None else None,
             "sweeps": self.sweeps,
         }
@@ -164,7 +169,7 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         images["decomposition"] = parts
     radiance = score_radiance(runs, ref)
     return Scores(
-        realtime=document(FRAME_FORMAT, frames.meta),
+        realtime=document(FRAME_FORMAT, {k: v for k, v in frames.meta.items() if k != "timing_ms"}),
         reference=document(REFERENCE_FORMAT, reference.meta()),
         geometry=geometry,
         albedo_image=albedo_image_scores(runs[0], ref),

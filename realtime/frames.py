@@ -15,30 +15,38 @@ from shared_scene.imageio import exr_plane, stage_prefix
 from shared_scene.scene import Scene
 
 from .frame.shading import direct_light
-from .frame.shadows import spot_visibilities
+from .frame.shadows import visibilities
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
 from .splat import SplatScene, splat
+from .stage_times import StageTimes
+
+VISIBILITY = "V.light_"  # EXR plane of a light's visibility: V.light_<i>
 
 
 @dataclass(frozen=True)
 class Frames:
     """``runs`` gbuffers of one frame, each run's light layers (``radiance`` and ``direct.light_<i>``, (H, W, 3);
-    none with lighting off) and what ``frame.json`` records of them (:func:`frame_meta`)."""
+    none with lighting off) and what ``frame.json`` records of them (:func:`frame_meta`, and ``timing_ms``: per run,
+    the milliseconds of each stage, :mod:`realtime.stage_times`; the first run's include kernel compilation)."""
 
     runs: list[GBuffer]
     meta: dict
     source: str = "the realtime frames"  # where they are from, for messages (a folder once read back)
     layers: list[dict[str, np.ndarray]] = field(default_factory=list)
+    visibility: list[dict[int, np.ndarray]] = field(default_factory=list)  # per run: light index -> (H, W) in [0, 1]
 
     def channels(self) -> list[dict[str, np.ndarray]]:
-        """Each run's EXR planes: the gbuffer's, then ``R G B`` (radiance) and ``direct.light_<i>.R …``."""
+        """Each run's EXR planes: the gbuffer's, then ``R G B`` (radiance), ``direct.light_<i>.R …`` and each
+        shadowed light's visibility ``V.light_<i>``."""
         out = []
         for k, gb in enumerate(self.runs):
             planes = gb.channels()
             for name, image in (self.layers[k] if self.layers else {}).items():
                 planes.update({f"{stage_prefix(name)}{c}": exr_plane(image[..., i]) for i, c in enumerate("RGB")})
+            for light, v in (self.visibility[k] if self.visibility else {}).items():
+                planes[f"{VISIBILITY}{light}"] = exr_plane(v)
             out.append(planes)
         return out
 
@@ -57,23 +65,25 @@ def render_frames(
     points: SplatScene | None = None,
 ) -> Frames:
     """``runs`` gbuffers of frame ``frame``, seeds ``seed`` … ``seed + runs - 1``, splatted from ``points`` (built
-    from ``scene`` when not given)."""
+    from ``scene`` when not given), and with lighting on each run's deferred direct light, every light's visibility
+    from its shadow maps (with shadows on)."""
     if points is None:
         points = SplatScene.of(build_points(scene))
-    gbuffers = [splat(points, scene, settings, seed + k, frame) for k in range(runs)]
-    layers = (
-        [lit(gb, points, scene, settings, seed + k, frame) for k, gb in enumerate(gbuffers)]
-        if settings.lighting
-        else []
-    )
-    return Frames(gbuffers, frame_meta(scene, points, settings, seed, runs, frame), layers=layers)
-
-
-def lit(gbuffer: GBuffer, points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int) -> dict:
-    """The light layers of one run: the deferred direct light, each spot's visibility from its shadow map (with
-    shadows on)."""
-    visibility = spot_visibilities(gbuffer, points, scene, settings, seed, frame) if settings.shadows else {}
-    return direct_light(gbuffer, scene, visibility)
+    gbuffers, layers, seen, timing = [], [], [], []
+    for k in range(runs):
+        times = StageTimes()
+        with times("splat"):
+            gbuffers.append(splat(points, scene, settings, seed + k, frame))
+        if settings.lighting:
+            visibility = (
+                visibilities(gbuffers[-1], points, scene, settings, seed + k, frame, times) if settings.shadows else {}
+            )
+            with times("shading"):
+                layers.append(direct_light(gbuffers[-1], scene, visibility))
+            seen.append(visibility)
+        timing.append(times.ms)
+    meta = frame_meta(scene, points, settings, seed, runs, frame)
+    return Frames(gbuffers, {**meta, "timing_ms": timing}, layers=layers, visibility=seen if any(seen) else [])
 
 
 def instance_voxels(scene: Scene, points: SplatScene) -> list[float]:

@@ -11,7 +11,7 @@ from shared_scene.errors import ClaybenchError
 from shared_scene.files import check_targets, read_document, write_document
 from shared_scene.imageio import linear_to_srgb, read_exr, stage_image, stage_names, write_exr, write_png
 
-from .frames import Frames
+from .frames import VISIBILITY, Frames
 from .gbuffer import GBuffer
 
 FORMAT = "claybench-frame"
@@ -48,7 +48,7 @@ def read_frames(folder: Path) -> Frames:
     meta = read_document(meta_path, FORMAT, "claybench frame")
     if not isinstance(meta.get("runs"), int) or meta["runs"] < 1:
         raise ClaybenchError(f"{meta_path}: runs: must be an integer >= 1")
-    runs, layers = [], []
+    runs, layers, seen = [], [], []
     for k in range(meta["runs"]):
         path = folder / f"gbuffer_{k}.exr"
         if not path.is_file():
@@ -59,8 +59,9 @@ def read_frames(folder: Path) -> Frames:
         except KeyError as exc:
             raise ClaybenchError(f"{path}: channel {exc.args[0]} is missing") from None
         layers.append(light_layers(planes))
+        seen.append({int(k[len(VISIBILITY) :]): v for k, v in planes.items() if k.startswith(VISIBILITY)})
     meta = {k: v for k, v in meta.items() if k not in ("format", "version")}
-    return Frames(runs, meta, str(folder), layers if all(layers) else [])
+    return Frames(runs, meta, str(folder), layers if all(layers) else [], seen if all(seen) else [])
 
 
 def light_layers(planes: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

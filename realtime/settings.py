@@ -22,16 +22,30 @@ class FrameSettings(Settings):
     fill_gaps: bool = True  # close one-pixel gaps within a surface (realtime.splat)
     cull: bool = True  # cull groups and clusters (frustum, normal cone, LOD depth range); off: every cluster runs
     lighting: bool = True  # deferred direct light (realtime.frame.shading); off: the gbuffer alone
-    shadows: bool = True  # shadow maps for the spot lights (realtime.frame.shadows); off: every light unshadowed
+    shadows: bool = (
+        True  # shadow maps for spots and cascades for suns (realtime.frame.shadows); off: no light is shadowed
+    )
     shadow_resolution: int = 256  # texels along a side of a spot's shadow map
-    shadow_bias: float = 1.5  # depth bias in texels at the texel's depth, scaled by 1 + tan θ
+    shadow_holes: str = "close"  # shadow maps: "close" (1-texel splats, holes closed) or "enlarge" (footprint splats)
+    shadow_bias: float = 1.5  # depth bias in texels at the texel's depth, scaled by 1 + the slope (shadows)
+    point_resolution: int = 128  # texels along a side of each of a point light's six cube faces
+    cascades: int = 3  # sun shadow cascades over the camera's view depths
+    cascade_resolution: int = 1024  # texels along a side of each cascade's map
+    cascade_lambda: float = 0.7  # cascade splits: 1 logarithmic, 0 uniform in view depth
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
 
     def __post_init__(self):
         if not 1 <= self.footprint <= 4:
             raise ClaybenchError(f"FrameSettings.footprint: must be 1 to 4 pixels, not {self.footprint}")
-        if not 8 <= self.shadow_resolution <= 8192:
-            raise ClaybenchError(f"FrameSettings.shadow_resolution: must be 8 to 8192, not {self.shadow_resolution}")
+        for name in ("shadow_resolution", "point_resolution", "cascade_resolution"):
+            if not 8 <= getattr(self, name) <= 8192:
+                raise ClaybenchError(f"FrameSettings.{name}: must be 8 to 8192, not {getattr(self, name)}")
+        if self.shadow_holes not in ("close", "enlarge"):
+            raise ClaybenchError(f"FrameSettings.shadow_holes: must be 'close' or 'enlarge', not {self.shadow_holes!r}")
+        if not 1 <= self.cascades <= 4:
+            raise ClaybenchError(f"FrameSettings.cascades: must be 1 to 4, not {self.cascades}")
+        if not 0.0 <= self.cascade_lambda <= 1.0:
+            raise ClaybenchError(f"FrameSettings.cascade_lambda: must be 0 to 1, not {self.cascade_lambda}")
         for name in ("keep", "spacing", "frame_dt"):
             if not getattr(self, name) > 0:
                 raise ClaybenchError(f"FrameSettings.{name}: must be > 0, not {getattr(self, name)}")

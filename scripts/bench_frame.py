@@ -4,9 +4,10 @@ C is the median time of ``scatter_reduce(Min)`` of 5M sorted UInt64 keys into a 
 kind differ several-fold on the same Dr.Jit work; ratios to C travel between them). Scenes, at 1280×720: the
 default scene, and ``head_1k`` under a sun, 4 spots and 2 point lights. Per scene: the point build once (kernel
 compilation included), one warm-up frame (reported apart: compilation), then ``--frames`` frames, each stage
-synchronised before and after, medians. Stages: ``splat`` (culling, splatting, gap fill, resolve), ``shadows``
-(each spot's shadow map splatted and looked up) and ``shading`` (deferred direct light of every light, with the
-gbuffer's upload). Sun and point-light shadows, AO, fog and TAA are not built yet, so the "frame" is these three.
+synchronised before and after (:mod:`realtime.stage_times`, as ``frame.json`` records them), medians. Stages:
+``splat`` (culling, splatting, gap fill, resolve), ``shadow.light_<i>`` (each light's maps splatted and looked up:
+a spot's map, a sun's cascades, a point light's cube) and ``shading`` (deferred direct light of every light, with
+the gbuffer's upload). AO, fog and TAA are not built yet, so the "frame" is these.
 
     python scripts/bench_frame.py [--frames 5] [--json PATH]
 """
@@ -39,44 +40,33 @@ def lights_scene():
     return scene.model_copy(update={"lights": (Sun(direction=(-0.3, -1.0, -0.4)), *spots, *points)})
 
 
-def timed(fn) -> tuple[object, float]:
+def bench_scene(name: str, scene, frames: int) -> dict:
     import drjit as dr
 
-    dr.sync_thread()
-    start = time.perf_counter()
-    out = fn()
-    dr.sync_thread()
-    return out, (time.perf_counter() - start) * 1e3
-
-
-def bench_scene(name: str, scene, frames: int) -> dict:
-    from realtime import FrameSettings, build_points
-    from realtime.frame.shading import direct_light
-    from realtime.frame.shadows import spot_visibilities
-    from realtime.splat import SplatScene, splat
+    from realtime import FrameSettings, build_points, render_frames
+    from realtime.splat import SplatScene
 
     scene = scene.scaled(1280 / scene.camera.resolution[0])
-    points, build_ms = timed(lambda: SplatScene.of(build_points(scene)))
+    dr.sync_thread()
+    start = time.perf_counter()
+    points = SplatScene.of(build_points(scene))
+    dr.sync_thread()
+    build_ms = (time.perf_counter() - start) * 1e3
     settings = FrameSettings()
-    gb, first_splat = timed(lambda: splat(points, scene, settings, 0, 0))
-    vis, first_shadows = timed(lambda: spot_visibilities(gb, points, scene, settings, 0, 0))
-    _, first_shading = timed(lambda: direct_light(gb, scene, vis))
-    stages = {"splat": [], "shadows": [], "shading": []}
-    for f in range(1, frames + 1):
-        gb, ms = timed(lambda f=f: splat(points, scene, settings, 0, f))
-        stages["splat"].append(ms)
-        vis, ms = timed(lambda gb=gb, f=f: spot_visibilities(gb, points, scene, settings, 0, f))
-        stages["shadows"].append(ms)
-        _, ms = timed(lambda gb=gb, vis=vis: direct_light(gb, scene, vis))
-        stages["shading"].append(ms)
-    medians = {k: float(np.median(v)) for k, v in stages.items()}
+
+    def stages(frame: int) -> dict[str, float]:
+        return render_frames(scene, settings, frame=frame, points=points).meta["timing_ms"][0]
+
+    first = stages(0)
+    runs = [stages(f) for f in range(1, frames + 1)]
+    medians = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
     return {
         "scene": name,
         "resolution": list(scene.camera.resolution),
-        "lights": len(scene.lights),
+        "lights": [light.type for light in scene.lights],
         "points": points.point_total,
         "build_ms": build_ms,
-        "first_frame_ms": {"splat": first_splat, "shadows": first_shadows, "shading": first_shading},
+        "first_frame_ms": first,
         "median_ms": medians,
         "frame_ms": sum(medians.values()),
     }
@@ -104,13 +94,11 @@ def main(argv=None) -> int:
         for stage, ms in [*r["median_ms"].items(), ("frame", r["frame_ms"])]:
             first = r["first_frame_ms"].get(stage)
             table.add_row(
-                r["scene"], str(r["lights"]), f"{r['points']:,}", stage, f"{ms:.1f}", f"{ms / c_ms:.2f}",
+                r["scene"], str(len(r["lights"])), f"{r['points']:,}", stage, f"{ms:.1f}", f"{ms / c_ms:.2f}",
                 "-" if first is None else f"{first:.0f}",
             )  # fmt: skip
     Console(width=160).print(table)
-    print(
-        f"target: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C; sun and point shadows not built yet"
-    )
+    print(f"target: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C")
     if args.json:
         args.json.write_text(json.dumps({"c_ms": c_ms, "target_c": FRAME_TARGET_C, "scenes": rows}, indent=1) + "\n")
     return 0

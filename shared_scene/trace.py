@@ -104,3 +104,21 @@ def sphere_trace(scene: Scene, time: float = 0.0) -> Trace:
         instance.reshape(h, w),
         hit.reshape(h, w),
     )
+
+
+def occluded(scene: Scene, origins: np.ndarray, directions: np.ndarray, lengths: np.ndarray, time: float = 0.0):
+    """Whether the exact field of any instance lies on each segment ``origins + t directions``, 0 < t < ``lengths``
+    (world units, unit directions; ``inf`` for rays to infinity): the march of the module docstring, per instance,
+    in model space."""
+    blocked = np.zeros(len(origins), dtype=bool)
+    for inst in scene.instances:
+        model = scene.model(inst.model)
+        lo, hi = model.bounds()
+        size = float(np.max(hi - lo))
+        pose = instance_pose(inst, time)
+        o = (origins - pose.translation) @ pose.rotation / pose.scale
+        d = directions @ pose.rotation
+        reach = np.minimum(lengths / pose.scale, 1e3 * size)
+        t = _march(EditTable.of(model.edits), o, d, EPSILON * size, t_max=float(np.max(reach, initial=0.0)))
+        blocked |= t < reach
+    return blocked

@@ -15,6 +15,7 @@ import pytest
 
 from claybench import events, pipeline
 from comparisons import ScoreSettings, score
+from comparisons.shadows import shadow_scores
 from offline import ReferenceSettings
 from offline.io import read_reference
 from offline.reference_cache import reference_key
@@ -25,6 +26,7 @@ from shared_scene.errors import ClaybenchError, ClaybenchWarning
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = builtin.get("tiny")
+TINY_VIEW = TINY.scaled(0.25)  # the frames of SMALL's scale
 SMALL = ReferenceSettings(spp=3, seeds=2, mesh_factor=1.0, scale=0.25)  # no other test uses it: not cached yet
 
 
@@ -134,6 +136,8 @@ def test_score_scene_writes_the_report_and_caches_the_reference(pipeline_run):
     first = json.loads((out / "first" / "scores.json").read_text())
     assert first == json.loads((out / "again" / "scores.json").read_text())  # seeded: same inputs, same scores
     assert first["reference"]["scale"] == SMALL.scale and first["realtime"]["resolution"] == [160, 90]
+    assert set(first["shadows"]) == {f"light_{k}" for k in range(len(TINY.lights))}
+    assert all(0.0 <= s["disagree"] < 0.5 and s["pixels"] > 0 for s in first["shadows"].values())
     (frames,) = log.of(events.FramesRendered)
     assert frames.first_ms > 0 and frames.run_ms > 0 and len(log.of(events.PointsBuilt)) == 1
 
@@ -147,7 +151,7 @@ def test_scores_from_values_equal_scores_of_the_folders_read_back(pipeline_run):
     assert reference.meta() == rendered.reference.meta()
     for name, plane in rendered.reference.channels().items():
         assert np.array_equal(plane, reference.channels()[name]), name
-    from_folders = score(frames, reference).to_json()
+    from_folders = dataclasses.replace(score(frames, reference), shadows=shadow_scores(frames, TINY_VIEW)).to_json()
     assert from_folders == json.loads((out / "first" / "scores.json").read_text())
 
 

@@ -123,8 +123,12 @@ def test_eval_prints_the_seed_table_and_writes_json(tmp_path):
 def test_frame_writes_the_gbuffer_and_refuses_to_overwrite(tmp_path):
     r = cli("frame", "tiny", "--out", tmp_path, "--seed", 3, "--runs", 2, "--frame", 2, "--footprint", 3)
     assert r.exit_code == 0, r.output
-    assert "point clouds" in r.output and "splat + resolve" in r.output
+    assert "point clouds" in r.output and "per stage (ms, mean of 2 runs): splat" in r.output
     meta = json.loads((tmp_path / "frame.json").read_text())
+    lights = len(builtin.get("tiny").lights)
+    expected = {"splat", "shading", *(f"shadow.light_{k}" for k in range(lights))}
+    assert [set(run) for run in meta["timing_ms"]] == [expected] * 2
+    assert all(v > 0 for run in meta["timing_ms"] for v in run.values())
     assert meta["seeds"] == [3, 4] and meta["frame"] == 2 and meta["settings"]["footprint"] == 3
     assert len(meta["instance_voxel"]) == len(builtin.get("tiny").instances)
     gbuffer = read_exr(tmp_path / "gbuffer_1.exr")
@@ -186,7 +190,13 @@ def test_gt_writes_the_reference_exr_with_its_variance(tmp_path):
 
 
 def folder_bytes(folder) -> dict:
-    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+    """Each file's bytes; ``frame.json`` without its wall times (``timing_ms``), which no seed fixes."""
+    out = {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+    if "frame.json" in out:
+        meta = json.loads(out["frame.json"])
+        assert all(set(run) >= {"splat"} for run in meta.pop("timing_ms"))
+        out["frame.json"] = json.dumps(meta, sort_keys=True).encode()
+    return out
 
 
 def test_frame_and_gt_give_the_same_bits_for_the_same_seed(tmp_path):

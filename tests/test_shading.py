@@ -85,64 +85,150 @@ def test_direct_light_agrees_with_the_reference_direct_stage(light):
     assert np.abs(rt - gt).mean() < 0.05 * gt.mean() + 4 * np.sqrt(stage.variance[inner].mean())
 
 
-def test_a_spot_shadow_map_shadows_what_the_exact_sphere_shadows():
-    """A ball over a slab under a spot: per covered pixel of the slab, the map's visibility against the exact one
-    (the segment to the light against the analytic ball). Off the shadow's edge they agree everywhere: every
-    disagreement lies within 4 pixels of the exact edge, and the shadow is there (the map's shadow is larger: its
-    area is measured, not asserted, while the imperfect maps are unfinished). The ball's lit top is not shadowed by
-    itself, and the shading uses the map."""
-    from realtime import build_points
-    from realtime.frame.shadows import spot_shadow_map, visibility
-    from realtime.splat import SplatScene
+# How far from the exact edge a map may disagree, in its texels: measured 1.0 (sun), 1.75 (spot) and 1.64 (point)
+# closing the holes; 1.75, 2.41 and 2.81 enlarging the splats, which overhang a silhouette.
+EDGE_TEXELS = {"close": 2.0, "enlarge": 3.0}
+BALL_CENTRE, BALL_RADIUS = np.array([0.0, 0.25, 0.0]), 0.25  # resting on the slab's top at the origin
+SHADOW_LIGHTS = {
+    "sun": Sun(direction=(0.6, -1.0, 0.3), irradiance=2.0),
+    "spot": Spot(position=(1.0, 1.6, 0.5), direction=(-1.0, -1.6, -0.5), intensity=8.0, inner_angle=25, outer_angle=40),
+    "point": Point(position=(0.35, 0.9, 0.25), intensity=2.0),
+}
+
+
+def _ball_shadow(light, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Whether the ball blocks each point's way to the light, and the ball's silhouette circle seen from the light
+    (centre, radius, axis): the circle of the tangent cone's contact, or the great circle across a sun."""
+    if light.type == "sun":
+        d = -np.asarray(light.direction) / np.linalg.norm(light.direction)
+        d, length, axis = np.broadcast_to(d, p.shape), np.full(len(p), np.inf), d
+        centre, rho = BALL_CENTRE, BALL_RADIUS
+    else:
+        to_light = np.asarray(light.position) - p
+        length = np.linalg.norm(to_light, axis=-1)
+        d = to_light / length[:, None]
+        v = BALL_CENTRE - np.asarray(light.position)
+        dist = np.linalg.norm(v)
+        axis = v / dist
+        centre = BALL_CENTRE - axis * BALL_RADIUS**2 / dist
+        rho = BALL_RADIUS * np.sqrt(1.0 - (BALL_RADIUS / dist) ** 2)
+    oc = p - BALL_CENTRE
+    b = (oc * d).sum(-1)
+    disc = b * b - ((oc * oc).sum(-1) - BALL_RADIUS**2)
+    t = -b - np.sqrt(np.maximum(disc, 0.0))
+    blocked = (disc > 0) & (t > 0) & (t < length)
+    u = np.cross(axis, [0.0, 1.0, 0.0] if abs(axis[1]) < 0.9 else [1.0, 0.0, 0.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(axis, u)
+    phi = np.linspace(0.0, 2.0 * np.pi, 4096, endpoint=False)[:, None]
+    return blocked, centre + rho * (np.cos(phi) * u + np.sin(phi) * w)
+
+
+def ball_scene(light) -> Scene:
+    """The ball resting on the slab under ``light``, seen from above."""
     from shared_scene.primitives import Ellipsoid
 
-    centre, radius = np.array([0.0, 0.45, 0.0]), 0.25
     model = Model(
         name="ball_on_slab",
         edits=(
             Cuboid(half_extents=(1.5, 0.05, 1.5), translation=(0.0, -0.05, 0.0), roughness=0.8),
-            Ellipsoid(radii=(radius,) * 3, translation=tuple(centre), roughness=0.8),
+            Ellipsoid(radii=(BALL_RADIUS,) * 3, translation=tuple(BALL_CENTRE), roughness=0.8),
         ),
         resolution=256,
     )
-    spot = Spot(position=(0.3, 2.0, 0.2), direction=(-0.15, -1.0, -0.1), intensity=8.0, inner_angle=25, outer_angle=40)
-    scene = Scene(
+    return Scene(
         models=(model,),
         instances=(Instance(model="ball_on_slab"),),
-        camera=Camera(position=(0.0, 3.0, 0.01), target=(0, 0, 0), fov_y=45, resolution=(160, 160)),
-        lights=(spot,),
+        camera=Camera(position=(0.2, 2.5, 0.8), target=(0.1, 0, 0), fov_y=45, resolution=(200, 200)),
+        lights=(light,),
         environment=ConstantEnvironment(radiance=(0.0, 0.0, 0.0)),
     )
+
+
+def _texels_to_edge(shadow, q: np.ndarray, silhouette: np.ndarray) -> np.ndarray:
+    """Each point's distance, in the map's texels, to the ball's silhouette as the map sees it."""
+    from shared_scene.camera import CameraFrame
+
+    frame = CameraFrame.of(shadow.camera)
+    x, y, _ = frame.project(q)
+    sx, sy, sz = frame.project(silhouette)
+    sx, sy = sx[sz > 0], sy[sz > 0]
+    if len(sx) == 0:  # the ball is behind this map's view: no edge of its shadow lies in it
+        return np.full(len(q), np.inf)
+    return np.hypot(x[:, None] - sx[None], y[:, None] - sy[None]).min(-1)
+
+
+@pytest.mark.parametrize("holes", ["close", "enlarge"])
+@pytest.mark.parametrize("kind", sorted(SHADOW_LIGHTS))
+def test_shadow_maps_shadow_what_the_exact_ball_shadows(kind, holes):
+    """A ball resting on a slab under a sun (cascades), a spot (one map) or a point light (a cube of six, the shadow
+    over several faces), seen from above, with either way of handling the maps' holes: per covered pixel of the
+    floor, the maps' visibility against the exact one (the way to the light against the analytic ball). Every
+    disagreement lies within EDGE_TEXELS of the exact edge, measured in the map the pixel was looked up in, and
+    shadows too much (no leaks, the floor by the contact point included); the ball's lit top is not shadowed by
+    itself; and the shading uses the maps. The shadow's area against the exact one is not asserted (measured
+    1.08–1.18 closing the holes, 1.17–1.28 enlarging the splats)."""
+    from realtime import build_points
+    from realtime.frame.shadows import light_maps
+    from realtime.splat import SplatScene
+
+    light = SHADOW_LIGHTS[kind]
+    scene = ball_scene(light)
     points = SplatScene.of(build_points(scene))
-    settings = FrameSettings(jitter=False)
+    settings = FrameSettings(jitter=False, cascade_resolution=256, shadow_holes=holes)
     frames = render_frames(scene, settings, points=points)
     gb = frames.runs[0]
     floor = gb.coverage & (gb.position[..., 1] < 0.01)
-    shadow = spot_shadow_map(points, scene, spot, settings, seed=0, frame=0)
-    got = np.ones(floor.shape)
-    got[floor] = visibility(shadow, gb.position[floor], gb.normal[floor], settings.shadow_bias)
-    p = gb.position
-    to_light = np.asarray(spot.position) - p
-    length = np.linalg.norm(to_light, axis=-1)
-    d = to_light / np.maximum(length, 1e-9)[..., None]
-    oc = p - centre
-    b = (oc * d).sum(-1)
-    disc = b * b - ((oc * oc).sum(-1) - radius**2)
-    t = -b - np.sqrt(np.maximum(disc, 0.0))
-    exact = np.where(floor & (disc > 0) & (t > 0) & (t < length), 0.0, 1.0)
-    assert (exact[floor] == 0).sum() > 200  # a real shadow, inside the map
-    edge = np.zeros_like(floor)
-    edge[1:, :] |= exact[1:, :] != exact[:-1, :]
-    edge[:, 1:] |= exact[:, 1:] != exact[:, :-1]
-    near_edge = edge.copy()
-    for _ in range(4):
-        near_edge[1:] |= near_edge[:-1].copy()
-        near_edge[:-1] |= near_edge[1:].copy()
-        near_edge[:, 1:] |= near_edge[:, :-1].copy()
-        near_edge[:, :-1] |= near_edge[:, 1:].copy()
-    wrong = floor & (got != exact)
-    assert not (wrong & ~near_edge).any()
-    assert (got[floor] == 0).sum() >= (exact[floor] == 0).sum()  # larger, never smaller: no leaks
-    top = gb.coverage & (gb.position[..., 1] > centre[1] + 0.1)
-    assert visibility(shadow, gb.position[top], gb.normal[top], settings.shadow_bias).min() == 1.0
-    assert frames.layers[0]["direct.light_0"][floor & (got == 0)].max() == 0.0  # the shading uses the map
+    p, n, z = gb.position[floor], gb.normal[floor], gb.depth[floor]
+    maps = light_maps(points, scene, light, settings, seed=0, frame=0)
+    got = maps.visibility(p, n, z, settings.shadow_bias)
+    blocked, silhouette = _ball_shadow(light, p)
+    exact = np.where(blocked, 0.0, 1.0)
+    assert (exact == 0).sum() > 300  # a real shadow, inside the maps
+    wrong = got != exact
+    which = maps.which(p, z)
+    texels = np.zeros(len(p))
+    for i, shadow in enumerate(maps.maps):
+        here = wrong & (which == i)
+        texels[here] = _texels_to_edge(shadow, p[here], silhouette)
+    assert np.all(texels[wrong] <= EDGE_TEXELS[holes])
+    assert np.all(got[blocked] == 0.0)  # no light leaks through the ball: every error shadows too much
+    contact = np.linalg.norm(p, axis=-1) < 0.3  # the floor by the ball's foot, where the camera sees past it
+    assert (contact & blocked).sum() > 3  # so the no-leak check covers it
+    top = gb.coverage & (gb.position[..., 1] > 2 * BALL_RADIUS - 0.1)
+    assert maps.visibility(gb.position[top], gb.normal[top], gb.depth[top], settings.shadow_bias).min() == 1.0
+    lit_floor = frames.layers[0]["direct.light_0"][floor]
+    assert lit_floor[got == 0].max() == 0.0  # the shading uses the maps
+
+
+@pytest.mark.parametrize("kind", ["sun", "point"])
+def test_exact_visibility_marches_the_field_as_the_analytic_ball(kind):
+    """shared_scene.trace.occluded from points just above the slab (outside the ball) towards the light: blocked
+    exactly where the segment meets the analytic ball, but for points whose ray grazes it within 1e-3."""
+    from comparisons.shadows import light_rays
+    from shared_scene.trace import occluded
+
+    light = SHADOW_LIGHTS[kind]
+    rng = np.random.default_rng(3)
+    p = np.c_[rng.uniform(-1.2, 1.2, 4000), np.full(4000, 0.01), rng.uniform(-1.2, 1.2, 4000)]
+    p = p[np.linalg.norm(p - BALL_CENTRE, axis=-1) > BALL_RADIUS + 0.01]  # outside the ball, by its foot too
+    d, length = light_rays(light, p)
+    got = occluded(ball_scene(light), p, np.ascontiguousarray(d), length)
+    blocked, _ = _ball_shadow(light, p)
+    oc = p - BALL_CENTRE
+    miss = np.linalg.norm(oc - (oc * d).sum(-1, keepdims=True) * d, axis=-1) - BALL_RADIUS
+    assert blocked.sum() > 100 and np.all((got == blocked) | (np.abs(miss) < 1e-3))
+
+
+def test_shadow_scores_count_the_maps_leaks_and_overshadowing():
+    """Under the sun, the shadow scores of a frame against the exact field: no leaks (the analytic test above),
+    a little overshadowing at the edge, and disagree = leak + over."""
+    from comparisons.shadows import shadow_scores
+
+    scene = ball_scene(SHADOW_LIGHTS["sun"])
+    frames = render_frames(scene, FrameSettings(jitter=False, cascade_resolution=256), runs=2)
+    scores = shadow_scores(frames, scene)["light_0"]
+    assert scores["pixels"] == sum(int(gb.coverage.sum()) for gb in frames.runs)
+    assert scores["leak"] < 1e-3 and 0.0 < scores["over"] < 0.02
+    assert scores["disagree"] == pytest.approx(scores["leak"] + scores["over"])
+    assert scores["bias"] == pytest.approx(scores["leak"] - scores["over"])

@@ -5,9 +5,8 @@
 ``L = Σ_k f(wi, wo_k) cos θ_k · E_k(p) · V_k(p)``, with p the pixel's world position, ``wi`` towards the eye (the
 pinhole: a thin lens's blur is the splatter's, its per-sample view directions are not modelled), ``wo_k`` towards
 light k and the shading frame built on the gbuffer normal (the BSDF is isotropic, so any tangent serves).
-Visibility V comes from each light's shadow map where it has one (:mod:`realtime.frame.shadows`: spot lights), else
-1 (the sun and point lights stay unshadowed until their maps land); the environment's light (AO and sky) is absent;
-the scores say both.
+Visibility V comes from each light's shadow maps (:mod:`realtime.frame.shadows`), or is 1 with shadows off; the
+environment's light (AO and sky) is absent, and the scores say so.
 """
 
 from __future__ import annotations

@@ -1,13 +1,31 @@
-"""Shadow maps splatted from the point clouds by the same splatter as the frame (the seed's imperfect shadow maps),
-first for spot lights: a perspective view from the spot along its axis covering its outer cone.
+"""Shadow maps splatted from the point clouds by the same splatter as the frame (the seed's imperfect shadow maps):
+a perspective view from each spot along its axis covering its outer cone, and cascades for each sun.
 
-Map: the splatter's gbuffer depth of a ``shadow_resolution``² view (no jitter; the russian roulette thins the points
-at the map's own pixel size, the imperfect part), ∞ where nothing is drawn. Lookup of a world point p with normal n:
+Sun cascades: the camera's view depths over the scene's box, [z_0, z_N], split by the practical scheme
+``z_i = λ z_0 (z_N / z_0)^{i/N} + (1 − λ)(z_0 + (z_N − z_0) i / N)`` (λ = ``cascade_lambda``, N = ``cascades``).
+Cascade i covers the bounding sphere (centre c, radius r) of the frustum slice [z_i, z_{i+1}], its centre snapped
+to whole texels across the sun so a moving camera does not make the map's edges crawl. Its map looks along the
+sun's direction from ``c − SUN_DISTANCE · r · d``, with the field of view that spans r at c: a perspective view so
+distant that its rays diverge by at most atan(1 / SUN_DISTANCE) (0.06°), the splatter's near-orthographic
+projection, with every caster between the sun and the sphere in front of it. A point is looked up in the first
+cascade whose slice holds its view depth.
+
+Map: the splatter's gbuffer depth of a light's square view (a spot's is ``shadow_resolution`` texels a side; no
+jitter; the russian roulette thins the points at the map's own pixel size, the imperfect part), ∞ where nothing is
+drawn. Holes between thinned splats
+(``shadow_holes``): ``"enlarge"`` draws the frame's splats, ``footprint`` texels a side, which overlap but overhang a
+silhouette by a texel; ``"close"`` draws one-texel splats and fills the holes by a morphological closing
+(:func:`closing`), which keeps silhouettes in place. Lookup of a world point p with normal n:
 project p into the map (:meth:`shared_scene.camera.CameraFrame.project`) to (x, y, z); p is lit when
-``z ≤ D[⌊y⌋, ⌊x⌋] + b``, with the slope-scaled bias ``b = shadow_bias · texel(z) · (1 + tan θ)``, ``texel(z) =
-2 z tan(fov / 2) / R`` a texel's size at depth z and θ the angle between n and the direction to the light; points
-outside the map are outside the cone, where the spot gives nothing anyway. Sun cascades and point-light paraboloids
-are not built yet: those lights stay unshadowed.
+``z ≤ D[⌊y⌋, ⌊x⌋] + b``, with the slope-scaled bias ``b = shadow_bias · texel(z) · (1 + s)``: ``texel(z) =
+2 z tan(fov / 2) / R`` is a texel's size at depth z, and ``s = (|n·r| + |n·u|) z / |n·(p − o)|`` the depth the
+surface's tangent plane gains over one texel across and one up in the map's own projection (o, r, u: the view's
+position, right and up axes), so the bias follows the slope at a map's corners as at its centre; points outside a
+spot's map are outside its cone, where the spot gives nothing anyway.
+
+Point lights: a cube of six 90° views along ±x, ±y, ±z (``point_resolution``² each); a point is looked up in the
+face of its direction's largest component. The seed's dual paraboloid would take two maps, but the splatter
+projects in perspective only.
 """
 
 from __future__ import annotations
@@ -18,13 +36,18 @@ import numpy as np
 
 from shared_scene.camera import CameraFrame
 from shared_scene.lights.spot import perpendicular_up
-from shared_scene.scene import Camera, Scene, Spot
+from shared_scene.motion import instance_pose
+from shared_scene.scene import Camera, Point, Scene, Spot, Sun
 
 from ..gbuffer import GBuffer
 from ..settings import FrameSettings
 from ..splat import SplatScene, splat
+from ..stage_times import StageTimes
 
 CONE_MARGIN_DEG = 1.0  # the map covers the outer cone plus this, so its edge texels are inside it
+MIN_FACING = 0.05  # |cos| between a normal and the view ray below which the slope is held (grazing surfaces)
+SUN_DISTANCE = 1000.0  # a cascade's view sits this many sphere radii from its centre
+CUBE_AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 
 
 @dataclass(frozen=True)
@@ -46,30 +69,175 @@ def spot_camera(light: Spot, resolution: int) -> Camera:
     )
 
 
-def spot_shadow_map(
-    points: SplatScene, scene: Scene, light: Spot, settings: FrameSettings, seed: int, frame: int
-) -> ShadowMap:
-    """The spot's shadow map of ``scene``'s instances (module docstring)."""
-    camera = spot_camera(light, settings.shadow_resolution)
+def cascade_splits(near: float, far: float, count: int, lam: float) -> np.ndarray:
+    """The practical split scheme's N + 1 view depths (module docstring)."""
+    i = np.arange(count + 1) / count
+    return lam * near * (far / near) ** i + (1.0 - lam) * (near + (far - near) * i)
+
+
+def scene_box(scene: Scene, t: float) -> tuple[np.ndarray, np.ndarray]:
+    """The world box of every instance's model box at time ``t``."""
+    models = {m.name: m for m in scene.models}
+    corners = []
+    for inst in scene.instances:
+        lo, hi = models[inst.model].bounds()
+        box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+        corners.append(instance_pose(inst, t).apply(box))
+    corners = np.concatenate(corners)
+    return corners.min(0), corners.max(0)
+
+
+def sun_cameras(scene: Scene, light: Sun, settings: FrameSettings, t: float = 0.0) -> tuple[np.ndarray, list[Camera]]:
+    """The cascade splits and each cascade's view of the sun (module docstring); no cascade when the scene's box
+    lies wholly behind the camera."""
+    eye = CameraFrame.of(scene.camera)
+    lo, hi = scene_box(scene, t)
+    box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    depths = (box - eye.position) @ eye.forward
+    near = max(scene.camera.near_clip, depths.min())
+    far = min(scene.camera.far_clip, depths.max())
+    if far <= near:
+        return np.zeros(0), []
+    splits = cascade_splits(near, far, settings.cascades, settings.cascade_lambda)
+    d = np.asarray(light.direction, dtype=np.float64)
+    d /= np.linalg.norm(d)
+    up = np.asarray(perpendicular_up(d), dtype=np.float64)
+    across = np.cross(d, up)
+    across /= np.linalg.norm(across)
+    up = np.cross(across, d)
+    tx, ty = eye.tan_half_fov * eye.aspect, eye.tan_half_fov
+    cameras = []
+    for z0, z1 in zip(splits[:-1], splits[1:], strict=True):
+        corners = np.array(
+            [eye.position + z * (eye.forward + sx * tx * eye.right + sy * ty * eye.up)
+             for z in (z0, z1) for sx in (-1, 1) for sy in (-1, 1)]
+        )  # fmt: skip
+        centre = corners.mean(0)
+        radius = float(np.linalg.norm(corners - centre, axis=-1).max())
+        texel = 2.0 * radius / settings.cascade_resolution
+        centre = centre + sum(axis * (texel * np.round(centre @ axis / texel) - centre @ axis) for axis in (across, up))
+        distance = SUN_DISTANCE * radius
+        cameras.append(
+            Camera(
+                position=tuple(centre - distance * d),
+                target=tuple(centre),
+                up=tuple(up),
+                fov_y=float(np.degrees(2.0 * np.arctan(1.0 / SUN_DISTANCE))),
+                resolution=(settings.cascade_resolution,) * 2,
+                near_clip=1e-3 * radius,
+                far_clip=2.0 * distance + float(np.linalg.norm(hi - lo)),
+            )
+        )
+    return splits, cameras
+
+
+def light_map(points: SplatScene, scene: Scene, camera: Camera, settings: FrameSettings, seed: int, frame: int):
+    """The depth map of ``scene``'s instances seen from ``camera`` (a light's view), ∞ where nothing is drawn, its
+    holes handled as ``settings.shadow_holes`` says (module docstring)."""
     view = scene.model_copy(update={"camera": camera})
-    gb = splat(points, view, settings.replace(jitter=False), seed, frame)
-    return ShadowMap(camera, np.where(gb.coverage, gb.depth, np.inf).astype(np.float64))
+    close = settings.shadow_holes == "close"
+    gb = splat(points, view, settings.replace(jitter=False, footprint=1 if close else settings.footprint), seed, frame)
+    depth = np.where(gb.coverage, gb.depth, np.inf).astype(np.float64)
+    return ShadowMap(camera, closing(depth) if close else depth)
 
 
-def spot_visibilities(
-    gbuffer: GBuffer, points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int
+def closing(depth: np.ndarray) -> np.ndarray:
+    """The 3×3 morphological closing of a depth map's nearness: each texel takes the nearest depth of its 3×3, then
+    the farthest of those. A hole narrower than two texels inside a surface is filled; a silhouette against what lies
+    behind it grows by one texel and shrinks back by one, so it stays where it was."""
+    return _window(np.maximum, _window(np.minimum, depth))
+
+
+def _window(op, image: np.ndarray) -> np.ndarray:
+    padded = np.pad(image, 1, mode="edge")
+    h, w = image.shape
+    out = padded[1 : h + 1, 1 : w + 1].copy()
+    for dy in range(3):
+        for dx in range(3):
+            out = op(out, padded[dy : dy + h, dx : dx + w])
+    return out
+
+
+def cube_cameras(light: Point, resolution: int) -> list[Camera]:
+    """The six faces' views of the point light, in :data:`CUBE_AXES` order (module docstring)."""
+    return [
+        Camera(
+            position=light.position,
+            target=tuple(np.asarray(light.position) + axis),
+            up=tuple(perpendicular_up(axis)),
+            fov_y=90.0,
+            resolution=(resolution, resolution),
+            near_clip=1e-3,
+        )
+        for axis in CUBE_AXES
+    ]
+
+
+def visibilities(
+    gbuffer: GBuffer,
+    points: SplatScene,
+    scene: Scene,
+    settings: FrameSettings,
+    seed: int,
+    frame: int,
+    times: StageTimes | None = None,
 ) -> dict[int, np.ndarray]:
-    """{light index: (H, W) visibility} of every spot light, its map looked up at the gbuffer's covered pixels (1
-    elsewhere)."""
+    """{light index: (H, W) visibility} of every light, from its maps at the gbuffer's covered pixels (1
+    elsewhere); ``times`` gets each light's pass as ``shadow.light_<i>``."""
     covered = gbuffer.coverage
+    p, n, z = gbuffer.position[covered], gbuffer.normal[covered], gbuffer.depth[covered]
+    times = times or StageTimes()
     out = {}
     for k, light in enumerate(scene.lights):
-        if light.type == "spot":
-            shadow = spot_shadow_map(points, scene, light, settings, seed, frame)
-            v = np.ones(covered.shape)
-            v[covered] = visibility(shadow, gbuffer.position[covered], gbuffer.normal[covered], settings.shadow_bias)
-            out[k] = v
+        with times(f"shadow.light_{k}"):
+            maps = light_maps(points, scene, light, settings, seed, frame)
+            out[k] = np.ones(covered.shape)
+            out[k][covered] = maps.visibility(p, n, z, settings.shadow_bias)
     return out
+
+
+@dataclass(frozen=True)
+class LightMaps:
+    """A light's shadow maps, and which one a point is looked up in: a spot's only map, the cascade whose slice
+    holds the point's view depth (``splits``: cascade i covers [z_i, z_{i+1})), or the cube face of the point's
+    direction from ``centre`` (the point light)."""
+
+    maps: list[ShadowMap]
+    splits: np.ndarray | None = None
+    centre: np.ndarray | None = None
+
+    def which(self, positions: np.ndarray, view_depth: np.ndarray) -> np.ndarray:
+        """The index of the map each point (N, 3) at camera view depth (N,) is looked up in (``len(maps)``: none,
+        outside the cascades)."""
+        if self.splits is not None:
+            i = np.searchsorted(self.splits, view_depth, side="right") - 1
+            return np.where(i < 0, len(self.maps), i)
+        if self.centre is not None:
+            return np.argmax((positions - self.centre) @ CUBE_AXES.T, axis=-1)
+        return np.zeros(len(positions), dtype=np.int64)
+
+    def visibility(self, positions, normals, view_depth, bias_texels: float) -> np.ndarray:
+        """:func:`visibility` of each point in its map (:meth:`which`); 1 where it has none."""
+        which = self.which(positions, view_depth)
+        out = np.ones(len(positions))
+        for i, shadow in enumerate(self.maps):
+            here = which == i
+            out[here] = visibility(shadow, positions[here], normals[here], bias_texels)
+        return out
+
+
+def light_maps(points: SplatScene, scene: Scene, light, settings: FrameSettings, seed: int, frame: int) -> LightMaps:
+    """The shadow maps of ``light`` over ``scene``'s instances (module docstring)."""
+
+    def draw(cameras):
+        return [light_map(points, scene, c, settings, seed, frame) for c in cameras]
+
+    if light.type == "spot":
+        return LightMaps(draw([spot_camera(light, settings.shadow_resolution)]))
+    if light.type == "sun":
+        splits, cameras = sun_cameras(scene, light, settings, frame * settings.frame_dt)
+        return LightMaps(draw(cameras), splits=splits)
+    return LightMaps(draw(cube_cameras(light, settings.point_resolution)), centre=np.asarray(light.position))
 
 
 def visibility(shadow: ShadowMap, positions: np.ndarray, normals: np.ndarray, bias_texels: float) -> np.ndarray:
@@ -82,9 +250,9 @@ def visibility(shadow: ShadowMap, positions: np.ndarray, normals: np.ndarray, bi
     inside = (z > 0) & (ix >= 0) & (ix < r) & (iy >= 0) & (iy < r)
     nearest = np.full(len(positions), np.inf)
     nearest[inside] = shadow.depth[iy[inside], ix[inside]]
-    towards = frame.position - positions
-    towards /= np.maximum(np.linalg.norm(towards, axis=-1, keepdims=True), 1e-12)
-    cos = np.clip(np.abs((towards * normals).sum(-1)), 0.05, 1.0)
+    rel = positions - frame.position
+    facing = np.maximum(np.abs((rel * normals).sum(-1)), MIN_FACING * np.linalg.norm(rel, axis=-1))
+    slope = (np.abs(normals @ frame.right) + np.abs(normals @ frame.up)) * z / facing
     texel = 2.0 * z * frame.tan_half_fov / r
-    bias = bias_texels * texel * (1.0 + np.sqrt(1.0 - cos * cos) / cos)
+    bias = bias_texels * texel * (1.0 + slope)
     return np.where(~inside | (z <= nearest + bias), 1.0, 0.0)

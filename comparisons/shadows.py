@@ -1,0 +1,73 @@
+"""Shadow scores: each light's shadow-map visibility against exact visibility at the same points.
+
+At every covered pixel of a run, the point p the frame shaded (the pixel's ray, through its centre less the run's
+jitter, at the gbuffer's depth: :mod:`realtime.splat.resolve`, rebuilt from what the EXR stores so a frame in
+memory and one read back score the same) is lifted ``LIFT`` level-0 voxels of its instance along its normal
+and a ray is marched through the exact field towards the light (:func:`shared_scene.trace.occluded`): to a spot's
+or point light's position, or against a sun's direction to infinity. V_exact = 1 when nothing lies on it.
+Per light, over the covered pixels of all runs: ``disagree`` = P(V ≠ V_exact), ``leak`` = P(V = 1, V_exact = 0)
+(light where the exact field casts shadow), ``over`` = P(V = 0, V_exact = 1) (shadow where it is lit), and the
+signed ``bias`` = leak − over. Visibility is binary today, so disagree = leak + over.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from realtime import Frames
+from realtime.sampling import frame_jitter
+from shared_scene.camera import CameraFrame
+from shared_scene.scene import Scene
+from shared_scene.trace import occluded
+
+LIFT = 1.5  # level-0 voxels along the normal, off the splatted surface before the exact march
+
+
+def light_rays(light, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit directions (N, 3) from the points ``p`` (N, 3) towards ``light`` and the distances to it (∞ for a
+    sun)."""
+    if light.type == "sun":
+        d = -np.asarray(light.direction, dtype=np.float64)
+        return np.broadcast_to(d / np.linalg.norm(d), p.shape), np.full(len(p), np.inf)
+    to_light = np.asarray(light.position, dtype=np.float64) - p
+    length = np.linalg.norm(to_light, axis=-1)
+    return to_light / np.maximum(length, 1e-12)[:, None], length
+
+
+def shaded_points(depth: np.ndarray, scene: Scene, jitter: tuple[float, float]) -> np.ndarray:
+    """(H, W, 3) world points at view depth ``depth`` (H, W) on the rays through the pixel centres less ``jitter``."""
+    frame = CameraFrame.of(scene.camera)
+    h, w = depth.shape
+    ys, xs = np.divmod(np.arange(w * h), w)
+    origin, d = frame.pinhole_ray(xs + 0.5 - jitter[0], ys + 0.5 - jitter[1])
+    t = depth.ravel().astype(np.float64) / (d @ frame.forward)
+    return (origin + t[:, None] * d).reshape(h, w, 3)
+
+
+def shadow_scores(frames: Frames, scene: Scene) -> dict:
+    """{``light_<i>``: {pixels, disagree, leak, over, bias}} for every light the frames shadowed (module
+    docstring); empty when they carry no visibility."""
+    if not frames.visibility:
+        return {}
+    meta = frames.meta
+    voxel = np.asarray(meta["instance_voxel"], dtype=np.float64)
+    counts: dict[int, np.ndarray] = {}  # light -> [pixels, leak, over]
+    for gb, seen, seed in zip(frames.runs, frames.visibility, meta["seeds"], strict=True):
+        covered = gb.coverage
+        jitter = frame_jitter(seed, meta["frame"]) if meta["settings"]["jitter"] else (0.0, 0.0)
+        p = shaded_points(gb.depth, scene, jitter)[covered]
+        n = gb.normal[covered]
+        lifted = p + (LIFT * voxel[gb.instance[covered].astype(np.int64)])[:, None] * n
+        for k, v in seen.items():
+            d, length = light_rays(scene.lights[k], lifted)
+            lit_exactly = ~occluded(scene, lifted, np.ascontiguousarray(d), length)
+            lit = v[covered] > 0.5
+            row = np.array([covered.sum(), (lit & ~lit_exactly).sum(), (~lit & lit_exactly).sum()], dtype=np.float64)
+            counts[k] = counts.get(k, 0.0) + row
+    out = {}
+    for k, (pixels, leak, over) in sorted(counts.items()):
+        leak, over = leak / max(pixels, 1.0), over / max(pixels, 1.0)
+        out[f"light_{k}"] = {
+            "pixels": int(pixels), "disagree": leak + over, "leak": leak, "over": over, "bias": leak - over,
+        }  # fmt: skip
+    return out
