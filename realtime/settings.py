@@ -30,7 +30,7 @@ class FrameSettings(Settings):
     shadow_bias: float = 1.5  # depth bias in texels at the texel's depth, scaled by 1 + the slope (shadows)
     point_resolution: int = 128  # texels along a side of each of a point light's six cube faces
     cascades: int = 3  # sun shadow cascades over the camera's view depths
-    cascade_resolution: int = 1024  # texels along a side of each cascade's map
+    cascade_resolution: int = 512  # texels along a side of each cascade's map
     cascade_lambda: float = 0.7  # cascade splits: 1 logarithmic, 0 uniform in view depth
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
 

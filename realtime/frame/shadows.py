@@ -32,8 +32,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import drjit as dr
 import numpy as np
 
+from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
 from shared_scene.lights.spot import perpendicular_up
 from shared_scene.motion import instance_pose
@@ -43,6 +45,9 @@ from ..gbuffer import GBuffer
 from ..settings import FrameSettings
 from ..splat import SplatScene, splat
 from ..stage_times import StageTimes
+
+_m = array_module()
+Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
 
 CONE_MARGIN_DEG = 1.0  # the map covers the outer cone plus this, so its edge texels are inside it
 MIN_FACING = 0.05  # |cos| between a normal and the view ray below which the slope is held (grazing surfaces)
@@ -145,16 +150,21 @@ def closing(depth: np.ndarray) -> np.ndarray:
     """The 3×3 morphological closing of a depth map's nearness: each texel takes the nearest depth of its 3×3, then
     the farthest of those. A hole narrower than two texels inside a surface is filled; a silhouette against what lies
     behind it grows by one texel and shrinks back by one, so it stays where it was."""
-    return _window(np.maximum, _window(np.minimum, depth))
+    h, w = depth.shape
+    near = _window(dr.minimum, Float(np.ascontiguousarray(depth.ravel(), dtype=np.float32)), h, w)
+    dr.eval(near)
+    return _window(dr.maximum, near, h, w).numpy().astype(np.float64).reshape(h, w)
 
 
-def _window(op, image: np.ndarray) -> np.ndarray:
-    padded = np.pad(image, 1, mode="edge")
-    h, w = image.shape
-    out = padded[1 : h + 1, 1 : w + 1].copy()
-    for dy in range(3):
-        for dx in range(3):
-            out = op(out, padded[dy : dy + h, dx : dx + w])
+def _window(op, image, h: int, w: int):
+    """``op`` over each texel's 3×3 neighbourhood (edges clamped)."""
+    i = dr.arange(UInt32, h * w)
+    x, y = _m.Int32(i % w), _m.Int32(i // w)
+    out = image
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            xs, ys = dr.clip(x + dx, 0, w - 1), dr.clip(y + dy, 0, h - 1)
+            out = op(out, dr.gather(Float, image, UInt32(ys * w + xs)))
     return out
 
 
@@ -217,13 +227,14 @@ class LightMaps:
         return np.zeros(len(positions), dtype=np.int64)
 
     def visibility(self, positions, normals, view_depth, bias_texels: float) -> np.ndarray:
-        """:func:`visibility` of each point in its map (:meth:`which`); 1 where it has none."""
-        which = self.which(positions, view_depth)
-        out = np.ones(len(positions))
+        """:func:`visibility` of each point in its map (:meth:`which`); 1 where it has none. One kernel for all the
+        maps."""
+        which = UInt32(np.ascontiguousarray(self.which(positions, view_depth), dtype=np.uint32))
+        p, n = _device3(positions), _device3(normals)
+        out = dr.full(Float, 1.0, len(positions))
         for i, shadow in enumerate(self.maps):
-            here = which == i
-            out[here] = visibility(shadow, positions[here], normals[here], bias_texels)
-        return out
+            out = dr.select(which == i, _lit(shadow, p, n, bias_texels), out)
+        return out.numpy().astype(np.float64)
 
 
 def light_maps(points: SplatScene, scene: Scene, light, settings: FrameSettings, seed: int, frame: int) -> LightMaps:
@@ -243,16 +254,29 @@ def light_maps(points: SplatScene, scene: Scene, light, settings: FrameSettings,
 def visibility(shadow: ShadowMap, positions: np.ndarray, normals: np.ndarray, bias_texels: float) -> np.ndarray:
     """1 where the points (N, 3) with normals (N, 3) see the light, 0 where the map holds something nearer
     (module docstring)."""
+    return _lit(shadow, _device3(positions), _device3(normals), bias_texels).numpy().astype(np.float64)
+
+
+def _lit(shadow: ShadowMap, p, n, bias_texels: float):
+    """:func:`visibility` on device arrays, as a lazy Float."""
     frame = CameraFrame.of(shadow.camera)
-    x, y, z = frame.project(positions)
+    o, forward, right, up = (Array3f(*map(float, v)) for v in (frame.position, frame.forward, frame.right, frame.up))
     r = shadow.depth.shape[0]
-    ix, iy = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
+    rel = p - o
+    z = dr.dot(rel, forward)
+    sx, sy = dr.dot(rel, right) / z, dr.dot(rel, up) / z
+    x = (sx / (frame.tan_half_fov * frame.aspect) + 1.0) * (0.5 * r)
+    y = (1.0 - sy / frame.tan_half_fov) * (0.5 * r)
+    ix, iy = _m.Int32(dr.floor(x)), _m.Int32(dr.floor(y))
     inside = (z > 0) & (ix >= 0) & (ix < r) & (iy >= 0) & (iy < r)
-    nearest = np.full(len(positions), np.inf)
-    nearest[inside] = shadow.depth[iy[inside], ix[inside]]
-    rel = positions - frame.position
-    facing = np.maximum(np.abs((rel * normals).sum(-1)), MIN_FACING * np.linalg.norm(rel, axis=-1))
-    slope = (np.abs(normals @ frame.right) + np.abs(normals @ frame.up)) * z / facing
-    texel = 2.0 * z * frame.tan_half_fov / r
-    bias = bias_texels * texel * (1.0 + slope)
-    return np.where(~inside | (z <= nearest + bias), 1.0, 0.0)
+    depth = Float(np.ascontiguousarray(shadow.depth.ravel(), dtype=np.float32))
+    nearest = dr.gather(Float, depth, UInt32(dr.select(inside, iy * r + ix, 0)), inside)
+    facing = dr.maximum(dr.abs(dr.dot(rel, n)), MIN_FACING * dr.norm(rel))
+    slope = (dr.abs(dr.dot(n, right)) + dr.abs(dr.dot(n, up))) * z / facing
+    bias = bias_texels * (2.0 * frame.tan_half_fov / r) * z * (1.0 + slope)
+    return dr.select(~inside | (z <= nearest + bias), 1.0, 0.0)
+
+
+def _device3(a: np.ndarray):
+    a = np.asarray(a, dtype=np.float32).reshape(-1, 3)
+    return Array3f(*(Float(np.ascontiguousarray(a[:, i])) for i in range(3)))
