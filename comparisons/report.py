@@ -1,6 +1,7 @@
 """``report.html``: one self-contained page (every image and plot inlined, no network) a person can read.
 
-Sections: what was compared; the score tables; realtime and reference side by side: radiance drawn on canvases
+Sections: what was compared; the score tables; with radiance, a viewer (:func:`viewer`: zoom, pan, flip, exposure,
+the value under the cursor) over realtime and reference; realtime and reference side by side: radiance drawn on canvases
 under one exposure slider (``L · 2^EV``, then sRGB-encoded, as the PNG previews are), display images (albedo,
 normals) as PNG; the error heatmaps; the
 setting sweeps when there are any. The page records its own health for tests: ``body[data-ready]`` once every image
@@ -18,7 +19,7 @@ import json
 
 import numpy as np
 
-from shared_scene.imageio import linear_to_srgb
+from shared_scene.imageio import linear_to_srgb, stage_image, stage_names
 
 from .geometry import vec
 from .plots import sweep_plot
@@ -54,9 +55,89 @@ function redraw() {
   const ev = +document.getElementById('ev').value;
   document.getElementById('ev-value').textContent = ev.toFixed(1);
   document.querySelectorAll('canvas[data-linear]').forEach(c => draw(c, ev));
+  drawView();
+}
+const viewer = {index: 0, zoom: 1, x: 0, y: 0, images: [], drag: null};
+function viewerSetup() {
+  const node = document.getElementById('viewer-data');
+  if (!node) return;
+  viewer.images = JSON.parse(node.textContent).map(v => {
+    const bytes = Uint8Array.from(atob(v.data), c => c.charCodeAt(0));
+    return {name: v.name, w: v.width, h: v.height, pixels: Array.from(new Uint16Array(bytes.buffer), half)};
+  });
+  const canvas = document.getElementById('view');
+  viewer.fit = canvas.width / viewer.images[0].w;
+  viewer.zoom = viewer.fit;
+  window.addEventListener('keydown', viewerKey);
+  canvas.addEventListener('wheel', e => {
+    e.preventDefault();
+    const r = canvas.getBoundingClientRect();
+    zoomAbout((e.clientX - r.left) * canvas.width / r.width, (e.clientY - r.top) * canvas.height / r.height,
+              e.deltaY < 0 ? 2 : 0.5);
+  }, {passive: false});
+  canvas.addEventListener('mousedown', e => { viewer.drag = [e.clientX, e.clientY]; });
+  window.addEventListener('mouseup', () => { viewer.drag = null; });
+  canvas.addEventListener('mousemove', e => {
+    const r = canvas.getBoundingClientRect(), sx = canvas.width / r.width, sy = canvas.height / r.height;
+    if (viewer.drag) {
+      viewer.x += (e.clientX - viewer.drag[0]) * sx; viewer.y += (e.clientY - viewer.drag[1]) * sy;
+      viewer.drag = [e.clientX, e.clientY]; drawView();
+    }
+    readout((e.clientX - r.left) * sx, (e.clientY - r.top) * sy);
+  });
+}
+function zoomAbout(cx, cy, factor) {  // the image point under (cx, cy) stays there
+  const z = Math.min(64 * viewer.fit, Math.max(viewer.fit / 4, viewer.zoom * factor)), k = z / viewer.zoom;
+  viewer.x = cx - (cx - viewer.x) * k; viewer.y = cy - (cy - viewer.y) * k; viewer.zoom = z; drawView();
+}
+function viewerKey(e) {
+  const canvas = document.getElementById('view'), n = viewer.images.length, ev = document.getElementById('ev');
+  if (e.key >= '1' && e.key <= '9' && +e.key <= n) viewer.index = +e.key - 1;
+  else if (e.key === 'f') viewer.index = viewer.index === 0 ? 1 : 0;
+  else if (e.key === 'e') viewer.index = n - 1;
+  else if (e.key === '+' || e.key === '=') return zoomAbout(canvas.width / 2, canvas.height / 2, 2);
+  else if (e.key === '-') return zoomAbout(canvas.width / 2, canvas.height / 2, 0.5);
+  else if (e.key === '0') { viewer.zoom = viewer.fit; viewer.x = viewer.y = 0; }
+  else if (e.key === '[' || e.key === ']') { ev.value = +ev.value + (e.key === ']' ? 0.5 : -0.5); return redraw(); }
+  else return;
+  drawView();
+}
+function sourcePixel(cx, cy) {  // the image pixel a canvas point shows, or null
+  const im = viewer.images[viewer.index];
+  const ix = Math.floor((cx - viewer.x) / viewer.zoom), iy = Math.floor((cy - viewer.y) / viewer.zoom);
+  return ix >= 0 && iy >= 0 && ix < im.w && iy < im.h ? [ix, iy] : null;
+}
+function readout(cx, cy) {
+  const im = viewer.images[viewer.index], at = sourcePixel(cx, cy), out = document.getElementById('readout');
+  if (!at) { out.textContent = im.name; return; }
+  const i = 3 * (at[1] * im.w + at[0]), v = [0, 1, 2].map(c => im.pixels[i + c].toPrecision(4));
+  out.textContent = `${im.name}  (${at[0]}, ${at[1]})  R ${v[0]}  G ${v[1]}  B ${v[2]}`;
+  document.body.dataset.readout = out.textContent;
+}
+function drawView() {
+  const canvas = document.getElementById('view');
+  if (!canvas || !viewer.images.length) return;
+  const im = viewer.images[viewer.index], w = canvas.width, h = canvas.height;
+  const scale = Math.pow(2, +document.getElementById('ev').value), ctx = canvas.getContext('2d');
+  const img = ctx.createImageData(w, h);
+  for (let cy = 0; cy < h; cy++) {
+    for (let cx = 0; cx < w; cx++) {
+      const at = sourcePixel(cx + 0.5, cy + 0.5), o = 4 * (cy * w + cx);
+      if (at) {
+        const i = 3 * (at[1] * im.w + at[0]);
+        for (let c = 0; c < 3; c++) img.data[o + c] = Math.round(255 * Math.min(1, srgb(im.pixels[i + c] * scale)));
+      } else { img.data[o] = img.data[o + 1] = img.data[o + 2] = 48; }
+      img.data[o + 3] = 255;
+    }
+  }
+  ctx.putImageData(img, 0, 0);
+  Object.assign(document.body.dataset, {viewerImage: im.name, viewerZoom: viewer.zoom / viewer.fit,
+                                        viewerEv: document.getElementById('ev').value});
+  document.getElementById('view-name').textContent = `${viewer.index + 1}: ${im.name}`;
 }
 window.addEventListener('load', () => {
   document.body.dataset.errors = errors.length;
+  viewerSetup();
   redraw();
   const images = [...document.images];
   document.body.dataset.images = images.filter(i => i.complete && i.naturalWidth > 0).length;
@@ -83,11 +164,38 @@ def linear_canvas(image: np.ndarray, caption: str) -> str:
     """A figure whose canvas draws the linear (H, W, 3) image, stored as half floats, under the page's exposure
     slider."""
     h, w = image.shape[:2]
-    values = np.clip(np.nan_to_num(np.asarray(image, dtype=np.float64)), 0.0, 65504.0)
-    data = base64.b64encode(np.ascontiguousarray(values, dtype="<f2").tobytes()).decode("ascii")
+    data = half_floats(image)
     return (
         f'<figure><canvas width="{w}" height="{h}" data-width="{w}" data-height="{h}" data-linear="{data}"></canvas>'
         f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+    )
+
+
+VIEW_WIDTH = 1024  # the viewer's canvas, in pixels; its height follows the images' aspect
+VIEWER_PAIRS = 4  # realtime/reference pairs in the viewer, with the error image nine: one key each
+
+
+def half_floats(image: np.ndarray) -> str:
+    """A linear (H, W, 3) image as base64 little-endian half floats, clipped to [0, 65504] (NaN as 0)."""
+    values = np.clip(np.nan_to_num(np.asarray(image, dtype=np.float64)), 0.0, 65504.0)
+    return base64.b64encode(np.ascontiguousarray(values, dtype="<f2").tobytes()).decode("ascii")
+
+
+def viewer(images: list[tuple[str, np.ndarray]]) -> str:
+    """An image viewer over linear (H, W, 3) images of one size, the last an error image: one canvas with zoom
+    (wheel, + and -, about the cursor or the centre; 0 resets) and pan (drag) kept as you flip (keys 1–9, f between
+    the first two, e for the error), the page's exposure ([ and ] step it), and the linear value under the cursor.
+    For tests it records ``body[data-viewer-image]``, ``[data-viewer-zoom]`` (× the fit), ``[data-viewer-ev]`` and
+    ``[data-readout]``."""
+    h, w = images[0][1].shape[:2]
+    height = max(1, round(VIEW_WIDTH * h / w))
+    data = [{"name": n, "width": w, "height": h, "data": half_floats(im)} for n, im in images]
+    keys = " · ".join(f"{i + 1} {html.escape(n)}" for i, (n, _) in enumerate(images))
+    return (
+        f"<p>Keys: {keys} · f flip 1/2 · e error · wheel or +/- zoom · drag to pan · 0 fit · [ ] exposure.</p>"
+        f"<p><b id='view-name'></b> <span id='readout'></span></p>"
+        f'<canvas id="view" width="{VIEW_WIDTH}" height="{height}" style="cursor: crosshair"></canvas>'
+        f"<script type='application/json' id='viewer-data'>{json.dumps(data)}</script>"
     )
 
 
@@ -159,6 +267,8 @@ def render(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
     sections.append(("Albedo image metrics (run 0, pixels both cover)", _albedo(scores["albedo_image"])))
     if scores.get("radiance"):
         sections.append(("Radiance against the reference stages (run 0, pixels both cover)", _radiance(scores)))
+    if "R" in images["run"]:
+        sections.append(("Viewer: realtime against reference", _viewer(images)))
     sections.append(("Side by side (the exposure slider applies to radiance)", _side_by_side(images)))
     maps = "".join(png_figure(data, title) for title, data in heatmaps.items())
     sections.append(("Error maps (run 0; grey: not defined there)", f"<div class='row'>{maps}</div>"))
@@ -248,6 +358,21 @@ def _side_by_side(images: dict) -> str:
     if "R" in run:
         figures = (*figures, linear_canvas(np.stack([run[c] for c in "RGB"], -1), "realtime radiance (run 0)"))
     return f"<div class='row'>{''.join(figures)}</div>"
+
+
+def _viewer(images: dict) -> str:
+    """Run 0's radiance and light layers (as many as nine keys allow) against the reference's stages of the same
+    names, then |realtime − reference| of the radiance where both cover."""
+    run, ref = images["run"], images["reference"]
+    stages = [name for name in stage_names(run) if stage_image(ref, name) is not None][:VIEWER_PAIRS]
+    shown = [
+        (f"{side} {name}", stage_image(planes, name))
+        for name in stages
+        for side, planes in (("realtime", run), ("reference", ref))
+    ]
+    both = ((run["coverage"] > 0) & (ref["coverage"] > 0))[..., None]
+    error = np.where(both, np.abs(stage_image(run, "radiance") - stage_image(ref, "radiance")), 0.0)
+    return viewer([*shown, ("|realtime − reference| radiance", error)])
 
 
 def _sweep(setting: str, rows: list[dict]) -> str:

@@ -243,11 +243,91 @@ def check_report_content(dom: str, scores: dict) -> None:
         and albedo[1][6] == f"{scores['albedo_image']['psnr']:.2f}"
     )
     assert html.escape(scores["note"], quote=False) in dom and "Across the runs: bias²" in dom
-    assert page.canvases
-    for canvas in page.canvases:
+    exposed = [c for c in page.canvases if "data-linear" in c]  # the viewer's canvas is checked by its own test
+    assert exposed
+    for canvas in exposed:
         w, h = int(canvas["data-width"]), int(canvas["data-height"])
         linear = np.frombuffer(base64.b64decode(canvas["data-linear"]), "<f2").astype(np.float64).reshape(h, w, 3)
         drawn = Image.open(io.BytesIO(base64.b64decode(canvas["data-drawn"].split(",", 1)[1])))
         drawn = np.asarray(drawn.convert("RGB"), dtype=np.float64)
         expected = np.round(255 * linear_to_srgb(linear))
         assert drawn.std() > 0 and np.abs(drawn - expected).max() <= 1.0
+
+
+def viewer_images(dom: str) -> list[tuple[str, np.ndarray]]:
+    """The viewer's images as the page embeds them, decoded here with numpy."""
+    data = json.loads(re.search(r"<script type='application/json' id='viewer-data'>(.*?)</script>", dom, re.S)[1])
+    return [
+        (
+            v["name"],
+            np.frombuffer(base64.b64decode(v["data"]), "<f2").astype(np.float64).reshape(v["height"], v["width"], 3),
+        )
+        for v in data
+    ]
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here (.ci/run installs Debian's chromium package)")
+def test_report_viewer_zooms_flips_and_exposes_in_chromium(scored):
+    """Playwright drives the report's viewer in Chromium as a person would: keys flip realtime and reference and
+    show the error, the wheel zooms about the cursor (the pixel under it stays), ] raises the exposure. Each
+    time the drawn canvas pixel is the embedded linear value through 2^EV and sRGB (decoded here with numpy), the
+    readout names the pixel under the cursor, and the console stays free of errors."""
+    sync_playwright = pytest.importorskip("playwright.sync_api").sync_playwright
+    out, _ = scored
+    dom = (out / "report.html").read_text()
+    images = viewer_images(dom)
+    names = [n for n, _ in images]
+    assert names[:2] == ["realtime radiance", "reference radiance"] and names[-1].startswith("|realtime")
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
+        page = browser.new_page(viewport={"width": 1400, "height": 1000})
+        problems = []
+        page.on("pageerror", lambda e: problems.append(str(e)))
+        page.on("console", lambda m: problems.append(m.text) if m.type == "error" else None)
+        page.goto((out / "report.html").resolve().as_uri())
+        page.wait_for_function("document.body.dataset.ready === '1'")
+        canvas = page.locator("#view")
+        canvas.scroll_into_view_if_needed()
+        box = canvas.bounding_box()
+        width = int(page.evaluate("document.getElementById('view').width"))
+        css = box["width"] / width  # CSS pixels per canvas pixel
+
+        def drawn(cx: int, cy: int) -> np.ndarray:
+            js = f"Array.from(document.getElementById('view').getContext('2d').getImageData({cx}, {cy}, 1, 1).data)"
+            return np.array(page.evaluate(js)[:3], dtype=np.float64)
+
+        def expected(index: int, cx: int, cy: int, zoom: float, x0: float, y0: float, ev: float) -> np.ndarray:
+            im = images[index][1]
+            ix, iy = int(np.floor((cx + 0.5 - x0) / zoom)), int(np.floor((cy + 0.5 - y0) / zoom))
+            return np.round(255 * np.minimum(1.0, linear_to_srgb(im[iy, ix] * 2.0**ev)))
+
+        def state():
+            return page.evaluate("({...document.body.dataset})")
+
+        h, w = images[0][1].shape[:2]
+        fit = width / w
+        cx, cy = width // 3, int(h * fit) // 2
+        assert state()["viewerImage"] == "realtime radiance" and float(state()["viewerZoom"]) == 1.0
+        assert np.abs(drawn(cx, cy) - expected(0, cx, cy, fit, 0, 0, 0)).max() <= 1
+        page.keyboard.press("2")
+        assert state()["viewerImage"] == "reference radiance"
+        assert np.abs(drawn(cx, cy) - expected(1, cx, cy, fit, 0, 0, 0)).max() <= 1
+        page.keyboard.press("f")
+        assert state()["viewerImage"] == "realtime radiance"
+        page.mouse.move(box["x"] + (cx + 0.5) * css, box["y"] + (cy + 0.5) * css)
+        before = state()["readout"]
+        assert before.startswith("realtime radiance  (")
+        page.mouse.wheel(0, -120)
+        page.wait_for_function("document.body.dataset.viewerZoom === '2'")
+        page.mouse.move(box["x"] + (cx + 0.5) * css + 0.1, box["y"] + (cy + 0.5) * css)
+        assert state()["readout"] == before  # zoomed about the cursor: the same pixel under it
+        x0, y0 = cx + 0.5 - 2 * (cx + 0.5), cy + 0.5 - 2 * (cy + 0.5)  # the view's origin after zooming ×2 there
+        assert np.abs(drawn(cx, cy) - expected(0, cx, cy, 2 * fit, x0, y0, 0)).max() <= 1
+        page.keyboard.press("]")
+        page.keyboard.press("]")
+        assert state()["viewerEv"] == "1"
+        assert np.abs(drawn(cx, cy) - expected(0, cx, cy, 2 * fit, x0, y0, 1.0)).max() <= 1
+        page.keyboard.press("e")
+        assert state()["viewerImage"] == names[-1]
+        browser.close()
+    assert not problems, problems
