@@ -27,6 +27,7 @@ class FrameSettings(Settings):
     )
     shadow_resolution: int = 256  # texels along a side of a spot's shadow map
     shadow_holes: str = "close"  # shadow maps: "close" (1-texel splats, holes closed) or "enlarge" (footprint splats)
+    shadow_pcf: float = 0.0  # stochastic PCF: one lookup per pixel jittered within ± this many texels, new each frame
     shadow_bias: float = 1.5  # depth bias in texels at the texel's depth, scaled by 1 + the slope (shadows)
     point_resolution: int = 128  # texels along a side of each of a point light's six cube faces
     cascades: int = 3  # sun shadow cascades over the camera's view depths
@@ -46,6 +47,8 @@ class FrameSettings(Settings):
             raise ClaybenchError(f"FrameSettings.cascades: must be 1 to 4, not {self.cascades}")
         if not 0.0 <= self.cascade_lambda <= 1.0:
             raise ClaybenchError(f"FrameSettings.cascade_lambda: must be 0 to 1, not {self.cascade_lambda}")
+        if not 0.0 <= self.shadow_pcf <= 8.0:
+            raise ClaybenchError(f"FrameSettings.shadow_pcf: must be 0 to 8 texels, not {self.shadow_pcf}")
         for name in ("keep", "spacing", "frame_dt"):
             if not getattr(self, name) > 0:
                 raise ClaybenchError(f"FrameSettings.{name}: must be > 0, not {getattr(self, name)}")

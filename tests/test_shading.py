@@ -232,3 +232,37 @@ def test_shadow_scores_count_the_maps_leaks_and_overshadowing():
     assert scores["leak"] < 1e-3 and 0.0 < scores["over"] < 0.02
     assert scores["disagree"] == pytest.approx(scores["leak"] + scores["over"])
     assert scores["bias"] == pytest.approx(scores["leak"] - scores["over"])
+
+
+def test_stochastic_pcf_softens_only_the_edge_and_changes_every_frame():
+    """With shadow_pcf = r texels, each frame's lookup is one binary tap offset within ±r: averaged over 16 frames,
+    the floor's shadow edge is soft, and a pixel differs from the exact visibility only within r + EDGE_TEXELS
+    ["close"] texels of the exact edge; the taps differ between frames, and shadow_pcf = 0 is the plain lookup."""
+    from realtime import build_points
+    from realtime.frame.shadows import light_maps, pcf_taps
+    from realtime.splat import SplatScene
+
+    radius = 1.5
+    light = SHADOW_LIGHTS["sun"]
+    scene = ball_scene(light)
+    points = SplatScene.of(build_points(scene))
+    settings = FrameSettings(jitter=False, cascade_resolution=256, shadow_pcf=radius)
+    gb = render_frames(scene, settings, points=points).runs[0]
+    floor = gb.coverage & (gb.position[..., 1] < 0.01)
+    p, n, z = gb.position[floor], gb.normal[floor], gb.depth[floor]
+    maps = light_maps(points, scene, light, settings, seed=0, frame=0)
+    pixel = _m.UInt32(np.flatnonzero(floor).astype(np.uint32))
+    plain = maps.visibility(p, n, z, settings.shadow_bias)
+    assert np.array_equal(plain, maps.visibility(p, n, z, settings.shadow_bias, pcf_taps(0.0, 0, 0, 0, pixel)))
+    frames = [maps.visibility(p, n, z, settings.shadow_bias, pcf_taps(radius, 0, f, 0, pixel)) for f in range(16)]
+    assert not np.array_equal(frames[0], frames[1])
+    mean = np.mean(frames, axis=0)
+    blocked, silhouette = _ball_shadow(light, p)
+    assert ((mean > 0) & (mean < 1)).sum() > 50  # softened
+    differ = mean != np.where(blocked, 0.0, 1.0)  # the soft pixels among them
+    which = maps.which(p, z)
+    texels = np.zeros(len(p))
+    for i, shadow in enumerate(maps.maps):
+        here = differ & (which == i)
+        texels[here] = _texels_to_edge(shadow, p[here], silhouette)
+    assert np.all(texels[differ] <= radius + EDGE_TEXELS["close"])

@@ -12,16 +12,18 @@ cascade whose slice holds its view depth.
 
 Map: the splatter's gbuffer depth of a light's square view (a spot's is ``shadow_resolution`` texels a side; no
 jitter; the russian roulette thins the points at the map's own pixel size, the imperfect part), ∞ where nothing is
-drawn. Holes between thinned splats
-(``shadow_holes``): ``"enlarge"`` draws the frame's splats, ``footprint`` texels a side, which overlap but overhang a
-silhouette by a texel; ``"close"`` draws one-texel splats and fills the holes by a morphological closing
-(:func:`closing`), which keeps silhouettes in place. Lookup of a world point p with normal n:
-project p into the map (:meth:`shared_scene.camera.CameraFrame.project`) to (x, y, z); p is lit when
-``z ≤ D[⌊y⌋, ⌊x⌋] + b``, with the slope-scaled bias ``b = shadow_bias · texel(z) · (1 + s)``: ``texel(z) =
-2 z tan(fov / 2) / R`` is a texel's size at depth z, and ``s = (|n·r| + |n·u|) z / |n·(p − o)|`` the depth the
-surface's tangent plane gains over one texel across and one up in the map's own projection (o, r, u: the view's
-position, right and up axes), so the bias follows the slope at a map's corners as at its centre; points outside a
-spot's map are outside its cone, where the spot gives nothing anyway.
+drawn. Holes between thinned splats (``shadow_holes``): ``"enlarge"`` draws the frame's splats, ``footprint``
+texels a side, which overlap but overhang a silhouette by a texel; ``"close"`` draws one-texel splats and fills the
+holes by a morphological closing (:func:`closing`), which keeps silhouettes in place.
+
+Lookup of a world point p with normal n: project p into the map (:meth:`shared_scene.camera.CameraFrame.project`)
+to (x, y, z); p is lit when ``z ≤ D[⌊y⌋, ⌊x⌋] + b``, with the slope-scaled bias
+``b = shadow_bias · texel(z) · (1 + s)``: ``texel(z) = 2 z tan(fov / 2) / R`` is a texel's size at depth z, and
+``s = (|n·r| + |n·u|) z / |n·(p − o)|`` the depth the surface's tangent plane gains over one texel across and one up
+in the map's own projection (o, r, u: the view's position, right and up axes), so the bias follows the slope at a
+map's corners as at its centre. Points outside a spot's map are outside its cone, where the spot gives nothing
+anyway. Stochastic PCF (``shadow_pcf`` > 0) moves each pixel's lookup by a uniform offset within ± that many
+texels, new each frame: one binary tap per pixel per frame, which TAA averages into a box-filtered edge.
 
 Point lights: a cube of six 90° views along ±x, ±y, ±z (``point_resolution``² each); a point is looked up in the
 face of its direction's largest component. The seed's dual paraboloid would take two maps, but the splatter
@@ -42,6 +44,7 @@ from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Point, Scene, Spot, Sun
 
 from ..gbuffer import GBuffer
+from ..sampling import uniform
 from ..settings import FrameSettings
 from ..splat import SplatScene, splat
 from ..stage_times import StageTimes
@@ -196,14 +199,25 @@ def visibilities(
     elsewhere); ``times`` gets each light's pass as ``shadow.light_<i>``."""
     covered = gbuffer.coverage
     p, n, z = gbuffer.position[covered], gbuffer.normal[covered], gbuffer.depth[covered]
+    pixel = UInt32(np.flatnonzero(covered).astype(np.uint32))
     times = times or StageTimes()
     out = {}
     for k, light in enumerate(scene.lights):
         with times(f"shadow.light_{k}"):
             maps = light_maps(points, scene, light, settings, seed, frame)
+            taps = pcf_taps(settings.shadow_pcf, seed, frame, k, pixel)
             out[k] = np.ones(covered.shape)
-            out[k][covered] = maps.visibility(p, n, z, settings.shadow_bias)
+            out[k][covered] = maps.visibility(p, n, z, settings.shadow_bias, taps)
     return out
+
+
+def pcf_taps(radius: float, seed: int, frame: int, light: int, pixel):
+    """Stochastic PCF: per pixel, one tap offset uniformly in [−radius, radius]² texels, drawn anew for each seed,
+    frame and light (TAA averages the taps into a filtered edge); None without PCF (radius 0)."""
+    if radius <= 0.0:
+        return None
+    u, v = (uniform(seed, frame, light, axis, pixel) for axis in (0x7063_6678, 0x7063_6679))
+    return (2.0 * u - 1.0) * radius, (2.0 * v - 1.0) * radius
 
 
 @dataclass(frozen=True)
@@ -226,14 +240,14 @@ class LightMaps:
             return np.argmax((positions - self.centre) @ CUBE_AXES.T, axis=-1)
         return np.zeros(len(positions), dtype=np.int64)
 
-    def visibility(self, positions, normals, view_depth, bias_texels: float) -> np.ndarray:
-        """:func:`visibility` of each point in its map (:meth:`which`); 1 where it has none. One kernel for all the
-        maps."""
+    def visibility(self, positions, normals, view_depth, bias_texels: float, taps=None) -> np.ndarray:
+        """:func:`visibility` of each point in its map (:meth:`which`); 1 where it has none. ``taps``: per point
+        (dx, dy) texel offsets of the lookup (:func:`pcf_taps`). One kernel for all the maps."""
         which = UInt32(np.ascontiguousarray(self.which(positions, view_depth), dtype=np.uint32))
         p, n = _device3(positions), _device3(normals)
         out = dr.full(Float, 1.0, len(positions))
         for i, shadow in enumerate(self.maps):
-            out = dr.select(which == i, _lit(shadow, p, n, bias_texels), out)
+            out = dr.select(which == i, _lit(shadow, p, n, bias_texels, taps), out)
         return out.numpy().astype(np.float64)
 
 
@@ -257,8 +271,8 @@ def visibility(shadow: ShadowMap, positions: np.ndarray, normals: np.ndarray, bi
     return _lit(shadow, _device3(positions), _device3(normals), bias_texels).numpy().astype(np.float64)
 
 
-def _lit(shadow: ShadowMap, p, n, bias_texels: float):
-    """:func:`visibility` on device arrays, as a lazy Float."""
+def _lit(shadow: ShadowMap, p, n, bias_texels: float, taps=None):
+    """:func:`visibility` on device arrays, as a lazy Float, each lookup moved by ``taps`` (dx, dy) texels."""
     frame = CameraFrame.of(shadow.camera)
     o, forward, right, up = (Array3f(*map(float, v)) for v in (frame.position, frame.forward, frame.right, frame.up))
     r = shadow.depth.shape[0]
@@ -267,6 +281,8 @@ def _lit(shadow: ShadowMap, p, n, bias_texels: float):
     sx, sy = dr.dot(rel, right) / z, dr.dot(rel, up) / z
     x = (sx / (frame.tan_half_fov * frame.aspect) + 1.0) * (0.5 * r)
     y = (1.0 - sy / frame.tan_half_fov) * (0.5 * r)
+    if taps is not None:
+        x, y = x + taps[0], y + taps[1]
     ix, iy = _m.Int32(dr.floor(x)), _m.Int32(dr.floor(y))
     inside = (z > 0) & (ix >= 0) & (ix < r) & (iy >= 0) & (iy < r)
     depth = Float(np.ascontiguousarray(shadow.depth.ravel(), dtype=np.float32))
