@@ -200,6 +200,8 @@ def visibilities(
     covered = gbuffer.coverage
     p, n, z = gbuffer.position[covered], gbuffer.normal[covered], gbuffer.depth[covered]
     pixel = UInt32(np.flatnonzero(covered).astype(np.uint32))
+    device = (_device3(p), _device3(n))
+    dr.eval(device)  # uploaded once for every light
     times = times or StageTimes()
     out = {}
     for k, light in enumerate(scene.lights):
@@ -207,7 +209,7 @@ def visibilities(
             maps = light_maps(points, scene, light, settings, seed, frame)
             taps = pcf_taps(settings.shadow_pcf, seed, frame, k, pixel)
             out[k] = np.ones(covered.shape)
-            out[k][covered] = maps.visibility(p, n, z, settings.shadow_bias, taps)
+            out[k][covered] = maps.visibility(p, n, z, settings.shadow_bias, taps, device)
     return out
 
 
@@ -240,11 +242,12 @@ class LightMaps:
             return np.argmax((positions - self.centre) @ CUBE_AXES.T, axis=-1)
         return np.zeros(len(positions), dtype=np.int64)
 
-    def visibility(self, positions, normals, view_depth, bias_texels: float, taps=None) -> np.ndarray:
+    def visibility(self, positions, normals, view_depth, bias_texels: float, taps=None, device=None) -> np.ndarray:
         """:func:`visibility` of each point in its map (:meth:`which`); 1 where it has none. ``taps``: per point
-        (dx, dy) texel offsets of the lookup (:func:`pcf_taps`). One kernel for all the maps."""
+        (dx, dy) texel offsets of the lookup (:func:`pcf_taps`); ``device``: the positions and normals already
+        uploaded (Array3f pair). One kernel for all the maps."""
         which = UInt32(np.ascontiguousarray(self.which(positions, view_depth), dtype=np.uint32))
-        p, n = _device3(positions), _device3(normals)
+        p, n = device or (_device3(positions), _device3(normals))
         out = dr.full(Float, 1.0, len(positions))
         for i, shadow in enumerate(self.maps):
             out = dr.select(which == i, _lit(shadow, p, n, bias_texels, taps), out)
