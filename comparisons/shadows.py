@@ -1,10 +1,12 @@
 """Shadow scores: each light's shadow-map visibility against exact visibility at the same points.
 
 At every covered pixel of a run, the point p the frame shaded (the pixel's ray, through its centre less the run's
-jitter, at the gbuffer's depth: :mod:`realtime.splat.resolve`, rebuilt from what the EXR stores so a frame in
-memory and one read back score the same) is lifted ``LIFT`` level-0 voxels of its instance along its normal
-and a ray is marched through the exact field towards the light (:func:`shared_scene.trace.occluded`): to a spot's
-or point light's position, or against a sun's direction to infinity. V_exact = 1 when nothing lies on it.
+jitter, at the gbuffer's depth: :mod:`realtime.splat.resolve`, rebuilt from what the EXR stores so a frame in memory
+and one read back score the same) is lifted along its normal by ``LIFT`` voxels of the level drawn there (the larger
+of the instance's level-0 voxel and the pixel's footprint at its depth times the frame's ``spacing``: the LOD rule
+of :mod:`realtime.splat` draws voxels about that size, and its points lie within a voxel of the surface), and a ray
+is marched through the exact field towards the light (:func:`shared_scene.trace.occluded`): to a spot's or point
+light's position, or against a sun's direction to infinity. V_exact = 1 when nothing lies on it.
 Per light, over the covered pixels of all runs: ``disagree`` = P(V ≠ V_exact), ``leak`` = P(V = 1, V_exact = 0)
 (light where the exact field casts shadow), ``over`` = P(V = 0, V_exact = 1) (shadow where it is lit), and the
 signed ``bias`` = leak − over. Visibility is binary today, so disagree = leak + over.
@@ -20,7 +22,7 @@ from shared_scene.camera import CameraFrame
 from shared_scene.scene import Scene
 from shared_scene.trace import occluded
 
-LIFT = 1.5  # level-0 voxels along the normal, off the splatted surface before the exact march
+LIFT = 1.5  # voxels of the drawn level along the normal, off the splatted surface before the exact march
 
 
 def light_rays(light, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -51,13 +53,17 @@ def shadow_scores(frames: Frames, scene: Scene) -> dict:
         return {}
     meta = frames.meta
     voxel = np.asarray(meta["instance_voxel"], dtype=np.float64)
+    camera = CameraFrame.of(scene.camera)
+    pixel = 2.0 * camera.tan_half_fov / camera.height  # a pixel's size at unit depth
     counts: dict[int, np.ndarray] = {}  # light -> [pixels, leak, over]
     for gb, seen, seed in zip(frames.runs, frames.visibility, meta["seeds"], strict=True):
         covered = gb.coverage
         jitter = frame_jitter(seed, meta["frame"]) if meta["settings"]["jitter"] else (0.0, 0.0)
         p = shaded_points(gb.depth, scene, jitter)[covered]
         n = gb.normal[covered]
-        lifted = p + (LIFT * voxel[gb.instance[covered].astype(np.int64)])[:, None] * n
+        footprint = gb.depth[covered] * pixel * meta["settings"]["spacing"]
+        drawn = np.maximum(voxel[gb.instance[covered].astype(np.int64)], footprint)
+        lifted = p + (LIFT * drawn)[:, None] * n
         for k, v in seen.items():
             d, length = light_rays(scene.lights[k], lifted)
             lit_exactly = ~occluded(scene, lifted, np.ascontiguousarray(d), length)
