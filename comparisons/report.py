@@ -267,6 +267,8 @@ def render(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
     sections.append(("Albedo image metrics (run 0, pixels both cover)", _albedo(scores["albedo_image"])))
     if scores.get("radiance"):
         sections.append(("Radiance against the reference stages (run 0, pixels both cover)", _radiance(scores)))
+    if scores.get("shadows"):
+        sections.append(("Shadow maps against exact visibility (covered pixels of every run)", _shadows(scores)))
     if "R" in images["run"]:
         sections.append(("Viewer: realtime against reference", _viewer(images)))
     sections.append(("Side by side (the exposure slider applies to radiance)", _side_by_side(images)))
@@ -338,6 +340,17 @@ def _radiance(scores: dict) -> str:
         ("flip_ldr", "FLIP (LDR)", "{:.4f}"),
     ]
     cols += [("delta_e2000", "ΔE2000", "{:.3f}"), ("bias2", "bias²", "{:.4g}"), ("noise", "noise", "{:.4g}")]
+    return table(rows, cols)
+
+
+def _shadows(scores: dict) -> str:
+    rows = [
+        {"light": light, **{k: 100 * v if k != "pixels" else v for k, v in s.items()}}
+        for light, s in scores["shadows"].items()
+    ]
+    cols = [("light", "light", ""), ("pixels", "pixels", "{:,}"), ("disagree", "disagree %", "{:.2f}")]
+    cols += [("leak", "leak % (lit, exactly shadowed)", "{:.2f}"), ("over", "over % (shadowed, exactly lit)", "{:.2f}")]
+    cols += [("bias", "bias % (leak − over)", "{:.2f}")]
     return table(rows, cols)
 
 

@@ -243,6 +243,8 @@ def check_report_content(dom: str, scores: dict) -> None:
         and albedo[1][6] == f"{scores['albedo_image']['psnr']:.2f}"
     )
     assert html.escape(scores["note"], quote=False) in dom and "Across the runs: bias²" in dom
+    for light, s in scores["shadows"].items():
+        assert rows[light][2] == f"{100 * s['disagree']:.2f}" and rows[light][3] == f"{100 * s['leak']:.2f}"
     exposed = [c for c in page.canvases if "data-linear" in c]  # the viewer's canvas is checked by its own test
     assert exposed
     for canvas in exposed:
