@@ -42,8 +42,8 @@ BLACK = {"type": "diffuse", "reflectance": 0.0}
 class ReferenceSet:
     """A scene's reference set (module docstring), rendered with ``settings``; ``meshes`` and ``timing`` are empty for
     a set read back from a folder (:mod:`offline.io`). ``timing`` (seconds): ``meshes_s``; ``render_s``, everything
-    after meshing, and its parts ``scenes_s`` (Mitsuba scene and BVH builds), ``pilot_s``, ``<stage>_s`` per stage,
-    ``ao_s`` and ``aovs_s``."""
+    after meshing, and its parts ``scenes_s`` (Mitsuba scene and BVH builds), ``pilot_s``, ``radiance_s`` and
+    ``one_bounce_s`` (every other stage, AO and the AOVs)."""
 
     stages: dict[str, Reference]  # "radiance", "direct.<light>", "fog"
     ao: Reference

@@ -90,14 +90,14 @@ def spp_passes(pixels: int, spp: int) -> list[int]:
     return [spp // count + (j < spp % count) for j in range(count)]
 
 
-def render_seed(mi_scene: mi.Scene, spp: int, seed: int, integrator: mi.Integrator | None = None) -> np.ndarray:
+def render_seed(mi_scene: mi.Scene, spp: int, seed: int) -> np.ndarray:
     """One independent image of ``spp`` samples per pixel, rendered in :func:`spp_passes`; pass j of P uses Mitsuba's
     seed ``seed·P + j``, so different ``seed`` values never share a pass, and the passes' spp-weighted mean is the
-    image (a pixel's mean of all its samples). ``integrator`` replaces the scene's own."""
+    image (a pixel's mean of all its samples)."""
     w, h = mi_scene.sensors()[0].film().crop_size()
     passes = spp_passes(int(w) * int(h), spp)
     total = sum(
-        n * np.asarray(mi.render(mi_scene, integrator=integrator, spp=n, seed=seed * len(passes) + j), dtype=np.float64)
+        n * np.asarray(mi.render(mi_scene, spp=n, seed=seed * len(passes) + j), dtype=np.float64)
         for j, n in enumerate(passes)
     )
     return total / spp
