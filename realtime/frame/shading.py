@@ -17,17 +17,13 @@ import numpy as np
 from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.bsdf import principled_eval
+from shared_scene.field import device_points
 from shared_scene.scene import Scene
 
 from ..gbuffer import GBuffer
 
 _m = array_module()
 Float, Array3f = _m.Float, _m.Array3f
-
-
-def _device3(image: np.ndarray):
-    flat = np.asarray(image, dtype=np.float32).reshape(-1, 3)
-    return Array3f(*(Float(np.ascontiguousarray(flat[:, i])) for i in range(3)))
 
 
 def shading_frame(n):
@@ -49,8 +45,11 @@ def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict[int, np.ndarra
     is drawn. ``visibility[k]`` (H, W) multiplies light k where given."""
     h, w = gbuffer.depth.shape
     covered = _m.Bool(np.ascontiguousarray(gbuffer.coverage.ravel()))
-    p, n = _device3(gbuffer.position), dr.normalize(_device3(gbuffer.normal))
-    albedo, roughness = _device3(gbuffer.albedo), Float(np.ascontiguousarray(gbuffer.roughness.ravel(), np.float32))
+    p, n = device_points(gbuffer.position), dr.normalize(device_points(gbuffer.normal))
+    albedo, roughness = (
+        device_points(gbuffer.albedo),
+        Float(np.ascontiguousarray(gbuffer.roughness.ravel(), np.float32)),
+    )
     s, t = shading_frame(n)
     wi = to_local(dr.normalize(Array3f(*(float(v) for v in scene.camera.position)) - p), s, t, n)
     layers, total = {}, dr.zeros(Array3f, h * w)

@@ -39,6 +39,7 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
+from shared_scene.field import device_points
 from shared_scene.lights.spot import perpendicular_up
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Point, Scene, Spot, Sun
@@ -200,7 +201,7 @@ def visibilities(
     covered = gbuffer.coverage
     p, n, z = gbuffer.position[covered], gbuffer.normal[covered], gbuffer.depth[covered]
     pixel = UInt32(np.flatnonzero(covered).astype(np.uint32))
-    device = (_device3(p), _device3(n))
+    device = (device_points(p), device_points(n))
     dr.eval(device)  # uploaded once for every light
     times = times or StageTimes()
     out = {}
@@ -247,7 +248,7 @@ class LightMaps:
         (dx, dy) texel offsets of the lookup (:func:`pcf_taps`); ``device``: the positions and normals already
         uploaded (Array3f pair). One kernel for all the maps."""
         which = UInt32(np.ascontiguousarray(self.which(positions, view_depth), dtype=np.uint32))
-        p, n = device or (_device3(positions), _device3(normals))
+        p, n = device or (device_points(positions), device_points(normals))
         out = dr.full(Float, 1.0, len(positions))
         for i, shadow in enumerate(self.maps):
             out = dr.select(which == i, _lit(shadow, p, n, bias_texels, taps), out)
@@ -271,7 +272,7 @@ def light_maps(points: SplatScene, scene: Scene, light, settings: FrameSettings,
 def visibility(shadow: ShadowMap, positions: np.ndarray, normals: np.ndarray, bias_texels: float) -> np.ndarray:
     """1 where the points (N, 3) with normals (N, 3) see the light, 0 where the map holds something nearer
     (module docstring)."""
-    return _lit(shadow, _device3(positions), _device3(normals), bias_texels).numpy().astype(np.float64)
+    return _lit(shadow, device_points(positions), device_points(normals), bias_texels).numpy().astype(np.float64)
 
 
 def _lit(shadow: ShadowMap, p, n, bias_texels: float, taps=None):
@@ -294,8 +295,3 @@ def _lit(shadow: ShadowMap, p, n, bias_texels: float, taps=None):
     slope = (dr.abs(dr.dot(n, right)) + dr.abs(dr.dot(n, up))) * z / facing
     bias = bias_texels * (2.0 * frame.tan_half_fov / r) * z * (1.0 + slope)
     return dr.select(~inside | (z <= nearest + bias), 1.0, 0.0)
-
-
-def _device3(a: np.ndarray):
-    a = np.asarray(a, dtype=np.float32).reshape(-1, 3)
-    return Array3f(*(Float(np.ascontiguousarray(a[:, i])) for i in range(3)))
