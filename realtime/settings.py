@@ -22,9 +22,7 @@ class FrameSettings(Settings):
     fill_gaps: bool = True  # close one-pixel gaps within a surface (realtime.splat)
     cull: bool = True  # cull groups and clusters (frustum, normal cone, LOD depth range); off: every cluster runs
     lighting: bool = True  # deferred direct light (realtime.frame.shading); off: the gbuffer alone
-    shadows: bool = (
-        True  # shadow maps for spots and cascades for suns (realtime.frame.shadows); off: no light is shadowed
-    )
+    shadows: bool = True  # every light's shadow maps (realtime.frame.shadows); off: no light is shadowed
     shadow_resolution: int = 256  # texels along a side of a spot's shadow map
     shadow_holes: str = "close"  # shadow maps: "close" (1-texel splats, holes closed) or "enlarge" (footprint splats)
     shadow_pcf: float = 0.0  # stochastic PCF: one lookup per pixel jittered within ± this many texels, new each frame

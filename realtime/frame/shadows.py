@@ -84,15 +84,16 @@ def cascade_splits(near: float, far: float, count: int, lam: float) -> np.ndarra
     return lam * near * (far / near) ** i + (1.0 - lam) * (near + (far - near) * i)
 
 
+def box_corners(lo, hi) -> np.ndarray:
+    """The 8 corners (8, 3) of the box [lo, hi]."""
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
 def scene_box(scene: Scene, t: float) -> tuple[np.ndarray, np.ndarray]:
     """The world box of every instance's model box at time ``t``."""
-    models = {m.name: m for m in scene.models}
-    corners = []
-    for inst in scene.instances:
-        lo, hi = models[inst.model].bounds()
-        box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        corners.append(instance_pose(inst, t).apply(box))
-    corners = np.concatenate(corners)
+    corners = np.concatenate(
+        [instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds())) for inst in scene.instances]
+    )
     return corners.min(0), corners.max(0)
 
 
@@ -101,8 +102,7 @@ def sun_cameras(scene: Scene, light: Sun, settings: FrameSettings, t: float = 0.
     lies wholly behind the camera."""
     eye = CameraFrame.of(scene.camera)
     lo, hi = scene_box(scene, t)
-    box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    depths = (box - eye.position) @ eye.forward
+    depths = (box_corners(lo, hi) - eye.position) @ eye.forward
     near = max(scene.camera.near_clip, depths.min())
     far = min(scene.camera.far_clip, depths.max())
     if far <= near:
