@@ -97,7 +97,8 @@ def render_one_bounce(mi_scene: mi.Scene, scene: Scene, spp: int, ao_distance: f
     no fog box (the scene's surfaces and emitters, keyed as :func:`offline.translate.emitters`)."""
     w, h = scene.camera.resolution
     rows = max(1, MAX_RAYS // (w * spp))
-    bands = [_band(mi_scene, scene, spp, ao_distance, seed, y, min(h, y + rows)) for y in range(0, h, rows)]
+    fog = HomogeneousFog(scene) if scene.fog is not None else None
+    bands = [_band(mi_scene, scene, fog, spp, ao_distance, seed, y, min(h, y + rows)) for y in range(0, h, rows)]
     keys = [e.id() for e in mi_scene.emitters()]
     direct = {k: np.concatenate([b[k] for b in bands]) for k in keys}
     fog = np.concatenate([b["fog"] for b in bands]) if scene.fog is not None else None
@@ -106,7 +107,16 @@ def render_one_bounce(mi_scene: mi.Scene, scene: Scene, spp: int, ao_distance: f
     return OneBounce(direct, fog, ao, aovs)
 
 
-def _band(mi_scene: mi.Scene, scene: Scene, spp: int, ao_distance: float, seed: int, y0: int, y1: int) -> dict:
+def _band(
+    mi_scene: mi.Scene,
+    scene: Scene,
+    fog: HomogeneousFog | None,
+    spp: int,
+    ao_distance: float,
+    seed: int,
+    y0: int,
+    y1: int,
+) -> dict:
     """The estimates of image rows [y0, y1): ``spp`` lanes per pixel, pixel-major; lane i of the image draws from
     stream i of a PCG32 seeded by ``seed`` (opaque, so every band and seed runs the same compiled kernel)."""
     w = scene.camera.resolution[0]
@@ -120,7 +130,6 @@ def _band(mi_scene: mi.Scene, scene: Scene, spp: int, ao_distance: float, seed: 
     ray, _ = mi_scene.sensors()[0].sample_ray(0.0, 0.5, mi.Point2f(x / w, y / h), lens)
     si = mi_scene.ray_intersect(ray)
     hit = si.is_valid()
-    fog = HomogeneousFog(scene) if scene.fog is not None else None
     camera_t = _transmittance(fog, ray.o, ray.d, si.t)
 
     def sample2():
