@@ -75,17 +75,7 @@ def sphere_trace(scene: Scene, time: float = 0.0) -> Trace:
     best = np.full(w * h, np.inf)
     normal, albedo, roughness = np.zeros((w * h, 3)), np.zeros((w * h, 3)), np.zeros(w * h)
     instance = np.full(w * h, -1)
-    tables = {}
-    for i, inst in enumerate(scene.instances):
-        model = scene.model(inst.model)
-        if model.name not in tables:
-            tables[model.name] = EditTable.of(model.edits)
-        table = tables[model.name]
-        lo, hi = model.bounds()
-        size = float(np.max(hi - lo))
-        pose = instance_pose(inst, time)
-        o = (origin - pose.translation) @ pose.rotation / pose.scale
-        d = direction @ pose.rotation
+    for i, (table, size, pose, o, d) in enumerate(_model_rays(scene, origin, direction, time)):
         t_model = _march(table, o, d, EPSILON * size, t_max=1e3 * size)
         t_world = t_model * pose.scale
         closer = t_world < best
@@ -111,14 +101,22 @@ def occluded(scene: Scene, origins: np.ndarray, directions: np.ndarray, lengths:
     (world units, unit directions; ``inf`` for rays to infinity): the march of the module docstring, per instance,
     in model space."""
     blocked = np.zeros(len(origins), dtype=bool)
-    for inst in scene.instances:
-        model = scene.model(inst.model)
-        lo, hi = model.bounds()
-        size = float(np.max(hi - lo))
-        pose = instance_pose(inst, time)
-        o = (origins - pose.translation) @ pose.rotation / pose.scale
-        d = directions @ pose.rotation
+    for table, size, pose, o, d in _model_rays(scene, origins, directions, time):
         reach = np.minimum(lengths / pose.scale, 1e3 * size)
-        t = _march(EditTable.of(model.edits), o, d, EPSILON * size, t_max=float(np.max(reach, initial=0.0)))
+        t = _march(table, o, d, EPSILON * size, t_max=float(np.max(reach, initial=0.0)))
         blocked |= t < reach
     return blocked
+
+
+def _model_rays(scene: Scene, origins: np.ndarray, directions: np.ndarray, time: float):
+    """Per instance, in order: its model's edit table (built once per model), the model's size, the instance's pose
+    at ``time`` and the world rays in its model space (module docstring)."""
+    tables = {}
+    for inst in scene.instances:
+        model = scene.model(inst.model)
+        if model.name not in tables:
+            tables[model.name] = EditTable.of(model.edits)
+        lo, hi = model.bounds()
+        pose = instance_pose(inst, time)
+        o = (origins - pose.translation) @ pose.rotation / pose.scale
+        yield tables[model.name], float(np.max(hi - lo)), pose, o, directions @ pose.rotation
