@@ -46,29 +46,42 @@ def shaded_points(depth: np.ndarray, scene: Scene, jitter: tuple[float, float]) 
     return (origin + t[:, None] * d).reshape(h, w, 3)
 
 
-def shadow_scores(frames: Frames, scene: Scene) -> dict:
-    """{``light_<i>``: {pixels, disagree, leak, over, bias}} for every light the frames shadowed (module
-    docstring); empty when they carry no visibility."""
-    if not frames.visibility:
-        return {}
+def exact_lit(frames: Frames, scene: Scene) -> list[dict[int, np.ndarray]]:
+    """Per run, {light index: V_exact at the run's covered pixels (bool, in row-major order)} for every light the
+    run shadowed (module docstring)."""
     meta = frames.meta
     voxel = np.asarray(meta["instance_voxel"], dtype=np.float64)
     camera = CameraFrame.of(scene.camera)
     pixel = 2.0 * camera.tan_half_fov / camera.height  # a pixel's size at unit depth
-    counts: dict[int, np.ndarray] = {}  # light -> [pixels, leak, over]
+    out = []
     for gb, seen, seed in zip(frames.runs, frames.visibility, meta["seeds"], strict=True):
         covered = gb.coverage
         jitter = frame_jitter(seed, meta["frame"]) if meta["settings"]["jitter"] else (0.0, 0.0)
         p = shaded_points(gb.depth, scene, jitter)[covered]
-        n = gb.normal[covered]
         footprint = gb.depth[covered] * pixel * meta["settings"]["spacing"]
         drawn = np.maximum(voxel[gb.instance[covered].astype(np.int64)], footprint)
-        lifted = p + (LIFT * drawn)[:, None] * n
-        for k, v in seen.items():
+        lifted = p + (LIFT * drawn)[:, None] * gb.normal[covered]
+        run = {}
+        for k in seen:
             d, length = light_rays(scene.lights[k], lifted)
-            lit_exactly = ~occluded(scene, lifted, np.ascontiguousarray(d), length)
+            run[k] = ~occluded(scene, lifted, np.ascontiguousarray(d), length)
+        out.append(run)
+    return out
+
+
+def shadow_scores(frames: Frames, scene: Scene, exact: list[dict[int, np.ndarray]] | None = None) -> dict:
+    """{``light_<i>``: {pixels, disagree, leak, over, bias}} for every light the frames shadowed (module
+    docstring); empty when they carry no visibility. ``exact``: :func:`exact_lit` of the same gbuffers, when
+    already traced (frames that differ in their shadow maps alone share it)."""
+    if not frames.visibility:
+        return {}
+    exact = exact if exact is not None else exact_lit(frames, scene)
+    counts: dict[int, np.ndarray] = {}  # light -> [pixels, leak, over]
+    for gb, seen, lit_exactly in zip(frames.runs, frames.visibility, exact, strict=True):
+        covered = gb.coverage
+        for k, v in seen.items():
             lit = v[covered] > 0.5
-            row = np.array([covered.sum(), (lit & ~lit_exactly).sum(), (~lit & lit_exactly).sum()], dtype=np.float64)
+            row = np.array([covered.sum(), (lit & ~lit_exactly[k]).sum(), (~lit & lit_exactly[k]).sum()], dtype=float)
             counts[k] = counts.get(k, 0.0) + row
     out = {}
     for k, (pixels, leak, over) in sorted(counts.items()):

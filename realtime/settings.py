@@ -23,24 +23,33 @@ class FrameSettings(Settings):
     cull: bool = True  # cull groups and clusters (frustum, normal cone, LOD depth range); off: every cluster runs
     lighting: bool = True  # deferred direct light (realtime.frame.shading); off: the gbuffer alone
     shadows: bool = True  # every light's shadow maps (realtime.frame.shadows); off: no light is shadowed
-    shadow_resolution: int = 256  # texels along a side of a spot's shadow map
-    shadow_holes: str = "close"  # shadow maps: "close" (1-texel splats, holes closed) or "enlarge" (footprint splats)
     shadow_pcf: float = 0.0  # stochastic PCF: one lookup per pixel jittered within ± this many texels, new each frame
     shadow_bias: float = 1.5  # depth bias in texels at the texel's depth, scaled by 1 + the slope (shadows)
-    point_resolution: int = 128  # texels along a side of each of a point light's six cube faces
+    ism_resolution: int = 128  # texels along a side of each imperfect shadow map (spots, point lights' paraboloids)
+    ism_points: int = 65536  # surface samples splatted into each imperfect shadow map
+    ism_holes: str = "pull_push"  # imperfect shadow maps' holes: "pull_push" or "enlarge" (splats of a sample's share)
+    ism_levels: int = 3  # pull-push: holes are filled from at most this many pyramid levels up
     cascades: int = 3  # sun shadow cascades over the camera's view depths
     cascade_resolution: int = 512  # texels along a side of each cascade's map
+    cascade_holes: str = "close"  # cascades: "close" (1-texel splats, holes closed) or "enlarge" (footprint splats)
     cascade_lambda: float = 0.7  # cascade splits: 1 logarithmic, 0 uniform in view depth
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
 
     def __post_init__(self):
         if not 1 <= self.footprint <= 4:
             raise ClaybenchError(f"FrameSettings.footprint: must be 1 to 4 pixels, not {self.footprint}")
-        for name in ("shadow_resolution", "point_resolution", "cascade_resolution"):
-            if not 8 <= getattr(self, name) <= 8192:
-                raise ClaybenchError(f"FrameSettings.{name}: must be 8 to 8192, not {getattr(self, name)}")
-        if self.shadow_holes not in ("close", "enlarge"):
-            raise ClaybenchError(f"FrameSettings.shadow_holes: must be 'close' or 'enlarge', not {self.shadow_holes!r}")
+        if not 8 <= self.cascade_resolution <= 8192:
+            raise ClaybenchError(f"FrameSettings.cascade_resolution: must be 8 to 8192, not {self.cascade_resolution}")
+        r = self.ism_resolution
+        if not (8 <= r <= 1024 and r & (r - 1) == 0):
+            raise ClaybenchError(f"FrameSettings.ism_resolution: must be a power of two from 8 to 1024, not {r}")
+        if not 1 <= self.ism_points <= 1 << 22:
+            raise ClaybenchError(f"FrameSettings.ism_points: must be 1 to {1 << 22}, not {self.ism_points}")
+        if not 0 <= self.ism_levels <= 10:
+            raise ClaybenchError(f"FrameSettings.ism_levels: must be 0 to 10, not {self.ism_levels}")
+        for name, kinds in (("cascade_holes", ("close", "enlarge")), ("ism_holes", ("pull_push", "enlarge"))):
+            if getattr(self, name) not in kinds:
+                raise ClaybenchError(f"FrameSettings.{name}: must be one of {kinds}, not {getattr(self, name)!r}")
         if not 1 <= self.cascades <= 4:
             raise ClaybenchError(f"FrameSettings.cascades: must be 1 to 4, not {self.cascades}")
         if not 0.0 <= self.cascade_lambda <= 1.0:

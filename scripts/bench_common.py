@@ -1,4 +1,5 @@
-"""What the benchmark scripts share: the in-run reference C, raw ``scatter_reduce(Min)`` of sorted keys."""
+"""What the benchmark scripts share: the in-run reference C, raw ``scatter_reduce(Min)`` of sorted keys, and the
+many-lights scene."""
 
 from __future__ import annotations
 
@@ -30,3 +31,17 @@ def raw_scatter_seconds(count: int, pixels: int, repeats: int = 5) -> list[float
         dr.sync_thread()
         out.append(time.perf_counter() - start)
     return out
+
+
+def lights_scene():
+    """``head_1k`` under a sun, 4 spots around it and 2 point lights."""
+    from shared_scene import builtin
+    from shared_scene.scene import Point, Spot, Sun
+
+    scene = builtin.get("head_1k")
+    spots = tuple(
+        Spot(position=(1.2 * np.cos(a), 1.0, 1.2 * np.sin(a)), direction=(-np.cos(a), -0.8, -np.sin(a)), intensity=6.0)
+        for a in np.linspace(0.3, 2.8, 4)
+    )
+    points = (Point(position=(0.8, 0.6, 0.9), intensity=2.0), Point(position=(-0.9, 0.2, 0.8), intensity=2.0))
+    return scene.model_copy(update={"lights": (Sun(direction=(-0.3, -1.0, -0.4)), *spots, *points)})

@@ -5,9 +5,10 @@ kind differ several-fold on the same Dr.Jit work; ratios to C travel between the
 default scene, and ``head_1k`` under a sun, 4 spots and 2 point lights. Per scene: the point build once (kernel
 compilation included), one warm-up frame (reported apart: compilation), then ``--frames`` frames, each stage
 synchronised before and after (:mod:`realtime.stage_times`, as ``frame.json`` records them), medians. Stages:
-``splat`` (culling, splatting, gap fill, resolve), ``shadow.light_<i>`` (each light's maps splatted and looked up:
-a spot's map, a sun's cascades, a point light's cube) and ``shading`` (deferred direct light of every light, with
-the gbuffer's upload). AO, fog and TAA are not built yet, so the "frame" is these.
+``splat`` (culling, splatting, gap fill, resolve), ``shadow.light_<i>`` (a sun's cascades, each splatted by the
+frame's splatter), ``shadow.ism`` (the atlas of every spot's and point light's imperfect shadow maps),
+``shadow.lookup_<i>`` (each light's visibility from its maps) and ``shading`` (deferred direct light of every light,
+with the gbuffer's upload). AO, fog and TAA are not built yet, so the "frame" is these.
 
     python scripts/bench_frame.py [--frames 5] [--json PATH]
 """
@@ -25,19 +26,6 @@ from rich.console import Console
 from rich.table import Table
 
 FRAME_TARGET_C = 12.0  # the whole lit frame, shadows included, on 2 CPU cores
-
-
-def lights_scene():
-    from shared_scene import builtin
-    from shared_scene.scene import Point, Spot, Sun
-
-    scene = builtin.get("head_1k")
-    spots = tuple(
-        Spot(position=(1.2 * np.cos(a), 1.0, 1.2 * np.sin(a)), direction=(-np.cos(a), -0.8, -np.sin(a)), intensity=6.0)
-        for a in np.linspace(0.3, 2.8, 4)
-    )
-    points = (Point(position=(0.8, 0.6, 0.9), intensity=2.0), Point(position=(-0.9, 0.2, 0.8), intensity=2.0))
-    return scene.model_copy(update={"lights": (Sun(direction=(-0.3, -1.0, -0.4)), *spots, *points)})
 
 
 def bench_scene(name: str, scene, frames: int) -> dict:
@@ -79,7 +67,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-    from bench_common import raw_scatter_seconds
+    from bench_common import lights_scene, raw_scatter_seconds
 
     from shared_scene import builtin
     from shared_scene.backend import select

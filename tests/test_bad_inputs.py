@@ -148,7 +148,8 @@ def test_a_read_only_output_folder_is_refused_before_any_work(tmp_path, baseline
     assert not any(locked.iterdir())
 
 
-def test_oversized_requests_are_refused(tmp_path, baseline_mib):
+def test_oversized_requests_are_refused(tmp_path, baseline_mib, monkeypatch):
+    monkeypatch.setenv("CLAYBENCH_CACHE", str(tmp_path / "cache"))  # no cached mesh of tiny: the mesher must run
     refused(("eval", "tiny", "--resolution", 100_000), "resolution 100000", baseline_mib, extra_mib=400)
     memory = ("--memory-limit", 0.001)  # about 1 MiB: less than the measured bytes per block need
     refused(("frame", "tiny", *memory, "--out", tmp_path / "m"), "point clouds", baseline_mib, extra_mib=400)

@@ -85,9 +85,11 @@ def test_direct_light_agrees_with_the_reference_direct_stage(light):
     assert np.abs(rt - gt).mean() < 0.05 * gt.mean() + 4 * np.sqrt(stage.variance[inner].mean())
 
 
-# How far from the exact edge a map may disagree, in its texels: measured 1.0 (sun), 1.75 (spot) and 1.64 (point)
-# closing the holes; 1.75, 2.41 and 2.81 enlarging the splats, which overhang a silhouette.
-EDGE_TEXELS = {"close": 2.0, "enlarge": 3.0}
+FOOT_RADIUS = 0.15  # the floor by the ball's contact point, where a shadow map that floats the shadow leaks
+# Imperfect shadow maps at their defaults (128², 65536 samples): measured leaks 0.08 % (spot), 0.69 % (point,
+# pull-push) and 0.05 % (point, enlarge) of the exact shadow; the lit floor 0.55 % and 1.2 % shadowed; every
+# disagreement within 1.16 (spot), 3.38 (point, pull-push) and 1.35 (point, enlarge) texels of the exact edge.
+ISM_LEAK, ISM_OVER, ISM_EDGE_TEXELS = 0.02, 0.02, 4.0
 BALL_CENTRE, BALL_RADIUS = np.array([0.0, 0.25, 0.0]), 0.25  # resting on the slab's top at the origin
 SHADOW_LIGHTS = {
     "sun": Sun(direction=(0.6, -1.0, 0.3), irradiance=2.0),
@@ -147,58 +149,95 @@ def ball_scene(light) -> Scene:
 
 def _texels_to_edge(shadow, q: np.ndarray, silhouette: np.ndarray) -> np.ndarray:
     """Each point's distance, in the map's texels, to the ball's silhouette as the map sees it."""
-    from shared_scene.camera import CameraFrame
-
-    frame = CameraFrame.of(shadow.camera)
-    x, y, _ = frame.project(q)
-    sx, sy, sz = frame.project(silhouette)
+    x, y, _ = shadow.view.project(q)
+    sx, sy, sz = shadow.view.project(silhouette)
     sx, sy = sx[sz > 0], sy[sz > 0]
     if len(sx) == 0:  # the ball is behind this map's view: no edge of its shadow lies in it
         return np.full(len(q), np.inf)
     return np.hypot(x[:, None] - sx[None], y[:, None] - sy[None]).min(-1)
 
 
-@pytest.mark.parametrize("holes", ["close", "enlarge"])
-@pytest.mark.parametrize("kind", sorted(SHADOW_LIGHTS))
-def test_shadow_maps_shadow_what_the_exact_ball_shadows(kind, holes):
-    """A ball resting on a slab under a sun (cascades), a spot (one map) or a point light (a cube of six, the shadow
-    over several faces), seen from above, with either way of handling the maps' holes: per covered pixel of the
-    floor, the maps' visibility against the exact one (the way to the light against the analytic ball). Every
-    disagreement lies within EDGE_TEXELS of the exact edge, measured in the map the pixel was looked up in, and
-    shadows too much (no leaks, the floor by the contact point included); the ball's lit top is not shadowed by
-    itself; and the shading uses the maps. The shadow's area against the exact one is not asserted (measured
-    1.08–1.18 closing the holes, 1.17–1.28 enlarging the splats)."""
+def _ball_maps(kind: str, settings: FrameSettings):
+    """The ball under SHADOW_LIGHTS[kind]: its scene, its frame and the light's maps (built once per setting)."""
     from realtime import build_points
     from realtime.frame.shadows import light_maps
     from realtime.splat import SplatScene
 
-    light = SHADOW_LIGHTS[kind]
-    scene = ball_scene(light)
+    scene = ball_scene(SHADOW_LIGHTS[kind])
     points = SplatScene.of(build_points(scene))
-    settings = FrameSettings(jitter=False, cascade_resolution=256, shadow_holes=holes)
     frames = render_frames(scene, settings, points=points)
-    gb = frames.runs[0]
-    floor = gb.coverage & (gb.position[..., 1] < 0.01)
-    p, n, z = gb.position[floor], gb.normal[floor], gb.depth[floor]
-    maps = light_maps(points, scene, light, settings, seed=0, frame=0)
+    return scene, frames, light_maps(points, scene, settings, seed=0, frame=0)[0]
+
+
+def _disagreements(kind: str, maps, settings: FrameSettings, p, n, z):
+    """The maps' visibility at points p (normals n, camera view depths z) of the floor, the exact one, and each
+    disagreeing point's distance in texels to the exact edge, measured in the map it was looked up in."""
     got = maps.visibility(p, n, z, settings.shadow_bias)
-    blocked, silhouette = _ball_shadow(light, p)
-    exact = np.where(blocked, 0.0, 1.0)
-    assert (exact == 0).sum() > 300  # a real shadow, inside the maps
-    wrong = got != exact
+    blocked, silhouette = _ball_shadow(SHADOW_LIGHTS[kind], p)
+    wrong = got != np.where(blocked, 0.0, 1.0)
     which = maps.which(p, z)
     texels = np.zeros(len(p))
     for i, shadow in enumerate(maps.maps):
         here = wrong & (which == i)
         texels[here] = _texels_to_edge(shadow, p[here], silhouette)
-    assert np.all(texels[wrong] <= EDGE_TEXELS[holes])
-    assert np.all(got[blocked] == 0.0)  # no light leaks through the ball: every error shadows too much
-    contact = np.linalg.norm(p, axis=-1) < 0.3  # the floor by the ball's foot, where the camera sees past it
-    assert (contact & blocked).sum() > 3  # so the no-leak check covers it
+    return got, blocked, texels[wrong]
+
+
+def _ball_shadow_errors(kind: str, settings: FrameSettings):
+    """The floor's covered pixels under SHADOW_LIGHTS[kind], and :func:`_disagreements` there; on the way, the
+    ball's lit top is not shadowed by itself and the shading uses the maps."""
+    scene, frames, maps = _ball_maps(kind, settings)
+    gb = frames.runs[0]
+    floor = gb.coverage & (gb.position[..., 1] < 0.01)
+    p = gb.position[floor]
+    got, blocked, texels = _disagreements(kind, maps, settings, p, gb.normal[floor], gb.depth[floor])
+    assert blocked.sum() > 300  # a real shadow, inside the maps
     top = gb.coverage & (gb.position[..., 1] > 2 * BALL_RADIUS - 0.1)
     assert maps.visibility(gb.position[top], gb.normal[top], gb.depth[top], settings.shadow_bias).min() == 1.0
-    lit_floor = frames.layers[0]["direct.light_0"][floor]
-    assert lit_floor[got == 0].max() == 0.0  # the shading uses the maps
+    assert frames.layers[0]["direct.light_0"][floor][got == 0].max() == 0.0  # the shading uses the maps
+    return p, got, blocked, texels
+
+
+def _foot_errors(kind: str, settings: FrameSettings):
+    """:func:`_disagreements` at 4000 random points of the floor within FOOT_RADIUS of the ball's contact point,
+    which the ball hides from the camera: where a map that floats the shadow off its caster leaks."""
+    from shared_scene.camera import CameraFrame
+
+    scene, _, maps = _ball_maps(kind, settings)
+    rng = np.random.default_rng(5)
+    r, phi = FOOT_RADIUS * np.sqrt(rng.random(4000)), 2 * np.pi * rng.random(4000)
+    p = np.c_[r * np.cos(phi), np.zeros_like(r), r * np.sin(phi)]
+    eye = CameraFrame.of(scene.camera)
+    z = (p - eye.position) @ eye.forward
+    return (p, *_disagreements(kind, maps, settings, p, np.broadcast_to([0.0, 1.0, 0.0], p.shape), z))
+
+
+@pytest.mark.parametrize("holes", ["close", "enlarge"])
+def test_sun_cascades_shadow_what_the_exact_ball_shadows(holes):
+    """A ball resting on a slab under a sun, seen from above, with either way of handling the cascades' holes: per
+    covered pixel of the floor, the cascades' visibility against the exact one (the way to the light against the
+    analytic ball). The shadow's area is within 3 % of the exact one (measured 0.2 % closing the holes, 0.2 %
+    enlarging the splats), every disagreement lies within 1.5 texels of the exact edge (measured 0.48 for both),
+    nothing leaks by the ball's foot, the ball's lit top is not shadowed by itself, and the shading uses the maps."""
+    settings = FrameSettings(jitter=False, cascade_resolution=256, cascade_holes=holes)
+    _, got, blocked, texels = _ball_shadow_errors("sun", settings)
+    assert (got == 0).sum() / blocked.sum() == pytest.approx(1.0, abs=0.03)
+    assert np.all(texels <= 1.5)
+    _, got, blocked, texels = _foot_errors("sun", settings)  # the floor by the foot, hidden from the camera
+    assert blocked.sum() > 1000 and np.all(texels <= 1.5)
+
+
+@pytest.mark.parametrize("holes", ["pull_push", "enlarge"])
+@pytest.mark.parametrize("kind", ["spot", "point"])
+def test_imperfect_shadow_maps_shadow_what_the_exact_ball_shadows(kind, holes):
+    """The ball under a spot (one perspective map) or a point light (a dual paraboloid, the ball in the lower
+    half) through the imperfect shadow maps at their defaults, either way of handling their holes. Sparse samples
+    may leave a hole in the ball's map, so a few pixels may leak: at most ISM_LEAK of the exact shadow; the lit
+    floor shadowed at most ISM_OVER; every disagreement within ISM_EDGE_TEXELS of the exact edge."""
+    p, got, blocked, texels = _ball_shadow_errors(kind, FrameSettings(jitter=False, ism_holes=holes))
+    assert (got[blocked] > 0).mean() <= ISM_LEAK
+    assert (got[~blocked] == 0).mean() <= ISM_OVER
+    assert np.all(texels <= ISM_EDGE_TEXELS)
 
 
 @pytest.mark.parametrize("kind", ["sun", "point"])
@@ -221,23 +260,23 @@ def test_exact_visibility_marches_the_field_as_the_analytic_ball(kind):
 
 
 def test_shadow_scores_count_the_maps_leaks_and_overshadowing():
-    """Under the sun, the shadow scores of a frame against the exact field: no leaks (the analytic test above),
-    a little overshadowing at the edge, and disagree = leak + over."""
+    """Under the sun, the shadow scores of a frame against the exact field: a few leaks and a little overshadowing
+    at the edge (the analytic test above puts it in place), and disagree = leak + over."""
     from comparisons.shadows import shadow_scores
 
     scene = ball_scene(SHADOW_LIGHTS["sun"])
     frames = render_frames(scene, FrameSettings(jitter=False, cascade_resolution=256), runs=2)
     scores = shadow_scores(frames, scene)["light_0"]
     assert scores["pixels"] == sum(int(gb.coverage.sum()) for gb in frames.runs)
-    assert scores["leak"] < 1e-3 and 0.0 < scores["over"] < 0.02
+    assert scores["leak"] < 0.01 and 0.0 < scores["over"] < 0.01  # measured 0.03 % and 0.25 %
     assert scores["disagree"] == pytest.approx(scores["leak"] + scores["over"])
     assert scores["bias"] == pytest.approx(scores["leak"] - scores["over"])
 
 
 def test_stochastic_pcf_softens_only_the_edge_and_changes_every_frame():
     """With shadow_pcf = r texels, each frame's lookup is one binary tap offset within ±r: averaged over 16 frames,
-    the floor's shadow edge is soft, and a pixel differs from the exact visibility only within r + EDGE_TEXELS
-    ["close"] texels of the exact edge; the taps differ between frames, and shadow_pcf = 0 is the plain lookup."""
+    the floor's shadow edge is soft, and a pixel differs from the exact visibility only within r + 1.5 texels of
+    the exact edge; the taps differ between frames, and shadow_pcf = 0 is the plain lookup."""
     from realtime import build_points
     from realtime.frame.shadows import light_maps, pcf_taps
     from realtime.splat import SplatScene
@@ -250,7 +289,7 @@ def test_stochastic_pcf_softens_only_the_edge_and_changes_every_frame():
     gb = render_frames(scene, settings, points=points).runs[0]
     floor = gb.coverage & (gb.position[..., 1] < 0.01)
     p, n, z = gb.position[floor], gb.normal[floor], gb.depth[floor]
-    maps = light_maps(points, scene, light, settings, seed=0, frame=0)
+    maps = light_maps(points, scene, settings, seed=0, frame=0)[0]
     pixel = _m.UInt32(np.flatnonzero(floor).astype(np.uint32))
     plain = maps.visibility(p, n, z, settings.shadow_bias)
     assert np.array_equal(plain, maps.visibility(p, n, z, settings.shadow_bias, pcf_taps(0.0, 0, 0, 0, pixel)))
@@ -265,4 +304,4 @@ def test_stochastic_pcf_softens_only_the_edge_and_changes_every_frame():
     for i, shadow in enumerate(maps.maps):
         here = differ & (which == i)
         texels[here] = _texels_to_edge(shadow, p[here], silhouette)
-    assert np.all(texels[differ] <= radius + EDGE_TEXELS["close"])
+    assert np.all(texels[differ] <= radius + 1.5)

@@ -23,6 +23,14 @@ Per frame, for every (instance, group) pair of every LOD level, then for the clu
   within ``side / 2`` of it, ``side = clamp(ceil(footprint · s_l / spacing), footprint, 16)``: the footprint, grown
   where the finest level's voxels cover more than ``spacing`` pixels (closer than the model's resolution supports),
   so close-ups stay closed. Positive floats order as their bits, so the nearest splat wins.
+- Shadow casters (``caster``: the camera is a light's, the frame a shadow map): a square splat centred on a point
+  of a silhouette overhangs it by its support along the silhouette's outward direction, ``(side / 2)(|m_x| +
+  |m_y|)`` pixels, m the normal's components across the view. So each point is first moved against its normal n
+  by ``(side / 2)(|n·r| + |n·u|)`` pixel widths at its depth (r, u the view's axes): at a silhouette, where n lies
+  across the view, that cancels the overhang, and a point facing the light (n along the view) stays where it is. A
+  map's shadows then keep their casters' area rather than growing by half a splat around every silhouette. The
+  resolve holds a caster's depth no nearer than its point's: a silhouette point's tangent plane reaches the texels
+  it now covers only at grazing incidence, far in front of the surface there.
 - Gap fill (``fill_gaps``): an empty pixel between two covered neighbours on opposite sides (left-right, up-down,
   or a diagonal pair) whose depths differ by less than :data:`GAP_DEPTH_PIXELS` pixel widths at that depth takes
   the nearer one's key: the stochastic keep leaves such one-pixel gaps on surfaces now and then, and TAA would

@@ -75,14 +75,21 @@ def splat_points(
         rel = world - eye
         depth = dr.dot(rel, forward)
         active &= depth > view.near
-        active &= dr.dot(apply(rotation, normal), rel) <= BACKFACE_MARGIN * dr.norm(rel) + view.aperture
+        world_normal = apply(rotation, normal)
+        active &= dr.dot(world_normal, rel) <= BACKFACE_MARGIN * dr.norm(rel) + view.aperture
         active &= (depth >= z_lo) & (depth < z_hi)
         s_l = voxel_px / depth
+        side = splat_side(s_l, fp, view)
+        z = depth
+        if view.caster:
+            half = 0.5 * Float(side) * depth / view.f_px
+            rel -= half * (dr.abs(dr.dot(world_normal, right)) + dr.abs(dr.dot(world_normal, up))) * world_normal
+            z = dr.dot(rel, forward)
         rate = dr.clip(view.keep * dr.square(s_l / view.spacing), MIN_KEEP, 1.0)
         kf = Float(k)
         active &= dr.floor(phase + (kf + 1.0) * rate) > dr.floor(phase + kf * rate)
-        px = (dr.dot(rel, right) / depth / tx + 1.0) * (0.5 * w) + jx
-        py = (1.0 - dr.dot(rel, up) / depth / ty) * (0.5 * h) + jy
+        px = (dr.dot(rel, right) / z / tx + 1.0) * (0.5 * w) + jx
+        py = (1.0 - dr.dot(rel, up) / z / ty) * (0.5 * h) + jy
         slot = vis * CLUSTER_SIZE + k
         if view.thin:
             u1, u2 = (
@@ -94,7 +101,6 @@ def splat_points(
             px -= radius * disc_r * dr.cos(phi)
             py -= radius * disc_r * dr.sin(phi)
         key = (UInt64(dr.reinterpret_array(UInt32, depth)) << 32) | UInt64(slot)
-        side = splat_side(s_l, fp, view)
         x0 = _m.Int32(dr.floor(px + 0.5 - 0.5 * Float(side)))
         y0 = _m.Int32(dr.floor(py + 0.5 - 0.5 * Float(side)))
         base = active & (side == fp)

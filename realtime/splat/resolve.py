@@ -45,9 +45,8 @@ def resolve(
     s_l = dr.gather(Float, points.cluster_voxel, cluster, covered) * dr.gather(Float, poses.scale, inst, covered)
     side = splat_side(s_l * view.f_px / point_depth, settings.footprint, view)
     reach = GRAZING_SLOPE * Float(side) * point_depth / view.f_px
-    depth = dr.select(
-        dr.isfinite(plane_depth), dr.clip(plane_depth, point_depth - reach, point_depth + reach), point_depth
-    )
+    near = point_depth if view.caster else point_depth - reach  # a caster's splat is never nearer than its point
+    depth = dr.select(dr.isfinite(plane_depth), dr.clip(plane_depth, near, point_depth + reach), point_depth)
     channels = {
         "position": dr.select(covered, eye + depth * ray, 0.0),
         "depth": dr.select(covered, depth, 0.0),

@@ -38,9 +38,11 @@ class SplatScene:
     group_lo: object
     group_hi: object
     group_level: object
+    point_cluster: object  # UInt32: each point's cluster
     groups: dict  # model name → (first group, end group)
     levels: dict  # model name → number of levels
     voxel0: dict  # model name → level-0 voxel size
+    surface: dict  # model name → (first point, point count) of its level 0, one point per voxel face of surface
     point_total: int
 
     @classmethod
@@ -53,7 +55,7 @@ class SplatScene:
         def v3(arr):
             return np.stack([c.numpy() for c in arr], -1).reshape(-1, 3)
 
-        groups, levels, voxel0 = {}, {}, {}
+        groups, levels, voxel0, surface = {}, {}, {}, {}
         points = clusters = group = 0
         for name, mp in models.items():
             first = group
@@ -73,10 +75,12 @@ class SplatScene:
                 add("group_lo", v3(cloud.group_lo))
                 add("group_hi", v3(cloud.group_hi))
                 add("group_level", np.full(dr.width(cloud.group_begin), level))
+                add("point_cluster", cloud.cluster_of_point().numpy() + clusters)
                 points += cloud.point_count
                 clusters += cloud.cluster_total
                 group += dr.width(cloud.group_begin)
             groups[name], levels[name], voxel0[name] = (first, group), len(mp.levels), mp.levels[0].voxel_size
+            surface[name] = (points - sum(c.point_count for c in mp.levels), mp.levels[0].point_count)
 
         def device(key):
             a = np.concatenate(parts[key]) if key in parts else np.zeros((0, 3) if key.endswith(("lo", "hi")) else 0)
@@ -88,8 +92,17 @@ class SplatScene:
                 return Float(a.astype(np.float32))
             return UInt32(a.astype(np.uint32))
 
-        fields = [f for f in cls.__dataclass_fields__ if f not in ("groups", "levels", "voxel0", "point_total")]
-        return cls(**{f: device(f) for f in fields}, groups=groups, levels=levels, voxel0=voxel0, point_total=points)
+        fields = [
+            f for f in cls.__dataclass_fields__ if f not in ("groups", "levels", "voxel0", "surface", "point_total")
+        ]
+        return cls(
+            **{f: device(f) for f in fields},
+            groups=groups,
+            levels=levels,
+            voxel0=voxel0,
+            surface=surface,
+            point_total=points,
+        )
 
 
 @dataclass(frozen=True)

@@ -28,15 +28,17 @@ def splat(
     seed: int = 0,
     frame: int = 0,
     profile: bool = False,
+    caster: bool = False,
 ) -> GBuffer:
-    """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring).
+    """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring); ``caster``: the
+    scene's camera is a light's, its splats drawn inside silhouettes.
 
     ``stats`` counts the (instance, group) pairs, the visible groups, their (instance, cluster) pairs, the visible
     ones, the points they hold (``points_visited``), the kept splats and their pixel writes; with ``profile`` it
     also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the phases do not
     overlap as they otherwise may."""
     clock = _Clock(profile)
-    view = View.of(scene, settings, seed, frame)
+    view = View.of(scene, settings, seed, frame, caster)
     w, h = scene.camera.resolution
     poses = InstancePoses.at(scene, frame * settings.frame_dt)
     visible = visible_clusters(points, scene, settings, view, poses)

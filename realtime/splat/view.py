@@ -20,10 +20,12 @@ Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
 @dataclass(frozen=True)
 class View:
     """The camera and the frame's knobs as the kernels use them. Every number is an opaque Dr.Jit scalar, so a new
-    camera, seed, frame or setting reuses the compiled kernels; ``thin`` (a lens or not) changes their code."""
+    camera, seed, frame or setting reuses the compiled kernels; ``thin`` (a lens or not) and ``caster`` (a light's
+    view, whose splats are drawn inside silhouettes: :mod:`realtime.splat`) change their code."""
 
     frame: CameraFrame
     thin: bool
+    caster: bool
     f_px: object  # pixels per unit of screen-space tangent
     near: object
     aperture: object
@@ -38,7 +40,7 @@ class View:
     frame_index: object  # UInt32
 
     @classmethod
-    def of(cls, scene: Scene, settings: FrameSettings, seed: int, frame_index: int) -> View:
+    def of(cls, scene: Scene, settings: FrameSettings, seed: int, frame_index: int, caster: bool = False) -> View:
         cam = scene.camera
         frame = CameraFrame.of(cam)
         thin = cam.type == "thin_lens"
@@ -50,6 +52,7 @@ class View:
         return cls(
             frame,
             thin,
+            caster,
             f(frame.height / (2.0 * frame.tan_half_fov)),
             f(cam.near_clip),
             f(cam.aperture_radius if thin else 0.0),
