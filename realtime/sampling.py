@@ -8,6 +8,8 @@ sub-pixel offsets of consecutive frames are stratified (what TAA needs) and diff
 
 from __future__ import annotations
 
+import drjit as dr
+
 from shared_scene.backend import array_module
 
 _m = array_module()
@@ -37,6 +39,12 @@ def mix(*keys):
     for k in keys:
         h = hash32(h ^ (k & 0xFFFFFFFF) if isinstance(k, int) else UInt32(h) ^ k)
     return h
+
+
+def run_keys(seed: int, frame: int):
+    """``seed`` and ``frame`` as opaque UInt32 keys: hashed as Python ints they would be folded into the kernel as
+    constants, and every new seed or frame would compile it anew."""
+    return dr.opaque(UInt32, seed & 0xFFFFFFFF), dr.opaque(UInt32, frame & 0xFFFFFFFF)
 
 
 def uniform(*keys):

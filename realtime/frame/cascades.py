@@ -28,7 +28,8 @@ from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Scene, Sun
 
 from ..settings import FrameSettings
-from ..splat import SplatScene, splat
+from ..splat import SplatScene
+from ..splat.splatter import splat_depth
 from .shadow_map import MapView, ShadowMap
 
 _m = array_module()
@@ -101,13 +102,13 @@ def sun_cameras(scene: Scene, light: Sun, settings: FrameSettings, t: float = 0.
 
 def cascade_map(points: SplatScene, scene: Scene, camera: Camera, settings: FrameSettings, seed: int, frame: int):
     """The depth map of ``scene``'s instances seen from ``camera`` (a cascade's view), ∞ where nothing is drawn,
-    its holes handled as ``settings.cascade_holes`` says (module docstring)."""
+    its holes handled as ``settings.cascade_holes`` says (module docstring; the closing subsumes the splatter's
+    gap fill)."""
     view = scene.model_copy(update={"camera": camera})
     close = settings.cascade_holes == "close"
-    drawn = settings.replace(jitter=False, footprint=1 if close else settings.footprint)
-    gb = splat(points, view, drawn, seed, frame, caster=True)
+    drawn = settings.replace(jitter=False, footprint=1, fill_gaps=False) if close else settings.replace(jitter=False)
     r = camera.resolution[0]
-    depth = Float(np.where(gb.coverage, gb.depth, np.inf).astype(np.float32).ravel())
+    depth = splat_depth(points, view, drawn, seed, frame)
     return ShadowMap(MapView.of_camera(camera), closing(depth, r, r) if close else depth)
 
 

@@ -39,7 +39,7 @@ from shared_scene.lights.spot import perpendicular_up
 from shared_scene.scene import Camera, Point, Scene, Spot
 
 from ..points import decode
-from ..sampling import uniform
+from ..sampling import run_keys, uniform
 from ..settings import FrameSettings
 from ..splat import SplatScene
 from ..splat.kernel import MAX_FOOTPRINT
@@ -144,9 +144,10 @@ def _splat_samples(points, scene, settings, views, atlas, table, seed, frame):
     view = {key: per_map(column(key)) for key in ("origin", "forward", "right", "up", "tan_half")}
     view["radial"] = per_map(Float(np.array([float(v.kind) for v in views], dtype=np.float32)))
     cdf_d = Float(cdf.astype(np.float32))
-    u = uniform(seed, frame, j, lane % n)
+    keys = run_keys(seed, frame)
+    u = uniform(*keys, j, lane % n)
     inst = dr.binary_search(0, len(cdf) - 1, lambda k: dr.gather(Float, cdf_d, k) <= u)
-    v = uniform(seed, frame, 0x15A1, lane)
+    v = uniform(*keys, 0x15A1, lane)
     total = dr.gather(UInt32, UInt32(count), inst)
     point = dr.gather(UInt32, UInt32(first), inst) + dr.minimum(UInt32(Float(total) * v), total - 1)
     cluster = dr.gather(UInt32, points.point_cluster, point)
@@ -157,7 +158,8 @@ def _splat_samples(points, scene, settings, views, atlas, table, seed, frame):
     base = j * (r * r)
     if settings.ism_holes == "enlarge":
         texel = 2.0 * view["tan_half"] * den / r
-        side = UInt32(dr.clip(dr.ceil(float(np.sqrt(area / n)) / texel), 1, MAX_FOOTPRINT))
+        share = dr.opaque(Float, float(np.sqrt(area / n)))
+        side = UInt32(dr.clip(dr.ceil(share / texel), 1, MAX_FOOTPRINT))
     else:
         side = dr.full(UInt32, 1, dr.width(lane))
     x0 = Int32(dr.floor(x + 0.5 - 0.5 * Float(side)))

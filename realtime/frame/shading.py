@@ -42,24 +42,33 @@ def to_local(v, s, t, n):
 
 def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict[int, np.ndarray] | None = None) -> dict:
     """``direct.light_<i>`` (H, W, 3) of each light and their sum ``radiance`` (module docstring); 0 where nothing
-    is drawn. ``visibility[k]`` (H, W) multiplies light k where given."""
+    is drawn. ``visibility[k]`` (H, W) multiplies light k where given. Only the covered pixels are shaded."""
     h, w = gbuffer.depth.shape
-    covered = _m.Bool(np.ascontiguousarray(gbuffer.coverage.ravel()))
-    p, n = device_points(gbuffer.position), dr.normalize(device_points(gbuffer.normal))
-    albedo, roughness = (
-        device_points(gbuffer.albedo),
-        Float(np.ascontiguousarray(gbuffer.roughness.ravel(), np.float32)),
-    )
+    pixel = dr.compress(_m.Bool(np.ascontiguousarray(gbuffer.coverage.ravel())))
+
+    def covered(image, kind=Array3f):
+        return dr.gather(kind, device_points(image) if kind is Array3f else Float(_aligned(image)), pixel)
+
+    p, n = covered(gbuffer.position), dr.normalize(covered(gbuffer.normal))
+    albedo, roughness = covered(gbuffer.albedo), covered(gbuffer.roughness, Float)
     s, t = shading_frame(n)
     wi = to_local(dr.normalize(Array3f(*(float(v) for v in scene.camera.position)) - p), s, t, n)
-    layers, total = {}, dr.zeros(Array3f, h * w)
+    layers, total = {}, dr.zeros(Array3f, dr.width(pixel))
     for k, light in enumerate(scene.lights):
         towards, received = lights.incident(light, p)
-        value = dr.select(covered, principled_eval(wi, to_local(towards, s, t, n), albedo, roughness) * received, 0.0)
+        value = principled_eval(wi, to_local(towards, s, t, n), albedo, roughness) * received
         if visibility and k in visibility:
-            value *= Float(np.ascontiguousarray(visibility[k].ravel(), dtype=np.float32))
+            value *= covered(visibility[k], Float)
         total += value
         layers[f"direct.light_{k}"] = value
     layers["radiance"] = total
-    dr.eval(*layers.values())
-    return {name: np.stack([c.numpy() for c in v], -1).reshape(h, w, 3) for name, v in layers.items()}
+    images = {}
+    for name, v in layers.items():
+        images[name] = dr.zeros(Array3f, h * w)
+        dr.scatter(images[name], v, pixel)
+    dr.eval(*images.values())
+    return {name: dr.ravel(v).numpy().reshape(h, w, 3) for name, v in images.items()}
+
+
+def _aligned(image: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(image.ravel(), dtype=np.float32)

@@ -32,7 +32,7 @@ from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
 from shared_scene.scene import Camera
 
-from ..sampling import uniform
+from ..sampling import run_keys, uniform
 
 _m = array_module()
 Float, UInt32, Int32, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Array3f
@@ -148,5 +148,6 @@ def pcf_taps(radius: float, seed: int, frame: int, light: int, pixel):
     frame and light (TAA averages the taps into a filtered edge); None without PCF (radius 0)."""
     if radius <= 0.0:
         return None
-    u, v = (uniform(seed, frame, light, axis, pixel) for axis in (0x7063_6678, 0x7063_6679))
+    keys = run_keys(seed, frame)
+    u, v = (uniform(*keys, light, axis, pixel) for axis in (0x7063_6678, 0x7063_6679))
     return (2.0 * u - 1.0) * radius, (2.0 * v - 1.0) * radius

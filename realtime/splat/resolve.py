@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import drjit as dr
 import numpy as np
 
@@ -21,11 +23,10 @@ Float, UInt32, UInt64, Array3f = _m.Float, _m.UInt32, _m.UInt64, _m.Array3f
 GRAZING_SLOPE = 8.0  # the resolve trusts a splat's tangent plane up to this depth change per pixel width
 
 
-def resolve(
-    points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer, size
-) -> GBuffer:
-    """The gbuffer of the winning keys (module docstring)."""
-    w, h = size
+def winners(points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer):
+    """Per pixel of the buffer, lazily: whether it is covered, the winning (instance, point), its world normal,
+    albedo and roughness, the pixel's ray (depth 1 along the view's axis), and the depth where the ray meets the
+    point's tangent plane (module docstring)."""
     covered = buffer != UInt64(EMPTY)
     slot = UInt32(buffer & UInt64(NO_ID))
     point_depth = dr.reinterpret_array(Float, UInt32(buffer >> 32))
@@ -36,31 +37,61 @@ def resolve(
     position, normal, albedo, roughness = decode(points, point, cluster, covered)
     normal = apply(poses.rotation_rows(inst), normal)
     world = poses.to_world(inst, position)
+    w, h = view.frame.width, view.frame.height
     pixel = dr.arange(UInt32, w * h)
     sx = ((Float(pixel % w) + 0.5 - view.jitter[0]) * (2.0 / w) - 1.0) * view.tx
     sy = (1.0 - (Float(pixel // w) + 0.5 - view.jitter[1]) * (2.0 / h)) * view.ty
     ray = view.vec("forward") + sx * view.vec("right") + sy * view.vec("up")  # depth 1 along forward
-    eye = view.vec("position")
-    plane_depth = dr.dot(world - eye, normal) / dr.dot(ray, normal)
+    plane_depth = dr.dot(world - view.vec("position"), normal) / dr.dot(ray, normal)
     s_l = dr.gather(Float, points.cluster_voxel, cluster, covered) * dr.gather(Float, poses.scale, inst, covered)
     side = splat_side(s_l * view.f_px / point_depth, settings.footprint, view)
     reach = GRAZING_SLOPE * Float(side) * point_depth / view.f_px
     near = point_depth if view.caster else point_depth - reach  # a caster's splat is never nearer than its point
     depth = dr.select(dr.isfinite(plane_depth), dr.clip(plane_depth, near, point_depth + reach), point_depth)
+    return Winners(covered, inst, point, normal, albedo, roughness, ray, depth)
+
+
+@dataclass(frozen=True)
+class Winners:
+    """:func:`winners`, each a lazy device array over the pixels."""
+
+    covered: object
+    instance: object
+    point: object
+    normal: object
+    albedo: object
+    roughness: object
+    ray: object
+    depth: object
+
+
+def resolve(
+    points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer, size
+) -> GBuffer:
+    """The gbuffer of the winning keys (module docstring)."""
+    w, h = size
+    win = winners(points, settings, view, poses, visible, buffer)
+    covered = win.covered
     channels = {
-        "position": dr.select(covered, eye + depth * ray, 0.0),
-        "depth": dr.select(covered, depth, 0.0),
-        "normal": dr.select(covered, normal, 0.0),
-        "albedo": dr.select(covered, albedo, 0.0),
-        "roughness": dr.select(covered, roughness, 0.0),
-        "instance": dr.select(covered, inst, NO_ID),
-        "point": dr.select(covered, point, NO_ID),
+        "position": dr.select(covered, view.vec("position") + win.depth * win.ray, 0.0),
+        "depth": dr.select(covered, win.depth, 0.0),
+        "normal": dr.select(covered, win.normal, 0.0),
+        "albedo": dr.select(covered, win.albedo, 0.0),
+        "roughness": dr.select(covered, win.roughness, 0.0),
+        "instance": dr.select(covered, win.instance, NO_ID),
+        "point": dr.select(covered, win.point, NO_ID),
         "coverage": covered,
     }
     dr.eval(*channels.values())
     images = {k: v.numpy().reshape(h, w) for k, v in channels.items() if not isinstance(v, Array3f)}
     images.update({k: dr.ravel(v).numpy().reshape(h, w, 3) for k, v in channels.items() if isinstance(v, Array3f)})
     return GBuffer(**images, stats={"covered_pixels": int(images["coverage"].sum())})
+
+
+def resolve_depth(points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible, buffer):
+    """The winning keys' depths alone, ∞ where nothing is drawn: a shadow map's texels, left on the device."""
+    win = winners(points, settings, view, poses, visible, buffer)
+    return dr.select(win.covered, win.depth, dr.inf)
 
 
 def empty_gbuffer(w: int, h: int) -> GBuffer:

@@ -13,12 +13,12 @@ from ..gbuffer import GBuffer
 from ..settings import FrameSettings
 from .cull import visible_clusters
 from .kernel import EMPTY, fill_gaps, splat_points
-from .resolve import empty_gbuffer, resolve
+from .resolve import empty_gbuffer, resolve, resolve_depth
 from .scene import InstancePoses, SplatScene
 from .view import View
 
 _m = array_module()
-UInt32, UInt64 = _m.UInt32, _m.UInt64
+Float, UInt32, UInt64 = _m.Float, _m.UInt32, _m.UInt64
 
 
 def splat(
@@ -28,44 +28,60 @@ def splat(
     seed: int = 0,
     frame: int = 0,
     profile: bool = False,
-    caster: bool = False,
 ) -> GBuffer:
-    """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring); ``caster``: the
-    scene's camera is a light's, its splats drawn inside silhouettes.
+    """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring).
 
     ``stats`` counts the (instance, group) pairs, the visible groups, their (instance, cluster) pairs, the visible
     ones, the points they hold (``points_visited``), the kept splats and their pixel writes; with ``profile`` it
     also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the phases do not
     overlap as they otherwise may."""
     clock = _Clock(profile)
-    view = View.of(scene, settings, seed, frame, caster)
     w, h = scene.camera.resolution
-    poses = InstancePoses.at(scene, frame * settings.frame_dt)
-    visible = visible_clusters(points, scene, settings, view, poses)
-    n_visible = visible.width()
-    clock.lap("cull", visible.index)
-    buffer = dr.full(UInt64, EMPTY, w * h)
-    kept = writes = 0
-    if n_visible:
-        kept, writes = splat_points(points, settings, view, poses, visible, buffer, (w, h))
-        clock.lap("splat", buffer, kept, writes)
+    view, poses, visible, buffer, kept, writes = _draw(points, scene, settings, seed, frame, clock, caster=False)
+    if buffer is None:
+        gbuffer = empty_gbuffer(w, h)
+        visited = 0
+    else:
+        gbuffer = resolve(points, settings, view, poses, visible, buffer, (w, h))
+        clock.lap("resolve")
+        lanes = dr.gather(UInt32, visible.lanes.index, visible.index)
+        visited = int(dr.sum(dr.gather(UInt32, points.cluster_count, lanes))[0])
         kept, writes = int(kept[0]), int(writes[0])
-    if settings.fill_gaps and n_visible:
-        buffer = fill_gaps(buffer, view, (w, h))
-        clock.lap("fill", buffer)
-    gbuffer = resolve(points, settings, view, poses, visible, buffer, (w, h)) if n_visible else empty_gbuffer(w, h)
-    clock.lap("resolve")
-    visited = (
-        int(dr.sum(dr.gather(UInt32, points.cluster_count, dr.gather(UInt32, visible.lanes.index, visible.index)))[0])
-        if n_visible
-        else 0
-    )
     gbuffer.stats.update(
-        **visible.counts, visible_clusters=n_visible, points_visited=visited, splats=kept, writes=writes
+        **visible.counts, visible_clusters=visible.width(), points_visited=visited, splats=kept, writes=writes
     )
     if profile:
         gbuffer.stats["ms"] = clock.ms
     return gbuffer
+
+
+def splat_depth(points: SplatScene, scene: Scene, settings: FrameSettings, seed: int = 0, frame: int = 0):
+    """The depths (a Float of W × H texels, ∞ where nothing is drawn) of ``scene``'s instances seen from its camera,
+    a light's: a shadow map, splatted as a caster (module docstring), left on the device."""
+    w, h = scene.camera.resolution
+    view, poses, visible, buffer, _, _ = _draw(points, scene, settings, seed, frame, _Clock(False), caster=True)
+    if buffer is None:
+        return dr.full(Float, dr.inf, w * h)
+    return resolve_depth(points, settings, view, poses, visible, buffer)
+
+
+def _draw(points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int, clock, caster: bool):
+    """Cull, splat and fill one view: (view, poses, visible lanes, key buffer, kept splats, pixel writes); the
+    buffer None and the counts 0 when no cluster is visible."""
+    view = View.of(scene, settings, seed, frame, caster)
+    w, h = scene.camera.resolution
+    poses = InstancePoses.at(scene, frame * settings.frame_dt)
+    visible = visible_clusters(points, scene, settings, view, poses)
+    clock.lap("cull", visible.index)
+    if not visible.width():
+        return view, poses, visible, None, 0, 0
+    buffer = dr.full(UInt64, EMPTY, w * h)
+    kept, writes = splat_points(points, settings, view, poses, visible, buffer, (w, h))
+    clock.lap("splat", buffer, kept, writes)
+    if settings.fill_gaps:
+        buffer = fill_gaps(buffer, view, (w, h))
+        clock.lap("fill", buffer)
+    return view, poses, visible, buffer, kept, writes
 
 
 class _Clock:
