@@ -15,7 +15,7 @@ from shared_scene.imageio import exr_plane, stage_prefix
 from shared_scene.scene import Scene
 
 from .frame.shading import direct_light
-from .frame.shadows import visibilities
+from .frame.shadows import visibilities, visibility_planes
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
@@ -80,7 +80,11 @@ def render_frames(
             )
             with times("shading"):
                 layers.append(direct_light(gbuffers[-1], scene, visibility))
-            seen.append(visibility)
+            planes = {}
+            if visibility:
+                with times("shadow.planes"):
+                    planes = visibility_planes(visibility, gbuffers[-1].coverage)
+            seen.append(planes)
         timing.append(times.ms)
     meta = frame_meta(scene, points, settings, seed, runs, frame)
     return Frames(gbuffers, {**meta, "timing_ms": timing}, layers=layers, visibility=seen if any(seen) else [])

@@ -7,8 +7,10 @@ compilation included), one warm-up frame (reported apart: compilation), then ``-
 synchronised before and after (:mod:`realtime.stage_times`, as ``frame.json`` records them), medians. Stages:
 ``splat`` (culling, splatting, gap fill, resolve), ``shadow.light_<i>`` (a sun's cascades, each splatted by the
 frame's splatter), ``shadow.ism`` (the atlas of every spot's and point light's imperfect shadow maps),
-``shadow.lookup_<i>`` (each light's visibility from its maps) and ``shading`` (deferred direct light of every light,
-with the gbuffer's upload). AO, fog and TAA are not built yet, so the "frame" is these.
+``shadow.lookup_<i>`` (each light's visibility from its maps, left on the device), ``shading`` (deferred direct
+light of every light, with the gbuffer's upload) and ``shadow.planes`` (the visibility brought back as images for
+the EXR and the scores: an output a realtime frame would not make, counted all the same). AO, fog and TAA are not
+built yet, so the "frame" is these.
 
     python scripts/bench_frame.py [--frames 5] [--json PATH]
 """

@@ -4,7 +4,9 @@ atlas's time.
 Scene: ``head_1k`` under a sun, 4 spots and 2 point lights (:func:`bench_common.lights_scene`) at ``--width``. Per
 setting (``ism_holes`` × ``ism_points``, at ``ism_resolution`` 128, and 256 at the default count): ``--runs`` runs
 (seeds, so each draws its own subsets), scored by :func:`comparisons.shadows.shadow_scores` against the exact field
-(traced once: the gbuffers do not depend on the maps), averaged over the spots and over the point lights; and the
+(traced once: the gbuffers do not depend on the maps), averaged over the spots and over the point lights, beside
+the sun's cascades (dense, 512²: the floor the scoring itself sets at this resolution, the main view's points and
+the exact march's lift disagreeing on the head's finest relief); and the
 median of ``shadow.ism`` (the atlas: sampling, splatting, hole filling) over the runs, in ms and in units of C (the
 in-run reference of :mod:`bench_common`, 5M sorted keys into 1280×720).
 
@@ -45,6 +47,7 @@ def main(argv=None) -> int:
     scene = scene.scaled(args.width / scene.camera.resolution[0])
     points = SplatScene.of(build_points(scene))
     kinds = {k: light.type for k, light in enumerate(scene.lights) if light.type != "sun"}
+    sun = next(k for k, light in enumerate(scene.lights) if light.type == "sun")
     default = FrameSettings()
     configs = [(h, n, 128) for h in ("pull_push", "enlarge") for n in POINTS]
     configs += [(h, default.ism_points, 256) for h in ("pull_push", "enlarge")]
@@ -56,6 +59,7 @@ def main(argv=None) -> int:
         exact = exact or exact_lit(frames, scene)
         scores = shadow_scores(frames, scene, exact)
         row = {"holes": holes, "ism_points": count, "ism_resolution": res}
+        row["sun"] = {key: scores[f"light_{sun}"][key] for key in ("leak", "over", "disagree")}
         for kind in ("spot", "point"):
             s = [scores[f"light_{k}"] for k, t in kinds.items() if t == kind]
             row[kind] = {key: float(np.mean([x[key] for x in s])) for key in ("leak", "over", "disagree")}
@@ -64,12 +68,13 @@ def main(argv=None) -> int:
     title = (f"imperfect shadow maps, head_1k at {scene.camera.resolution[0]}x{scene.camera.resolution[1]}, "
              f"{len(kinds)} lights ({select().name}); C = {c_ms:.1f} ms")  # fmt: skip
     table = Table(title=title)
-    for col in ("holes", "points", "R", "spot leak %", "spot over %", "point leak %", "point over %", "ms", "in C"):
+    columns = [f"{k} {m} %" for k in ("spot", "point", "sun") for m in ("leak", "over")]
+    for col in ("holes", "points", "R", *columns, "ms", "in C"):
         table.add_column(col, justify="left" if col == "holes" else "right")
     for r in rows:
         table.add_row(
             r["holes"], f"{r['ism_points']:,}", str(r["ism_resolution"]),
-            *(f"{100 * r[k][m]:.2f}" for k in ("spot", "point") for m in ("leak", "over")),
+            *(f"{100 * r[k][m]:.2f}" for k in ("spot", "point", "sun") for m in ("leak", "over")),
             f"{r['ism_ms']:.1f}", f"{r['ism_ms'] / c_ms:.2f}",
         )  # fmt: skip
     Console(width=160).print(table)

@@ -127,7 +127,8 @@ def test_frame_writes_the_gbuffer_and_refuses_to_overwrite(tmp_path):
     meta = json.loads((tmp_path / "frame.json").read_text())
     lights = builtin.get("tiny").lights
     passes = {f"shadow.light_{k}" if light.type == "sun" else "shadow.ism" for k, light in enumerate(lights)}
-    expected = {"splat", "shading", *passes, *(f"shadow.lookup_{k}" for k in range(len(lights)))}
+    lookups = {f"shadow.lookup_{k}" for k in range(len(lights))}
+    expected = {"splat", "shading", "shadow.planes", *passes, *lookups}
     assert [set(run) for run in meta["timing_ms"]] == [expected] * 2
     assert all(v > 0 for run in meta["timing_ms"] for v in run.values())
     assert meta["seeds"] == [3, 4] and meta["frame"] == 2 and meta["settings"]["footprint"] == 3

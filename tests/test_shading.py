@@ -175,7 +175,7 @@ def _disagreements(kind: str, maps, settings: FrameSettings, p, n, z):
     got = maps.visibility(p, n, z, settings.shadow_bias)
     blocked, silhouette = _ball_shadow(SHADOW_LIGHTS[kind], p)
     wrong = got != np.where(blocked, 0.0, 1.0)
-    which = maps.which(p, z)
+    which = maps.which(dr3(p), _m.Float(np.asarray(z, dtype=np.float32))).numpy()
     texels = np.zeros(len(p))
     for i, shadow in enumerate(maps.maps):
         here = wrong & (which == i)
@@ -299,7 +299,7 @@ def test_stochastic_pcf_softens_only_the_edge_and_changes_every_frame():
     blocked, silhouette = _ball_shadow(light, p)
     assert ((mean > 0) & (mean < 1)).sum() > 50  # softened
     differ = mean != np.where(blocked, 0.0, 1.0)  # the soft pixels among them
-    which = maps.which(p, z)
+    which = maps.which(dr3(p), _m.Float(np.asarray(z, dtype=np.float32))).numpy()
     texels = np.zeros(len(p))
     for i, shadow in enumerate(maps.maps):
         here = differ & (which == i)

@@ -40,9 +40,10 @@ def to_local(v, s, t, n):
     return Array3f(dr.dot(v, s), dr.dot(v, t), dr.dot(v, n))
 
 
-def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict[int, np.ndarray] | None = None) -> dict:
+def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None) -> dict:
     """``direct.light_<i>`` (H, W, 3) of each light and their sum ``radiance`` (module docstring); 0 where nothing
-    is drawn. ``visibility[k]`` (H, W) multiplies light k where given. Only the covered pixels are shaded."""
+    is drawn. ``visibility[k]`` multiplies light k where given: a Float over the covered pixels in row-major order
+    (:func:`realtime.frame.shadows.visibilities`). Only the covered pixels are shaded."""
     h, w = gbuffer.depth.shape
     pixel = dr.compress(_m.Bool(np.ascontiguousarray(gbuffer.coverage.ravel())))
 
@@ -58,7 +59,7 @@ def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict[int, np.ndarra
         towards, received = lights.incident(light, p)
         value = principled_eval(wi, to_local(towards, s, t, n), albedo, roughness) * received
         if visibility and k in visibility:
-            value *= covered(visibility[k], Float)
+            value *= visibility[k]
         total += value
         layers[f"direct.light_{k}"] = value
     layers["radiance"] = total

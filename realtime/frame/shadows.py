@@ -26,7 +26,7 @@ from .ism import ism_atlas
 from .shadow_map import ShadowMap, lit, pcf_taps
 
 _m = array_module()
-Float, UInt32 = _m.Float, _m.UInt32
+Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
 
 
 @dataclass(frozen=True)
@@ -38,27 +38,35 @@ class LightMaps:
     maps: list[ShadowMap]
     splits: np.ndarray | None = None
 
-    def which(self, positions: np.ndarray, view_depth: np.ndarray) -> np.ndarray:
-        """The index of the map each point (N, 3) at camera view depth (N,) is looked up in (``len(maps)``: none,
-        outside the cascades)."""
+    def which(self, p, view_depth):
+        """The index (UInt32) of the map each device point p at camera view depth (Float) is looked up in
+        (``len(maps)``: none, outside the cascades)."""
         if self.splits is not None:
-            i = np.searchsorted(self.splits, view_depth, side="right") - 1
-            return np.where(i < 0, len(self.maps), i)
+            i = dr.zeros(UInt32, dr.width(view_depth))
+            for z in self.splits[1:-1]:
+                i += dr.select(view_depth >= float(z), 1, 0)
+            outside = (view_depth < float(self.splits[0])) | (view_depth >= float(self.splits[-1]))
+            return dr.select(outside, len(self.maps), i)
         if len(self.maps) == 2:
             front = self.maps[0].view
-            return np.where((positions - front.origin) @ front.forward >= 0, 0, 1)
-        return np.zeros(len(positions), dtype=np.int64)
+            o, f = (Array3f(*map(float, v)) for v in (front.origin, front.forward))
+            return dr.select(dr.dot(p - o, f) >= 0.0, UInt32(0), UInt32(1))
+        return dr.zeros(UInt32, dr.width(view_depth))
 
-    def visibility(self, positions, normals, view_depth, bias_texels: float, taps=None, device=None) -> np.ndarray:
-        """:func:`.shadow_map.lit` of each point in its map (:meth:`which`); 1 where it has none. ``taps``: per
-        point (dx, dy) texel offsets of the lookup (:func:`.shadow_map.pcf_taps`); ``device``: the positions and
-        normals already uploaded (Array3f pair). One kernel for all the maps."""
-        which = UInt32(np.ascontiguousarray(self.which(positions, view_depth), dtype=np.uint32))
-        p, n = device or (device_points(positions), device_points(normals))
-        out = dr.full(Float, 1.0, len(positions))
+    def lit(self, p, n, view_depth, bias_texels: float, taps=None):
+        """:func:`.shadow_map.lit` of each device point in its map (:meth:`which`), 1 where it has none, as a lazy
+        Float; ``taps``: per point (dx, dy) texel offsets of the lookup (:func:`.shadow_map.pcf_taps`). One kernel
+        for all the maps."""
+        which = self.which(p, view_depth)
+        out = dr.full(Float, 1.0, dr.width(view_depth))
         for i, shadow in enumerate(self.maps):
             out = dr.select(which == i, lit(shadow, p, n, bias_texels, taps), out)
-        return out.numpy().astype(np.float64)
+        return out
+
+    def visibility(self, positions, normals, view_depth, bias_texels: float, taps=None) -> np.ndarray:
+        """:meth:`lit` of NumPy points (N, 3), normals (N, 3) and view depths (N,), as NumPy."""
+        z = Float(np.ascontiguousarray(view_depth, dtype=np.float32))
+        return self.lit(device_points(positions), device_points(normals), z, bias_texels, taps).numpy()
 
 
 def sun_maps(points: SplatScene, scene: Scene, light, settings: FrameSettings, seed: int, frame: int) -> LightMaps:
@@ -90,21 +98,35 @@ def visibilities(
     seed: int,
     frame: int,
     times: StageTimes | None = None,
-) -> dict[int, np.ndarray]:
-    """{light index: (H, W) visibility} of every light, from its maps at the gbuffer's covered pixels (1
-    elsewhere); ``times`` gets the maps' passes (:func:`light_maps`) and each light's lookup as
-    ``shadow.lookup_<i>``."""
-    covered = gbuffer.coverage
-    p, n, z = gbuffer.position[covered], gbuffer.normal[covered], gbuffer.depth[covered]
-    pixel = UInt32(np.flatnonzero(covered).astype(np.uint32))
-    device = (device_points(p), device_points(n))
-    dr.eval(device)  # uploaded once for every light
+) -> dict[int, object]:
+    """{light index: visibility of the gbuffer's covered pixels} of every light, from its maps: device Floats in
+    the pixels' row-major order (:func:`visibility_planes` makes images of them); ``times`` gets the maps' passes
+    (:func:`light_maps`) and each light's lookup as ``shadow.lookup_<i>``."""
+    covered = np.flatnonzero(gbuffer.coverage)
+    pixel = UInt32(covered.astype(np.uint32))
+    p, n = (
+        device_points(gbuffer.position.reshape(-1, 3)[covered]),
+        device_points(gbuffer.normal.reshape(-1, 3)[covered]),
+    )
+    z = Float(np.ascontiguousarray(gbuffer.depth.ravel()[covered], dtype=np.float32))
+    dr.eval(p, n, z)  # uploaded once for every light
     times = times or StageTimes()
     maps = light_maps(points, scene, settings, seed, frame, times)
     out = {}
     for k in range(len(scene.lights)):
         with times(f"shadow.lookup_{k}"):
             taps = pcf_taps(settings.shadow_pcf, seed, frame, k, pixel)
-            out[k] = np.ones(covered.shape)
-            out[k][covered] = maps[k].visibility(p, n, z, settings.shadow_bias, taps, device)
+            out[k] = maps[k].lit(p, n, z, settings.shadow_bias, taps)
+            dr.eval(out[k])
+    return out
+
+
+def visibility_planes(visibility: dict[int, object], coverage: np.ndarray) -> dict[int, np.ndarray]:
+    """:func:`visibilities` as (H, W) images, 1 where nothing is drawn."""
+    pixel = UInt32(np.flatnonzero(coverage).astype(np.uint32))
+    out = {}
+    for k, v in visibility.items():
+        plane = dr.full(Float, 1.0, coverage.size)
+        dr.scatter(plane, v, pixel)
+        out[k] = plane.numpy().reshape(coverage.shape)
     return out
