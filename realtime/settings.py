@@ -27,7 +27,7 @@ class FrameSettings(Settings):
     shadow_bias: float = 1.5  # depth bias in texels at the texel's depth, scaled by 1 + the slope (shadows)
     ism_resolution: int = 128  # texels along a side of each imperfect shadow map (spots, point lights' paraboloids)
     ism_points: int = 65536  # surface samples splatted into each imperfect shadow map
-    ism_holes: str = "enlarge"  # imperfect shadow maps' holes: "pull_push" or "enlarge" (splats of a sample's share)
+    ism_holes: str = "pull_push"  # imperfect shadow maps' holes: "pull_push" or "enlarge" (splats of a sample's share)
     ism_levels: int = 3  # pull-push: holes are filled from at most this many pyramid levels up
     cascades: int = 3  # sun shadow cascades over the camera's view depths
     cascade_resolution: int = 512  # texels along a side of each cascade's map
