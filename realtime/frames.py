@@ -14,8 +14,9 @@ from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, stage_prefix
 from shared_scene.scene import Scene
 
+from .frame.fog import Medium, fog_layer
 from .frame.shading import direct_light
-from .frame.shadows import visibilities, visibility_planes
+from .frame.shadows import light_maps, visibilities, visibility_planes
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
@@ -27,9 +28,10 @@ VISIBILITY = "V.light_"  # EXR plane of a light's visibility: V.light_<i>
 
 @dataclass(frozen=True)
 class Frames:
-    """``runs`` gbuffers of one frame, each run's light layers (``radiance`` and ``direct.light_<i>``, (H, W, 3);
-    none with lighting off) and what ``frame.json`` records of them (:func:`frame_meta`, and ``timing_ms``: per run,
-    the milliseconds of each stage, :mod:`realtime.stage_times`; the first run's include kernel compilation)."""
+    """``runs`` gbuffers of one frame, each run's light layers (``radiance``, ``direct.light_<i>`` and, in fog,
+    ``fog``, (H, W, 3); none with lighting off) and what ``frame.json`` records of them (:func:`frame_meta`, and
+    ``timing_ms``: per run, the milliseconds of each stage, :mod:`realtime.stage_times`; the first run's include
+    kernel compilation)."""
 
     runs: list[GBuffer]
     meta: dict
@@ -75,15 +77,20 @@ def render_frames(
         with times("splat"):
             gbuffers.append(splat(points, scene, settings, seed + k, frame))
         if settings.lighting:
-            visibility = (
-                visibilities(gbuffers[-1], points, scene, settings, seed + k, frame, times) if settings.shadows else {}
-            )
+            gb = gbuffers[-1]
+            maps = light_maps(points, scene, settings, seed + k, frame, times) if settings.shadows else {}
+            visibility = visibilities(gb, maps, settings, seed + k, frame, times)
+            medium = Medium.of(scene, frame * settings.frame_dt) if settings.fog else None
             with times("shading"):
-                layers.append(direct_light(gbuffers[-1], scene, visibility))
+                layers.append(direct_light(gb, scene, visibility, medium))
+            if medium is not None:
+                with times("fog"):
+                    layers[-1]["fog"] = fog_layer(gb, scene, settings, maps, seed + k, frame)
+                    layers[-1]["radiance"] = layers[-1]["radiance"] + layers[-1]["fog"]
             planes = {}
             if visibility:
                 with times("shadow.planes"):
-                    planes = visibility_planes(visibility, gbuffers[-1].coverage)
+                    planes = visibility_planes(visibility, gb.coverage)
             seen.append(planes)
         timing.append(times.ms)
     meta = frame_meta(scene, points, settings, seed, runs, frame)

@@ -33,6 +33,9 @@ class FrameSettings(Settings):
     cascade_resolution: int = 512  # texels along a side of each cascade's map
     cascade_holes: str = "close"  # cascades: "close" (1-texel splats, holes closed) or "enlarge" (footprint splats)
     cascade_lambda: float = 0.7  # cascade splits: 1 logarithmic, 0 uniform in view depth
+    fog: bool = True  # the fog's single scattering and transmittance (realtime.frame.fog), where the scene has fog
+    fog_samples: int = 1  # equi-angular samples per pixel per frame for each spot and point light in the fog
+    fog_sun_steps: int = 8  # stratified march steps per pixel per frame for each sun in the fog
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
 
     def __post_init__(self):
@@ -56,6 +59,9 @@ class FrameSettings(Settings):
             raise ClaybenchError(f"FrameSettings.cascade_lambda: must be 0 to 1, not {self.cascade_lambda}")
         if not 0.0 <= self.shadow_pcf <= 8.0:
             raise ClaybenchError(f"FrameSettings.shadow_pcf: must be 0 to 8 texels, not {self.shadow_pcf}")
+        for name in ("fog_samples", "fog_sun_steps"):
+            if not 1 <= getattr(self, name) <= 64:
+                raise ClaybenchError(f"FrameSettings.{name}: must be 1 to 64, not {getattr(self, name)}")
         for name in ("keep", "spacing", "frame_dt"):
             if not getattr(self, name) > 0:
                 raise ClaybenchError(f"FrameSettings.{name}: must be > 0, not {getattr(self, name)}")

@@ -5,8 +5,9 @@
 ``L = Σ_k f(wi, wo_k) cos θ_k · E_k(p) · V_k(p)``, with p the pixel's world position, ``wi`` towards the eye (the
 pinhole: a thin lens's blur is the splatter's, its per-sample view directions are not modelled), ``wo_k`` towards
 light k and the shading frame built on the gbuffer normal (the BSDF is isotropic, so any tangent serves).
-Visibility V comes from each light's shadow maps (:mod:`realtime.frame.shadows`), or is 1 with shadows off; the
-environment's light (AO and sky) is absent, and the scores say so.
+Visibility V comes from each light's shadow maps (:mod:`realtime.frame.shadows`), or is 1 with shadows off; in fog,
+each term is attenuated along the light's way and the camera ray (:mod:`realtime.frame.fog`). The environment's
+light (AO and sky) is absent, and the scores say so.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from shared_scene.field import device_points
 from shared_scene.scene import Scene
 
 from ..gbuffer import GBuffer
+from .fog import Medium, surface_transmittance
 
 _m = array_module()
 Float, Array3f = _m.Float, _m.Array3f
@@ -40,10 +42,12 @@ def to_local(v, s, t, n):
     return Array3f(dr.dot(v, s), dr.dot(v, t), dr.dot(v, n))
 
 
-def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None) -> dict:
+def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None, medium: Medium | None = None) -> dict:
     """``direct.light_<i>`` (H, W, 3) of each light and their sum ``radiance`` (module docstring); 0 where nothing
     is drawn. ``visibility[k]`` multiplies light k where given: a Float over the covered pixels in row-major order
-    (:func:`realtime.frame.shadows.visibilities`). Only the covered pixels are shaded."""
+    (:func:`realtime.frame.shadows.visibilities`); in a ``medium``, so does what the fog leaves of the light on its
+    way to the surface and on to the eye (:func:`realtime.frame.fog.surface_transmittance`).
+    Only the covered pixels are shaded."""
     h, w = gbuffer.depth.shape
     pixel = dr.compress(_m.Bool(np.ascontiguousarray(gbuffer.coverage.ravel())))
 
@@ -53,13 +57,16 @@ def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None)
     p, n = covered(gbuffer.position), dr.normalize(covered(gbuffer.normal))
     albedo, roughness = covered(gbuffer.albedo), covered(gbuffer.roughness, Float)
     s, t = shading_frame(n)
-    wi = to_local(dr.normalize(Array3f(*(float(v) for v in scene.camera.position)) - p), s, t, n)
+    eye = Array3f(*(float(v) for v in scene.camera.position))
+    wi = to_local(dr.normalize(eye - p), s, t, n)
     layers, total = {}, dr.zeros(Array3f, dr.width(pixel))
     for k, light in enumerate(scene.lights):
         towards, received = lights.incident(light, p)
         value = principled_eval(wi, to_local(towards, s, t, n), albedo, roughness) * received
         if visibility and k in visibility:
             value *= visibility[k]
+        if medium is not None:
+            value *= surface_transmittance(medium, light, eye, p, towards)
         total += value
         layers[f"direct.light_{k}"] = value
     layers["radiance"] = total

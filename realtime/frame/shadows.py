@@ -91,29 +91,20 @@ def light_maps(points: SplatScene, scene: Scene, settings: FrameSettings, seed: 
 
 
 def visibilities(
-    gbuffer: GBuffer,
-    points: SplatScene,
-    scene: Scene,
-    settings: FrameSettings,
-    seed: int,
-    frame: int,
-    times: StageTimes | None = None,
+    gbuffer: GBuffer, maps: dict, settings: FrameSettings, seed: int, frame: int, times=None
 ) -> dict[int, object]:
-    """{light index: visibility of the gbuffer's covered pixels} of every light, from its maps: device Floats in
-    the pixels' row-major order (:func:`visibility_planes` makes images of them); ``times`` gets the maps' passes
-    (:func:`light_maps`) and each light's lookup as ``shadow.lookup_<i>``."""
+    """{light index: visibility of the gbuffer's covered pixels} of every light with ``maps`` (:func:`light_maps`):
+    device Floats in the pixels' row-major order (:func:`visibility_planes` makes images of them); ``times`` gets
+    each light's lookup as ``shadow.lookup_<i>``."""
     covered = np.flatnonzero(gbuffer.coverage)
     pixel = UInt32(covered.astype(np.uint32))
-    p, n = (
-        device_points(gbuffer.position.reshape(-1, 3)[covered]),
-        device_points(gbuffer.normal.reshape(-1, 3)[covered]),
-    )
+    p = device_points(gbuffer.position.reshape(-1, 3)[covered])
+    n = device_points(gbuffer.normal.reshape(-1, 3)[covered])
     z = Float(np.ascontiguousarray(gbuffer.depth.ravel()[covered], dtype=np.float32))
     dr.eval(p, n, z)  # uploaded once for every light
     times = times or StageTimes()
-    maps = light_maps(points, scene, settings, seed, frame, times)
     out = {}
-    for k in range(len(scene.lights)):
+    for k in maps:
         with times(f"shadow.lookup_{k}"):
             taps = pcf_taps(settings.shadow_pcf, seed, frame, k, pixel)
             out[k] = maps[k].lit(p, n, z, settings.shadow_bias, taps)

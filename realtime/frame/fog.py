@@ -1,0 +1,256 @@
+"""Single scattering in the scene's homogeneous fog: equi-angular sampling for the spots and point lights, a
+stratified march for the sun, and the transmittance that attenuates what lies behind the fog.
+
+The fog is the scene's (σs, σa, Henyey–Greenstein g, optional box), as the ground truth renders it
+(:mod:`offline.one_bounce`): σt = σs + σa, the transmittance over a segment is ``exp(−σt ℓ)`` with ℓ its length in
+the fog (all of it, or its span in the box), and the phase function is Mitsuba's ``hg``,
+``p(cos θ) = (1 − g²) / (4π (1 + g² − 2g cos θ)^{3/2})``, θ the angle between the camera ray and the way to the
+light (g > 0 scatters forward).
+
+For a camera ray o + t d whose part in the fog is [t0, t1] (t1 = ∞ for a ray that escapes fog everywhere), the
+``fog`` layer is ``L = ∫ σs T(t0, t) Σ_k p(θ_k) E_k(x) T_k(x) V_k(x) dt`` over x = o + t d, with E_k what light k
+delivers at x (:func:`shared_scene.lights.incident`), T_k the transmittance from x to it and V_k its visibility from
+its shadow maps (:mod:`.shadows`; a medium point is looked up as a point facing the light):
+
+- **spots and point lights:** ``fog_samples`` equi-angular samples per pixel per frame (Kulla & Fajardo 2012) over
+  [t0, t1], clipped to a spot's outer cone (:func:`cone_span`). With Δ = (P − o)·d and D = |P − o − Δ d| for the light
+  at P, and θa, θb = atan2(t_a − Δ, D), atan2(t_b − Δ, D): ``t = Δ + D tan(θa + ξ (θb − θa))`` with pdf
+  ``D / ((θb − θa)(D² + (t − Δ)²))``, which cancels the light's 1/r². Where θb − θa < 1e-6 (a short segment far
+  from the light) the sample is uniform on [t_a, t_b].
+- **the sun:** ``fog_sun_steps`` points stratified along [t0, min(t1, t0 + fog_sun_reach)], one jittered offset per
+  pixel and frame, each weighted by its stratum's length; a sun's T_k runs to the box's far side, or, with fog
+  everywhere, over ``2 R`` (Mitsuba's directional emitter places its samples at twice the scene's bounding radius R;
+  R here is that of the instances' model boxes, which hold Mitsuba's meshes).
+- **the environment:** absent (its in-scattering needs the sky's visibility, the AO issue's), and the scores say so.
+
+The surface behind the fog is attenuated by T(t0, t1) along the camera ray and by T_k along each light's way
+(:func:`transmittance`), as the reference's ``direct.<light>`` stages are.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import drjit as dr
+import numpy as np
+
+from shared_scene import lights
+from shared_scene.backend import array_module
+from shared_scene.camera import CameraFrame
+from shared_scene.scene import Scene
+
+from ..sampling import frame_jitter, run_keys, uniform
+from .cascades import scene_box
+
+_m = array_module()
+Float, UInt32, Bool, Array3f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f
+
+MIN_ANGLE = 1e-6  # equi-angular: below this angle range the sample is uniform in distance
+
+
+@dataclass(frozen=True)
+class Medium:
+    """The scene's fog on the device: σs, σt, g, the box (None: everywhere), and the sphere (centre, R) around the
+    instances' model boxes at the frame's time (for a sun in fog everywhere)."""
+
+    sigma_s: float
+    sigma_t: float
+    g: float
+    box: tuple | None  # (lo, hi) numpy (3,)
+    sphere: tuple  # (centre numpy (3,), radius)
+
+    @classmethod
+    def of(cls, scene: Scene, t: float = 0.0) -> Medium | None:
+        """The fog of ``scene`` at time ``t``; None without fog."""
+        fog = scene.fog
+        if fog is None:
+            return None
+        box = None if fog.bounds is None else (np.asarray(fog.bounds.min), np.asarray(fog.bounds.max))
+        lo, hi = scene_box(scene, t)
+        sphere = (0.5 * (lo + hi), 0.5 * float(np.linalg.norm(hi - lo)))
+        return cls(fog.sigma_s, fog.sigma_s + fog.sigma_a, fog.g, box, sphere)
+
+    def span(self, o, d, t_end):
+        """The part [t0, t1] of the rays o + t d, 0 ≤ t ≤ t_end, in the fog (t1 ≤ t0 where a ray misses it)."""
+        near, far = dr.zeros(Float, dr.width(t_end)), Float(t_end)
+        if self.box is None:
+            return near, far
+        for i in range(3):
+            lo, hi = float(self.box[0][i]), float(self.box[1][i])
+            inside = (o[i] >= lo) & (o[i] <= hi)
+            flat = d[i] == 0.0
+            inv = dr.rcp(dr.select(flat, 1.0, d[i]))
+            ta, tb = (lo - o[i]) * inv, (hi - o[i]) * inv
+            near = dr.maximum(near, dr.select(flat, dr.select(inside, -dr.inf, dr.inf), dr.minimum(ta, tb)))
+            far = dr.minimum(far, dr.select(flat, dr.select(inside, dr.inf, -dr.inf), dr.maximum(ta, tb)))
+        return near, far
+
+    def transmittance(self, o, d, t_end):
+        """``exp(−σt ℓ)``, ℓ the length of the rays' part in the fog."""
+        t0, t1 = self.span(o, d, t_end)
+        length = dr.maximum(t1 - t0, 0.0)
+        return dr.select(length > 0.0, dr.exp(-self.sigma_t * length), 1.0)
+
+    def phase(self, cos_theta):
+        """Henyey–Greenstein (module docstring), cos θ between the propagation and the scattered direction."""
+        g = self.g
+        denom = 1.0 + g * g - 2.0 * g * cos_theta
+        return (1.0 - g * g) / (4.0 * math.pi * denom * dr.sqrt(denom))
+
+
+def equiangular_sample(u, o, d, light, t_a, t_b):
+    """(t, pdf) of equi-angular samples (module docstring) on [t_a, t_b] of the rays o + t d for a light at
+    ``light`` (Array3f), from uniforms ``u``; uniform in t where the angle range is below :data:`MIN_ANGLE`."""
+    delta = dr.dot(light - o, d)
+    dist = dr.norm(light - o - delta * d)
+    theta_a, theta_b = dr.atan2(t_a - delta, dist), dr.atan2(t_b - delta, dist)
+    span = theta_b - theta_a
+    angular = span >= MIN_ANGLE
+    t = dr.select(angular, delta + dist * dr.tan(theta_a + u * span), t_a + u * (t_b - t_a))
+    pdf = dr.select(angular, dist / (span * (dist * dist + dr.square(t - delta))), dr.rcp(t_b - t_a))
+    return t, pdf
+
+
+def equiangular_pdf(t, o, d, light, t_a, t_b):
+    """The density of :func:`equiangular_sample` at distances t."""
+    delta = dr.dot(light - o, d)
+    dist = dr.norm(light - o - delta * d)
+    span = dr.atan2(t_b - delta, dist) - dr.atan2(t_a - delta, dist)
+    return dr.select(span >= MIN_ANGLE, dist / (span * (dist * dist + dr.square(t - delta))), dr.rcp(t_b - t_a))
+
+
+def cone_span(o, d, apex, axis, cos_outer: float, t0, t1):
+    """[t_a, t_b]: the part of [t0, t1] of the rays o + t d inside the cone {x : (x − apex)·axis ≥ |x − apex| cos}
+    (convex for an outer angle under 90°, so one interval; empty as t_b ≤ t_a). Its boundary solves
+    ``((w + t d)·a)² = cos² |w + t d|²``, w = o − apex: the roots split the line into at most three intervals, and
+    the one whose probe point lies in the cone's forward half is kept."""
+    w = o - apex
+    da, wa = dr.dot(d, axis), dr.dot(w, axis)
+    c2 = cos_outer * cos_outer
+    a = da * da - c2
+    b = da * wa - c2 * dr.dot(d, w)
+    c = wa * wa - c2 * dr.squared_norm(w)
+    disc = b * b - a * c
+    root = dr.sqrt(dr.maximum(disc, 0.0))
+    safe_a = dr.select(dr.abs(a) > 1e-12, a, 1e-12)
+    r0, r1 = (-b - root) / safe_a, (-b + root) / safe_a
+    lo, hi = dr.minimum(r0, r1), dr.maximum(r0, r1)
+
+    def inside(t):
+        x = w + t * d
+        return dr.dot(x, axis) >= cos_outer * dr.norm(x)
+
+    def clip(a_, b_):
+        return dr.maximum(a_, t0), dr.minimum(b_, t1)
+
+    probe = 0.5 * (dr.maximum(t0, -1e30) + dr.minimum(t1, 1e30))  # the segment's middle, for a ray with no roots
+    none_a, none_b = clip(dr.select(inside(probe), t0, dr.inf), t1)
+    mid_a, mid_b = clip(lo, hi)
+    left_a, left_b = clip(-dr.inf, lo)
+    right_a, right_b = clip(hi, dr.inf)
+    mid_in = inside(0.5 * (lo + hi))
+    left_in = inside(lo - (hi - lo) - 1.0)
+    out_a = dr.select(mid_in, mid_a, dr.select(left_in, left_a, right_a))
+    out_b = dr.select(mid_in, mid_b, dr.select(left_in, left_b, right_b))
+    return dr.select(disc > 0.0, out_a, none_a), dr.select(disc > 0.0, out_b, none_b)
+
+
+def local_light_scattering(medium: Medium, light, o, d, t0, t1, u, visibility=None):
+    """One equi-angular estimate of a spot's or point light's single scattering along each ray's fog part
+    [t0, t1] (module docstring); ``visibility(x, towards)``: the light's shadow-map visibility at medium points
+    (None: unshadowed)."""
+    apex = Array3f(*(float(v) for v in light.position))
+    t_a, t_b = t0, t1
+    if light.type == "spot":
+        axis = dr.normalize(Array3f(*(float(v) for v in light.direction)))
+        t_a, t_b = cone_span(o, d, apex, axis, math.cos(math.radians(light.outer_angle)), t0, t1)
+    active = t_b > t_a
+    t, pdf = equiangular_sample(u, o, d, apex, t_a, dr.select(active, t_b, t_a + 1.0))
+    x = o + t * d
+    towards, received = lights.incident(light, x)
+    to_light = dr.norm(apex - x)
+    weight = medium.sigma_s * medium.transmittance(o, d, t) * medium.phase(dr.dot(d, towards)) / pdf
+    weight *= medium.transmittance(x, towards, to_light)
+    if visibility is not None:
+        weight *= visibility(x, towards)
+    return dr.select(active & (pdf > 0.0), weight * received, 0.0)
+
+
+def sun_scattering(medium: Medium, light, o, d, t0, t1, offset, steps: int, visibility=None):
+    """The sun's single scattering along each ray's fog part, marched at ``steps`` stratified points moved by
+    ``offset`` ∈ [0, 1) (module docstring). With fog everywhere the march stops where the ray leaves the scene's
+    sphere, and the rest, unshadowed, is integrated in closed form."""
+    towards, received = lights.incident(light, o)
+    centre, radius = Array3f(*(float(v) for v in medium.sphere[0])), medium.sphere[1]
+    end = t1
+    if medium.box is None:
+        along = dr.dot(centre - o, d)
+        exit_ = along + dr.sqrt(dr.maximum(radius * radius - dr.squared_norm(centre - o - along * d), 0.0))
+        end = dr.clip(exit_, t0, t1)
+    length = dr.maximum(end - t0, 0.0)
+    stratum = length / steps
+    total = dr.zeros(Float, dr.width(t0))
+    for i in range(steps):
+        t = t0 + (i + offset) * stratum
+        x = o + t * d
+        value = medium.transmittance(o, d, t) * to_sun(medium, x, towards) * stratum
+        if visibility is not None:
+            value *= visibility(x, towards)
+        total += value
+    if medium.box is None and medium.sigma_t > 0.0:  # beyond the scene: ∫ e^{−σt (t − t0)} dt over [end, t1]
+        tail = (dr.exp(-medium.sigma_t * (end - t0)) - dr.exp(-medium.sigma_t * (t1 - t0))) / medium.sigma_t
+        total += tail * to_sun(medium, o, towards)
+    return dr.select(t1 > t0, medium.sigma_s * medium.phase(dr.dot(d, towards)) * total * received, 0.0)
+
+
+def to_sun(medium: Medium, x, towards):
+    """The transmittance from points x towards the sun: across the box to its far side, or over 2 R with fog
+    everywhere (module docstring)."""
+    if medium.box is None:
+        return math.exp(-medium.sigma_t * 2.0 * medium.sphere[1])
+    return medium.transmittance(x, towards, dr.inf)
+
+
+def surface_transmittance(medium: Medium, light, eye, p, towards):
+    """What the fog leaves of light k's light at surface points p seen from ``eye``: T along the camera ray times
+    T_k along the light's way (module docstring)."""
+    view = p - eye
+    camera = medium.transmittance(eye, dr.normalize(view), dr.norm(view))
+    if light.type == "sun":
+        return camera * to_sun(medium, p, towards)
+    return camera * medium.transmittance(p, towards, dr.norm(Array3f(*(float(v) for v in light.position)) - p))
+
+
+def fog_layer(gbuffer, scene: Scene, settings, maps: dict, seed: int, frame: int) -> np.ndarray:
+    """The ``fog`` layer (H, W, 3) of one run (module docstring): every pixel's camera ray (through its sample
+    position, to its surface or escaping), each light's single scattering along it, visibility from ``maps``
+    ({light index: :class:`.shadows.LightMaps`}; a light without maps is unshadowed)."""
+    medium = Medium.of(scene, frame * settings.frame_dt)
+    h, w = gbuffer.depth.shape
+    eye = CameraFrame.of(scene.camera)
+    jx, jy = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
+    ys, xs = np.divmod(np.arange(w * h), w)
+    _, d_np = eye.pinhole_ray(xs + 0.5 - jx, ys + 0.5 - jy)
+    t_hit = np.where(gbuffer.coverage.ravel(), gbuffer.depth.ravel() / (d_np @ eye.forward), np.inf)
+    o = Array3f(*(float(v) for v in eye.position))
+    d = Array3f(*(Float(np.ascontiguousarray(d_np[:, i], dtype=np.float32)) for i in range(3)))
+    t0, t1 = medium.span(o, d, Float(t_hit.astype(np.float32)))
+    pixel = dr.arange(UInt32, w * h)
+    forward = Array3f(*(float(v) for v in eye.forward))
+    keys = run_keys(seed, frame)
+    total = dr.zeros(Array3f, w * h)
+    for k, light in enumerate(scene.lights):
+
+        def seen(x, towards, k=k):
+            return maps[k].lit(x, towards, dr.dot(x - o, forward), settings.shadow_bias) if k in maps else 1.0
+
+        if light.type == "sun":
+            offset = uniform(*keys, 0xF0650000 + k, pixel)
+            total += sun_scattering(medium, light, o, d, t0, t1, offset, settings.fog_sun_steps, seen)
+            continue
+        for m in range(settings.fog_samples):
+            u = uniform(*keys, 0xF0660000 + 256 * k + m, pixel)
+            total += local_light_scattering(medium, light, o, d, t0, t1, u, seen) / settings.fog_samples
+    dr.eval(total)
+    return dr.ravel(total).numpy().reshape(h, w, 3)
