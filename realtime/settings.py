@@ -35,7 +35,7 @@ class FrameSettings(Settings):
     cascade_lambda: float = 0.7  # cascade splits: 1 logarithmic, 0 uniform in view depth
     fog: bool = True  # the fog's single scattering and transmittance (realtime.frame.fog), where the scene has fog
     fog_samples: int = 1  # equi-angular samples per pixel per frame for each spot and point light in the fog
-    fog_sun_steps: int = 8  # stratified march steps per pixel per frame for each sun in the fog
+    fog_sun_steps: int = 4  # stratified march steps per pixel per frame for each sun in the fog
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
 
     def __post_init__(self):

@@ -9,7 +9,7 @@ from test_shading import ball_scene
 
 from realtime import FrameSettings, build_points
 from realtime.frame.ism import ism_atlas, paraboloid_views, pull_push
-from realtime.frame.shadow_map import MapView, locate
+from realtime.frame.shadow_map import MapView, locate, view_table
 from realtime.splat import SplatScene
 from shared_scene.backend import array_module
 from shared_scene.field import device_points
@@ -37,7 +37,10 @@ def test_the_paraboloid_maps_its_hemisphere_onto_the_unit_disc_as_the_closed_for
     back = np.c_[2 * sx, 2 * sy, 1 - sx**2 - sy**2] / (1 + sx**2 + sy**2)[:, None]
     np.testing.assert_allclose(back @ np.array([view.right, view.up, view.forward]), w, atol=1e-12)
     np.testing.assert_allclose(depth, dist, rtol=1e-12)
-    gx, gy, gdepth, _, front = locate(view.device(), 64, device_points(p))
+    table = {
+        key: dr.gather(type(value), value, dr.zeros(_m.UInt32, len(p))) for key, value in view_table([view]).items()
+    }
+    gx, gy, gdepth, _, front = locate(table, 64, device_points(p))
     np.testing.assert_allclose(np.c_[gx.numpy(), gy.numpy(), gdepth.numpy()], np.c_[x, y, depth], rtol=2e-5, atol=2e-4)
     assert front.numpy().all()
     lo, hi = paraboloid_views(Point(position=(0, 0, 0)), 64)

@@ -8,9 +8,11 @@ the fog (all of it, or its span in the box), and the phase function is Mitsuba's
 light (g > 0 scatters forward).
 
 For a camera ray o + t d whose part in the fog is [t0, t1] (t1 = ∞ for a ray that escapes fog everywhere), the
-``fog`` layer is ``L = ∫ σs T(t0, t) Σ_k p(θ_k) E_k(x) T_k(x) V_k(x) dt`` over x = o + t d, with E_k what light k
-delivers at x (:func:`shared_scene.lights.incident`), T_k the transmittance from x to it and V_k its visibility from
-its shadow maps (:mod:`.shadows`; a medium point is looked up as a point facing the light):
+``fog`` layer is ``L = ∫ σs T(t0, t) Σ_k p(θ_k) E_k(x) T_k(x) V_k(x) dt`` over x = o + t d, with
+``T(t0, t) = exp(−σt (t − t0))`` (the fog fills [t0, t1]), E_k what light k delivers at x
+(:func:`shared_scene.lights.incident`), T_k the transmittance from x to it and V_k its visibility from its shadow
+maps (:mod:`.shadows`; a medium point is looked up as a point facing the light). The camera rays are the
+splatter's, through each pixel's sample position (the pixel centre less the frame's jitter):
 
 - **spots and point lights:** ``fog_samples`` equi-angular samples per pixel per frame (Kulla & Fajardo 2012) over
   [t0, t1], clipped to a spot's outer cone (:func:`cone_span`). With Δ = (P − o)·d and D = |P − o − Δ d| for the light
@@ -38,6 +40,7 @@ import numpy as np
 from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
+from shared_scene.field import device_array
 from shared_scene.scene import Scene
 
 from ..sampling import frame_jitter, run_keys, uniform
@@ -170,7 +173,7 @@ def local_light_scattering(medium: Medium, light, o, d, t0, t1, u, visibility=No
     x = o + t * d
     towards, received = lights.incident(light, x)
     to_light = dr.norm(apex - x)
-    weight = medium.sigma_s * medium.transmittance(o, d, t) * medium.phase(dr.dot(d, towards)) / pdf
+    weight = medium.sigma_s * dr.exp(-medium.sigma_t * (t - t0)) * medium.phase(dr.dot(d, towards)) / pdf
     weight *= medium.transmittance(x, towards, to_light)
     if visibility is not None:
         weight *= visibility(x, towards)
@@ -194,7 +197,7 @@ def sun_scattering(medium: Medium, light, o, d, t0, t1, offset, steps: int, visi
     for i in range(steps):
         t = t0 + (i + offset) * stratum
         x = o + t * d
-        value = medium.transmittance(o, d, t) * to_sun(medium, x, towards) * stratum
+        value = dr.exp(-medium.sigma_t * (t - t0)) * to_sun(medium, x, towards) * stratum
         if visibility is not None:
             value *= visibility(x, towards)
         total += value
@@ -230,14 +233,14 @@ def fog_layer(gbuffer, scene: Scene, settings, maps: dict, seed: int, frame: int
     h, w = gbuffer.depth.shape
     eye = CameraFrame.of(scene.camera)
     jx, jy = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
-    ys, xs = np.divmod(np.arange(w * h), w)
-    _, d_np = eye.pinhole_ray(xs + 0.5 - jx, ys + 0.5 - jy)
-    t_hit = np.where(gbuffer.coverage.ravel(), gbuffer.depth.ravel() / (d_np @ eye.forward), np.inf)
-    o = Array3f(*(float(v) for v in eye.position))
-    d = Array3f(*(Float(np.ascontiguousarray(d_np[:, i], dtype=np.float32)) for i in range(3)))
-    t0, t1 = medium.span(o, d, Float(t_hit.astype(np.float32)))
     pixel = dr.arange(UInt32, w * h)
-    forward = Array3f(*(float(v) for v in eye.forward))
+    sx = ((Float(pixel % w) + (0.5 - jx)) * (2.0 / w) - 1.0) * (eye.tan_half_fov * eye.aspect)
+    sy = (1.0 - (Float(pixel // w) + (0.5 - jy)) * (2.0 / h)) * eye.tan_half_fov
+    o, forward, right, up = (Array3f(*(float(c) for c in v)) for v in (eye.position, eye.forward, eye.right, eye.up))
+    ray = forward + sx * right + sy * up  # depth 1 along the view axis, as the splatter's resolve
+    d = dr.normalize(ray)
+    depth = device_array(np.where(gbuffer.coverage, gbuffer.depth, np.inf))
+    t0, t1 = medium.span(o, d, depth * dr.norm(ray))
     keys = run_keys(seed, frame)
     total = dr.zeros(Array3f, w * h)
     for k, light in enumerate(scene.lights):

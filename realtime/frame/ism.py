@@ -35,6 +35,7 @@ import drjit as dr
 import numpy as np
 
 from shared_scene.backend import array_module
+from shared_scene.field import device_array
 from shared_scene.lights.spot import perpendicular_up
 from shared_scene.scene import Camera, Point, Scene, Spot
 
@@ -44,7 +45,7 @@ from ..settings import FrameSettings
 from ..splat import SplatScene
 from ..splat.kernel import MAX_FOOTPRINT
 from ..splat.scene import InstancePoses
-from .shadow_map import MapView, ShadowMap, locate
+from .shadow_map import MapView, ShadowMap, locate, view_table
 
 _m = array_module()
 Float, UInt32, Int32, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Array3f
@@ -117,7 +118,7 @@ def ism_atlas(
         _splat_samples(points, scene, settings, flat, atlas, (first, count, cdf, area), seed, frame)
     depth = dr.reinterpret_array(Float, atlas)
     if settings.ism_holes == "pull_push":
-        angles = Float(np.array([2.0 * v.tan_half * (1 + v.kind) / r for v in flat], dtype=np.float32))
+        angles = device_array([2.0 * v.tan_half * (1 + v.kind) / r for v in flat])
         depth = pull_push(depth, angles, r, settings.ism_levels)
     dr.eval(depth)
     out, j = {}, 0
@@ -134,22 +135,14 @@ def _splat_samples(points, scene, settings, views, atlas, table, seed, frame):
     lane = dr.arange(UInt32, len(views) * n)
     j = lane // n
 
-    def per_map(values):
-        return dr.gather(type(values), values, j)
-
-    def column(key):
-        a = np.array([getattr(v, key) for v in views], dtype=np.float32)
-        return Array3f(*(Float(a[:, c]) for c in range(3))) if a.ndim == 2 else Float(a)
-
-    view = {key: per_map(column(key)) for key in ("origin", "forward", "right", "up", "tan_half")}
-    view["radial"] = per_map(Float(np.array([float(v.kind) for v in views], dtype=np.float32)))
-    cdf_d = Float(cdf.astype(np.float32))
+    view = {key: dr.gather(type(value), value, j) for key, value in view_table(views).items()}
+    cdf_d, first_d, count_d = device_array(cdf), device_array(first, UInt32), device_array(count, UInt32)
     keys = run_keys(seed, frame)
     u = uniform(*keys, j, lane % n)
     inst = dr.binary_search(0, len(cdf) - 1, lambda k: dr.gather(Float, cdf_d, k) <= u)
     v = uniform(*keys, 0x15A1, lane)
-    total = dr.gather(UInt32, UInt32(count), inst)
-    point = dr.gather(UInt32, UInt32(first), inst) + dr.minimum(UInt32(Float(total) * v), total - 1)
+    total = dr.gather(UInt32, count_d, inst)
+    point = dr.gather(UInt32, first_d, inst) + dr.minimum(UInt32(Float(total) * v), total - 1)
     cluster = dr.gather(UInt32, points.point_cluster, point)
     position = decode(points, point, cluster)[0]
     world = InstancePoses.at(scene, frame * settings.frame_dt).to_world(inst, position)

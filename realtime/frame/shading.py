@@ -18,7 +18,7 @@ import numpy as np
 from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.bsdf import principled_eval
-from shared_scene.field import device_points
+from shared_scene.field import device_array, device_points
 from shared_scene.scene import Scene
 
 from ..gbuffer import GBuffer
@@ -49,7 +49,7 @@ def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None,
     way to the surface and on to the eye (:func:`realtime.frame.fog.surface_transmittance`).
     Only the covered pixels are shaded."""
     h, w = gbuffer.depth.shape
-    pixel = dr.compress(_m.Bool(np.ascontiguousarray(gbuffer.coverage.ravel())))
+    pixel = dr.compress(device_array(gbuffer.coverage, _m.Bool))
 
     def covered(image, kind=Array3f):
         return dr.gather(kind, device_points(image) if kind is Array3f else Float(_aligned(image)), pixel)

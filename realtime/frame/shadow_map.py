@@ -30,6 +30,7 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
+from shared_scene.field import device_array
 from shared_scene.scene import Camera
 
 from ..sampling import run_keys, uniform
@@ -78,25 +79,26 @@ class MapView:
         y = (1.0 - q @ self.up / (self.tan_half * den)) * (0.5 * self.resolution)
         return x, y, np.where(along > 0, dist if self.kind == PARABOLOID else along, -1.0)
 
-    def device(self) -> dict:
-        """The view's numbers as opaque Dr.Jit scalars, so a new view reuses the compiled lookup."""
 
-        def vec(v):
-            return Array3f(*(dr.opaque(Float, float(c)) for c in v))
+def view_table(views: list[MapView]) -> dict:
+    """The views' numbers as device arrays, one entry per view, under the names :func:`locate` reads: gathered by
+    each point's map index, one compiled lookup serves any views."""
 
-        return {
-            "origin": vec(self.origin),
-            "forward": vec(self.forward),
-            "right": vec(self.right),
-            "up": vec(self.up),
-            "tan_half": dr.opaque(Float, self.tan_half),
-            "radial": dr.opaque(Float, float(self.kind == PARABOLOID)),
-        }
+    def column(get):
+        return device_array([get(v) for v in views])
+
+    table = {
+        key: Array3f(*(column(lambda v, key=key, c=c: getattr(v, key)[c]) for c in range(3)))
+        for key in ("origin", "forward", "right", "up")
+    }
+    table["tan_half"] = column(lambda v: v.tan_half)
+    table["radial"] = column(lambda v: float(v.kind == PARABOLOID))
+    return table
 
 
 def locate(view: dict, resolution: int, p):
-    """(x, y, depth, den, in front) of device points p in a map (module docstring), ``view`` from
-    :meth:`MapView.device` or gathered per lane."""
+    """(x, y, depth, den, in front) of device points p in their maps (module docstring), ``view`` the maps'
+    numbers per point (:func:`view_table`, gathered)."""
     q = p - view["origin"]
     along = dr.dot(q, view["forward"])
     dist = dr.norm(q)
@@ -124,17 +126,17 @@ class ShadowMap:
         return self.atlas.numpy()[self.offset : self.offset + r * r].astype(np.float64).reshape(r, r)
 
 
-def lit(shadow: ShadowMap, p, n, bias_texels: float, taps=None):
-    """1 where device points p with normals n see the light in ``shadow``, 0 where it holds something nearer, as a
-    lazy Float (module docstring); ``taps``: per point (dx, dy) texel offsets of the lookup."""
-    view, r = shadow.view.device(), shadow.view.resolution
+def compare(view: dict, atlas, offset, r: int, p, n, bias_texels: float, taps=None):
+    """1 where device points p with normals n see the light in their map, 0 where it holds something nearer, as a
+    lazy Float (module docstring). The maps are given per point by their ``view`` numbers (:func:`view_table`,
+    gathered) and the ``offset`` of their texels in ``atlas``, all R texels a side;
+    ``taps``: per point (dx, dy) texel offsets of the lookup."""
     x, y, depth, den, front = locate(view, r, p)
     if taps is not None:
         x, y = x + taps[0], y + taps[1]
     ix, iy = Int32(dr.floor(x)), Int32(dr.floor(y))
     inside = front & (ix >= 0) & (ix < r) & (iy >= 0) & (iy < r)
-    at = dr.opaque(UInt32, shadow.offset) + UInt32(dr.select(inside, iy * r + ix, 0))
-    nearest = dr.gather(Float, shadow.atlas, at, inside)
+    nearest = dr.gather(Float, atlas, offset + UInt32(dr.select(inside, iy * r + ix, 0)), inside)
     q = p - view["origin"]
     facing = dr.maximum(dr.abs(dr.dot(q, n)), MIN_FACING * dr.norm(q))
     planar = (dr.abs(dr.dot(n, view["right"])) + dr.abs(dr.dot(n, view["up"]))) * depth

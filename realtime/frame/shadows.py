@@ -9,12 +9,13 @@ slope-scaled bias, optionally moved by one stochastic PCF tap per pixel per fram
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import drjit as dr
 import numpy as np
 
 from shared_scene.backend import array_module
-from shared_scene.field import device_points
+from shared_scene.field import device_array, device_points
 from shared_scene.scene import Scene
 
 from ..gbuffer import GBuffer
@@ -23,7 +24,7 @@ from ..splat import SplatScene
 from ..stage_times import StageTimes
 from .cascades import cascade_map, sun_cameras
 from .ism import ism_atlas
-from .shadow_map import ShadowMap, lit, pcf_taps
+from .shadow_map import ShadowMap, compare, pcf_taps, view_table
 
 _m = array_module()
 Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
@@ -54,18 +55,40 @@ class LightMaps:
         return dr.zeros(UInt32, dr.width(view_depth))
 
     def lit(self, p, n, view_depth, bias_texels: float, taps=None):
-        """:func:`.shadow_map.lit` of each device point in its map (:meth:`which`), 1 where it has none, as a lazy
-        Float; ``taps``: per point (dx, dy) texel offsets of the lookup (:func:`.shadow_map.pcf_taps`). One kernel
-        for all the maps."""
+        """:func:`.shadow_map.compare` of each device point in its map (:meth:`which`), 1 where it has none, as a
+        lazy Float; ``taps``: per point (dx, dy) texel offsets of the lookup (:func:`.shadow_map.pcf_taps`). Each
+        point gathers its map's numbers and looks up that map alone."""
+        if not self.maps:
+            return dr.full(Float, 1.0, dr.width(view_depth))
         which = self.which(p, view_depth)
-        out = dr.full(Float, 1.0, dr.width(view_depth))
-        for i, shadow in enumerate(self.maps):
-            out = dr.select(which == i, lit(shadow, p, n, bias_texels, taps), out)
-        return out
+        some = which < len(self.maps)
+        index = dr.select(some, which, 0)
+        table, atlas = self.table
+        view = {key: dr.gather(type(value), value, index) for key, value in table.items() if key != "offset"}
+        offset = dr.gather(UInt32, table["offset"], index)
+        r = self.maps[0].view.resolution
+        return dr.select(some, compare(view, atlas, offset, r, p, n, bias_texels, taps), 1.0)
+
+    @cached_property
+    def table(self) -> tuple[dict, object]:
+        """Every map's view numbers as device arrays (one entry per map) and their offsets in one atlas: the maps'
+        own when they share one, else their texels copied into a new one."""
+        table = view_table([m.view for m in self.maps])
+        if all(m.atlas is self.maps[0].atlas for m in self.maps):
+            table["offset"] = device_array([m.offset for m in self.maps], UInt32)
+            return table, self.maps[0].atlas
+        size = [dr.width(m.atlas) for m in self.maps]
+        starts = np.concatenate([[0], np.cumsum(size)[:-1]]).astype(np.uint32)
+        atlas = dr.zeros(Float, int(sum(size)))
+        for m, start in zip(self.maps, starts, strict=True):
+            dr.scatter(atlas, m.atlas, dr.arange(UInt32, dr.width(m.atlas)) + int(start))
+        dr.eval(atlas)
+        table["offset"] = device_array(starts + np.array([m.offset for m in self.maps]), UInt32)
+        return table, atlas
 
     def visibility(self, positions, normals, view_depth, bias_texels: float, taps=None) -> np.ndarray:
         """:meth:`lit` of NumPy points (N, 3), normals (N, 3) and view depths (N,), as NumPy."""
-        z = Float(np.ascontiguousarray(view_depth, dtype=np.float32))
+        z = device_array(view_depth)
         return self.lit(device_points(positions), device_points(normals), z, bias_texels, taps).numpy()
 
 
@@ -97,10 +120,10 @@ def visibilities(
     device Floats in the pixels' row-major order (:func:`visibility_planes` makes images of them); ``times`` gets
     each light's lookup as ``shadow.lookup_<i>``."""
     covered = np.flatnonzero(gbuffer.coverage)
-    pixel = UInt32(covered.astype(np.uint32))
+    pixel = device_array(covered, UInt32)
     p = device_points(gbuffer.position.reshape(-1, 3)[covered])
     n = device_points(gbuffer.normal.reshape(-1, 3)[covered])
-    z = Float(np.ascontiguousarray(gbuffer.depth.ravel()[covered], dtype=np.float32))
+    z = device_array(gbuffer.depth.ravel()[covered])
     dr.eval(p, n, z)  # uploaded once for every light
     times = times or StageTimes()
     out = {}
@@ -114,7 +137,7 @@ def visibilities(
 
 def visibility_planes(visibility: dict[int, object], coverage: np.ndarray) -> dict[int, np.ndarray]:
     """:func:`visibilities` as (H, W) images, 1 where nothing is drawn."""
-    pixel = UInt32(np.flatnonzero(coverage).astype(np.uint32))
+    pixel = device_array(np.flatnonzero(coverage), UInt32)
     out = {}
     for k, v in visibility.items():
         plane = dr.full(Float, 1.0, coverage.size)

@@ -14,6 +14,7 @@ import drjit as dr
 import numpy as np
 
 from shared_scene.backend import array_module
+from shared_scene.field import device_array
 from shared_scene.scene import Scene
 
 from ..points import GROUP_SIZE
@@ -60,8 +61,8 @@ def group_lanes(points: SplatScene, scene: Scene) -> Lanes:
         levels.append(np.full(end - first, points.levels[instance.model], dtype=np.uint32))
         voxel0.append(np.full(end - first, points.voxel0[instance.model], dtype=np.float32))
     return Lanes(
-        UInt32(np.concatenate(inst)), UInt32(np.concatenate(group)),
-        UInt32(np.concatenate(levels)), Float(np.concatenate(voxel0)),
+        device_array(np.concatenate(inst), UInt32), device_array(np.concatenate(group), UInt32),
+        device_array(np.concatenate(levels), UInt32), device_array(np.concatenate(voxel0)),
     )  # fmt: skip
 
 

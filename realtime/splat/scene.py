@@ -9,6 +9,7 @@ import drjit as dr
 import numpy as np
 
 from shared_scene.backend import array_module
+from shared_scene.field import device_array
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Scene
 
@@ -122,7 +123,7 @@ class InstancePoses:
         rotation = np.array([p.rotation for p in poses]).reshape(-1, 9)
         translation = np.array([p.translation for p in poses]).reshape(-1, 3)
         scale = np.array([p.scale for p in poses])
-        return cls(*(Float(a.ravel().astype(np.float32)) for a in (linear, rotation, translation, scale)))
+        return cls(*(device_array(a) for a in (linear, rotation, translation, scale)))
 
     def linear_rows(self, i) -> list:
         return matrix_rows(self.linear, i)

@@ -205,6 +205,17 @@ def device_points(points: np.ndarray) -> Array3f:
     return Array3f(*(Float(_aligned(pts[:, i])) for i in range(3)))
 
 
+def device_array(a, kind=None):
+    """A NumPy array (or anything ``np.asarray`` takes) as a flat Dr.Jit array of ``kind`` (default Float: float32;
+    UInt32 and Bool take uint32 and bool), uploaded from a 64-byte aligned copy (see :func:`_aligned`) and opaque,
+    so a new upload reuses the compiled kernels."""
+    kind = kind or Float
+    dtype = {Float: np.float32, UInt32: np.uint32, Bool: np.bool_}[kind]
+    out = kind(_aligned(np.asarray(a, dtype=dtype).ravel()))
+    dr.make_opaque(out)  # a single value is never folded into a kernel as a constant
+    return out
+
+
 def _aligned(a: np.ndarray, alignment: int = 64) -> np.ndarray:
     """A contiguous copy of ``a`` at a 64-byte boundary: Dr.Jit keys compiled kernels on input alignment, so
     this keeps one kernel for every call instead of one per numpy allocation."""
