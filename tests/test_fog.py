@@ -218,3 +218,38 @@ def test_the_fog_layer_agrees_with_the_reference_fog_stage():
     for k in range(3):
         direct = np.mean([layers[f"direct.light_{k}"][inner].mean() for layers in frames.layers])
         assert direct == pytest.approx(ref.stages[f"direct.light_{k}"].mean[inner].mean(), rel=0.02)
+
+
+def test_averaging_frames_divides_the_fog_noise_by_their_count():
+    """The property TAA relies on: over 64 independent frames (seeds) of the fog layer, the variance of the mean of
+    K frames, pooled over the pixels, is the one-frame variance / K within 20 % for K = 2, 4, 8; and the K-frame
+    means share one expectation (averaging removes noise, not bias): their image means agree within 4 σ."""
+    scene = fog_scene(Point(position=(0.5, 1.0, 0.3), intensity=2.0), Sun(direction=(0.2, -1.0, -0.3), irradiance=1.5))
+    frames = render_frames(scene, FrameSettings(shadows=False), runs=64)
+    fog = np.stack([layers["fog"][..., 0] for layers in frames.layers])
+    lit = fog.mean(0) > 0
+    one = fog[:, lit].var(0, ddof=1).mean()
+    for k in (2, 4, 8):
+        means = fog[:, lit].reshape(64 // k, k, -1).mean(1)
+        assert means.var(0, ddof=1).mean() * k == pytest.approx(one, rel=0.2)
+        image = means.mean(1)
+        assert abs(image.mean() - fog[:, lit].mean()) < 4 * image.std(ddof=1) / math.sqrt(len(image))
+
+
+def test_the_sun_cascades_shadow_the_fog():
+    """A plate over half of the fog box under the sun: with shadows the fog layer's image mean is within 3 % of the
+    reference's fog stage (measured 1.8 % over: the cascades' edge, and the march's 4 taps a pixel), without them
+    over 20 % off (measured 27 %): the march looks the sun's visibility up in its cascades."""
+    from shared_scene.primitives import Cuboid
+
+    plate = Cuboid(half_extents=(1.6, 0.03, 0.9), translation=(0.0, 1.0, -0.8))
+    scene = fog_scene(Sun(direction=(0.2, -1.0, -0.3), irradiance=1.5))
+    model = scene.models[0]
+    scene = scene.model_copy(
+        update={"models": (model.model_copy(update={"edits": (*model.edits, plate), "resolution": 64}),)}
+    )
+    ref = render_reference(scene, ReferenceSettings(spp=512, seeds=2, mesh_factor=1.0), Path(".")).stages["fog"]
+    for shadows, low, high in ((True, 0.97, 1.03), (False, 1.2, np.inf)):
+        frames = render_frames(scene, FrameSettings(shadows=shadows), runs=16)
+        ratio = np.mean([layers["fog"].mean() for layers in frames.layers]) / ref.mean.mean()
+        assert low < ratio < high, (shadows, ratio)
