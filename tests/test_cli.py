@@ -101,6 +101,7 @@ def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     gbuffer = read_exr(tmp_path / "frame" / "gbuffer_0.exr")
     assert gbuffer["Z"].shape == (360, 640) and gbuffer["instance"].dtype == np.uint32
     assert 0.2 < gbuffer["coverage"].mean() < 1.0 and "splats kept" in r.output
+    assert "fog.R" in gbuffer and {"radiance", "fog", "direct.light_0"} <= set(scores["radiance"])  # fog, scored
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
