@@ -38,7 +38,7 @@ from shared_scene.field.sizing import POINTS_BYTES_PER_BLOCK, estimated_blocks, 
 from shared_scene.files import check_targets
 from shared_scene.imageio import write_png
 from shared_scene.slices import PLANES, field_slice, slice_image
-from tuning.sweeps import splat_sweeps
+from tuning.sweeps import light_sweeps, splat_sweeps
 
 from .events import (
     EvaluatorRows,
@@ -181,6 +181,7 @@ def compare(
         scores = dataclasses.replace(scores, shadows=shadow_scores(frames, scene))
     if sweep is not None:
         rows = splat_sweeps(*sweep, reference, settings, _progress(listen))
+        rows.update(light_sweeps(*sweep, reference, settings, _progress(listen)))
         scores = dataclasses.replace(scores, sweeps=rows)
     listen(Scored(scores))
     written = write_scores(scores, out_dir, overwrite)

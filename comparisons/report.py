@@ -252,6 +252,9 @@ SWEEP_METRICS = (
     ("normal_degrees", "normal error, mean (degrees)"),
     ("albedo_delta_e2000", "albedo ΔE2000, mean"),
     ("splats", "kept splats"),
+    ("bias2", "bias² (stage, mean over pixels)"),
+    ("noise", "noise, variance per run (mean over pixels)"),
+    ("ms", "stage time (ms, median)"),
 )
 
 
@@ -389,8 +392,7 @@ def _viewer(images: dict) -> str:
 
 
 def _sweep(setting: str, rows: list[dict]) -> str:
-    figures = "".join(
-        png_figure(sweep_plot(rows, setting, [(key, label)], label), label) for key, label in SWEEP_METRICS
-    )
-    cols = [("value", setting, "{}")] + [(k, label, "{:.4g}") for k, label in SWEEP_METRICS]
+    metrics = [(key, label) for key, label in SWEEP_METRICS if key in rows[0]]
+    figures = "".join(png_figure(sweep_plot(rows, setting, [(key, label)], label), label) for key, label in metrics)
+    cols = [("value", setting, "{}")] + [(k, label, "{:.4g}") for k, label in metrics]
     return f"<div class='row'>{figures}</div>" + table(rows, cols)

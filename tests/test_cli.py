@@ -95,13 +95,16 @@ def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     assert channels["R"].shape == (90, 160) and "fog.R" in channels and "direct.light_1.var.G" in channels
     assert 0.2 < channels["coverage"].mean() < 0.8 and np.all(channels["var.R"] >= 0)  # sky above, no fog box
     scores = json.loads((tmp_path / "report" / "scores.json").read_text())
-    assert scores["geometry"]["mean"]["holes"] < 0.01 and set(scores["sweeps"]) == {"lod_bias", "keep", "jitter"}
+    assert scores["geometry"]["mean"]["holes"] < 0.01
+    assert set(scores["sweeps"]) == {"lod_bias", "keep", "jitter", "fog_samples"}
     assert str((tmp_path / "report" / "report.html").resolve()) in r.output.replace("\n", "")
     assert "ground-truth meshes" in r.output and "160x90" in r.output
     gbuffer = read_exr(tmp_path / "frame" / "gbuffer_0.exr")
     assert gbuffer["Z"].shape == (360, 640) and gbuffer["instance"].dtype == np.uint32
     assert 0.2 < gbuffer["coverage"].mean() < 1.0 and "splats kept" in r.output
     assert "fog.R" in gbuffer and {"radiance", "fog", "direct.light_0"} <= set(scores["radiance"])  # fog, scored
+    fog = scores["sweeps"]["fog_samples"]  # more equi-angular samples: less noise, the same bias
+    assert [r["value"] for r in fog] == [1, 2, 4] and fog[2]["noise"] < fog[0]["noise"]
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before

@@ -1,7 +1,12 @@
-"""Sweeps of the splatter's settings: each setting of :data:`SWEEPS` varied alone from the defaults, every value
-splatted :data:`SWEEP_RUNS` times (seeds 100, 101, …) and its geometry scored against the reference AOVs
-(:func:`comparisons.geometry.score_geometry`), so a report shows how LOD bias, keep rate and jitter move holes, extra
-pixels and the depth, normal and albedo errors, next to the number of splats they cost.
+"""Sweeps of the frame's settings, each varied alone from the defaults, every value rendered :data:`SWEEP_RUNS`
+times (seeds 100, 101, …):
+
+- the splatter's (:data:`SWEEPS`), scored on geometry against the reference AOVs
+  (:func:`comparisons.geometry.score_geometry`): how LOD bias, keep rate and jitter move holes, extra pixels and
+  the depth, normal and albedo errors, next to the number of splats they cost;
+- the stochastic light estimators' (:data:`LIGHT_SWEEPS`, in fog: the equi-angular samples per pixel), scored on
+  their stage against the reference's (:func:`comparisons.radiance.score_radiance`): bias² and noise apart, next
+  to the stage's median milliseconds, the curves the tuning searches.
 """
 
 from __future__ import annotations
@@ -10,6 +15,7 @@ import numpy as np
 
 from comparisons.geometry import score_geometry
 from comparisons.metrics import crop
+from comparisons.radiance import score_radiance
 from comparisons.score import ScoreSettings
 from offline.reference import ReferenceSet
 from realtime.frames import render_frames
@@ -23,6 +29,7 @@ SWEEPS = {
     "keep": [0.25, 0.5, 1.0, 2.0],
     "jitter": [False, True],
 }
+LIGHT_SWEEPS = {"fog_samples": ("fog", [1, 2, 4])}  # setting: (the stage it moves, its values)
 SWEEP_RUNS = 2
 SWEEP_SEED = 100
 
@@ -64,6 +71,36 @@ def splat_sweeps(
             rows.append(sweep_row(value, score_geometry(runs, planes, frames.meta["instance_voxel"]), splats))
             done += 1
             on_progress("sweeping splatter settings", done, step_count())
+        out[setting] = rows
+    return out
+
+
+def light_sweeps(
+    scene: Scene,
+    points: SplatScene,
+    reference: ReferenceSet,
+    settings: ScoreSettings = ScoreSettings(),
+    on_progress: Progress = silent,
+) -> dict:
+    """{setting: rows} of the :data:`LIGHT_SWEEPS` whose stage the reference has, each row the value, the stage's
+    bias² and noise (:func:`comparisons.decompose.decompose` over the runs) and its median ms; over
+    ``settings.crop`` like the comparison."""
+    box = settings.crop
+    planes = {k: crop(v, box) for k, v in reference.channels().items()}
+    out = {}
+    for setting, (stage, values) in LIGHT_SWEEPS.items():
+        if f"{stage}.R" not in planes:
+            continue
+        rows = []
+        for i, value in enumerate(values):
+            frames = render_frames(
+                scene, FrameSettings().replace(**{setting: value}), SWEEP_RUNS, SWEEP_SEED, 0, points
+            )
+            runs = [{k: crop(v, box) for k, v in r.items()} for r in frames.channels()]
+            parts = score_radiance(runs, planes)[stage]["decomposition"]
+            ms = float(np.median([t[stage] for t in frames.meta["timing_ms"]]))
+            rows.append({"value": value, "bias2": parts["bias2"], "noise": parts["noise"], "ms": ms})
+            on_progress(f"sweeping {setting}", i + 1, len(values))
         out[setting] = rows
     return out
 
