@@ -48,6 +48,12 @@ def sweep_row(value, geometry: dict, splats: float) -> dict:
     }
 
 
+def sweep_runs(scene: Scene, points: SplatScene, setting: str, value, box):
+    """The :data:`SWEEP_RUNS` frames at the defaults with ``setting`` = ``value``, and their planes over ``box``."""
+    frames = render_frames(scene, FrameSettings().replace(**{setting: value}), SWEEP_RUNS, SWEEP_SEED, 0, points)
+    return frames, [{k: crop(v, box) for k, v in r.items()} for r in frames.channels()]
+
+
 def splat_sweeps(
     scene: Scene,
     points: SplatScene,
@@ -63,10 +69,7 @@ def splat_sweeps(
     for setting, values in SWEEPS.items():
         rows = []
         for value in values:
-            frames = render_frames(
-                scene, FrameSettings().replace(**{setting: value}), SWEEP_RUNS, SWEEP_SEED, 0, points
-            )
-            runs = [{k: crop(v, box) for k, v in r.items()} for r in frames.channels()]
+            frames, runs = sweep_runs(scene, points, setting, value, box)
             splats = float(np.mean([gb.stats["splats"] for gb in frames.runs]))
             rows.append(sweep_row(value, score_geometry(runs, planes, frames.meta["instance_voxel"]), splats))
             done += 1
@@ -93,10 +96,7 @@ def light_sweeps(
             continue
         rows = []
         for i, value in enumerate(values):
-            frames = render_frames(
-                scene, FrameSettings().replace(**{setting: value}), SWEEP_RUNS, SWEEP_SEED, 0, points
-            )
-            runs = [{k: crop(v, box) for k, v in r.items()} for r in frames.channels()]
+            frames, runs = sweep_runs(scene, points, setting, value, box)
             parts = score_radiance(runs, planes)[stage]["decomposition"]
             ms = float(np.median([t[stage] for t in frames.meta["timing_ms"]]))
             rows.append({"value": value, "bias2": parts["bias2"], "noise": parts["noise"], "ms": ms})
