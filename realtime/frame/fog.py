@@ -40,7 +40,7 @@ import numpy as np
 from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
-from shared_scene.field import device_array
+from shared_scene.field import device_array, opaque_vector
 from shared_scene.scene import Scene
 
 from ..sampling import frame_jitter, run_keys, uniform
@@ -234,9 +234,10 @@ def fog_layer(gbuffer, scene: Scene, settings, maps: dict, seed: int, frame: int
     eye = CameraFrame.of(scene.camera)
     jx, jy = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
     pixel = dr.arange(UInt32, w * h)
-    sx = ((Float(pixel % w) + (0.5 - jx)) * (2.0 / w) - 1.0) * (eye.tan_half_fov * eye.aspect)
-    sy = (1.0 - (Float(pixel // w) + (0.5 - jy)) * (2.0 / h)) * eye.tan_half_fov
-    o, forward, right, up = (Array3f(*(float(c) for c in v)) for v in (eye.position, eye.forward, eye.right, eye.up))
+    jx, jy, tx, ty = (dr.opaque(Float, v) for v in (jx, jy, eye.tan_half_fov * eye.aspect, eye.tan_half_fov))
+    sx = ((Float(pixel % w) + 0.5 - jx) * (2.0 / w) - 1.0) * tx
+    sy = (1.0 - (Float(pixel // w) + 0.5 - jy) * (2.0 / h)) * ty
+    o, forward, right, up = (opaque_vector(v) for v in (eye.position, eye.forward, eye.right, eye.up))
     ray = forward + sx * right + sy * up  # depth 1 along the view axis, as the splatter's resolve
     d = dr.normalize(ray)
     depth = device_array(np.where(gbuffer.coverage, gbuffer.depth, np.inf))

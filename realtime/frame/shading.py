@@ -18,7 +18,7 @@ import numpy as np
 from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.bsdf import principled_eval
-from shared_scene.field import device_array, device_points
+from shared_scene.field import device_array, device_points, opaque_vector
 from shared_scene.scene import Scene
 
 from ..gbuffer import GBuffer
@@ -57,7 +57,7 @@ def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None,
     p, n = covered(gbuffer.position), dr.normalize(covered(gbuffer.normal))
     albedo, roughness = covered(gbuffer.albedo), covered(gbuffer.roughness, Float)
     s, t = shading_frame(n)
-    eye = Array3f(*(float(v) for v in scene.camera.position))
+    eye = opaque_vector(scene.camera.position)
     wi = to_local(dr.normalize(eye - p), s, t, n)
     layers, total = {}, dr.zeros(Array3f, dr.width(pixel))
     for k, light in enumerate(scene.lights):

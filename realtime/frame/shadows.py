@@ -15,7 +15,7 @@ import drjit as dr
 import numpy as np
 
 from shared_scene.backend import array_module
-from shared_scene.field import device_array, device_points
+from shared_scene.field import device_array, device_points, opaque_vector
 from shared_scene.scene import Scene
 
 from ..gbuffer import GBuffer
@@ -45,12 +45,13 @@ class LightMaps:
         if self.splits is not None:
             i = dr.zeros(UInt32, dr.width(view_depth))
             for z in self.splits[1:-1]:
-                i += dr.select(view_depth >= float(z), 1, 0)
-            outside = (view_depth < float(self.splits[0])) | (view_depth >= float(self.splits[-1]))
+                i += dr.select(view_depth >= dr.opaque(Float, float(z)), 1, 0)
+            near, far = (dr.opaque(Float, float(z)) for z in (self.splits[0], self.splits[-1]))
+            outside = (view_depth < near) | (view_depth >= far)
             return dr.select(outside, len(self.maps), i)
         if len(self.maps) == 2:
             front = self.maps[0].view
-            o, f = (Array3f(*map(float, v)) for v in (front.origin, front.forward))
+            o, f = opaque_vector(front.origin), opaque_vector(front.forward)
             return dr.select(dr.dot(p - o, f) >= 0.0, UInt32(0), UInt32(1))
         return dr.zeros(UInt32, dr.width(view_depth))
 

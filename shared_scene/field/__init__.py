@@ -22,6 +22,7 @@ from .fold import (
     evaluate_points,
     fold,
     fold_points,
+    opaque_vector,
     smax,
     smin,
 )
@@ -43,6 +44,7 @@ __all__ = [
     "evaluate_points",
     "fold",
     "fold_points",
+    "opaque_vector",
     "smax",
     "smin",
 ]

@@ -216,6 +216,12 @@ def device_array(a, kind=None):
     return out
 
 
+def opaque_vector(v) -> Array3f:
+    """A 3-vector as an Array3f of opaque scalars: a new camera or light position reuses the compiled kernels
+    (Python floats would be folded into them as constants)."""
+    return Array3f(*(dr.opaque(Float, float(c)) for c in v))
+
+
 def _aligned(a: np.ndarray, alignment: int = 64) -> np.ndarray:
     """A contiguous copy of ``a`` at a 64-byte boundary: Dr.Jit keys compiled kernels on input alignment, so
     this keeps one kernel for every call instead of one per numpy allocation."""
