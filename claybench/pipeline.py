@@ -38,7 +38,7 @@ from shared_scene.field.sizing import POINTS_BYTES_PER_BLOCK, estimated_blocks, 
 from shared_scene.files import check_targets
 from shared_scene.imageio import write_png
 from shared_scene.slices import PLANES, field_slice, slice_image
-from tuning.sweeps import light_sweeps, splat_sweeps
+from tuning.sweeps import frame_sweeps
 
 from .events import (
     EvaluatorRows,
@@ -180,9 +180,7 @@ def compare(
     if scene is not None:
         scores = dataclasses.replace(scores, shadows=shadow_scores(frames, scene))
     if sweep is not None:
-        rows = splat_sweeps(*sweep, reference, settings, _progress(listen))
-        rows.update(light_sweeps(*sweep, reference, settings, _progress(listen)))
-        scores = dataclasses.replace(scores, sweeps=rows)
+        scores = dataclasses.replace(scores, sweeps=frame_sweeps(*sweep, reference, settings, _progress(listen)))
     listen(Scored(scores))
     written = write_scores(scores, out_dir, overwrite)
     listen(Wrote(written))

@@ -30,6 +30,7 @@ import mitsuba as mi
 import numpy as np
 
 from shared_scene.camera import CameraFrame
+from shared_scene.fog import box_span
 from shared_scene.scene import Scene
 
 from .aov import AOVs, aov_fields, occluded
@@ -58,23 +59,13 @@ class HomogeneousFog:
         self.sigma_t = fog.sigma_s + fog.sigma_a
         self.albedo = fog.sigma_s / self.sigma_t if self.sigma_t > 0 else 0.0
         self.phase = mi.load_dict(medium(scene)["phase"])
-        self.box = None if fog.bounds is None else (mi.Point3f(fog.bounds.min), mi.Point3f(fog.bounds.max))
+        self.box = None if fog.bounds is None else (fog.bounds.min, fog.bounds.max)
 
     def span(self, o, d, t_end):
         """The part [t0, t1] of the ray o + t d, 0 ≤ t ≤ t_end, in the fog (t1 ≤ t0 when it misses)."""
         if self.box is None:
             return mi.Float(0.0), mi.Float(t_end)
-        near, far = mi.Float(0.0), mi.Float(t_end)
-        for i in range(3):
-            lo, hi = self.box[0][i], self.box[1][i]
-            inside = (o[i] >= lo) & (o[i] <= hi)
-            flat = d[i] == 0.0
-            inv = dr.rcp(dr.select(flat, 1.0, d[i]))
-            ta, tb = (lo - o[i]) * inv, (hi - o[i]) * inv
-            enter = dr.select(flat, dr.select(inside, -dr.inf, dr.inf), dr.minimum(ta, tb))
-            leave = dr.select(flat, dr.select(inside, dr.inf, -dr.inf), dr.maximum(ta, tb))
-            near, far = dr.maximum(near, enter), dr.minimum(far, leave)
-        return near, far
+        return box_span(o, d, t_end, *self.box)
 
     def transmittance(self, o, d, t_end):
         """``exp(−σt ℓ)`` over the ray's part in the fog."""

@@ -71,6 +71,7 @@ def render_frames(
     from its shadow maps (with shadows on)."""
     if points is None:
         points = SplatScene.of(build_points(scene))
+    medium = Medium.of(scene, frame * settings.frame_dt) if settings.lighting and settings.fog else None
     gbuffers, layers, seen, timing = [], [], [], []
     for k in range(runs):
         times = StageTimes()
@@ -80,12 +81,11 @@ def render_frames(
             gb = gbuffers[-1]
             maps = light_maps(points, scene, settings, seed + k, frame, times) if settings.shadows else {}
             visibility = visibilities(gb, maps, settings, seed + k, frame, times)
-            medium = Medium.of(scene, frame * settings.frame_dt) if settings.fog else None
             with times("shading"):
                 layers.append(direct_light(gb, scene, visibility, medium))
             if medium is not None:
                 with times("fog"):
-                    layers[-1]["fog"] = fog_layer(gb, scene, settings, maps, seed + k, frame)
+                    layers[-1]["fog"] = fog_layer(gb, scene, medium, settings, maps, seed + k, frame)
                     layers[-1]["radiance"] = layers[-1]["radiance"] + layers[-1]["fog"]
             planes = {}
             if visibility:

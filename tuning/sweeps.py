@@ -54,17 +54,25 @@ def sweep_runs(scene: Scene, points: SplatScene, setting: str, value, box):
     return frames, [{k: crop(v, box) for k, v in r.items()} for r in frames.channels()]
 
 
-def splat_sweeps(
+def frame_sweeps(
     scene: Scene,
     points: SplatScene,
     reference: ReferenceSet,
     settings: ScoreSettings = ScoreSettings(),
     on_progress: Progress = silent,
 ) -> dict:
-    """{setting: rows} of ``scene``'s points against the reference's AOV planes, over ``settings.crop`` like the
-    comparison; ``on_progress(task, done, total)`` after each value."""
+    """{setting: rows} of every sweep, the splatter's and the light estimators', against the reference's planes
+    over ``settings.crop`` like the comparison; ``on_progress(task, done, total)`` after each value."""
     box = settings.crop
     planes = {k: crop(v, box) for k, v in reference.channels().items()}
+    return {
+        **splat_sweeps(scene, points, planes, box, on_progress),
+        **light_sweeps(scene, points, planes, box, on_progress),
+    }
+
+
+def splat_sweeps(scene: Scene, points: SplatScene, planes: dict, box, on_progress: Progress) -> dict:
+    """{setting: rows} of the :data:`SWEEPS`, each row :func:`sweep_row` of the geometry against ``planes``."""
     out, done = {}, 0
     for setting, values in SWEEPS.items():
         rows = []
@@ -78,18 +86,9 @@ def splat_sweeps(
     return out
 
 
-def light_sweeps(
-    scene: Scene,
-    points: SplatScene,
-    reference: ReferenceSet,
-    settings: ScoreSettings = ScoreSettings(),
-    on_progress: Progress = silent,
-) -> dict:
-    """{setting: rows} of the :data:`LIGHT_SWEEPS` whose stage the reference has, each row the value, the stage's
-    bias² and noise (:func:`comparisons.decompose.decompose` over the runs) and its median ms; over
-    ``settings.crop`` like the comparison."""
-    box = settings.crop
-    planes = {k: crop(v, box) for k, v in reference.channels().items()}
+def light_sweeps(scene: Scene, points: SplatScene, planes: dict, box, on_progress: Progress) -> dict:
+    """{setting: rows} of the :data:`LIGHT_SWEEPS` whose stage ``planes`` hold, each row the value, the stage's
+    bias² and noise (:func:`comparisons.decompose.decompose` over the runs) and its median ms."""
     out = {}
     for setting, (stage, values) in LIGHT_SWEEPS.items():
         if f"{stage}.R" not in planes:

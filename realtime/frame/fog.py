@@ -41,6 +41,7 @@ from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
 from shared_scene.field import device_array, opaque_vector
+from shared_scene.fog import box_span
 from shared_scene.scene import Scene
 
 from ..sampling import frame_jitter, run_keys, uniform
@@ -76,18 +77,9 @@ class Medium:
 
     def span(self, o, d, t_end):
         """The part [t0, t1] of the rays o + t d, 0 ≤ t ≤ t_end, in the fog (t1 ≤ t0 where a ray misses it)."""
-        near, far = dr.zeros(Float, dr.width(t_end)), Float(t_end)
         if self.box is None:
-            return near, far
-        for i in range(3):
-            lo, hi = float(self.box[0][i]), float(self.box[1][i])
-            inside = (o[i] >= lo) & (o[i] <= hi)
-            flat = d[i] == 0.0
-            inv = dr.rcp(dr.select(flat, 1.0, d[i]))
-            ta, tb = (lo - o[i]) * inv, (hi - o[i]) * inv
-            near = dr.maximum(near, dr.select(flat, dr.select(inside, -dr.inf, dr.inf), dr.minimum(ta, tb)))
-            far = dr.minimum(far, dr.select(flat, dr.select(inside, dr.inf, -dr.inf), dr.maximum(ta, tb)))
-        return near, far
+            return dr.zeros(Float, dr.width(t_end)), Float(t_end)
+        return box_span(o, d, t_end, *self.box)
 
     def transmittance(self, o, d, t_end):
         """``exp(−σt ℓ)``, ℓ the length of the rays' part in the fog."""
@@ -105,21 +97,28 @@ class Medium:
 def equiangular_sample(u, o, d, light, t_a, t_b):
     """(t, pdf) of equi-angular samples (module docstring) on [t_a, t_b] of the rays o + t d for a light at
     ``light`` (Array3f), from uniforms ``u``; uniform in t where the angle range is below :data:`MIN_ANGLE`."""
-    delta = dr.dot(light - o, d)
-    dist = dr.norm(light - o - delta * d)
-    theta_a, theta_b = dr.atan2(t_a - delta, dist), dr.atan2(t_b - delta, dist)
-    span = theta_b - theta_a
+    delta, dist, theta_a, span = _angles(o, d, light, t_a, t_b)
     angular = span >= MIN_ANGLE
     t = dr.select(angular, delta + dist * dr.tan(theta_a + u * span), t_a + u * (t_b - t_a))
-    pdf = dr.select(angular, dist / (span * (dist * dist + dr.square(t - delta))), dr.rcp(t_b - t_a))
-    return t, pdf
+    return t, _density(t, delta, dist, span, t_a, t_b)
 
 
 def equiangular_pdf(t, o, d, light, t_a, t_b):
     """The density of :func:`equiangular_sample` at distances t."""
+    delta, dist, _, span = _angles(o, d, light, t_a, t_b)
+    return _density(t, delta, dist, span, t_a, t_b)
+
+
+def _angles(o, d, light, t_a, t_b):
+    """Δ, D, θa and θb − θa of the module docstring."""
     delta = dr.dot(light - o, d)
     dist = dr.norm(light - o - delta * d)
-    span = dr.atan2(t_b - delta, dist) - dr.atan2(t_a - delta, dist)
+    theta_a = dr.atan2(t_a - delta, dist)
+    return delta, dist, theta_a, dr.atan2(t_b - delta, dist) - theta_a
+
+
+def _density(t, delta, dist, span, t_a, t_b):
+    """``D / ((θb − θa)(D² + (t − Δ)²))``, or the uniform density below :data:`MIN_ANGLE`."""
     return dr.select(span >= MIN_ANGLE, dist / (span * (dist * dist + dr.square(t - delta))), dr.rcp(t_b - t_a))
 
 
@@ -225,11 +224,11 @@ def surface_transmittance(medium: Medium, light, eye, p, towards):
     return camera * medium.transmittance(p, towards, dr.norm(Array3f(*(float(v) for v in light.position)) - p))
 
 
-def fog_layer(gbuffer, scene: Scene, settings, maps: dict, seed: int, frame: int) -> np.ndarray:
-    """The ``fog`` layer (H, W, 3) of one run (module docstring): every pixel's camera ray (through its sample
-    position, to its surface or escaping), each light's single scattering along it, visibility from ``maps``
+def fog_layer(gbuffer, scene: Scene, medium: Medium, settings, maps: dict, seed: int, frame: int) -> np.ndarray:
+    """The ``fog`` layer (H, W, 3) of one run in ``medium`` (the scene's at the frame's time, :meth:`Medium.of`;
+    module docstring): every pixel's camera ray (through its sample position, to its surface or escaping), each
+    light's single scattering along it, visibility from ``maps``
     ({light index: :class:`.shadows.LightMaps`}; a light without maps is unshadowed)."""
-    medium = Medium.of(scene, frame * settings.frame_dt)
     h, w = gbuffer.depth.shape
     eye = CameraFrame.of(scene.camera)
     jx, jy = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)

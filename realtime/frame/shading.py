@@ -13,7 +13,6 @@ light (AO and sky) is absent, and the scores say so.
 from __future__ import annotations
 
 import drjit as dr
-import numpy as np
 
 from shared_scene import lights
 from shared_scene.backend import array_module
@@ -52,7 +51,7 @@ def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None,
     pixel = dr.compress(device_array(gbuffer.coverage, _m.Bool))
 
     def covered(image, kind=Array3f):
-        return dr.gather(kind, device_points(image) if kind is Array3f else Float(_aligned(image)), pixel)
+        return dr.gather(kind, device_points(image) if kind is Array3f else device_array(image), pixel)
 
     p, n = covered(gbuffer.position), dr.normalize(covered(gbuffer.normal))
     albedo, roughness = covered(gbuffer.albedo), covered(gbuffer.roughness, Float)
@@ -76,7 +75,3 @@ def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None,
         dr.scatter(images[name], v, pixel)
     dr.eval(*images.values())
     return {name: dr.ravel(v).numpy().reshape(h, w, 3) for name, v in images.items()}
-
-
-def _aligned(image: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(image.ravel(), dtype=np.float32)

@@ -2,7 +2,7 @@
 
 A sun gets cascades splatted by the frame's own splatter (:mod:`.cascades`); the spots and point lights share one
 atlas of imperfect shadow maps, each from a sparse random subset of the surface points (:mod:`.ism`): a spot's
-perspective map, a point light's dual paraboloid. The lookup is :func:`.shadow_map.lit`: a depth compare with a
+perspective map, a point light's dual paraboloid. The lookup is :func:`.shadow_map.compare`: a depth compare with a
 slope-scaled bias, optionally moved by one stochastic PCF tap per pixel per frame, which TAA averages.
 """
 
