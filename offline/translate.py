@@ -20,7 +20,7 @@ import numpy as np
 
 from shared_scene import lights
 from shared_scene.errors import ClaybenchError
-from shared_scene.lights import gradient_sky_radiance, latlong_directions
+from shared_scene.lights import environment_latlong
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Scene
 
@@ -28,7 +28,6 @@ from .mesh import Mesh, MeshError
 from .support import INSIDE, camera_fog_side, require_supported
 from .variant import mitsuba_variant
 
-SKY_RESOLUTION = (512, 257)  # lat-long width, height of the baked gradient sky
 PRINCIPLED = {
     "type": "principled",
     "base_color": {"type": "mesh_attribute", "name": "vertex_albedo"},
@@ -69,8 +68,7 @@ def emitters(scene: Scene, folder: Path) -> dict:
     elif env.type == "constant":
         out["environment"] = {"type": "constant", "radiance": {"type": "rgb", "value": list(env.radiance)}}
     elif env.type == "gradient_sky":
-        w, h = SKY_RESOLUTION
-        sky = gradient_sky_radiance(env, latlong_directions(w, h).reshape(-1, 3)).reshape(h, w, 3)
+        sky = environment_latlong(env, folder)
         out["environment"] = {"type": "envmap", "bitmap": mi.Bitmap(sky.astype(np.float32))}
     else:
         out["environment"] = {"type": "envmap", "filename": str(folder / env.path), "scale": env.scale}

@@ -7,6 +7,7 @@ Run k of ``runs`` uses seed ``seed + k``; everything else is shared, so the runs
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -14,9 +15,15 @@ from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, stage_prefix
 from shared_scene.scene import Scene
 
+from .frame.ao import ScreenView, ambient_occlusion
+from .frame.environment import environment_light
 from .frame.fog import Medium, fog_layer
 from .frame.shading import direct_light
 from .frame.shadows import light_maps, visibilities, visibility_planes
+from .frame.sky import sky_of
+from .frame.sky_probes import sky_probes
+from .frame.surface import Surface, to_numpy
+from .frame.voxels import voxel_cascades
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
@@ -28,10 +35,10 @@ VISIBILITY = "V.light_"  # EXR plane of a light's visibility: V.light_<i>
 
 @dataclass(frozen=True)
 class Frames:
-    """``runs`` gbuffers of one frame, each run's light layers (``radiance``, ``direct.light_<i>`` and, in fog,
-    ``fog``, (H, W, 3); none with lighting off) and what ``frame.json`` records of them (:func:`frame_meta`, and
-    ``timing_ms``: per run, the milliseconds of each stage, :mod:`realtime.stage_times`; the first run's include
-    kernel compilation)."""
+    """``runs`` gbuffers of one frame, each run's light layers (:func:`light_layers`: ``radiance``,
+    ``direct.light_<i>``, ``direct.environment``, ``fog`` as (H, W, 3), ``AO`` as (H, W); none with lighting off)
+    and what ``frame.json`` records of them (:func:`frame_meta`, and ``timing_ms``: per run, the milliseconds of
+    each stage, :mod:`realtime.stage_times`; the first run's include kernel compilation)."""
 
     runs: list[GBuffer]
     meta: dict
@@ -40,12 +47,15 @@ class Frames:
     visibility: list[dict[int, np.ndarray]] = field(default_factory=list)  # per run: light index -> (H, W) in [0, 1]
 
     def channels(self) -> list[dict[str, np.ndarray]]:
-        """Each run's EXR planes: the gbuffer's, then ``R G B`` (radiance), ``direct.light_<i>.R …`` and each
-        shadowed light's visibility ``V.light_<i>``."""
+        """Each run's EXR planes: the gbuffer's, then ``R G B`` (radiance), ``<layer>.R …`` of every other light
+        layer, ``AO``, and each shadowed light's visibility ``V.light_<i>``."""
         out = []
         for k, gb in enumerate(self.runs):
             planes = gb.channels()
             for name, image in (self.layers[k] if self.layers else {}).items():
+                if image.ndim == 2:
+                    planes[name] = exr_plane(image)
+                    continue
                 planes.update({f"{stage_prefix(name)}{c}": exr_plane(image[..., i]) for i, c in enumerate("RGB")})
             for light, v in (self.visibility[k] if self.visibility else {}).items():
                 planes[f"{VISIBILITY}{light}"] = exr_plane(v)
@@ -65,36 +75,78 @@ def render_frames(
     seed: int = 0,
     frame: int = 0,
     points: SplatScene | None = None,
+    folder: Path = Path("."),
 ) -> Frames:
     """``runs`` gbuffers of frame ``frame``, seeds ``seed`` … ``seed + runs - 1``, splatted from ``points`` (built
-    from ``scene`` when not given), and with lighting on each run's deferred direct light, every light's visibility
-    from its shadow maps (with shadows on)."""
+    from ``scene`` when not given), and with lighting each run's light layers (:func:`light_layers`); an
+    environment map is read from ``folder``."""
     if points is None:
         points = SplatScene.of(build_points(scene))
-    medium = Medium.of(scene, frame * settings.frame_dt) if settings.lighting and settings.fog else None
+    t = frame * settings.frame_dt
+    medium = Medium.of(scene, t) if settings.lighting and settings.fog else None
+    sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
     gbuffers, layers, seen, timing = [], [], [], []
     for k in range(runs):
         times = StageTimes()
         with times("splat"):
             gbuffers.append(splat(points, scene, settings, seed + k, frame))
         if settings.lighting:
-            gb = gbuffers[-1]
-            maps = light_maps(points, scene, settings, seed + k, frame, times) if settings.shadows else {}
-            visibility = visibilities(gb, maps, settings, seed + k, frame, times)
-            with times("shading"):
-                layers.append(direct_light(gb, scene, visibility, medium))
-            if medium is not None:
-                with times("fog"):
-                    layers[-1]["fog"] = fog_layer(gb, scene, medium, settings, maps, seed + k, frame)
-                    layers[-1]["radiance"] = layers[-1]["radiance"] + layers[-1]["fog"]
-            planes = {}
-            if visibility:
-                with times("shadow.planes"):
-                    planes = visibility_planes(visibility, gb.coverage)
+            run_layers, planes = light_layers(
+                gbuffers[-1], points, scene, settings, sky, medium, seed + k, frame, times
+            )
+            layers.append(run_layers)
             seen.append(planes)
         timing.append(times.ms)
     meta = frame_meta(scene, points, settings, seed, runs, frame)
     return Frames(gbuffers, {**meta, "timing_ms": timing}, layers=layers, visibility=seen if any(seen) else [])
+
+
+def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int, times: StageTimes):
+    """One run's light layers as (H, W, 3) images, ``AO`` as (H, W), and each shadowed light's visibility plane:
+
+    - ``direct.light_<i>``: each light's direct light with its shadow maps' visibility (:mod:`.frame.shading`);
+    - with ``ao``: ``AO`` and ``direct.environment``, the sky's light through AO rays, voxel cascades and the split
+      sum, and the sky behind empty pixels (:mod:`.frame.ao`, :mod:`.frame.environment`);
+    - in fog: ``fog``, the single scattering (:mod:`.frame.fog`);
+    - ``radiance``: their sum."""
+    surface = Surface.of(gb)
+    maps = light_maps(points, scene, settings, seed, frame, times) if settings.shadows else {}
+    visibility = visibilities(surface, maps, settings, seed, frame, times)
+    with times("shading"):
+        images = direct_light(surface, scene, visibility, medium)
+    cascades = None
+    sky_fog = sky is not None and sky.emits and medium is not None
+    if sky is not None:
+        if settings.ao_trace != "zbuffer" or sky_fog:
+            with times("ao.voxels"):
+                cascades = voxel_cascades(
+                    points, scene, settings.ao_cascades, settings.ao_cascade_size, settings.ao_distance,
+                    frame * settings.frame_dt,
+                )  # fmt: skip
+        with times("ao"):
+            view = ScreenView.of(surface, np.where(gb.coverage, gb.depth, np.inf), scene, settings, seed, frame)
+            far = cascades if settings.ao_trace != "zbuffer" else None
+            occlusion = ambient_occlusion(surface, view, settings, far, sky, medium, seed, frame)
+            images["AO"] = surface.image(occlusion.ao)
+        if sky.emits:
+            with times("environment"):
+                env = environment_light(surface, scene, sky, occlusion, medium, settings, seed, frame)
+                images["direct.environment"] = env
+                images["radiance"] = images["radiance"] + env
+    out = {name: to_numpy(v, surface.shape) for name, v in images.items()}
+    if medium is not None:
+        probes = None
+        if sky_fog:
+            with times("fog.sky_probes"):
+                probes = sky_probes(scene, medium, sky, cascades, settings, seed, frame)
+        with times("fog"):
+            out["fog"] = fog_layer(gb, scene, medium, settings, maps, seed, frame, probes)
+            out["radiance"] = out["radiance"] + out["fog"]
+    planes = {}
+    if visibility:
+        with times("shadow.planes"):
+            planes = visibility_planes(visibility, surface)
+    return out, planes
 
 
 def instance_voxels(scene: Scene, points: SplatScene) -> list[float]:

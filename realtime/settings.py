@@ -36,6 +36,19 @@ class FrameSettings(Settings):
     fog: bool = True  # the fog's single scattering and transmittance (realtime.frame.fog), where the scene has fog
     fog_samples: int = 1  # equi-angular samples per pixel per frame for each spot and point light in the fog
     fog_sun_steps: int = 4  # stratified march steps per pixel per frame for each sun in the fog
+    fog_sky_steps: int = 2  # stratified march steps per pixel per frame for the sky's light in the fog
+    fog_sky_probes: int = 12  # sky probes along each side of the fog's box (realtime.frame.sky_probes)
+    fog_sky_rays: int = 32  # rays per sky probe per frame
+    ao: bool = True  # AO and the environment's light (realtime.frame.ao, .environment); off: neither
+    ao_rays: int = 1  # cosine-distributed AO rays per pixel per frame
+    ao_distance: float = 0.5  # metres an AO ray reaches: the reference's ReferenceSettings.ao_distance
+    ao_trace: str = "both"  # what the AO rays march: "both" (z-buffer, then voxel cascades), "zbuffer" or "cascades"
+    ao_screen_steps: int = 8  # z-buffer samples per AO ray
+    ao_thickness: float = 0.25  # metres behind a z-buffer surface that still count as inside it
+    ao_depth_bias: float = 0.5  # z-buffer depth bias in pixels' footprint at the surface's depth
+    ao_handoff: float = 4.0  # where the z-buffer hands the ray to the cascades, in voxels of the finest one
+    ao_cascades: int = 4  # nested voxel cascades around the camera
+    ao_cascade_size: int = 64  # voxels along a side of each cascade
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
 
     def __post_init__(self):
@@ -50,7 +63,12 @@ class FrameSettings(Settings):
             raise ClaybenchError(f"FrameSettings.ism_points: must be 1 to {1 << 22}, not {self.ism_points}")
         if not 0 <= self.ism_levels <= 10:
             raise ClaybenchError(f"FrameSettings.ism_levels: must be 0 to 10, not {self.ism_levels}")
-        for name, kinds in (("cascade_holes", ("close", "enlarge")), ("ism_holes", ("pull_push", "enlarge"))):
+        choices = (
+            ("cascade_holes", ("close", "enlarge")),
+            ("ism_holes", ("pull_push", "enlarge")),
+            ("ao_trace", ("both", "zbuffer", "cascades")),
+        )
+        for name, kinds in choices:
             if getattr(self, name) not in kinds:
                 raise ClaybenchError(f"FrameSettings.{name}: must be one of {kinds}, not {getattr(self, name)!r}")
         if not 1 <= self.cascades <= 4:
@@ -59,9 +77,21 @@ class FrameSettings(Settings):
             raise ClaybenchError(f"FrameSettings.cascade_lambda: must be 0 to 1, not {self.cascade_lambda}")
         if not 0.0 <= self.shadow_pcf <= 8.0:
             raise ClaybenchError(f"FrameSettings.shadow_pcf: must be 0 to 8 texels, not {self.shadow_pcf}")
-        for name in ("fog_samples", "fog_sun_steps"):
+        if not 1 <= self.fog_sky_rays <= 1024:
+            raise ClaybenchError(f"FrameSettings.fog_sky_rays: must be 1 to 1024, not {self.fog_sky_rays}")
+        c = self.ao_cascade_size
+        if c not in (16, 32, 64, 128):
+            raise ClaybenchError(f"FrameSettings.ao_cascade_size: must be 16, 32, 64 or 128, not {c}")
+        if not 1 <= self.ao_cascades <= 8:
+            raise ClaybenchError(f"FrameSettings.ao_cascades: must be 1 to 8, not {self.ao_cascades}")
+        if self.ao_rays not in (1, 2, 4, 8, 16):
+            raise ClaybenchError(f"FrameSettings.ao_rays: must be 1, 2, 4, 8 or 16 (of 16 strata), not {self.ao_rays}")
+        for name in ("fog_samples", "fog_sun_steps", "fog_sky_steps", "fog_sky_probes", "ao_screen_steps"):
             if not 1 <= getattr(self, name) <= 64:
                 raise ClaybenchError(f"FrameSettings.{name}: must be 1 to 64, not {getattr(self, name)}")
-        for name in ("keep", "spacing", "frame_dt"):
+        for name in ("ao_thickness", "ao_depth_bias", "ao_handoff"):
+            if not getattr(self, name) >= 0:
+                raise ClaybenchError(f"FrameSettings.{name}: must be >= 0, not {getattr(self, name)}")
+        for name in ("keep", "spacing", "frame_dt", "ao_distance"):
             if not getattr(self, name) > 0:
                 raise ClaybenchError(f"FrameSettings.{name}: must be > 0, not {getattr(self, name)}")

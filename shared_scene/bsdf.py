@@ -53,6 +53,13 @@ def _smith_g1(v, h, alpha):
 def principled_eval(wi, wo, albedo, roughness):
     """The BSDF times ``cos θo`` (module docstring) for local directions ``wi``, ``wo`` (Array3f, unit) and the
     material (albedo Array3f, roughness Float), as Array3f."""
+    diffuse, specular = principled_lobes(wi, wo, roughness)
+    return albedo * diffuse + specular
+
+
+def principled_lobes(wi, wo, roughness):
+    """The two lobes of :func:`principled_eval` apart, each times ``cos θo``: (the diffuse lobe per unit albedo,
+    the specular lobe), Floats, 0 unless both directions are above the surface."""
     cos_i, cos_o = wi.z, wo.z
     active = (cos_i > 0.0) & (cos_o > 0.0)
     alpha = dr.maximum(MIN_ALPHA, roughness * roughness)
@@ -67,5 +74,5 @@ def principled_eval(wi, wo, albedo, roughness):
     f_d = (1.0 - 0.5 * f_i) * (1.0 - 0.5 * f_o)
     r_r = 2.0 * roughness * dr.square(dr.dot(h, wo))
     f_r = r_r * (f_o + f_i + f_o * f_i * (r_r - 1.0))
-    diffuse = albedo * (cos_o / math.pi) * (f_d + f_r)
-    return dr.select(active, diffuse + specular, 0.0)
+    diffuse = (cos_o / math.pi) * (f_d + f_r)
+    return dr.select(active, diffuse, 0.0), dr.select(active, specular, 0.0)

@@ -23,7 +23,11 @@ splatter's, through each pixel's sample position (the pixel centre less the fram
   pixel and frame, each weighted by its stratum's length; a sun's T_k runs to the box's far side, or, with fog
   everywhere, over ``2 R`` (Mitsuba's directional emitter places its samples at twice the scene's bounding radius R;
   R here is that of the instances' model boxes, which hold Mitsuba's meshes).
-- **the environment:** absent (its in-scattering needs the sky's visibility, the AO issue's), and the scores say so.
+- **the environment:** ``fog_sky_steps`` points stratified along [t0, min(t1, end)] as the sun's (end: the scene
+  sphere's far side with fog everywhere, beyond which the last point's light is integrated in closed form), each
+  weighted by its stratum's length and reading the phase-weighted sky it sees from the probes of
+  :mod:`.sky_probes` (the sky's visibility through the voxel cascades, and its transmittance, in L1 spherical
+  harmonics).
 
 The surface behind the fog is attenuated by T(t0, t1) along the camera ray and by T_k along each light's way
 (:func:`transmittance`), as the reference's ``direct.<light>`` stages are.
@@ -184,31 +188,53 @@ def sun_scattering(medium: Medium, light, o, d, t0, t1, offset, steps: int, visi
     ``offset`` ∈ [0, 1) (module docstring). With fog everywhere the march stops where the ray leaves the scene's
     sphere, and the rest, unshadowed, is integrated in closed form."""
     towards, received = lights.incident(light, o)
-    centre, radius = Array3f(*(float(v) for v in medium.sphere[0])), medium.sphere[1]
-    end = t1
-    if medium.box is None:
-        along = dr.dot(centre - o, d)
-        exit_ = along + dr.sqrt(dr.maximum(radius * radius - dr.squared_norm(centre - o - along * d), 0.0))
-        end = dr.clip(exit_, t0, t1)
+    end = _march_end(medium, o, d, t0, t1)
     length = dr.maximum(end - t0, 0.0)
     stratum = length / steps
     total = dr.zeros(Float, dr.width(t0))
     for i in range(steps):
         t = t0 + (i + offset) * stratum
         x = o + t * d
-        value = dr.exp(-medium.sigma_t * (t - t0)) * to_sun(medium, x, towards) * stratum
+        value = dr.exp(-medium.sigma_t * (t - t0)) * to_infinity(medium, x, towards) * stratum
         if visibility is not None:
             value *= visibility(x, towards)
         total += value
     if medium.box is None and medium.sigma_t > 0.0:  # beyond the scene: ∫ e^{−σt (t − t0)} dt over [end, t1]
         tail = (dr.exp(-medium.sigma_t * (end - t0)) - dr.exp(-medium.sigma_t * (t1 - t0))) / medium.sigma_t
-        total += tail * to_sun(medium, o, towards)
+        total += tail * to_infinity(medium, o, towards)
     return dr.select(t1 > t0, medium.sigma_s * medium.phase(dr.dot(d, towards)) * total * received, 0.0)
 
 
-def to_sun(medium: Medium, x, towards):
-    """The transmittance from points x towards the sun: across the box to its far side, or over 2 R with fog
-    everywhere (module docstring)."""
+def sky_scattering(medium: Medium, probes, o, d, t0, t1, jitter, steps: int):
+    """The environment's single scattering along each ray's fog part (module docstring), marched at ``steps``
+    stratified points; ``jitter(i)``: the uniforms of step i (Float offset, Array3f probe jitter)."""
+    end = _march_end(medium, o, d, t0, t1)
+    stratum = dr.maximum(end - t0, 0.0) / steps
+    total = dr.zeros(Array3f, dr.width(t0))
+    for i in range(steps):
+        offset, u = jitter(i)
+        t = t0 + (i + offset) * stratum
+        light = probes.light(o + t * d, d, medium.g, u)
+        total += light * (dr.exp(-medium.sigma_t * (t - t0)) * stratum)
+        if i == steps - 1 and medium.box is None and medium.sigma_t > 0.0:
+            tail = (dr.exp(-medium.sigma_t * (end - t0)) - dr.exp(-medium.sigma_t * (t1 - t0))) / medium.sigma_t
+            total += light * tail
+    return dr.select(t1 > t0, medium.sigma_s * total, 0.0)
+
+
+def _march_end(medium: Medium, o, d, t0, t1):
+    """Where a march along the fog part [t0, t1] stops: t1, or with fog everywhere the scene sphere's far side."""
+    if medium.box is not None:
+        return t1
+    centre, radius = Array3f(*(float(v) for v in medium.sphere[0])), medium.sphere[1]
+    along = dr.dot(centre - o, d)
+    exit_ = along + dr.sqrt(dr.maximum(radius * radius - dr.squared_norm(centre - o - along * d), 0.0))
+    return dr.clip(exit_, t0, t1)
+
+
+def to_infinity(medium: Medium, x, towards):
+    """The transmittance from points x towards an emitter at infinity (the sun, the sky): across the box to its far
+    side, or over 2 R with fog everywhere (module docstring)."""
     if medium.box is None:
         return math.exp(-medium.sigma_t * 2.0 * medium.sphere[1])
     return medium.transmittance(x, towards, dr.inf)
@@ -220,16 +246,14 @@ def surface_transmittance(medium: Medium, light, eye, p, towards):
     view = p - eye
     camera = medium.transmittance(eye, dr.normalize(view), dr.norm(view))
     if light.type == "sun":
-        return camera * to_sun(medium, p, towards)
+        return camera * to_infinity(medium, p, towards)
     return camera * medium.transmittance(p, towards, dr.norm(Array3f(*(float(v) for v in light.position)) - p))
 
 
-def fog_layer(gbuffer, scene: Scene, medium: Medium, settings, maps: dict, seed: int, frame: int) -> np.ndarray:
-    """The ``fog`` layer (H, W, 3) of one run in ``medium`` (the scene's at the frame's time, :meth:`Medium.of`;
-    module docstring): every pixel's camera ray (through its sample position, to its surface or escaping), each
-    light's single scattering along it, visibility from ``maps``
-    ({light index: :class:`.shadows.LightMaps`}; a light without maps is unshadowed)."""
-    h, w = gbuffer.depth.shape
+def pixel_rays(scene: Scene, shape: tuple[int, int], settings, seed: int, frame: int):
+    """(eye, ray, forward) of every pixel's camera ray through its sample position (the pixel centre less the
+    frame's jitter): ``ray`` reaches depth 1 along the view axis, as the splatter's resolve; all opaque."""
+    h, w = shape
     eye = CameraFrame.of(scene.camera)
     jx, jy = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
     pixel = dr.arange(UInt32, w * h)
@@ -237,7 +261,20 @@ def fog_layer(gbuffer, scene: Scene, medium: Medium, settings, maps: dict, seed:
     sx = ((Float(pixel % w) + 0.5 - jx) * (2.0 / w) - 1.0) * tx
     sy = (1.0 - (Float(pixel // w) + 0.5 - jy) * (2.0 / h)) * ty
     o, forward, right, up = (opaque_vector(v) for v in (eye.position, eye.forward, eye.right, eye.up))
-    ray = forward + sx * right + sy * up  # depth 1 along the view axis, as the splatter's resolve
+    return o, forward + sx * right + sy * up, forward
+
+
+def fog_layer(
+    gbuffer, scene: Scene, medium: Medium, settings, maps: dict, seed: int, frame: int, probes=None
+) -> np.ndarray:
+    """The ``fog`` layer (H, W, 3) of one run in ``medium`` (the scene's at the frame's time, :meth:`Medium.of`;
+    module docstring): every pixel's camera ray (through its sample position, to its surface or escaping), each
+    light's single scattering along it, visibility from ``maps`` ({light index: :class:`.shadows.LightMaps`}; a
+    light without maps is unshadowed), and the sky's from ``probes`` (:class:`.sky_probes.SkyProbes`; None: no
+    sky in the fog)."""
+    h, w = gbuffer.depth.shape
+    pixel = dr.arange(UInt32, w * h)
+    o, ray, forward = pixel_rays(scene, (h, w), settings, seed, frame)
     d = dr.normalize(ray)
     depth = device_array(np.where(gbuffer.coverage, gbuffer.depth, np.inf))
     t0, t1 = medium.span(o, d, depth * dr.norm(ray))
@@ -255,5 +292,12 @@ def fog_layer(gbuffer, scene: Scene, medium: Medium, settings, maps: dict, seed:
         for m in range(settings.fog_samples):
             u = uniform(*keys, 0xF0660000 + 256 * k + m, pixel)
             total += local_light_scattering(medium, light, o, d, t0, t1, u, seen) / settings.fog_samples
+    if probes is not None:
+
+        def jitter(i):
+            u = [uniform(*keys, 0xF0670000 + 4 * i + c, pixel) for c in range(4)]
+            return u[0], Array3f(u[1], u[2], u[3])
+
+        total += sky_scattering(medium, probes, o, d, t0, t1, jitter, settings.fog_sky_steps)
     dr.eval(total)
     return dr.ravel(total).numpy().reshape(h, w, 3)

@@ -17,11 +17,11 @@ import drjit as dr
 from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.bsdf import principled_eval
-from shared_scene.field import device_array, device_points, opaque_vector
+from shared_scene.field import opaque_vector
 from shared_scene.scene import Scene
 
-from ..gbuffer import GBuffer
 from .fog import Medium, surface_transmittance
+from .surface import Surface
 
 _m = array_module()
 Float, Array3f = _m.Float, _m.Array3f
@@ -41,27 +41,25 @@ def to_local(v, s, t, n):
     return Array3f(dr.dot(v, s), dr.dot(v, t), dr.dot(v, n))
 
 
-def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None, medium: Medium | None = None) -> dict:
-    """``direct.light_<i>`` (H, W, 3) of each light and their sum ``radiance`` (module docstring); 0 where nothing
-    is drawn. ``visibility[k]`` multiplies light k where given: a Float over the covered pixels in row-major order
-    (:func:`realtime.frame.shadows.visibilities`); in a ``medium``, so does what the fog leaves of the light on its
-    way to the surface and on to the eye (:func:`realtime.frame.fog.surface_transmittance`).
-    Only the covered pixels are shaded."""
-    h, w = gbuffer.depth.shape
-    pixel = dr.compress(device_array(gbuffer.coverage, _m.Bool))
-
-    def covered(image, kind=Array3f):
-        return dr.gather(kind, device_points(image) if kind is Array3f else device_array(image), pixel)
-
-    p, n = covered(gbuffer.position), dr.normalize(covered(gbuffer.normal))
-    albedo, roughness = covered(gbuffer.albedo), covered(gbuffer.roughness, Float)
-    s, t = shading_frame(n)
+def view_directions(surface: Surface, scene: Scene):
+    """(s, t, ωi): each pixel's tangent frame and the local direction towards the eye."""
+    s, t = shading_frame(surface.n)
     eye = opaque_vector(scene.camera.position)
-    wi = to_local(dr.normalize(eye - p), s, t, n)
-    layers, total = {}, dr.zeros(Array3f, dr.width(pixel))
+    return s, t, to_local(dr.normalize(eye - surface.p), s, t, surface.n)
+
+
+def direct_light(surface: Surface, scene: Scene, visibility: dict | None = None, medium: Medium | None = None) -> dict:
+    """``direct.light_<i>`` of each light and their sum ``radiance`` over the covered pixels of ``surface``, as
+    device images (:meth:`Surface.image`, 0 where nothing is drawn); ``visibility[k]`` multiplies light k where
+    given (:func:`realtime.frame.shadows.visibilities`); in a ``medium``, so does what the fog leaves of the light on
+    its way to the surface and on to the eye (:func:`realtime.frame.fog.surface_transmittance`)."""
+    s, t, wi = view_directions(surface, scene)
+    p, n = surface.p, surface.n
+    eye = opaque_vector(scene.camera.position)
+    layers, total = {}, dr.zeros(Array3f, surface.count)
     for k, light in enumerate(scene.lights):
         towards, received = lights.incident(light, p)
-        value = principled_eval(wi, to_local(towards, s, t, n), albedo, roughness) * received
+        value = principled_eval(wi, to_local(towards, s, t, n), surface.albedo, surface.roughness) * received
         if visibility and k in visibility:
             value *= visibility[k]
         if medium is not None:
@@ -69,9 +67,6 @@ def direct_light(gbuffer: GBuffer, scene: Scene, visibility: dict | None = None,
         total += value
         layers[f"direct.light_{k}"] = value
     layers["radiance"] = total
-    images = {}
-    for name, v in layers.items():
-        images[name] = dr.zeros(Array3f, h * w)
-        dr.scatter(images[name], v, pixel)
-    dr.eval(*images.values())
-    return {name: dr.ravel(v).numpy().reshape(h, w, 3) for name, v in images.items()}
+    out = {name: surface.image(v) for name, v in layers.items()}
+    dr.eval(*out.values())
+    return out

@@ -18,13 +18,13 @@ from shared_scene.backend import array_module
 from shared_scene.field import device_array, device_points, opaque_vector
 from shared_scene.scene import Scene
 
-from ..gbuffer import GBuffer
 from ..settings import FrameSettings
 from ..splat import SplatScene
 from ..stage_times import StageTimes
 from .cascades import cascade_map, sun_cameras
 from .ism import ism_atlas
 from .shadow_map import ShadowMap, compare, pcf_taps, view_table
+from .surface import Surface, to_numpy
 
 _m = array_module()
 Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
@@ -115,33 +115,21 @@ def light_maps(points: SplatScene, scene: Scene, settings: FrameSettings, seed: 
 
 
 def visibilities(
-    gbuffer: GBuffer, maps: dict, settings: FrameSettings, seed: int, frame: int, times=None
+    surface: Surface, maps: dict, settings: FrameSettings, seed: int, frame: int, times=None
 ) -> dict[int, object]:
-    """{light index: visibility of the gbuffer's covered pixels} of every light with ``maps`` (:func:`light_maps`):
+    """{light index: visibility of the surface's covered pixels} of every light with ``maps`` (:func:`light_maps`):
     device Floats in the pixels' row-major order (:func:`visibility_planes` makes images of them); ``times`` gets
     each light's lookup as ``shadow.lookup_<i>``."""
-    covered = np.flatnonzero(gbuffer.coverage)
-    pixel = device_array(covered, UInt32)
-    p = device_points(gbuffer.position.reshape(-1, 3)[covered])
-    n = device_points(gbuffer.normal.reshape(-1, 3)[covered])
-    z = device_array(gbuffer.depth.ravel()[covered])
-    dr.eval(p, n, z)  # uploaded once for every light
     times = times or StageTimes()
     out = {}
     for k in maps:
         with times(f"shadow.lookup_{k}"):
-            taps = pcf_taps(settings.shadow_pcf, seed, frame, k, pixel)
-            out[k] = maps[k].lit(p, n, z, settings.shadow_bias, taps)
+            taps = pcf_taps(settings.shadow_pcf, seed, frame, k, surface.pixel)
+            out[k] = maps[k].lit(surface.p, surface.n, surface.z, settings.shadow_bias, taps)
             dr.eval(out[k])
     return out
 
 
-def visibility_planes(visibility: dict[int, object], coverage: np.ndarray) -> dict[int, np.ndarray]:
+def visibility_planes(visibility: dict[int, object], surface: Surface) -> dict[int, np.ndarray]:
     """:func:`visibilities` as (H, W) images, 1 where nothing is drawn."""
-    pixel = device_array(np.flatnonzero(coverage), UInt32)
-    out = {}
-    for k, v in visibility.items():
-        plane = dr.full(Float, 1.0, coverage.size)
-        dr.scatter(plane, v, pixel)
-        out[k] = plane.numpy().reshape(coverage.shape)
-    return out
+    return {k: to_numpy(surface.image(v, 1.0), surface.shape) for k, v in visibility.items()}

@@ -44,6 +44,7 @@ class SplatScene:
     levels: dict  # model name → number of levels
     voxel0: dict  # model name → level-0 voxel size
     surface: dict  # model name → (first point, point count) of its level 0, one point per voxel face of surface
+    clouds: dict  # model name → per level (first point, point count, voxel size)
     point_total: int
 
     @classmethod
@@ -56,11 +57,13 @@ class SplatScene:
         def v3(arr):
             return np.stack([c.numpy() for c in arr], -1).reshape(-1, 3)
 
-        groups, levels, voxel0, surface = {}, {}, {}, {}
+        groups, levels, voxel0, surface, clouds = {}, {}, {}, {}, {}
         points = clusters = group = 0
         for name, mp in models.items():
             first = group
+            clouds[name] = []
             for level, cloud in enumerate(mp.levels):
+                clouds[name].append((points, cloud.point_count, cloud.voxel_size))
                 add("geometry", cloud.geometry.numpy())
                 add("material", cloud.material.numpy())
                 add("cluster_begin", cloud.cluster_begin.numpy() + points)
@@ -81,7 +84,7 @@ class SplatScene:
                 clusters += cloud.cluster_total
                 group += dr.width(cloud.group_begin)
             groups[name], levels[name], voxel0[name] = (first, group), len(mp.levels), mp.levels[0].voxel_size
-            surface[name] = (points - sum(c.point_count for c in mp.levels), mp.levels[0].point_count)
+            surface[name] = clouds[name][0][:2]
 
         def device(key):
             a = np.concatenate(parts[key]) if key in parts else np.zeros((0, 3) if key.endswith(("lo", "hi")) else 0)
@@ -94,7 +97,9 @@ class SplatScene:
             return UInt32(a.astype(np.uint32))
 
         fields = [
-            f for f in cls.__dataclass_fields__ if f not in ("groups", "levels", "voxel0", "surface", "point_total")
+            f
+            for f in cls.__dataclass_fields__
+            if f not in ("groups", "levels", "voxel0", "surface", "clouds", "point_total")
         ]
         return cls(
             **{f: device(f) for f in fields},
@@ -102,6 +107,7 @@ class SplatScene:
             levels=levels,
             voxel0=voxel0,
             surface=surface,
+            clouds=clouds,
             point_total=points,
         )
 

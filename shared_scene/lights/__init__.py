@@ -6,7 +6,7 @@ and ``emitter(light) -> dict``, the Mitsuba emitter of the ground truth. The gra
 from __future__ import annotations
 
 from . import point, spot, sun
-from .sky import gradient_sky_radiance, latlong_directions
+from .sky import environment_latlong, gradient_sky_radiance, latlong_directions
 from .spot import spot_falloff
 
 MODULES = {"sun": sun, "spot": spot, "point": point}
@@ -22,4 +22,4 @@ def emitter(light) -> dict:
     return MODULES[light.type].emitter(light)
 
 
-__all__ = ["MODULES", "emitter", "gradient_sky_radiance", "incident", "latlong_directions", "spot_falloff"]
+__all__ = ["MODULES", "emitter", "environment_latlong", "gradient_sky_radiance", "incident", "latlong_directions", "spot_falloff"]

@@ -1,0 +1,175 @@
+"""Stochastic ambient occlusion and sky light: per covered pixel, ``ao_rays`` cosine-distributed rays about the
+gbuffer normal, each traced through the z-buffer (near range), then the voxel cascades (far range, :mod:`.voxels`),
+up to ``ao_distance``. A ray returns 0 when it is blocked, else the sky's radiance in its direction.
+
+Directions. Ray j of N at pixel (x, y) in frame f takes its square sample from stratum
+``s = (B[y mod 4][x mod 4] + o + j · 16 / N) mod 16`` of a 4×4 grid (B the 4×4 Bayer matrix, o = (f + h(seed))
+mod 16), jittered uniformly inside it, and maps it to the cosine-weighted hemisphere (Malley:
+``(√u₁ cos 2πu₂, √u₁ sin 2πu₂, √(1 − u₁))``). Neighbouring pixels take different strata, and over 16 frames a pixel
+takes each stratum once, so TAA integrates a stratified estimate; any one frame is unbiased, its stratum being
+uniform over the seeds.
+
+Estimates, per pixel, with b_j = 1 when ray j is blocked:
+
+- ``AO = (1/N) Σ (1 − b_j)``: the unoccluded fraction within ``ao_distance``, the reference's AO (:mod:`offline.aov`);
+- ``L̄_d = (1/N) Σ (1 − b_j) L(ω_j) T(ω_j)``: the cosine-weighted mean of the sky's radiance L, seen through the
+  fog's transmittance T towards it (1 without fog), over the open rays; the diffuse sky light is
+  ``albedo · R_d · L̄_d`` (:mod:`.sky`). Occluders beyond ``ao_distance`` do not shade the sky light: that is bias
+  against the reference's ``direct.environment``, which traces to infinity.
+
+Near range (``ao_trace`` "zbuffer" or "both"). ``ao_screen_steps`` points ``q = x + ε n + t ω``, t stratified over
+[ε, t_h] with one jitter per ray, each projected to the pixel it falls in (the frame's jitter included); the ray is
+blocked where the z-buffer there holds a surface in front of q by more than the depth bias and by less than
+``ao_thickness``: ``z_b + β < z_q < z_b + ao_thickness``. ε is a pixel's footprint at x's depth and β
+``ao_depth_bias`` pixels' footprint at z_b (the splats' depth error). Points off screen or on empty pixels see
+nothing. ``t_h`` is ``ao_handoff`` voxels of the finest cascade that holds x with both parts, all of
+``ao_distance`` with the z-buffer only.
+
+Far range (``ao_trace`` "cascades" or "both"): the cascades from ``t_h`` (0 with cascades only) to ``ao_distance``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import drjit as dr
+
+from shared_scene.backend import array_module
+from shared_scene.camera import CameraFrame
+from shared_scene.field import device_array, opaque_vector
+from shared_scene.scene import Scene
+
+from ..sampling import frame_jitter, mix, run_keys, uniform
+from ..settings import FrameSettings
+from .fog import Medium
+from .shading import shading_frame
+from .sky import Sky
+from .surface import Surface
+from .voxels import VoxelCascades
+
+_m = array_module()
+Float, UInt32, Int32, Bool, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Bool, _m.Array3f
+
+BAYER = (0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5)  # 4×4 Bayer matrix, row-major
+
+
+@dataclass(frozen=True)
+class AmbientOcclusion:
+    """Per covered pixel (a :class:`.surface.Surface`'s order): ``ao`` (Float) and ``sky`` = L̄_d (Array3f)."""
+
+    ao: object
+    sky: object
+
+
+def ao_directions(surface: Surface, rays: int, seed: int, frame: int):
+    """(pixel of each ray, its world direction, its jitter along the march): ``rays`` per covered pixel,
+    pixel-major (module docstring, Directions)."""
+    w = surface.shape[1]
+    lane = dr.arange(UInt32, surface.count * rays)
+    k, j = lane // rays, lane % rays
+    pixel = dr.gather(UInt32, surface.pixel, k)
+    keys = run_keys(seed, frame)
+    bayer = dr.gather(UInt32, device_array(BAYER, UInt32), (pixel // w % 4) * 4 + pixel % w % 4)
+    stratum = (bayer + keys[1] + mix(keys[0], 0xA0) + j * (16 // rays)) % 16
+    u1 = (Float(stratum % 4) + uniform(*keys, 0xA0C1, pixel, j)) * 0.25
+    u2 = (Float(stratum // 4) + uniform(*keys, 0xA0C2, pixel, j)) * 0.25
+    r = dr.sqrt(u1)
+    sn, cs = dr.sincos(2.0 * math.pi * u2)
+    local = Array3f(r * cs, r * sn, dr.safe_sqrt(1.0 - u1))
+    n = dr.gather(Array3f, surface.n, k)
+    s, t = shading_frame(n)
+    return k, s * local.x + t * local.y + n * local.z, uniform(*keys, 0xA0C3, pixel, j)
+
+
+@dataclass(frozen=True)
+class ScreenView:
+    """The z-buffer as the march sees it: depth per pixel (∞ where empty) and the camera that projects into it,
+    jitter included, all opaque."""
+
+    depth: object  # Float, H·W
+    size: tuple[int, int]  # (W, H)
+    eye: tuple  # (position, forward, right, up) as opaque Array3f
+    scale: tuple  # (tan(fov/2) · W/H, tan(fov/2)) as opaque Floats
+    jitter: tuple  # (jx, jy) as opaque Floats
+
+    @classmethod
+    def of(cls, surface: Surface, depth, scene: Scene, settings: FrameSettings, seed: int, frame: int) -> ScreenView:
+        cam = CameraFrame.of(scene.camera)
+        jitter = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
+        h, w = surface.shape
+        return cls(
+            device_array(depth.ravel()),
+            (w, h),
+            tuple(opaque_vector(v) for v in (cam.position, cam.forward, cam.right, cam.up)),
+            (dr.opaque(Float, cam.tan_half_fov * cam.aspect), dr.opaque(Float, cam.tan_half_fov)),
+            tuple(dr.opaque(Float, v) for v in jitter),
+        )
+
+    def footprint(self, z):
+        """A pixel's size in metres at view depth z."""
+        return z * self.scale[1] * (2.0 / self.size[1])
+
+    def blocked(self, x, n, d, t_end, steps: int, jitter, thickness: float, depth_bias: float):
+        """Whether each ray from x (normal n, direction d) is blocked by the z-buffer over [ε, t_end] (module
+        docstring, Near range)."""
+        w, h = self.size
+        o, forward, right, up = self.eye
+        eps = self.footprint(dr.dot(x - o, forward))
+        origin = x + eps * n
+        span = dr.maximum(t_end - eps, 0.0)
+
+        def body(i, hit):
+            t = eps + (Float(i) + jitter) * span / steps
+            q = origin + t * d
+            rel = q - o
+            z = dr.dot(rel, forward)
+            px = (dr.dot(rel, right) / (z * self.scale[0]) + 1.0) * (0.5 * w) + self.jitter[0]
+            py = (1.0 - dr.dot(rel, up) / (z * self.scale[1])) * (0.5 * h) + self.jitter[1]
+            on = (z > 0.0) & (px >= 0.0) & (py >= 0.0) & (px < w) & (py < h)
+            zb = dr.gather(Float, self.depth, UInt32(Int32(py)) * w + UInt32(Int32(px)), on)
+            front = (z > zb + depth_bias * self.footprint(zb)) & (z < zb + thickness)
+            return i + 1, hit | (on & front)
+
+        start = (dr.zeros(UInt32, dr.width(x)), dr.zeros(Bool, dr.width(x)))
+        _, hit = dr.while_loop(start, lambda i, hit: ~hit & (i < steps), body)
+        return hit
+
+
+def ambient_occlusion(
+    surface: Surface,
+    view: ScreenView,
+    settings: FrameSettings,
+    cascades: VoxelCascades | None,
+    sky: Sky | None,
+    medium: Medium | None,
+    seed: int,
+    frame: int,
+) -> AmbientOcclusion:
+    """AO and L̄_d of every covered pixel of ``surface`` (module docstring): the z-buffer is ``view``, the far range
+    ``cascades`` (None: not traced), the sky ``sky`` (None: L̄_d is 0), seen through ``medium`` where given."""
+    rays, reach = settings.ao_rays, settings.ao_distance
+    k, d, jitter = ao_directions(surface, rays, seed, frame)
+    x, n = dr.gather(Array3f, surface.p, k), dr.gather(Array3f, surface.n, k)
+    screen, far = settings.ao_trace in ("zbuffer", "both"), settings.ao_trace in ("cascades", "both")
+    far = far and cascades is not None
+    reach_d = dr.opaque(Float, reach)
+    handoff = dr.zeros(Float, dr.width(k))
+    if screen:
+        handoff = dr.minimum(reach_d, settings.ao_handoff * cascades.finest_voxel(x)) if far else reach_d
+    hit = dr.zeros(Bool, dr.width(k))
+    if screen:
+        hit = view.blocked(x, n, d, handoff, settings.ao_screen_steps, jitter, settings.ao_thickness,
+                           settings.ao_depth_bias)  # fmt: skip
+    if far:
+        hit = cascades.blocked(x, n, d, handoff, reach_d, hit)
+    open_ = dr.select(hit, 0.0, 1.0)
+    ao = dr.block_sum(open_, rays) / rays
+    light = dr.zeros(Array3f, dr.width(k))
+    if sky is not None and sky.emits:
+        light = sky.radiance(d) * open_
+        if medium is not None:
+            light *= medium.transmittance(x, d, dr.inf)
+    out = AmbientOcclusion(ao, dr.block_sum(light, rays) / rays)
+    dr.eval(out.ao, out.sky)
+    return out

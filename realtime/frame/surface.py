@@ -1,0 +1,68 @@
+"""The gbuffer's covered pixels on the device, gathered once per run for every stage that shades them (shadow
+lookups, direct light, AO and sky light), and the way back to images."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import drjit as dr
+import numpy as np
+
+from shared_scene.backend import array_module
+from shared_scene.field import device_array, device_points
+
+from ..gbuffer import GBuffer
+
+_m = array_module()
+Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
+
+
+@dataclass(frozen=True)
+class Surface:
+    """Per covered pixel, in row-major order: its index (UInt32), world position, unit normal, view depth, albedo
+    and roughness; ``shape`` (H, W) of the image they came from."""
+
+    pixel: object
+    p: object
+    n: object
+    z: object
+    albedo: object
+    roughness: object
+    shape: tuple[int, int]
+
+    @classmethod
+    def of(cls, gbuffer: GBuffer) -> Surface:
+        covered = np.flatnonzero(gbuffer.coverage)
+        out = cls(
+            device_array(covered, UInt32),
+            device_points(gbuffer.position.reshape(-1, 3)[covered]),
+            dr.normalize(device_points(gbuffer.normal.reshape(-1, 3)[covered])),
+            device_array(gbuffer.depth.ravel()[covered]),
+            device_points(gbuffer.albedo.reshape(-1, 3)[covered]),
+            device_array(gbuffer.roughness.ravel()[covered]),
+            gbuffer.depth.shape,
+        )
+        dr.eval(out.pixel, out.p, out.n, out.z, out.albedo, out.roughness)
+        return out
+
+    @property
+    def count(self) -> int:
+        return dr.width(self.pixel)
+
+    def image(self, values, background=0.0):
+        """Per-pixel ``values`` (Array3f or Float) scattered into a device image of the full frame, ``background``
+        elsewhere (a value, or a full-frame array of the same type)."""
+        h, w = self.shape
+        kind = type(values)
+        out = dr.full(kind, background, h * w) if isinstance(background, float) else kind(background)
+        dr.scatter(out, values, self.pixel)
+        return out
+
+
+def to_numpy(image, shape: tuple[int, int]) -> np.ndarray:
+    """A device image (Array3f or Float over H·W pixels) as (H, W, 3) or (H, W)."""
+    h, w = shape
+    dr.eval(image)
+    if isinstance(image, Float):
+        return image.numpy().reshape(h, w)
+    return dr.ravel(image).numpy().reshape(h, w, 3)

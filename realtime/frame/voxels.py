@@ -1,0 +1,175 @@
+"""1-bit voxel cascades of the scene's surface for long-range occlusion: C nested cubes of S³ voxels around the
+camera, built every frame by atomic OR from the LOD-adapted points, and marched by the AO rays (:mod:`.ao`).
+
+Cascades. Cascade c (0 the finest) is a cube of half-side ``H_c = H / 2^(C − 1 − c)`` and voxel ``v_c = 2 H_c / S``
+in front of the camera: its centre is ``e + H_c f`` (e the camera, f its forward axis; the camera sits on the back
+face, so a cube covers view depths 0 to 2 H_c, not the space behind the camera), snapped to the cascade's own voxel
+grid (a static scene's voxels stay put while the camera moves within a voxel). The outermost cube is centred on
+the camera instead, with H the Chebyshev distance from the camera to the scene box's farthest corner plus the AO
+distance, so every AO ray of every visible surface stays inside it.
+
+Build. For each cascade and each instance whose box meets it, the coarsest LOD cloud whose point spacing
+``v_l s`` (s the instance's scale) is at most ``v_c / 2`` (level 0 when none is that fine): every one of its points,
+in world space, sets the bit of its voxel, ``scatter_reduce(Or)`` into 32-bit words. Only the surface is marked,
+a shell about one voxel thick.
+
+March (:meth:`VoxelCascades.blocked`). A ray from a surface point x with normal n is sampled at
+``q = x + o_c n + t ω`` for t from ``t_start`` in steps of ``v_c / 2``, c the finest cascade that holds q; the offset
+``o_c = √3 v_c`` lifts q off the voxels of x's own surface, which lie within √3 v_c of its tangent plane, so a plane
+never occludes itself. The ray is blocked at the first set bit, and open when t reaches ``t_end`` or q leaves the
+outermost cascade. The offset is a bias: occluders within about o_c of the surface are missed here (the z-buffer's
+near range catches those on screen).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import drjit as dr
+import numpy as np
+
+from shared_scene.backend import array_module
+from shared_scene.camera import CameraFrame
+from shared_scene.field import device_array, opaque_vector
+from shared_scene.motion import instance_pose
+from shared_scene.scene import Scene
+
+from ..points import decode
+from ..splat import SplatScene
+from ..splat.scene import InstancePoses
+from .cascades import box_corners, scene_box
+
+_m = array_module()
+Float, UInt32, Int32, Bool, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Bool, _m.Array3f
+
+STEP = 0.5  # march step in voxels of the cascade that holds the sample
+LIFT = math.sqrt(3.0)  # normal offset in voxels (module docstring)
+
+
+@dataclass(frozen=True)
+class VoxelCascades:
+    """The cascades of one frame: ``bits`` (UInt32 words, cascade-major, x fastest), each cascade's low corner
+    ``lo`` (C, 3) and voxel ``voxel`` (C,), S voxels a side."""
+
+    bits: object
+    lo: np.ndarray
+    voxel: np.ndarray
+    size: int
+    points: int  # points splatted into them
+
+    @property
+    def count(self) -> int:
+        return len(self.voxel)
+
+    def occupancy(self) -> np.ndarray:
+        """(C, S, S, S) bool, [c, z, y, x]: which voxels are set (for tests and figures)."""
+        words = self.bits.numpy().view(np.uint32)
+        bits = (words[:, None] >> np.arange(32, dtype=np.uint32)) & 1
+        return bits.reshape(self.count, self.size, self.size, self.size).astype(bool)
+
+    def finest_voxel(self, x):
+        """The voxel size of the finest cascade holding each point x (the outermost's where none does)."""
+        pitch = dr.full(Float, float(self.voxel[-1]), dr.width(x))
+        for c in reversed(range(self.count - 1)):
+            g = (x - opaque_vector(self.lo[c])) / dr.opaque(Float, float(self.voxel[c]))
+            s = self.size
+            on = (g.x >= 0) & (g.y >= 0) & (g.z >= 0) & (g.x < s) & (g.y < s) & (g.z < s)
+            pitch = dr.select(on, dr.opaque(Float, float(self.voxel[c])), pitch)
+        return pitch
+
+    def blocked(self, x, n, d, t_start, t_end, hit=None):
+        """Whether each ray from x (normal n, direction d) meets a set voxel over [t_start, t_end] (module
+        docstring); ``n`` = 0 marches without the offset (a point in a medium); rays already ``hit`` stay so and
+        are not marched."""
+        s, count = self.size, self.count
+        lo = [opaque_vector(v) for v in self.lo]
+        voxel = [dr.opaque(Float, float(v)) for v in self.voxel]
+
+        def step(t, hit, inside):
+            chosen = dr.full(Int32, -1, dr.width(t))
+            cell = dr.zeros(_m.Array3i, dr.width(t))
+            pitch = dr.zeros(Float, dr.width(t))
+            for c in reversed(range(count)):
+                g = (x + n * (LIFT * voxel[c]) + d * t - lo[c]) / voxel[c]
+                on = (g.x >= 0) & (g.y >= 0) & (g.z >= 0) & (g.x < s) & (g.y < s) & (g.z < s)
+                chosen = dr.select(on, c, chosen)
+                cell = dr.select(on, _m.Array3i(dr.floor(g)), cell)
+                pitch = dr.select(on, voxel[c], pitch)
+            inside = chosen >= 0
+            index = ((UInt32(chosen) * s + UInt32(cell.z)) * s + UInt32(cell.y)) * s + UInt32(cell.x)
+            word = dr.gather(UInt32, self.bits, index >> 5, inside)
+            hit = inside & (((word >> (index & 31)) & 1) != 0)
+            return t + STEP * pitch, hit, inside
+
+        width = dr.width(x)
+        hit = dr.zeros(Bool, width) if hit is None else Bool(hit)
+        start = (Float(t_start) + dr.zeros(Float, width), hit, dr.full(Bool, True, width))
+        _, hit, _ = dr.while_loop(start, lambda t, hit, inside: inside & ~hit & (t < t_end), step)
+        return hit
+
+
+def cascade_extent(scene: Scene, t: float, reach: float) -> float:
+    """H (module docstring): the Chebyshev distance from the camera to the scene box's farthest corner plus
+    ``reach``."""
+    lo, hi = scene_box(scene, t)
+    eye = np.asarray(scene.camera.position, dtype=np.float64)
+    return float(np.abs(box_corners(lo, hi) - eye).max()) + reach
+
+
+def voxel_cascades(
+    points: SplatScene, scene: Scene, count: int, size: int, reach: float, t: float = 0.0
+) -> VoxelCascades:
+    """The ``count`` cascades of ``size``³ voxels of the scene at time ``t``, the outermost reaching ``reach``
+    beyond the scene's farthest corner (module docstring)."""
+    eye = CameraFrame.of(scene.camera)
+    outer = cascade_extent(scene, t, reach)
+    half = outer / 2.0 ** np.arange(count - 1, -1, -1)
+    voxel = 2.0 * half / size
+    centre = eye.position + np.where(np.arange(count)[:, None] < count - 1, half[:, None], 0.0) * eye.forward
+    lo = np.round(centre / voxel[:, None]) * voxel[:, None] - half[:, None]
+    segments = []  # (cascade, instance, first point, count)
+    for c in range(count):
+        for i, inst in enumerate(scene.instances):
+            corners = instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds()))
+            if np.any(corners.max(0) < lo[c]) or np.any(corners.min(0) > lo[c] + 2.0 * half[c]):
+                continue
+            clouds = points.clouds[inst.model]
+            fine = [level for level, (_, _, v) in enumerate(clouds) if v * inst.scale <= 0.5 * voxel[c]]
+            first, n, _ = clouds[max(fine) if fine else 0]
+            if n:
+                segments.append((c, i, first, n))
+    words = dr.zeros(UInt32, count * size**3 // 32)
+    total = sum(seg[3] for seg in segments)
+    if total:
+        _mark(points, scene, t, words, segments, lo, voxel, size)
+    dr.eval(words)
+    return VoxelCascades(words, lo, voxel, size, total)
+
+
+def _mark(points, scene, t, words, segments, lo, voxel, size):
+    """Set the bit of every segment point's voxel (module docstring, Build)."""
+    table = np.array(segments, dtype=np.int64)
+    ends = np.cumsum(table[:, 3])
+    ends_d = device_array(ends, UInt32)
+    lane = dr.arange(UInt32, int(ends[-1]))
+    seg = dr.zeros(UInt32, dr.width(lane))
+    if len(segments) > 1:
+        seg = dr.binary_search(0, len(segments) - 1, lambda k: dr.gather(UInt32, ends_d, k) <= lane)
+    begin = dr.select(seg > 0, dr.gather(UInt32, ends_d, seg - 1, seg > 0), 0)
+    cascade = dr.gather(UInt32, device_array(table[:, 0], UInt32), seg)
+    inst = dr.gather(UInt32, device_array(table[:, 1], UInt32), seg)
+    point = dr.gather(UInt32, device_array(table[:, 2], UInt32), seg) + lane - begin
+    position = decode(points, point, dr.gather(UInt32, points.point_cluster, point))[0]
+    world = InstancePoses.at(scene, t).to_world(inst, position)
+    corner = dr.gather(Array3f, _columns(lo), cascade)
+    g = (world - corner) / dr.gather(Float, device_array(voxel), cascade)
+    on = (g.x >= 0) & (g.y >= 0) & (g.z >= 0) & (g.x < size) & (g.y < size) & (g.z < size)
+    cell = _m.Array3u(dr.floor(dr.maximum(g, 0.0)))
+    index = ((cascade * size + cell.z) * size + cell.y) * size + cell.x
+    dr.scatter_reduce(dr.ReduceOp.Or, words, UInt32(1) << (index & 31), index >> 5, on)
+
+
+def _columns(rows: np.ndarray):
+    """(N, 3) numpy rows as an Array3f of opaque columns."""
+    return Array3f(*(device_array(rows[:, k]) for k in range(3)))
