@@ -37,7 +37,7 @@ class FrameSettings(Settings):
     fog_samples: int = 1  # equi-angular samples per pixel per frame for each spot and point light in the fog
     fog_sun_steps: int = 4  # stratified march steps per pixel per frame for each sun in the fog
     fog_sky_steps: int = 2  # stratified march steps per pixel per frame for the sky's light in the fog
-    fog_sky_probes: int = 12  # sky probes along each side of the fog's box (realtime.frame.sky_probes)
+    fog_sky_probes: int = 8  # sky probes along each side of the fog's box (realtime.frame.sky_probes)
     fog_sky_rays: int = 32  # rays per sky probe per frame
     ao: bool = True  # AO and the environment's light (realtime.frame.ao, .environment); off: neither
     ao_rays: int = 1  # cosine-distributed AO rays per pixel per frame

@@ -13,10 +13,11 @@ Float = _m.Float
 def box_span(o, d, t_end, lo, hi):
     """The part [t0, t1] of the rays o + t d, 0 ≤ t ≤ t_end, inside the box [lo, hi] (t1 ≤ t0 where a ray misses
     it): the slab test per axis, a ray parallel to a pair of faces lying between them or not as its origin does.
-    ``lo``, ``hi``: the box's corners as three floats each."""
+    ``lo``, ``hi``: the box's corners as three floats each, or as Array3f (opaque corners keep one kernel for
+    every box)."""
     near, far = dr.zeros(Float, dr.width(t_end)), Float(t_end)
     for i in range(3):
-        a, b = float(lo[i]), float(hi[i])
+        a, b = (c[i] if isinstance(c, _m.Array3f) else float(c[i]) for c in (lo, hi))
         inside = (o[i] >= a) & (o[i] <= b)
         flat = d[i] == 0.0
         inv = dr.rcp(dr.select(flat, 1.0, d[i]))

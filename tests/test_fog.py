@@ -253,3 +253,18 @@ def test_the_sun_cascades_shadow_the_fog():
         frames = render_frames(scene, FrameSettings(shadows=shadows), runs=16)
         ratio = np.mean([layers["fog"].mean() for layers in frames.layers]) / ref.mean.mean()
         assert low < ratio < high, (shadows, ratio)
+
+
+def test_the_skys_light_in_the_fog_agrees_with_the_reference():
+    """A constant sky over the fog box and its slab, no lights: the fog layer (the sky's in-scattering from the
+    probes, which see the sky through the voxel cascades) averaged over 16 seeds against the reference's fog stage,
+    image mean within 4 standard errors of both plus 3 % (measured 0.6 % low; 1.8 % low with 16³ probes of 64
+    rays)."""
+    scene = fog_scene().model_copy(update={"environment": ConstantEnvironment(radiance=(0.4, 0.5, 0.6))})
+    ref = render_reference(scene, ReferenceSettings(spp=512, seeds=2, mesh_factor=1.0), Path(".")).stages["fog"]
+    frames = render_frames(scene, FrameSettings(), runs=16)
+    rt = np.stack([layers["fog"] for layers in frames.layers])
+    rt_mean, gt_mean = rt.mean((0, 1, 2)), ref.mean.mean((0, 1))
+    rt_sem = rt.mean((1, 2)).std(0) / math.sqrt(len(rt))
+    gt_sem = np.sqrt(ref.variance.mean((0, 1)) / ref.mean[..., 0].size)
+    assert np.all(np.abs(rt_mean - gt_mean) < 4 * np.hypot(rt_sem, gt_sem) + 0.03 * gt_mean), (rt_mean, gt_mean)

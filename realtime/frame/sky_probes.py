@@ -6,9 +6,9 @@ Grid. P³ probes at the cell centres of the fog's region: its box, or with fog e
 at x sends M rays along a spherical Fibonacci set (``z_k = 1 − (2k + 1) / M``, ``φ_k = 2π k / Φ``) turned by a
 random rotation per seed and frame, so TAA averages the set's own error. Ray k gathers ``L(ω_k) T(x, ω_k) V(x, ω_k)``:
 the sky's radiance, the fog's transmittance towards it (:func:`.fog.to_infinity`), and 0 when the ray meets a set
-voxel before it leaves the outermost cascade (no normal offset: a probe is not on a surface). Its projection on the
-real spherical harmonics of bands 0 and 1 is ``c_lm = (4π / M) Σ_k L_k Y_lm(ω_k)``, with ``Y_00 = ½ √(1/π)`` and
-``(Y_1,−1, Y_10, Y_11) = √(3 / 4π) (y, z, x)``.
+voxel before it leaves the scene's box, sampled every voxel (no normal offset: a probe is not on a surface). Its
+projection on the real spherical harmonics of bands 0 and 1 is ``c_lm = (4π / M) Σ_k L_k Y_lm(ω_k)``, with
+``Y_00 = ½ √(1/π)`` and ``(Y_1,−1, Y_10, Y_11) = √(3 / 4π) (y, z, x)``.
 
 Lookup. For a camera ray along d, the phase-weighted light at x is, by Funk–Hecke with Henyey–Greenstein's band
 weights λ_l = g^l, ``∫ p(d·ω) L(ω) dω = c_00 Y_00 + g Σ_m c_1m Y_1m(d)``, read from one probe: the nearest to x
@@ -28,6 +28,7 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.field import opaque_vector
+from shared_scene.fog import box_span
 
 from ..sampling import mix
 from .cascades import scene_box
@@ -41,6 +42,7 @@ Float, UInt32, Int32, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Array3f
 Y0 = 0.5 * math.sqrt(1.0 / math.pi)
 Y1 = math.sqrt(3.0 / (4.0 * math.pi))
 GOLDEN = (1.0 + math.sqrt(5.0)) / 2.0
+PROBE_STEP = 1.0  # a probe ray's march step, in voxels of the cascade that holds the sample
 
 
 @dataclass(frozen=True)
@@ -104,8 +106,9 @@ def sky_probes(scene, medium: Medium, sky: Sky, cascades: VoxelCascades | None, 
     d = Array3f(dr.dot(turn[0], local), dr.dot(turn[1], local), dr.dot(turn[2], local))
     value = sky.radiance(d) * to_infinity(medium, x, d)
     if cascades is not None:
-        far = dr.opaque(Float, dr.inf)
-        value = dr.select(cascades.blocked(x, dr.zeros(Array3f, dr.width(x)), d, 0.0, far), 0.0, value)
+        _, far = box_span(x, d, dr.inf, *(opaque_vector(v) for v in scene_box(scene, t)))
+        blocked = cascades.blocked(x, dr.zeros(Array3f, dr.width(x)), d, 0.0, far, step=PROBE_STEP)
+        value = dr.select(blocked, 0.0, value)
     weight = 4.0 * math.pi / rays
     c00 = dr.block_sum(value * (weight * Y0), rays)
     c1 = tuple(dr.block_sum(value * (weight * Y1) * axis, rays) for axis in (d.y, d.z, d.x))

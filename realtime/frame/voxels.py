@@ -9,9 +9,10 @@ the camera instead, with H the Chebyshev distance from the camera to the scene b
 distance, so every AO ray of every visible surface stays inside it.
 
 Build. For each cascade and each instance whose box meets it, the coarsest LOD cloud whose point spacing
-``v_l s`` (s the instance's scale) is at most ``v_c / 2`` (level 0 when none is that fine): every one of its points,
-in world space, sets the bit of its voxel, ``scatter_reduce(Or)`` into 32-bit words. Only the surface is marked,
-a shell about one voxel thick.
+``ℓ = v_l s`` (s the instance's scale) is at most ``v_c / 2``: every one of its points, in world space, sets the bit
+of its voxel, ``scatter_reduce(Or)`` into 32-bit words. Where even level 0 is coarser than the voxel (ℓ > v_c), a
+point sets the k³ voxels about it, ``k = ⌈ℓ / v_c⌉``, so its share of the surface leaves no holes between its
+neighbours' voxels. Only the surface is marked, a shell about one voxel (k voxels) thick.
 
 March (:meth:`VoxelCascades.blocked`). A ray from a surface point x with normal n is sampled at
 ``q = x + o_c n + t ω`` for t from ``t_start`` in steps of ``v_c / 2``, c the finest cascade that holds q; the offset
@@ -23,6 +24,7 @@ near range catches those on screen).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
@@ -78,15 +80,15 @@ class VoxelCascades:
             pitch = dr.select(on, dr.opaque(Float, float(self.voxel[c])), pitch)
         return pitch
 
-    def blocked(self, x, n, d, t_start, t_end, hit=None):
+    def blocked(self, x, n, d, t_start, t_end, hit=None, step: float = STEP):
         """Whether each ray from x (normal n, direction d) meets a set voxel over [t_start, t_end] (module
-        docstring); ``n`` = 0 marches without the offset (a point in a medium); rays already ``hit`` stay so and
-        are not marched."""
+        docstring), sampled every ``step`` voxels; ``n`` = 0 marches without the offset (a point in a medium); rays
+        already ``hit`` stay so and are not marched."""
         s, count = self.size, self.count
         lo = [opaque_vector(v) for v in self.lo]
         voxel = [dr.opaque(Float, float(v)) for v in self.voxel]
 
-        def step(t, hit, inside):
+        def march(t, hit, inside):
             chosen = dr.full(Int32, -1, dr.width(t))
             cell = dr.zeros(_m.Array3i, dr.width(t))
             pitch = dr.zeros(Float, dr.width(t))
@@ -100,12 +102,12 @@ class VoxelCascades:
             index = ((UInt32(chosen) * s + UInt32(cell.z)) * s + UInt32(cell.y)) * s + UInt32(cell.x)
             word = dr.gather(UInt32, self.bits, index >> 5, inside)
             hit = inside & (((word >> (index & 31)) & 1) != 0)
-            return t + STEP * pitch, hit, inside
+            return t + step * pitch, hit, inside
 
         width = dr.width(x)
         hit = dr.zeros(Bool, width) if hit is None else Bool(hit)
         start = (Float(t_start) + dr.zeros(Float, width), hit, dr.full(Bool, True, width))
-        _, hit, _ = dr.while_loop(start, lambda t, hit, inside: inside & ~hit & (t < t_end), step)
+        _, hit, _ = dr.while_loop(start, lambda t, hit, inside: inside & ~hit & (t < t_end), march)
         return hit
 
 
@@ -128,7 +130,7 @@ def voxel_cascades(
     voxel = 2.0 * half / size
     centre = eye.position + np.where(np.arange(count)[:, None] < count - 1, half[:, None], 0.0) * eye.forward
     lo = np.round(centre / voxel[:, None]) * voxel[:, None] - half[:, None]
-    segments = []  # (cascade, instance, first point, count)
+    segments = []  # (cascade, instance, first point, count, k)
     for c in range(count):
         for i, inst in enumerate(scene.instances):
             corners = instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds()))
@@ -136,9 +138,9 @@ def voxel_cascades(
                 continue
             clouds = points.clouds[inst.model]
             fine = [level for level, (_, _, v) in enumerate(clouds) if v * inst.scale <= 0.5 * voxel[c]]
-            first, n, _ = clouds[max(fine) if fine else 0]
+            first, n, spacing = clouds[max(fine) if fine else 0]
             if n:
-                segments.append((c, i, first, n))
+                segments.append((c, i, first, n, int(np.ceil(spacing * inst.scale / voxel[c] - 1e-6))))
     words = dr.zeros(UInt32, count * size**3 // 32)
     total = sum(seg[3] for seg in segments)
     if total:
@@ -164,10 +166,15 @@ def _mark(points, scene, t, words, segments, lo, voxel, size):
     world = InstancePoses.at(scene, t).to_world(inst, position)
     corner = dr.gather(Array3f, _columns(lo), cascade)
     g = (world - corner) / dr.gather(Float, device_array(voxel), cascade)
-    on = (g.x >= 0) & (g.y >= 0) & (g.z >= 0) & (g.x < size) & (g.y < size) & (g.z < size)
-    cell = _m.Array3u(dr.floor(dr.maximum(g, 0.0)))
-    index = ((cascade * size + cell.z) * size + cell.y) * size + cell.x
-    dr.scatter_reduce(dr.ReduceOp.Or, words, UInt32(1) << (index & 31), index >> 5, on)
+    ks = np.maximum(table[:, 4], 1)
+    k = Int32(dr.gather(UInt32, device_array(ks, UInt32), seg))
+    corner_cell = _m.Array3i(dr.floor(g + 0.5 - 0.5 * Float(k)))
+    for dz, dy, dx in itertools.product(range(int(ks.max())), repeat=3):
+        cell = corner_cell + _m.Array3i(dx, dy, dz)
+        inside = (cell.x >= 0) & (cell.y >= 0) & (cell.z >= 0) & (cell.x < size) & (cell.y < size) & (cell.z < size)
+        index = ((cascade * size + UInt32(cell.z)) * size + UInt32(cell.y)) * size + UInt32(cell.x)
+        ours = inside & (dx < k) & (dy < k) & (dz < k)
+        dr.scatter_reduce(dr.ReduceOp.Or, words, UInt32(1) << (index & 31), index >> 5, ours)
 
 
 def _columns(rows: np.ndarray):

@@ -22,4 +22,12 @@ def emitter(light) -> dict:
     return MODULES[light.type].emitter(light)
 
 
-__all__ = ["MODULES", "emitter", "environment_latlong", "gradient_sky_radiance", "incident", "latlong_directions", "spot_falloff"]
+__all__ = [
+    "MODULES",
+    "emitter",
+    "environment_latlong",
+    "gradient_sky_radiance",
+    "incident",
+    "latlong_directions",
+    "spot_falloff",
+]
