@@ -264,11 +264,11 @@ def frame(
 
     from . import pipeline
 
-    scene, _ = open_scene(file)
+    scene, folder = open_scene(file)
     settings = FrameSettings(lod_bias=lod_bias, keep=keep, footprint=footprint, jitter=jitter)
     limits = pipeline.Limits(memory_bytes=gib(memory_limit))
     view = scene.scaled(scale)
-    pipeline.realtime_frames(view, out_dir, settings, runs, seed, frame_index, None, overwrite, limits, listen)
+    pipeline.realtime_frames(view, out_dir, settings, runs, seed, frame_index, None, overwrite, limits, listen, folder)
 
 
 @app.command()

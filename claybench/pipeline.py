@@ -98,17 +98,19 @@ def realtime_frames(
     overwrite: bool = False,
     limits: Limits = Limits(),
     listen: Listener = ignore,
+    folder: Path = Path("."),
 ) -> tuple[Frames, SplatScene]:
     """``runs`` runs of ``frame`` written to ``out_dir`` (:mod:`realtime.io`), timed: a first call (kernel
-    compilation included), then the runs. The points are built unless given; returns them for the next frame."""
+    compilation included), then the runs. The points are built unless given; returns them for the next frame.
+    ``folder`` holds the scene's sidecars (an environment map)."""
     check_targets([Path(out_dir) / name for name in frame_outputs(runs)], overwrite)
     if points is None:
         points = scene_points(scene, listen, limits.memory_bytes)
     start = time.perf_counter()
-    render_frames(scene, settings, 1, seed, frame, points)
+    render_frames(scene, settings, 1, seed, frame, points, folder)
     first = time.perf_counter() - start
     start = time.perf_counter()
-    frames = render_frames(scene, settings, runs, seed, frame, points)
+    frames = render_frames(scene, settings, runs, seed, frame, points, folder)
     again = (time.perf_counter() - start) / runs
     listen(FramesRendered(frames, first * 1e3, again * 1e3))
     listen(Wrote(write_frames(frames, out_dir, overwrite)))
@@ -201,15 +203,17 @@ def score_scene(
     limits: Limits = Limits(),
     listen: Listener = ignore,
 ) -> Path:
-    """End to end: ``runs`` realtime runs at ``reference.scale`` × the camera's resolution, the cached ground truth,
-    the comparison (with the splatter sweeps when ``sweep``); returns the report's path."""
+    """End to end: ``runs`` realtime runs at ``reference.scale`` × the camera's resolution (their AO rays reaching
+    the reference's AO distance), the cached ground truth, the comparison (with the sweeps when ``sweep``); returns
+    the report's path."""
     out_dir = Path(out_dir)
     targets = [out_dir / n for n in SCORE_OUTPUTS] + [out_dir / "realtime" / n for n in frame_outputs(runs)]
     check_targets(targets, overwrite)
     view = scene.scaled(reference.scale)
     listen(Section("realtime"))
+    frame = frame.replace(ao_distance=reference.ao_distance)
     frames, points = realtime_frames(
-        view, out_dir / "realtime", frame, runs, overwrite=overwrite, limits=limits, listen=listen
+        view, out_dir / "realtime", frame, runs, overwrite=overwrite, limits=limits, listen=listen, folder=folder
     )
     listen(Section("ground truth"))
     ref = cached_reference(scene, reference, folder, source, limits, listen)

@@ -1,10 +1,11 @@
 """Radiance scores: each light layer of the realtime frame against the reference stage of the same name.
 
-Stages: ``radiance`` (the frame, ``R G B``) against the full path-traced reference, and each ``direct.light_<i>``
-against the reference's ``direct.light_<i>`` (that light alone, one bounce). Over the pixels both cover (the realtime
-frame draws no environment yet), for run 0: MSE, relMSE (ε stated), SMAPE (ε stated) and HDR-FLIP on linear
-radiance; PSNR, LDR-FLIP and ΔE2000 on the display image (sRGB of radiance clipped to [0, 1]); over ≥ 2 runs the
-bias/noise split with the reference's own variance subtracted (:func:`comparisons.decompose.decompose`).
+Stages: ``radiance`` (the frame, ``R G B``) against the full path-traced reference, each ``direct.<light>``
+against the reference's stage of that name (that emitter alone, one bounce: each light, and the environment), and
+``fog`` against the single-scattered fog. Over the pixels both cover, for run 0: MSE, relMSE (ε stated), SMAPE
+(ε stated) and HDR-FLIP on linear radiance; PSNR, LDR-FLIP and ΔE2000 on the display image (sRGB of radiance
+clipped to [0, 1]); over ≥ 2 runs the bias/noise split with the reference's own variance subtracted
+(:func:`comparisons.decompose.decompose`).
 """
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ def image_scores(test: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> dict:
     }
 
 
-def score_radiance(runs: list[dict], reference: dict) -> dict:
-    """{stage: scores} for every light layer of the runs that the reference has (module docstring)."""
+def score_radiance(runs: list[dict], reference: dict, maps: dict | None = None) -> dict:
+    """{stage: scores} for every light layer of the runs that the reference has (module docstring); with ≥ 2 runs
+    and ``maps`` given, ``maps[stage]`` gets each stage's :class:`Decomposition`."""
     covered_ref, _ = reference_masks(reference)
     mask = covered_ref & (np.asarray(runs[0]["coverage"]) > 0)
     out = {}
@@ -41,6 +43,9 @@ def score_radiance(runs: list[dict], reference: dict) -> dict:
         images = [stage_image(r, stage).astype(np.float64) for r in runs]
         scores = image_scores(images[0], ref.astype(np.float64), mask)
         if len(runs) >= 2:
-            scores["decomposition"] = decompose(np.stack(images), ref, ref_var, mask).as_dict()
+            parts = decompose(np.stack(images), ref, ref_var, mask)
+            scores["decomposition"] = parts.as_dict()
+            if maps is not None:
+                maps[stage] = parts
         out[stage] = scores
     return out

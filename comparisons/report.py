@@ -22,7 +22,7 @@ import numpy as np
 from shared_scene.imageio import linear_to_srgb, stage_image, stage_names
 
 from .geometry import vec
-from .plots import sweep_plot
+from .plots import heatmap, sweep_plot
 
 SCRIPT = """
 const errors = [];
@@ -254,6 +254,8 @@ SWEEP_METRICS = (
     ("splats", "kept splats"),
     ("bias2", "bias² (stage, mean over pixels)"),
     ("noise", "noise, variance per run (mean over pixels)"),
+    ("sky_bias2", "sky light bias² (direct.environment)"),
+    ("sky_noise", "sky light noise (direct.environment)"),
     ("ms", "stage time (ms, median)"),
 )
 
@@ -270,8 +272,12 @@ def render(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
     sections.append(("Albedo image metrics (run 0, pixels both cover)", _albedo(scores["albedo_image"])))
     if scores.get("radiance"):
         sections.append(("Radiance against the reference stages (run 0, pixels both cover)", _radiance(scores)))
+    if scores.get("ao"):
+        sections.append(("Ambient occlusion against the reference AO (pixels both cover)", _ao(scores["ao"])))
     if scores.get("shadows"):
         sections.append(("Shadow maps against exact visibility (covered pixels of every run)", _shadows(scores)))
+    if images.get("stages"):
+        sections.append(("Each stage across the runs: realtime, reference, bias and noise", _stage_maps(images)))
     if "R" in images["run"]:
         sections.append(("Viewer: realtime against reference", _viewer(images)))
     sections.append(("Side by side (the exposure slider applies to radiance)", _side_by_side(images)))
@@ -344,6 +350,47 @@ def _radiance(scores: dict) -> str:
     ]
     cols += [("delta_e2000", "ΔE2000", "{:.3f}"), ("bias2", "bias²", "{:.4g}"), ("noise", "noise", "{:.4g}")]
     return table(rows, cols)
+
+
+def _ao(ao: dict) -> str:
+    if "skipped" in ao:
+        return f"<p class='note'>{html.escape(ao['skipped'])}</p>"
+    row = {**ao, **ao.get("decomposition", {})}
+    cols = [
+        ("pixels", "pixels", "{:,}"),
+        ("mean", "realtime mean", "{:.4f}"),
+        ("reference_mean", "reference mean", "{:.4f}"),
+    ]
+    cols += [("mse", "MSE (run 0)", "{:.4g}"), ("mean_abs", "mean |Δ| (run 0)", "{:.4g}")]
+    cols += [("bias2", "bias²", "{:.4g}"), ("bias2_stderr", "± s.e.", "{:.2g}"), ("noise", "noise", "{:.4g}")]
+    return table([row], cols)
+
+
+def _stage_maps(images: dict) -> str:
+    """Per scored stage: run 0's image and the reference's (radiance on canvases under the exposure slider, AO as
+    grey PNGs), the bias map (mean over the runs − reference, averaged over the channels) and the noise map (the
+    variance across the runs, averaged over the channels)."""
+    run, ref = images["run"], images["reference"]
+    rows = []
+    for stage, parts in images["stages"].items():
+        if stage == "AO":
+            grey = [
+                np.repeat(np.clip(np.asarray(p["AO"], dtype=np.float64), 0, 1)[..., None], 3, -1) for p in (run, ref)
+            ]
+            shown = [
+                png_figure(image_png(g), f"{side} AO") for g, side in zip(grey, ("realtime", "reference"), strict=True)
+            ]
+        else:
+            shown = [
+                linear_canvas(stage_image(p, stage), f"{side} {stage}")
+                for p, side in ((run, "realtime"), (ref, "reference"))
+            ]
+        bias = parts.bias if parts.bias.ndim == 2 else parts.bias.mean(-1)
+        noise = parts.variance if parts.variance.ndim == 2 else parts.variance.mean(-1)
+        shown.append(png_figure(heatmap(bias, f"{stage}: bias", "mean − reference", cmap="coolwarm"), f"{stage} bias"))
+        shown.append(png_figure(heatmap(noise, f"{stage}: noise", "variance across runs"), f"{stage} noise"))
+        rows.append(f"<div class='row'>{''.join(shown)}</div>")
+    return "".join(rows)
 
 
 def _shadows(scores: dict) -> str:

@@ -13,7 +13,10 @@ name (:mod:`comparisons.radiance`). The note says what the frame still lacks.
 - ``realtime``: the frame.json document without its wall times (``timing_ms``: no seed fixes them); ``reference``:
   the reference.json document;
 - ``lighting``: whether the realtime frame carries radiance, with ``note`` saying what is and is not in it;
-- ``radiance``: with lighting, {stage: scores} of :mod:`comparisons.radiance` (``radiance``, ``direct.light_<i>``);
+- ``radiance``: with lighting, {stage: scores} of :mod:`comparisons.radiance` (``radiance``, ``direct.light_<i>``,
+  ``direct.environment``, ``fog``);
+- ``ao``: with lighting, the scores of :mod:`comparisons.ao` (the AO plane against the reference's), or
+  ``{"skipped": why}`` when the AO distances differ;
 - ``shadows``: {``light_<i>``: scores} of :mod:`comparisons.shadows`, the maps against exact visibility, when the
   comparison was given the scene (``score_scene`` and ``demo``; not ``compare`` of two folders); else empty;
 - ``geometry``: ``runs``; ``per_run`` and ``mean``, each with ``holes`` and ``extra`` (fractions), ``depth_voxels``,
@@ -47,6 +50,7 @@ from shared_scene.identity import differences
 from shared_scene.settings import Settings
 
 from . import metrics
+from .ao import ao_mismatch, score_ao
 from .geometry import decompositions, error_maps, reference_masks, score_geometry, vec
 from .radiance import score_radiance
 
@@ -56,10 +60,12 @@ NOTE = (
     "albedo) against the ground truth's AOVs, and the albedo image with the image metrics."
 )
 LIT_NOTE = (
-    "The realtime frame carries direct light from every light, each shadowed by its shadow maps (spot maps, sun "
-    "cascades, point-light cubes), and no environment light or fog (AO, sky and fog are still to come): its radiance "
-    "and direct.<light> scores include those missing parts as bias, over the pixels both images cover. The gbuffer is "
-    "scored against the AOVs too."
+    "The realtime frame carries direct light from every light, each shadowed by its shadow maps (sun cascades, "
+    "imperfect shadow maps for spots and point lights); the environment's light (stochastic AO rays through the "
+    "z-buffer and voxel cascades for the diffuse sky, a prefiltered split sum for the specular); and the fog's single "
+    "scattering of every light and of the sky. It has no light reflected between surfaces, which the reference's "
+    "radiance path-traces: the radiance score counts that as bias, the per-stage scores isolate each approximation. "
+    "Scored over the pixels both images cover; the gbuffer against the AOVs too."
 )
 
 Crop = tuple[int, int, int, int]  # y0, y1, x0, x1
@@ -87,6 +93,7 @@ class Scores:
     images: dict = field(repr=False)
     sweeps: dict = field(default_factory=dict)
     radiance: dict = field(default_factory=dict)  # comparisons.radiance, when the frame carries light layers
+    ao: dict = field(default_factory=dict)  # comparisons.ao, when the frame carries an AO plane
     shadows: dict = field(default_factory=dict)  # comparisons.shadows, when the scene was given and maps were used
     note: str = NOTE
 
@@ -106,6 +113,7 @@ class Scores:
             "geometry": self.geometry,
             "albedo_image": self.albedo_image,
             "radiance": self.radiance,
+            "ao": self.ao,
             "shadows": self.shadows,
             "crop": list(self.crop) if self.crop is not None else None,
             "sweeps": self.sweeps,
@@ -167,7 +175,11 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         parts = decompositions(runs, ref)
         geometry["decomposition"] = {k: d.as_dict() for k, d in parts.items()}
         images["decomposition"] = parts
-    radiance = score_radiance(runs, ref)
+    maps: dict = {}
+    radiance = score_radiance(runs, ref, maps)
+    skipped = ao_mismatch(frames.meta, reference.meta())
+    ao = {"skipped": skipped} if skipped and "AO" in runs[0] else score_ao(runs, ref, maps)
+    images["stages"] = maps
     return Scores(
         realtime=document(FRAME_FORMAT, {k: v for k, v in frames.meta.items() if k != "timing_ms"}),
         reference=document(REFERENCE_FORMAT, reference.meta()),
@@ -176,6 +188,7 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         crop=box,
         images=images,
         radiance=radiance,
+        ao=ao,
         note=LIT_NOTE if radiance else NOTE,
     )
 

@@ -65,5 +65,8 @@ def read_frames(folder: Path) -> Frames:
 
 
 def light_layers(planes: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The light layers among a run's planes (:func:`shared_scene.imageio.stage_names`)."""
-    return {name: stage_image(planes, name) for name in stage_names(planes)}
+    """The light layers among a run's planes (:func:`shared_scene.imageio.stage_names`), and ``AO`` where there."""
+    out = {name: stage_image(planes, name) for name in stage_names(planes)}
+    if out and "AO" in planes:
+        out["AO"] = planes["AO"]
+    return out

@@ -96,15 +96,24 @@ def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     assert 0.2 < channels["coverage"].mean() < 0.8 and np.all(channels["var.R"] >= 0)  # sky above, no fog box
     scores = json.loads((tmp_path / "report" / "scores.json").read_text())
     assert scores["geometry"]["mean"]["holes"] < 0.01
-    assert set(scores["sweeps"]) == {"lod_bias", "keep", "jitter", "fog_samples"}
+    assert set(scores["sweeps"]) == {"lod_bias", "keep", "jitter", "fog_samples", "ao_rays", "ao_trace"}
     assert str((tmp_path / "report" / "report.html").resolve()) in r.output.replace("\n", "")
     assert "ground-truth meshes" in r.output and "160x90" in r.output
     gbuffer = read_exr(tmp_path / "frame" / "gbuffer_0.exr")
     assert gbuffer["Z"].shape == (360, 640) and gbuffer["instance"].dtype == np.uint32
     assert 0.2 < gbuffer["coverage"].mean() < 1.0 and "splats kept" in r.output
-    assert "fog.R" in gbuffer and {"radiance", "fog", "direct.light_0"} <= set(scores["radiance"])  # fog, scored
+    assert "fog.R" in gbuffer and "AO" in gbuffer and "direct.environment.R" in gbuffer
+    assert {"radiance", "fog", "direct.light_0", "direct.environment"} <= set(scores["radiance"])  # every stage
+    ao = scores["ao"]  # scored against the reference's AO, bias and noise apart
+    assert ao["pixels"] > 1000 and abs(ao["mean"] - ao["reference_mean"]) < 0.1 and ao["decomposition"]["noise"] > 0
     fog = scores["sweeps"]["fog_samples"]  # more equi-angular samples: less noise, the same bias
     assert [r["value"] for r in fog] == [1, 2, 4] and fog[2]["noise"] < fog[0]["noise"]
+    rays = scores["sweeps"]["ao_rays"]  # more AO rays: less AO noise, and less sky-light noise
+    assert [r["value"] for r in rays] == [1, 2, 4, 8] and rays[3]["noise"] < rays[0]["noise"] / 3
+    assert rays[3]["sky_noise"] < rays[0]["sky_noise"]
+    assert [r["value"] for r in scores["sweeps"]["ao_trace"]] == ["both", "cascades", "zbuffer"]
+    page = (tmp_path / "report" / "report.html").read_text()
+    assert "Each stage across the runs" in page and "direct.environment bias" in page and "AO noise" in page
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
@@ -132,7 +141,7 @@ def test_frame_writes_the_gbuffer_and_refuses_to_overwrite(tmp_path):
     lights = builtin.get("tiny").lights
     passes = {f"shadow.light_{k}" if light.type == "sun" else "shadow.ism" for k, light in enumerate(lights)}
     lookups = {f"shadow.lookup_{k}" for k in range(len(lights))}
-    expected = {"splat", "shading", "shadow.planes", *passes, *lookups}
+    expected = {"splat", "shading", "shadow.planes", "ao.voxels", "ao", "environment", *passes, *lookups}
     assert [set(run) for run in meta["timing_ms"]] == [expected] * 2
     assert all(v > 0 for run in meta["timing_ms"] for v in run.values())
     assert meta["seeds"] == [3, 4] and meta["frame"] == 2 and meta["settings"]["footprint"] == 3

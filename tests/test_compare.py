@@ -95,7 +95,7 @@ def test_score_scene_scores_geometry_and_sweeps_the_splatter(scored):
     scores = json.loads((out / "scores.json").read_text())
     assert scores["format"] == "claybench-scores" and scores["version"] == 1 and scores["lighting"] is True
     lights = len(builtin.get("tiny").lights)
-    assert set(scores["radiance"]) == {"radiance"} | {f"direct.light_{i}" for i in range(lights)}
+    assert set(scores["radiance"]) == {"radiance", "direct.environment"} | {f"direct.light_{i}" for i in range(lights)}
     direct = scores["radiance"]["direct.light_0"]
     assert direct["pixels"] > 0 and direct["rel_mse"] >= 0 and {"bias2", "noise"} <= set(direct["decomposition"])
     g = scores["geometry"]
@@ -105,7 +105,8 @@ def test_score_scene_scores_geometry_and_sweeps_the_splatter(scored):
     assert {"mse", "rel_mse", "rel_mse_epsilon", "smape", "smape_epsilon", "psnr", "flip_ldr", "delta_e2000"} <= set(
         scores["albedo_image"]
     )
-    assert set(scores["sweeps"]) == {"lod_bias", "keep", "jitter"}
+    assert set(scores["sweeps"]) == {"lod_bias", "keep", "jitter", "ao_rays", "ao_trace"}
+    assert scores["ao"]["pixels"] > 0 and scores["ao"]["decomposition"]["runs"] == 2
     lod = scores["sweeps"]["lod_bias"]
     assert [r["value"] for r in lod] == sorted(r["value"] for r in lod)
     assert lod[-1]["splats"] < lod[0]["splats"]  # coarser levels draw fewer splats

@@ -4,15 +4,17 @@ times (seeds 100, 101, …):
 - the splatter's (:data:`SWEEPS`), scored on geometry against the reference AOVs
   (:func:`comparisons.geometry.score_geometry`): how LOD bias, keep rate and jitter move holes, extra pixels and
   the depth, normal and albedo errors, next to the number of splats they cost;
-- the stochastic light estimators' (:data:`LIGHT_SWEEPS`, in fog: the equi-angular samples per pixel), scored on
-  their stage against the reference's (:func:`comparisons.radiance.score_radiance`): bias² and noise apart, next
-  to the stage's median milliseconds, the curves the tuning searches.
+- the stochastic light estimators' (:data:`LIGHT_SWEEPS`: in fog the equi-angular samples per pixel; the AO rays
+  per pixel; what the AO rays march, z-buffer and cascades, cascades only, z-buffer only), scored on their stage
+  against the reference's (:func:`comparisons.radiance.score_radiance`, :func:`comparisons.ao.score_ao`): bias²
+  and noise apart, next to the median milliseconds of the stages they cost, the curves the tuning searches.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from comparisons.ao import score_ao
 from comparisons.geometry import score_geometry
 from comparisons.metrics import crop
 from comparisons.radiance import score_radiance
@@ -29,7 +31,11 @@ SWEEPS = {
     "keep": [0.25, 0.5, 1.0, 2.0],
     "jitter": [False, True],
 }
-LIGHT_SWEEPS = {"fog_samples": ("fog", [1, 2, 4])}  # setting: (the stage it moves, its values)
+LIGHT_SWEEPS = {  # setting: (the stage it moves, the timed stages it costs, its values)
+    "fog_samples": ("fog", ("fog",), [1, 2, 4]),
+    "ao_rays": ("AO", ("ao", "environment"), [1, 2, 4, 8]),
+    "ao_trace": ("AO", ("ao.voxels", "ao"), ["both", "cascades", "zbuffer"]),  # cascades on, only, off
+}
 SWEEP_RUNS = 2
 SWEEP_SEED = 100
 
@@ -48,9 +54,9 @@ def sweep_row(value, geometry: dict, splats: float) -> dict:
     }
 
 
-def sweep_runs(scene: Scene, points: SplatScene, setting: str, value, box):
-    """The :data:`SWEEP_RUNS` frames at the defaults with ``setting`` = ``value``, and their planes over ``box``."""
-    frames = render_frames(scene, FrameSettings().replace(**{setting: value}), SWEEP_RUNS, SWEEP_SEED, 0, points)
+def sweep_runs(scene: Scene, points: SplatScene, base: FrameSettings, setting: str, value, box):
+    """The :data:`SWEEP_RUNS` frames at ``base`` with ``setting`` = ``value``, and their planes over ``box``."""
+    frames = render_frames(scene, base.replace(**{setting: value}), SWEEP_RUNS, SWEEP_SEED, 0, points)
     return frames, [{k: crop(v, box) for k, v in r.items()} for r in frames.channels()]
 
 
@@ -61,23 +67,25 @@ def frame_sweeps(
     settings: ScoreSettings = ScoreSettings(),
     on_progress: Progress = silent,
 ) -> dict:
-    """{setting: rows} of every sweep, the splatter's and the light estimators', against the reference's planes
-    over ``settings.crop`` like the comparison; ``on_progress(task, done, total)`` after each value."""
+    """{setting: rows} of every sweep, the splatter's and the light estimators', from the default settings (with the
+    reference's AO distance) against the reference's planes over ``settings.crop`` like the comparison;
+    ``on_progress(task, done, total)`` after each value."""
     box = settings.crop
     planes = {k: crop(v, box) for k, v in reference.channels().items()}
+    base = FrameSettings(ao_distance=reference.settings.ao_distance)
     return {
-        **splat_sweeps(scene, points, planes, box, on_progress),
-        **light_sweeps(scene, points, planes, box, on_progress),
+        **splat_sweeps(scene, points, base, planes, box, on_progress),
+        **light_sweeps(scene, points, base, planes, box, on_progress),
     }
 
 
-def splat_sweeps(scene: Scene, points: SplatScene, planes: dict, box, on_progress: Progress) -> dict:
+def splat_sweeps(scene: Scene, points: SplatScene, base, planes: dict, box, on_progress: Progress) -> dict:
     """{setting: rows} of the :data:`SWEEPS`, each row :func:`sweep_row` of the geometry against ``planes``."""
     out, done = {}, 0
     for setting, values in SWEEPS.items():
         rows = []
         for value in values:
-            frames, runs = sweep_runs(scene, points, setting, value, box)
+            frames, runs = sweep_runs(scene, points, base, setting, value, box)
             splats = float(np.mean([gb.stats["splats"] for gb in frames.runs]))
             rows.append(sweep_row(value, score_geometry(runs, planes, frames.meta["instance_voxel"]), splats))
             done += 1
@@ -86,19 +94,25 @@ def splat_sweeps(scene: Scene, points: SplatScene, planes: dict, box, on_progres
     return out
 
 
-def light_sweeps(scene: Scene, points: SplatScene, planes: dict, box, on_progress: Progress) -> dict:
+def light_sweeps(scene: Scene, points: SplatScene, base, planes: dict, box, on_progress: Progress) -> dict:
     """{setting: rows} of the :data:`LIGHT_SWEEPS` whose stage ``planes`` hold, each row the value, the stage's
-    bias² and noise (:func:`comparisons.decompose.decompose` over the runs) and its median ms."""
+    bias² and noise (:func:`comparisons.decompose.decompose` over the runs), for the AO sweeps the sky light's too
+    (``sky_bias2``, ``sky_noise``: ``direct.environment``), and the median ms of the stages it costs."""
     out = {}
-    for setting, (stage, values) in LIGHT_SWEEPS.items():
-        if f"{stage}.R" not in planes:
+    for setting, (stage, timed, values) in LIGHT_SWEEPS.items():
+        if stage not in planes and f"{stage}.R" not in planes:
             continue
         rows = []
         for i, value in enumerate(values):
-            frames, runs = sweep_runs(scene, points, setting, value, box)
-            parts = score_radiance(runs, planes)[stage]["decomposition"]
-            ms = float(np.median([t[stage] for t in frames.meta["timing_ms"]]))
-            rows.append({"value": value, "bias2": parts["bias2"], "noise": parts["noise"], "ms": ms})
+            frames, runs = sweep_runs(scene, points, base, setting, value, box)
+            scores = {**score_radiance(runs, planes), "AO": score_ao(runs, planes)}
+            parts = scores[stage]["decomposition"]
+            ms = float(np.median([sum(t.get(k, 0.0) for k in timed) for t in frames.meta["timing_ms"]]))
+            row = {"value": value, "bias2": parts["bias2"], "noise": parts["noise"], "ms": ms}
+            if stage == "AO" and "direct.environment" in scores:
+                sky = scores["direct.environment"]["decomposition"]
+                row.update(sky_bias2=sky["bias2"], sky_noise=sky["noise"])
+            rows.append(row)
             on_progress(f"sweeping {setting}", i + 1, len(values))
         out[setting] = rows
     return out
