@@ -1,7 +1,7 @@
 """``FrameSettings``: every knob of the realtime frame, one frozen record whose ``key()`` names its output.
 
-Today the frame is the splatted gbuffer (:mod:`realtime.splat`); the lighting, shadow, AO, fog and TAA stages add
-their sample counts, thresholds and on/off switches here as they land, each with a default.
+Every sample count, threshold and on/off switch of the splatter and of each stage of the lit frame (shadows, AO and
+the sky's light, fog) is a field with its default; a new stage adds its own here.
 """
 
 from __future__ import annotations

@@ -8,9 +8,11 @@ synchronised before and after (:mod:`realtime.stage_times`, as ``frame.json`` re
 ``splat`` (culling, splatting, gap fill, resolve), ``shadow.light_<i>`` (a sun's cascades, each splatted by the
 frame's splatter), ``shadow.ism`` (the atlas of every spot's and point light's imperfect shadow maps),
 ``shadow.lookup_<i>`` (each light's visibility from its maps, left on the device), ``shading`` (deferred direct
-light of every light, with the gbuffer's upload) and ``shadow.planes`` (the visibility brought back as images for
-the EXR and the scores: an output a realtime frame would not make, counted all the same). AO, fog and TAA are not
-built yet, so the "frame" is these.
+light of every light, with the gbuffer's upload), ``ao.voxels`` (the voxel cascades), ``ao`` (the AO rays),
+``environment`` (the sky's light by the split sum, and the sky behind empty pixels), ``fog.sky_probes`` and ``fog``
+(the fog's single scattering of every light and of the sky) and ``shadow.planes`` (the visibility brought back as
+images for the EXR and the scores: an output a realtime frame would not make, counted all the same). TAA is not
+built yet.
 
     python scripts/bench_frame.py [--frames 5] [--json PATH]
 """

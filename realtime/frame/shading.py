@@ -7,7 +7,7 @@ pinhole: a thin lens's blur is the splatter's, its per-sample view directions ar
 light k and the shading frame built on the gbuffer normal (the BSDF is isotropic, so any tangent serves).
 Visibility V comes from each light's shadow maps (:mod:`realtime.frame.shadows`), or is 1 with shadows off; in fog,
 each term is attenuated along the light's way and the camera ray (:mod:`realtime.frame.fog`). The environment's
-light (AO and sky) is absent, and the scores say so.
+light is :mod:`.environment`'s.
 """
 
 from __future__ import annotations
