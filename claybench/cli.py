@@ -43,6 +43,10 @@ MemoryLimit = Annotated[
     float | None, typer.Option(min=0.0, help="GiB a job may use (default: the memory available now).")
 ]
 CropOption = Annotated[str | None, typer.Option(help="Score only the pixels of this crop: y0,y1,x0,x1.")]
+SetOption = Annotated[
+    list[str] | None,
+    typer.Option("--set", help="A frame setting NAME=VALUE (any FrameSettings field, e.g. ao_rays=4); repeatable."),
+]
 
 
 DEBUG = {"on": False}  # --debug: let a bug's traceback through
@@ -255,17 +259,18 @@ def frame(
     footprint: Annotated[int, typer.Option(min=1, max=4, help="Splat side in pixels.")] = 2,
     jitter: Annotated[bool, typer.Option(help="Per-frame sub-pixel jitter.")] = True,
     scale: Scale = 1.0,
+    set_: SetOption = None,
     memory_limit: MemoryLimit = None,
     overwrite: Overwrite = False,
 ) -> None:
-    """Build the LOD point clouds, splat the frame once per run, and write the gbuffers (EXR per run, PNG previews,
-    frame.json)."""
+    """Build the LOD point clouds, splat and light the frame once per run, and write the gbuffers and light layers
+    (EXR per run, PNG previews, frame.json)."""
     from realtime import FrameSettings
 
     from . import pipeline
 
     scene, folder = open_scene(file)
-    settings = FrameSettings(lod_bias=lod_bias, keep=keep, footprint=footprint, jitter=jitter)
+    settings = FrameSettings(lod_bias=lod_bias, keep=keep, footprint=footprint, jitter=jitter).assigned(set_ or [])
     limits = pipeline.Limits(memory_bytes=gib(memory_limit))
     view = scene.scaled(scale)
     pipeline.realtime_frames(view, out_dir, settings, runs, seed, frame_index, None, overwrite, limits, listen, folder)
@@ -302,24 +307,29 @@ def score(
     seeds: Seeds = 4,
     mesh_factor: MeshFactor = 2.0,
     scale: Scale = 1.0,
-    sweep: Annotated[bool, typer.Option(help="Also sweep LOD bias, keep rate and jitter.")] = True,
+    sweep: Annotated[
+        bool, typer.Option(help="Also sweep the splatter's settings and the light estimators' sample counts.")
+    ] = True,
     crop: CropOption = None,
+    set_: SetOption = None,
     max_hours: MaxHours = 8.0,
     memory_limit: MemoryLimit = None,
     overwrite: Overwrite = False,
 ) -> None:
-    """Realtime, then ground truth (cached), then compare, end to end; with the splatter setting sweeps."""
+    """Realtime, then ground truth (cached), then compare, end to end; with the setting sweeps."""
     from comparisons import ScoreSettings
     from offline import ReferenceSettings
+    from realtime import FrameSettings
 
     from . import pipeline
 
     scene, folder = open_scene(file)
     reference = ReferenceSettings(spp=spp, seeds=seeds, mesh_factor=mesh_factor, scale=scale)
+    frame = FrameSettings().assigned(set_ or [])
     scoring = ScoreSettings(crop=parse_crop(crop))
     limits = pipeline.Limits(max_hours, gib(memory_limit))
     pipeline.score_scene(
-        scene, out_dir, runs, reference, scoring=scoring, sweep=sweep, folder=folder, source=file,
+        scene, out_dir, runs, reference, frame, scoring=scoring, sweep=sweep, folder=folder, source=file,
         overwrite=overwrite, limits=limits, listen=listen,
     )  # fmt: skip
 

@@ -109,7 +109,8 @@ def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int
       sum, and the sky behind empty pixels (:mod:`.frame.ao`, :mod:`.frame.environment`);
     - in fog: ``fog``, the single scattering (:mod:`.frame.fog`);
     - ``radiance``: their sum."""
-    surface = Surface.of(gb)
+    with times("surface"):
+        surface = Surface.of(gb)
     maps = light_maps(points, scene, settings, seed, frame, times) if settings.shadows else {}
     visibility = visibilities(surface, maps, settings, seed, frame, times)
     with times("shading"):

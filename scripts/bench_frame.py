@@ -5,14 +5,14 @@ kind differ several-fold on the same Dr.Jit work; ratios to C travel between the
 default scene, and ``head_1k`` under a sun, 4 spots and 2 point lights. Per scene: the point build once (kernel
 compilation included), one warm-up frame (reported apart: compilation), then ``--frames`` frames, each stage
 synchronised before and after (:mod:`realtime.stage_times`, as ``frame.json`` records them), medians. Stages:
-``splat`` (culling, splatting, gap fill, resolve), ``shadow.light_<i>`` (a sun's cascades, each splatted by the
-frame's splatter), ``shadow.ism`` (the atlas of every spot's and point light's imperfect shadow maps),
-``shadow.lookup_<i>`` (each light's visibility from its maps, left on the device), ``shading`` (deferred direct
-light of every light, with the gbuffer's upload), ``ao.voxels`` (the voxel cascades), ``ao`` (the AO rays),
-``environment`` (the sky's light by the split sum, and the sky behind empty pixels), ``fog.sky_probes`` and ``fog``
-(the fog's single scattering of every light and of the sky) and ``shadow.planes`` (the visibility brought back as
-images for the EXR and the scores: an output a realtime frame would not make, counted all the same). TAA is not
-built yet.
+``splat`` (culling, splatting, gap fill, resolve), ``surface`` (the gbuffer's covered pixels uploaded to the
+device), ``shadow.light_<i>`` (a sun's cascades, each splatted by the frame's splatter), ``shadow.ism`` (the atlas of
+every spot's and point light's imperfect shadow maps), ``shadow.lookup_<i>`` (each light's visibility from its
+maps, left on the device), ``shading`` (deferred direct light of every light), ``ao.voxels`` (the voxel cascades),
+``ao`` (the AO rays), ``environment`` (the sky's light by the split sum, and the sky behind empty pixels),
+``fog.sky_probes`` and ``fog`` (the fog's single scattering of every light and of the sky) and ``shadow.planes``
+(the visibility brought back as images for the EXR and the scores: an output a realtime frame would not make,
+counted all the same). TAA is not built yet.
 
     python scripts/bench_frame.py [--frames 5] [--json PATH]
 """

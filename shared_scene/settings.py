@@ -10,7 +10,12 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import typing
 from typing import Self
+
+from .errors import ClaybenchError
+
+TRUE, FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -29,3 +34,29 @@ class Settings:
     def replace(self, **changes) -> Self:
         """A copy with ``changes`` applied (and validated again)."""
         return dataclasses.replace(self, **changes)
+
+    def assigned(self, assignments: list[str], option: str = "--set") -> Self:
+        """A copy with each ``NAME=VALUE`` of ``assignments`` applied, VALUE read as the field's type (a bool as
+        true/false, yes/no, on/off or 1/0); a :class:`ClaybenchError` naming ``option`` and the field otherwise."""
+        types = typing.get_type_hints(type(self))
+        changes = {}
+        for text in assignments:
+            name, eq, value = text.partition("=")
+            name = name.strip()
+            if not eq or name not in types:
+                known = ", ".join(f.name for f in dataclasses.fields(self))
+                raise ClaybenchError(f"{option} {text!r}: not NAME=VALUE with NAME one of {known}")
+            changes[name] = _typed(types[name], value.strip(), f"{option} {name}")
+        return self.replace(**changes)
+
+
+def _typed(kind, value: str, where: str):
+    """``value`` read as ``kind`` (bool, int, float or str)."""
+    try:
+        if kind is bool:
+            if value.lower() not in TRUE + FALSE:
+                raise ValueError(value)
+            return value.lower() in TRUE
+        return kind(value)
+    except (TypeError, ValueError):
+        raise ClaybenchError(f"{where}: {value!r} is not a {getattr(kind, '__name__', kind)}") from None

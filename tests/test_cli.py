@@ -141,7 +141,7 @@ def test_frame_writes_the_gbuffer_and_refuses_to_overwrite(tmp_path):
     lights = builtin.get("tiny").lights
     passes = {f"shadow.light_{k}" if light.type == "sun" else "shadow.ism" for k, light in enumerate(lights)}
     lookups = {f"shadow.lookup_{k}" for k in range(len(lights))}
-    expected = {"splat", "shading", "shadow.planes", "ao.voxels", "ao", "environment", *passes, *lookups}
+    expected = {"splat", "surface", "shading", "shadow.planes", "ao.voxels", "ao", "environment", *passes, *lookups}
     assert [set(run) for run in meta["timing_ms"]] == [expected] * 2
     assert all(v > 0 for run in meta["timing_ms"] for v in run.values())
     assert meta["seeds"] == [3, 4] and meta["frame"] == 2 and meta["settings"]["footprint"] == 3
@@ -235,3 +235,14 @@ def test_overwrite_replaces_and_a_refusal_changes_no_byte(tmp_path):
     assert cli(*args, "--spp", 3, "--overwrite").exit_code == 0
     assert json.loads((tmp_path / "reference.json").read_text())["spp"] == 3
     assert folder_bytes(tmp_path)["reference.exr"] != before["reference.exr"]
+
+
+def test_frame_takes_any_frame_setting_and_refuses_unknown_ones(tmp_path):
+    r = cli("frame", "tiny", "--out", tmp_path, "--set", "ao_rays=2", "--set", "ao_trace=zbuffer", "--set", "fog=no")
+    assert r.exit_code == 0, r.output
+    settings = json.loads((tmp_path / "frame.json").read_text())["settings"]
+    assert settings["ao_rays"] == 2 and settings["ao_trace"] == "zbuffer" and settings["fog"] is False
+    for bad, words in (("ao_rayz=2", "not NAME=VALUE"), ("ao_rays=two", "is not a int"), ("ao_rays=3", "ao_rays")):
+        r = cli("frame", "tiny", "--out", tmp_path / "bad", "--set", bad)
+        assert r.exit_code == 2 and words in r.output and "Traceback" not in r.output, r.output
+    assert not (tmp_path / "bad").exists()

@@ -42,10 +42,14 @@ def environment_light(
         view = p - eye
         value *= medium.transmittance(eye, dr.normalize(view), dr.norm(view))
     o, ray, _ = pixel_rays(scene, surface.shape, settings, seed, frame)
-    d = dr.normalize(ray)
+    empty = dr.full(_m.Bool, True, dr.width(ray.x))
+    dr.scatter(empty, False, surface.pixel)
+    pixel = dr.compress(empty)
+    d = dr.normalize(dr.gather(Array3f, ray, pixel))
     background = sky.radiance(d)
     if medium is not None:
         background *= medium.transmittance(o, d, dr.full(Float, dr.inf, dr.width(d)))
-    out = surface.image(value, background)
+    out = surface.image(value)
+    dr.scatter(out, background, pixel)
     dr.eval(out)
     return out

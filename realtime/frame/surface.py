@@ -32,14 +32,21 @@ class Surface:
 
     @classmethod
     def of(cls, gbuffer: GBuffer) -> Surface:
-        covered = np.flatnonzero(gbuffer.coverage)
+        """The covered pixels of ``gbuffer``: its images uploaded whole and gathered on the device."""
+        pixel = dr.compress(device_array(gbuffer.coverage, _m.Bool))
+
+        def covered(image):
+            if image.ndim == 3:
+                return dr.gather(Array3f, device_points(image.reshape(-1, 3)), pixel)
+            return dr.gather(Float, device_array(image), pixel)
+
         out = cls(
-            device_array(covered, UInt32),
-            device_points(gbuffer.position.reshape(-1, 3)[covered]),
-            dr.normalize(device_points(gbuffer.normal.reshape(-1, 3)[covered])),
-            device_array(gbuffer.depth.ravel()[covered]),
-            device_points(gbuffer.albedo.reshape(-1, 3)[covered]),
-            device_array(gbuffer.roughness.ravel()[covered]),
+            pixel,
+            covered(gbuffer.position),
+            dr.normalize(covered(gbuffer.normal)),
+            covered(gbuffer.depth),
+            covered(gbuffer.albedo),
+            covered(gbuffer.roughness),
             gbuffer.depth.shape,
         )
         dr.eval(out.pixel, out.p, out.n, out.z, out.albedo, out.roughness)
