@@ -9,8 +9,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import drjit as dr
 import numpy as np
 
+from shared_scene.backend import array_module
 from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, stage_prefix
 from shared_scene.scene import Scene
@@ -29,6 +31,9 @@ from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
 from .splat import SplatScene, splat
 from .stage_times import StageTimes
+
+_m = array_module()
+Float, Array3f = _m.Float, _m.Array3f
 
 VISIBILITY = "V.light_"  # EXR plane of a light's visibility: V.light_<i>
 
@@ -111,10 +116,11 @@ def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int
     - ``radiance``: their sum."""
     with times("surface"):
         surface = Surface.of(gb)
+    drawn = surface.count > 0  # with nothing drawn, only the sky and the fog remain
     maps = light_maps(points, scene, settings, seed, frame, times) if settings.shadows else {}
-    visibility = visibilities(surface, maps, settings, seed, frame, times)
+    visibility = visibilities(surface, maps, settings, seed, frame, times) if drawn else {}
     with times("shading"):
-        images = direct_light(surface, scene, visibility, medium)
+        images = direct_light(surface, scene, visibility, medium) if drawn else _dark(scene, surface)
     cascades = None
     sky_fog = sky is not None and sky.emits and medium is not None
     if sky is not None:
@@ -124,11 +130,14 @@ def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int
                     points, scene, settings.ao_cascades, settings.ao_cascade_size, settings.ao_distance,
                     frame * settings.frame_dt,
                 )  # fmt: skip
+        occlusion = None
         with times("ao"):
-            view = ScreenView.of(surface, np.where(gb.coverage, gb.depth, np.inf), scene, settings, seed, frame)
-            far = cascades if settings.ao_trace != "zbuffer" else None
-            occlusion = ambient_occlusion(surface, view, settings, far, sky, medium, seed, frame)
-            images["AO"] = surface.image(occlusion.ao)
+            images["AO"] = dr.zeros(Float, gb.depth.size)
+            if drawn:
+                view = ScreenView.of(surface, np.where(gb.coverage, gb.depth, np.inf), scene, settings, seed, frame)
+                far = cascades if settings.ao_trace != "zbuffer" else None
+                occlusion = ambient_occlusion(surface, view, settings, far, sky, medium, seed, frame)
+                images["AO"] = surface.image(occlusion.ao)
         if sky.emits:
             with times("environment"):
                 env = environment_light(surface, scene, sky, occlusion, medium, settings, seed, frame)
@@ -144,10 +153,16 @@ def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int
             out["fog"] = fog_layer(gb, scene, medium, settings, maps, seed, frame, probes)
             out["radiance"] = out["radiance"] + out["fog"]
     planes = {}
-    if visibility:
+    if drawn and visibility:
         with times("shadow.planes"):
             planes = visibility_planes(visibility, surface)
     return out, planes
+
+
+def _dark(scene: Scene, surface: Surface) -> dict:
+    """Every light's layer and the radiance as black device images (nothing drawn)."""
+    black = dr.zeros(Array3f, surface.shape[0] * surface.shape[1])
+    return {**{f"direct.light_{k}": black for k in range(len(scene.lights))}, "radiance": black}
 
 
 def instance_voxels(scene: Scene, points: SplatScene) -> list[float]:

@@ -228,3 +228,13 @@ def test_averaging_frames_divides_the_ao_noise_by_their_count():
         assert means.var(0, ddof=1).mean() * k == pytest.approx(one, rel=0.2)
         image = means.mean(1)
         assert abs(image.mean() - ao.mean()) < 4 * image.std(ddof=1) / math.sqrt(len(image)) + 1e-9
+
+
+def test_a_frame_of_sky_alone_shows_the_sky():
+    """The camera looks up, away from the slab: nothing is drawn, the AO plane is 0 and ``direct.environment``, the
+    radiance, is the constant sky at every pixel."""
+    up = Camera(position=(0.0, 1.0, 0.0), target=(0.0, 2.0, 0.3), fov_y=40, resolution=(32, 24))
+    frames = render_frames(ground_scene(up, wall=False), FrameSettings())
+    layers = frames.layers[0]
+    assert not frames.runs[0].coverage.any() and np.all(layers["AO"] == 0.0)
+    np.testing.assert_allclose(layers["radiance"], np.broadcast_to(SKY, layers["radiance"].shape), rtol=1e-5)

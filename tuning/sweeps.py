@@ -1,5 +1,6 @@
 """Sweeps of the frame's settings, each varied alone from the defaults, every value rendered :data:`SWEEP_RUNS`
-times (seeds 100, 101, …):
+times (:data:`LIGHT_SWEEP_RUNS` for the light estimators, whose bias must be told from their noise; seeds 100,
+101, …):
 
 - the splatter's (:data:`SWEEPS`), scored on geometry against the reference AOVs
   (:func:`comparisons.geometry.score_geometry`): how LOD bias, keep rate and jitter move holes, extra pixels and
@@ -37,6 +38,7 @@ LIGHT_SWEEPS = {  # setting: (the stage it moves, the timed stages it costs, its
     "ao_trace": ("AO", ("ao.voxels", "ao"), ["both", "cascades", "zbuffer"]),  # cascades on, only, off
 }
 SWEEP_RUNS = 2
+LIGHT_SWEEP_RUNS = 4  # the first run of a value compiles its kernels: its milliseconds are left out
 SWEEP_SEED = 100
 
 
@@ -54,9 +56,9 @@ def sweep_row(value, geometry: dict, splats: float) -> dict:
     }
 
 
-def sweep_runs(scene: Scene, points: SplatScene, base: FrameSettings, setting: str, value, box):
-    """The :data:`SWEEP_RUNS` frames at ``base`` with ``setting`` = ``value``, and their planes over ``box``."""
-    frames = render_frames(scene, base.replace(**{setting: value}), SWEEP_RUNS, SWEEP_SEED, 0, points)
+def sweep_runs(scene: Scene, points: SplatScene, base: FrameSettings, setting: str, value, box, runs=SWEEP_RUNS):
+    """``runs`` frames at ``base`` with ``setting`` = ``value``, and their planes over ``box``."""
+    frames = render_frames(scene, base.replace(**{setting: value}), runs, SWEEP_SEED, 0, points)
     return frames, [{k: crop(v, box) for k, v in r.items()} for r in frames.channels()]
 
 
@@ -97,17 +99,18 @@ def splat_sweeps(scene: Scene, points: SplatScene, base, planes: dict, box, on_p
 def light_sweeps(scene: Scene, points: SplatScene, base, planes: dict, box, on_progress: Progress) -> dict:
     """{setting: rows} of the :data:`LIGHT_SWEEPS` whose stage ``planes`` hold, each row the value, the stage's
     bias² and noise (:func:`comparisons.decompose.decompose` over the runs), for the AO sweeps the sky light's too
-    (``sky_bias2``, ``sky_noise``: ``direct.environment``), and the median ms of the stages it costs."""
+    (``sky_bias2``, ``sky_noise``: ``direct.environment``), and the median ms of the stages it costs over the runs
+    after the first (which compiles)."""
     out = {}
     for setting, (stage, timed, values) in LIGHT_SWEEPS.items():
         if stage not in planes and f"{stage}.R" not in planes:
             continue
         rows = []
         for i, value in enumerate(values):
-            frames, runs = sweep_runs(scene, points, base, setting, value, box)
+            frames, runs = sweep_runs(scene, points, base, setting, value, box, LIGHT_SWEEP_RUNS)
             scores = {**score_radiance(runs, planes), "AO": score_ao(runs, planes)}
             parts = scores[stage]["decomposition"]
-            ms = float(np.median([sum(t.get(k, 0.0) for k in timed) for t in frames.meta["timing_ms"]]))
+            ms = float(np.median([sum(t.get(k, 0.0) for k in timed) for t in frames.meta["timing_ms"][1:]]))
             row = {"value": value, "bias2": parts["bias2"], "noise": parts["noise"], "ms": ms}
             if stage == "AO" and "direct.environment" in scores:
                 sky = scores["direct.environment"]["decomposition"]

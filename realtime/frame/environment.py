@@ -25,9 +25,31 @@ Float, Array3f = _m.Float, _m.Array3f
 
 
 def environment_light(
-    surface: Surface, scene: Scene, sky: Sky, occlusion: AmbientOcclusion, medium: Medium | None, settings, seed, frame
-):
-    """The ``direct.environment`` device image (Array3f over H·W; module docstring)."""
+    surface: Surface, scene: Scene, sky: Sky, occlusion: AmbientOcclusion | None, medium: Medium | None, settings,
+    seed: int, frame: int,
+):  # fmt: skip
+    """The ``direct.environment`` device image (Array3f over H·W; module docstring); ``occlusion`` None when no
+    pixel is covered (the sky alone)."""
+    out = dr.zeros(Array3f, surface.shape[0] * surface.shape[1])
+    if occlusion is not None:
+        out = surface.image(_surface_light(surface, scene, sky, occlusion, medium))
+    o, ray, _ = pixel_rays(scene, surface.shape, settings, seed, frame)
+    empty = dr.full(_m.Bool, True, dr.width(ray.x))
+    if surface.count:
+        dr.scatter(empty, False, surface.pixel)
+    pixel = dr.compress(empty)
+    if dr.width(pixel):
+        d = dr.normalize(dr.gather(Array3f, ray, pixel))
+        background = sky.radiance(d)
+        if medium is not None:
+            background *= medium.transmittance(o, d, dr.full(Float, dr.inf, dr.width(d)))
+        dr.scatter(out, background, pixel)
+    dr.eval(out)
+    return out
+
+
+def _surface_light(surface: Surface, scene: Scene, sky: Sky, occlusion: AmbientOcclusion, medium: Medium | None):
+    """The split sum at the covered pixels (module docstring)."""
     eye = opaque_vector(scene.camera.position)
     p, n = surface.p, surface.n
     v = dr.normalize(eye - p)
@@ -41,15 +63,4 @@ def environment_light(
     if medium is not None:
         view = p - eye
         value *= medium.transmittance(eye, dr.normalize(view), dr.norm(view))
-    o, ray, _ = pixel_rays(scene, surface.shape, settings, seed, frame)
-    empty = dr.full(_m.Bool, True, dr.width(ray.x))
-    dr.scatter(empty, False, surface.pixel)
-    pixel = dr.compress(empty)
-    d = dr.normalize(dr.gather(Array3f, ray, pixel))
-    background = sky.radiance(d)
-    if medium is not None:
-        background *= medium.transmittance(o, d, dr.full(Float, dr.inf, dr.width(d)))
-    out = surface.image(value)
-    dr.scatter(out, background, pixel)
-    dr.eval(out)
-    return out
+    return value

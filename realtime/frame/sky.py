@@ -39,6 +39,8 @@ from shared_scene.field import device_points
 from shared_scene.lights import environment_latlong, latlong_directions
 from shared_scene.scene import Scene
 
+from .shading import shading_frame
+
 _m = array_module()
 Float, UInt32, Int32, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Array3f
 
@@ -121,14 +123,6 @@ def ggx_half_vector(u1, u2, alpha):
     return Array3f(sin_theta * c, sin_theta * s, dr.safe_sqrt(cos2))
 
 
-def _frame(n):
-    """An orthonormal (s, t) about unit normals n (Duff et al. 2017)."""
-    sign = dr.select(n.z >= 0.0, 1.0, -1.0)
-    a = -1.0 / (sign + n.z)
-    b = n.x * n.y * a
-    return Array3f(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), Array3f(b, sign + n.y * n.y * a, -n.y)
-
-
 def prefilter(texels, size: tuple[int, int]):
     """Every prefiltered level of the map (module docstring): level j at roughness j / (levels − 1), each texel the
     ``n·l``-weighted mean of L over :data:`PREFILTER_SAMPLES` directions l = reflect(ρ, h), h drawn from the GGX
@@ -140,7 +134,7 @@ def prefilter(texels, size: tuple[int, int]):
     rho = dr.gather(Array3f, rho, texel)
     roughness = Float(lane // (w * h)) / (PREFILTER_LEVELS - 1)
     alpha = dr.maximum(MIN_ALPHA, roughness * roughness)
-    s, t = _frame(rho)
+    s, t = shading_frame(rho)
     n = PREFILTER_SAMPLES
 
     def body(i, total, weight):

@@ -9,10 +9,11 @@ the camera instead, with H the Chebyshev distance from the camera to the scene b
 distance, so every AO ray of every visible surface stays inside it.
 
 Build. For each cascade and each instance whose box meets it, the coarsest LOD cloud whose point spacing
-``ℓ = v_l s`` (s the instance's scale) is at most ``v_c / 2``: every one of its points, in world space, sets the bit
-of its voxel, ``scatter_reduce(Or)`` into 32-bit words. Where even level 0 is coarser than the voxel (ℓ > v_c), a
-point sets the k³ voxels about it, ``k = ⌈ℓ / v_c⌉``, so its share of the surface leaves no holes between its
-neighbours' voxels. Only the surface is marked, a shell about one voxel (k voxels) thick.
+``ℓ = v_l s`` (s the instance's scale) is at most ``v_c / 2`` (level 0 when none is that fine): every one of its
+points, in world space, sets the bit of its voxel, ``scatter_reduce(Or)`` into 32-bit words. Where even level 0 is
+coarser than the voxel (ℓ > v_c), a point sets the k³ voxels about it, ``k = ⌈ℓ / v_c⌉``, so its share of the
+surface leaves no holes between its neighbours' voxels. Only the surface is marked, a shell about one voxel
+(k voxels) thick.
 
 March (:meth:`VoxelCascades.blocked`). A ray from a surface point x with normal n is sampled at
 ``q = x + o_c n + t ω`` for t from ``t_start`` in steps of ``v_c / 2``, c the finest cascade that holds q; the offset
