@@ -17,11 +17,15 @@ Hierarchy. Consecutive runs of :data:`GROUP_SIZE` clusters (Hilbert order keeps 
 with the union of their boxes: the splatter culls groups first and looks at the clusters of the surviving ones.
 
 Packing (8 bytes per point). ``geometry``: the position quantised in the cluster's box to 6 bits per axis (bits
-0-17) and the octahedral normal at 7 bits per component (bits 18-31). ``material``: the field's own word
+0-17) and the octahedral normal in 7 bits per component (bits 18-31), on :data:`NORMAL_LEVELS` = 127 levels per
+component, an odd count: the grid holds 0 and ±1, so the six axes and the octahedron's edges decode exactly (on 128
+levels +y came back 0.455° off, at every pixel of a flat floor). ``material``: the field's own word
 (:func:`shared_scene.field.sparse.pack_material`: sRGB8 albedo, roughness8). Roughness travels in the material word,
 where it keeps 8 bits, rather than in the geometry word, where it would leave the normal 4 bits fewer.
-Decode errors: position ≤ half a quantisation step (box extent / 126 per axis); normal ≤ 1.9° (measured over
-200k random directions: 0.67° mean; :func:`decode_error` measures both on a cloud).
+Each normal takes the grid point that decodes nearest to it among the four around it (:func:`octahedral_quantise`).
+Decode errors: position ≤ half a quantisation step (box extent / 126 per axis); normal ≤ 1.3° (measured over
+200k random directions: 0.635° mean, 1.27° max, against 0.674° and 1.89° for rounding on 128 levels;
+:func:`decode_error` measures both on a cloud).
 """
 
 from __future__ import annotations
@@ -46,6 +50,7 @@ JUMP_BRICKS = 1
 NEWTON_STEPS = 3
 POSITION_BITS = 6
 NORMAL_BITS = 7
+NORMAL_LEVELS = (1 << NORMAL_BITS) - 1  # odd: the grid holds the axes (module docstring)
 
 
 @dataclass(frozen=True)
@@ -117,22 +122,40 @@ def octahedral_decode(e):
     return dr.normalize(Array3f(x, y, z))
 
 
-def _quantise(v, bits: int):
-    """v ∈ [0, 1] → UInt32 in [0, 2^bits - 1], rounded."""
-    top = float((1 << bits) - 1)
-    return UInt32(dr.round(dr.clip(v, 0.0, 1.0) * top))
+def _quantise(v, levels: int):
+    """v ∈ [0, 1] → UInt32 in [0, levels - 1], rounded."""
+    return UInt32(dr.round(dr.clip(v, 0.0, 1.0) * float(levels - 1)))
 
 
 def pack_geometry(position, normal, lo, hi):
-    """Position in the box [lo, hi] (6 bits per axis) and octahedral normal (7 bits per component) → UInt32."""
+    """Position in the box [lo, hi] (6 bits per axis) and octahedral normal (:data:`NORMAL_LEVELS` levels per
+    component) → UInt32."""
     u = (position - lo) / dr.maximum(hi - lo, 1e-30)
-    e = octahedral_encode(normal) * 0.5 + 0.5
-    word = _quantise(u.x, POSITION_BITS)
-    word |= _quantise(u.y, POSITION_BITS) << POSITION_BITS
-    word |= _quantise(u.z, POSITION_BITS) << (2 * POSITION_BITS)
-    word |= _quantise(e.x, NORMAL_BITS) << (3 * POSITION_BITS)
-    word |= _quantise(e.y, NORMAL_BITS) << (3 * POSITION_BITS + NORMAL_BITS)
+    positions = 1 << POSITION_BITS
+    word = _quantise(u.x, positions)
+    word |= _quantise(u.y, positions) << POSITION_BITS
+    word |= _quantise(u.z, positions) << (2 * POSITION_BITS)
+    q = octahedral_quantise(normal)
+    word |= q.x << (3 * POSITION_BITS)
+    word |= q.y << (3 * POSITION_BITS + NORMAL_BITS)
     return word
+
+
+def octahedral_quantise(n):
+    """The grid point (Array2u, each in [0, NORMAL_LEVELS − 1]) whose decoded normal is nearest to the unit normal
+    n, among the four around its octahedral coordinates (Cigolle et al. 2014's precise encoding): the mean error
+    drops below rounding's."""
+    e = (octahedral_encode(n) * 0.5 + 0.5) * float(NORMAL_LEVELS - 1)
+    lo = dr.clip(dr.floor(e), 0.0, NORMAL_LEVELS - 2.0)
+    best, best_cos = _m.Array2u(UInt32(lo.x), UInt32(lo.y)), Float(-2.0)
+    for dx in (0, 1):
+        for dy in (0, 1):
+            g = Array2f(lo.x + dx, lo.y + dy)
+            cos = dr.dot(octahedral_decode(g * (2.0 / (NORMAL_LEVELS - 1)) - 1.0), n)
+            better = cos > best_cos
+            best = dr.select(better, _m.Array2u(UInt32(g.x), UInt32(g.y)), best)
+            best_cos = dr.select(better, cos, best_cos)
+    return best
 
 
 def geometry_fields(word):
@@ -141,7 +164,8 @@ def geometry_fields(word):
     pmask, nmask = (1 << POSITION_BITS) - 1, (1 << NORMAL_BITS) - 1
     q = Array3f(*(Float((word >> (a * POSITION_BITS)) & pmask) for a in range(3)))
     shift = 3 * POSITION_BITS
-    e = Array2f(Float((word >> shift) & nmask), Float((word >> (shift + NORMAL_BITS)) & nmask)) * (2.0 / nmask) - 1.0
+    e = Array2f(Float((word >> shift) & nmask), Float((word >> (shift + NORMAL_BITS)) & nmask))
+    e = e * (2.0 / (NORMAL_LEVELS - 1)) - 1.0
     return q, octahedral_decode(e)
 
 

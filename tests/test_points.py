@@ -17,8 +17,10 @@ from realtime.points import (
     POSITION_BITS,
     build,
     decode_error,
+    geometry_fields,
     octahedral_decode,
     octahedral_encode,
+    pack_geometry,
 )
 from shared_scene.backend import array_module
 from shared_scene.field import EditTable, evaluate, evaluate_points
@@ -164,6 +166,27 @@ def test_octahedral_normals_cover_the_sphere():
     n = Array3f(*(Float(np.ascontiguousarray(v[:, i], dtype=np.float32)) for i in range(3)))
     back = np3(octahedral_decode(octahedral_encode(n)))
     assert np.abs(back - v).max() < 1e-5
+
+
+def packed_normals(v: np.ndarray) -> np.ndarray:
+    """Unit normals (N, 3) through :func:`pack_geometry` and back."""
+    n = Array3f(*(Float(np.ascontiguousarray(v[:, i], dtype=np.float32)) for i in range(3)))
+    origin = Array3f(0.0, 0.0, 0.0)
+    _, back = geometry_fields(pack_geometry(origin + 0.5, n, origin, origin + 1.0))
+    return np3(back)
+
+
+def test_packed_normals_keep_the_axes_exactly_and_err_less_than_rounding():
+    """The six axes decode exactly (a flat floor's normal is +y, not 0.455° off as on 128 levels); over 200k random
+    directions the error is at most 1.3° and its mean below 0.674°, what rounding on 128 levels gave (measured
+    0.635° and 1.27°)."""
+    axes = np.concatenate([np.eye(3), -np.eye(3)])
+    assert np.array_equal(packed_normals(axes), axes)
+    rng = np.random.default_rng(0)
+    v = rng.normal(size=(200_000, 3))
+    v /= np.linalg.norm(v, axis=1, keepdims=True)
+    angle = np.degrees(np.arccos(np.clip((packed_normals(v) * v).sum(1), -1.0, 1.0)))
+    assert angle.max() < 1.3 and angle.mean() < 0.674, (angle.max(), angle.mean())
 
 
 def test_each_level_is_its_own_evaluation():

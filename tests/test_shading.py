@@ -71,8 +71,8 @@ def test_the_lit_slab_is_the_bsdf_times_the_irradiance():
 def test_direct_light_agrees_with_the_reference_direct_stage(light):
     """Against the ground truth's ``direct.light_0`` of the same scene: the mean over the face within four standard
     errors of the reference plus 1.5 % (the realtime material travels as 8-bit sRGB albedo and roughness). The
-    slab is rough on purpose: at roughness 0.3 the 7-bit octahedral normal (a 0.65° tilt here) moves the GGX
-    highlight enough to brighten the face by 3-6 %, a real bias of the packing that the scores are there to report."""
+    face's normal, +z, decodes exactly (realtime.points: an odd number of octahedral levels); on the 128 levels of
+    before it came back tilted 0.65°, which at roughness 0.3 brightened the face by 3-6 %."""
     scene = slab_scene(light)
     frames = render_frames(scene, FrameSettings(jitter=False))
     ref = render_reference(scene, ReferenceSettings(spp=16, seeds=4, mesh_factor=1.0), Path("."))
