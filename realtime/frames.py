@@ -101,6 +101,7 @@ def render_frames(
             )
             layers.append(run_layers)
             seen.append(planes)
+        gbuffers[-1] = gbuffers[-1].without_device()
         timing.append(times.ms)
     meta = frame_meta(scene, points, settings, seed, runs, frame)
     return Frames(gbuffers, {**meta, "timing_ms": timing}, layers=layers, visibility=seen if any(seen) else [])
@@ -134,7 +135,7 @@ def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int
         with times("ao"):
             images["AO"] = dr.zeros(Float, gb.depth.size)
             if drawn:
-                view = ScreenView.of(surface, np.where(gb.coverage, gb.depth, np.inf), scene, settings, seed, frame)
+                view = ScreenView.of(surface, scene, settings, seed, frame)
                 far = cascades if settings.ao_trace != "zbuffer" else None
                 occlusion = ambient_occlusion(surface, view, settings, far, sky, medium, seed, frame)
                 images["AO"] = surface.image(occlusion.ao)
@@ -150,7 +151,7 @@ def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int
             with times("fog.sky_probes"):
                 probes = sky_probes(scene, medium, sky, cascades, settings, seed, frame)
         with times("fog"):
-            out["fog"] = fog_layer(gb, scene, medium, settings, maps, seed, frame, probes)
+            out["fog"] = fog_layer(surface, scene, medium, settings, maps, seed, frame, probes)
             out["radiance"] = out["radiance"] + out["fog"]
     planes = {}
     if drawn and visibility:

@@ -4,10 +4,15 @@ EXR channels (``gbuffer_<k>.exr``, run k, :mod:`realtime.io`): ``Z`` (view depth
 where uncovered), ``N.X N.Y N.Z`` (world normal), ``albedo.R albedo.G albedo.B`` (linear), ``roughness``, ``coverage``
 (0/1), and ``instance`` and ``point`` as exact UINT channels (``NO_ID`` where uncovered). The names match the ground
 truth's AOV channels (:mod:`offline.reference`), so a comparison reads both the same way.
+
+A gbuffer fresh from the resolve also holds its images on the device (``device``: ``coverage`` Bool, ``depth`` and
+``roughness`` Float, ``position``, ``normal`` and ``albedo`` Array3f, each over the H·W pixels), so the lit frame
+reads them without uploading the NumPy copies again; one read back from a file has none.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +33,11 @@ class GBuffer:
     coverage: np.ndarray  # (H, W) bool
     stats: dict = field(default_factory=dict)
     position: np.ndarray | None = None  # (H, W, 3) world position of the depth, for shading; not stored in the EXR
+    device: dict | None = field(default=None, repr=False, compare=False)  # the resolve's own device arrays (below)
+
+    def without_device(self) -> GBuffer:
+        """This gbuffer without its device arrays (to keep past frames from holding device memory)."""
+        return dataclasses.replace(self, device=None)
 
     def channels(self) -> dict[str, np.ndarray]:
         """The EXR planes (module docstring), as the file stores them."""

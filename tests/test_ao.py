@@ -74,9 +74,7 @@ def test_open_ground_is_unoccluded_exactly(trace):
         assert np.all(layers["AO"][gb.coverage] == 1.0)
     points = SplatScene.of(build_points(scene))
     surface = Surface.of(frames.runs[0])
-    view = ScreenView.of(
-        surface, np.where(frames.runs[0].coverage, frames.runs[0].depth, np.inf), scene, settings, 0, 0
-    )
+    view = ScreenView.of(surface, scene, settings, 0, 0)
     cascades = voxel_cascades(points, scene, settings.ao_cascades, settings.ao_cascade_size, REACH)
     occlusion = ambient_occlusion(surface, view, settings, cascades, sky_of(scene), None, 0, 0)
     sky = np.stack([c.numpy() for c in occlusion.sky], -1)

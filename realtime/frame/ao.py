@@ -94,12 +94,12 @@ class ScreenView:
     jitter: tuple  # (jx, jy) as opaque Floats
 
     @classmethod
-    def of(cls, surface: Surface, depth, scene: Scene, settings: FrameSettings, seed: int, frame: int) -> ScreenView:
+    def of(cls, surface: Surface, scene: Scene, settings: FrameSettings, seed: int, frame: int) -> ScreenView:
         cam = CameraFrame.of(scene.camera)
         jitter = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
         h, w = surface.shape
         return cls(
-            device_array(depth.ravel()),
+            surface.depth,
             (w, h),
             tuple(opaque_vector(v) for v in (cam.position, cam.forward, cam.right, cam.up)),
             (dr.opaque(Float, cam.tan_half_fov * cam.aspect), dr.opaque(Float, cam.tan_half_fov)),

@@ -44,7 +44,7 @@ import numpy as np
 from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
-from shared_scene.field import device_array, opaque_vector
+from shared_scene.field import opaque_vector
 from shared_scene.fog import box_span
 from shared_scene.scene import Scene
 
@@ -265,18 +265,18 @@ def pixel_rays(scene: Scene, shape: tuple[int, int], settings, seed: int, frame:
 
 
 def fog_layer(
-    gbuffer, scene: Scene, medium: Medium, settings, maps: dict, seed: int, frame: int, probes=None
+    surface, scene: Scene, medium: Medium, settings, maps: dict, seed: int, frame: int, probes=None
 ) -> np.ndarray:
-    """The ``fog`` layer (H, W, 3) of one run in ``medium`` (the scene's at the frame's time, :meth:`Medium.of`;
-    module docstring): every pixel's camera ray (through its sample position, to its surface or escaping), each
-    light's single scattering along it, visibility from ``maps`` ({light index: :class:`.shadows.LightMaps`}; a
-    light without maps is unshadowed), and the sky's from ``probes`` (:class:`.sky_probes.SkyProbes`; None: no
-    sky in the fog)."""
-    h, w = gbuffer.depth.shape
+    """The ``fog`` layer (H, W, 3) of one run (its :class:`.surface.Surface`) in ``medium`` (the scene's at the
+    frame's time, :meth:`Medium.of`; module docstring): every pixel's camera ray (through its sample position, to
+    its surface or escaping), each light's single scattering along it, visibility from ``maps`` ({light index:
+    :class:`.shadows.LightMaps`}; a light without maps is unshadowed), and the sky's from ``probes``
+    (:class:`.sky_probes.SkyProbes`; None: no sky in the fog)."""
+    h, w = surface.shape
     pixel = dr.arange(UInt32, w * h)
     o, ray, forward = pixel_rays(scene, (h, w), settings, seed, frame)
     d = dr.normalize(ray)
-    depth = device_array(np.where(gbuffer.coverage, gbuffer.depth, np.inf))
+    depth = surface.depth
     t0, t1 = medium.span(o, d, depth * dr.norm(ray))
     keys = run_keys(seed, frame)
     total = dr.zeros(Array3f, w * h)

@@ -20,7 +20,7 @@ Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
 @dataclass(frozen=True)
 class Surface:
     """Per covered pixel, in row-major order: its index (UInt32), world position, unit normal, view depth, albedo
-    and roughness; ``shape`` (H, W) of the image they came from."""
+    and roughness; ``shape`` (H, W) of the image they came from, and its z-buffer ``depth``."""
 
     pixel: object
     p: object
@@ -29,27 +29,29 @@ class Surface:
     albedo: object
     roughness: object
     shape: tuple[int, int]
+    depth: object  # Float over all H·W pixels: the view depth, ∞ where nothing is drawn (the z-buffer)
 
     @classmethod
     def of(cls, gbuffer: GBuffer) -> Surface:
-        """The covered pixels of ``gbuffer``: its images uploaded whole and gathered on the device."""
-        pixel = dr.compress(device_array(gbuffer.coverage, _m.Bool))
+        """The covered pixels of ``gbuffer``, gathered on the device from its device images (uploaded from its NumPy
+        ones where it has none)."""
+        images = gbuffer.device or device_images(gbuffer)
+        pixel = dr.compress(images["coverage"])
 
-        def covered(image):
-            if image.ndim == 3:
-                return dr.gather(Array3f, device_points(image.reshape(-1, 3)), pixel)
-            return dr.gather(Float, device_array(image), pixel)
+        def covered(name):
+            return dr.gather(type(images[name]), images[name], pixel)
 
         out = cls(
             pixel,
-            covered(gbuffer.position),
-            dr.normalize(covered(gbuffer.normal)),
-            covered(gbuffer.depth),
-            covered(gbuffer.albedo),
-            covered(gbuffer.roughness),
+            covered("position"),
+            dr.normalize(covered("normal")),
+            covered("depth"),
+            covered("albedo"),
+            covered("roughness"),
             gbuffer.depth.shape,
+            dr.select(images["coverage"], images["depth"], dr.inf),
         )
-        dr.eval(out.pixel, out.p, out.n, out.z, out.albedo, out.roughness)
+        dr.eval(out.pixel, out.p, out.n, out.z, out.albedo, out.roughness, out.depth)
         return out
 
     @property
@@ -73,3 +75,11 @@ def to_numpy(image, shape: tuple[int, int]) -> np.ndarray:
     if isinstance(image, Float):
         return image.numpy().reshape(h, w)
     return dr.ravel(image).numpy().reshape(h, w, 3)
+
+
+def device_images(gbuffer: GBuffer) -> dict:
+    """The gbuffer's images uploaded to the device, as :attr:`GBuffer.device` holds them."""
+    out = {"coverage": device_array(gbuffer.coverage, _m.Bool)}
+    out.update({k: device_points(getattr(gbuffer, k).reshape(-1, 3)) for k in ("position", "normal", "albedo")})
+    out.update({k: device_array(getattr(gbuffer, k)) for k in ("depth", "roughness")})
+    return out

@@ -85,7 +85,8 @@ def resolve(
     dr.eval(*channels.values())
     images = {k: v.numpy().reshape(h, w) for k, v in channels.items() if not isinstance(v, Array3f)}
     images.update({k: dr.ravel(v).numpy().reshape(h, w, 3) for k, v in channels.items() if isinstance(v, Array3f)})
-    return GBuffer(**images, stats={"covered_pixels": int(images["coverage"].sum())})
+    device = {k: channels[k] for k in ("coverage", "depth", "position", "normal", "albedo", "roughness")}
+    return GBuffer(**images, stats={"covered_pixels": int(images["coverage"].sum())}, device=device)
 
 
 def resolve_depth(points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible, buffer):
