@@ -8,8 +8,11 @@ its albedo and roughness are the trilinear blend of the corners' materials.
 
 Clusters. Points are sorted by the Hilbert index of their voxel, which puts the 4³ bricks in Hilbert order and the
 points of a brick on the curve's run through it. The order is cut into runs of consecutive bricks in which each
-brick touches the previous one (Chebyshev distance 1 in brick units); a jump starts a new run, and each run is cut
-into clusters of :data:`CLUSTER_SIZE` points (the last one partially filled), so a cluster never spans a jump.
+brick lies within :data:`JUMP_BRICKS` = 2 of the previous one (Chebyshev distance in brick units); a longer jump
+starts a new run, and each run is cut into clusters of :data:`CLUSTER_SIZE` points (the last one partially filled),
+so a cluster never spans a jump. (Within 1 brick, head_1k's clusters were 53 % full on average; within 2, 74 %:
+12,587 clusters instead of 17,516 at 512, splatting 8 % faster, for boxes that quantise positions to 0.097 voxels
+mean, 0.38 max, instead of 0.082 and 0.28.)
 A cluster stores its bounding box and its normal cone (axis = normalised mean normal, ``cone_cos`` = the smallest
 ``dot(n, axis)`` over its points).
 
@@ -46,7 +49,7 @@ Float, UInt32, Bool, Array3f, Array2f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f
 
 CLUSTER_SIZE = 256
 GROUP_SIZE = 32  # clusters per group of the culling hierarchy
-JUMP_BRICKS = 1
+JUMP_BRICKS = 2
 NEWTON_STEPS = 3
 POSITION_BITS = 6
 NORMAL_BITS = 7
