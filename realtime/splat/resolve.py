@@ -24,38 +24,38 @@ GRAZING_SLOPE = 8.0  # the resolve trusts a splat's tangent plane up to this dep
 
 
 def winners(points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer):
-    """Per pixel of the buffer, lazily: whether it is covered, the winning (instance, point), its world normal,
-    albedo and roughness, the pixel's ray (depth 1 along the view's axis), and the depth where the ray meets the
-    point's tangent plane (module docstring)."""
-    covered = buffer != UInt64(EMPTY)
-    slot = UInt32(buffer & UInt64(NO_ID))
-    point_depth = dr.reinterpret_array(Float, UInt32(buffer >> 32))
-    lane = dr.gather(UInt32, visible.index, slot // CLUSTER_SIZE, covered)
-    inst = dr.gather(UInt32, visible.lanes.instance, lane, covered)
-    cluster = dr.gather(UInt32, visible.lanes.index, lane, covered)
-    point = dr.gather(UInt32, points.cluster_begin, cluster, covered) + slot % CLUSTER_SIZE
-    position, normal, albedo, roughness = decode(points, point, cluster, covered)
+    """Per covered pixel of the buffer (``pixel``, their indices), lazily: the winning (instance, point), its world
+    normal, albedo and roughness, the pixel's ray (depth 1 along the view's axis), and the depth where the ray meets
+    the point's tangent plane (module docstring). Only the covered pixels are resolved."""
+    pixel = dr.compress(buffer != UInt64(EMPTY))
+    key = dr.gather(UInt64, buffer, pixel)
+    slot = UInt32(key & UInt64(NO_ID))
+    point_depth = dr.reinterpret_array(Float, UInt32(key >> 32))
+    lane = dr.gather(UInt32, visible.index, slot // CLUSTER_SIZE)
+    inst = dr.gather(UInt32, visible.lanes.instance, lane)
+    cluster = dr.gather(UInt32, visible.lanes.index, lane)
+    point = dr.gather(UInt32, points.cluster_begin, cluster) + slot % CLUSTER_SIZE
+    position, normal, albedo, roughness = decode(points, point, cluster)
     normal = apply(poses.rotation_rows(inst), normal)
     world = poses.to_world(inst, position)
     w, h = view.frame.width, view.frame.height
-    pixel = dr.arange(UInt32, w * h)
     sx = ((Float(pixel % w) + 0.5 - view.jitter[0]) * (2.0 / w) - 1.0) * view.tx
     sy = (1.0 - (Float(pixel // w) + 0.5 - view.jitter[1]) * (2.0 / h)) * view.ty
     ray = view.vec("forward") + sx * view.vec("right") + sy * view.vec("up")  # depth 1 along forward
     plane_depth = dr.dot(world - view.vec("position"), normal) / dr.dot(ray, normal)
-    s_l = dr.gather(Float, points.cluster_voxel, cluster, covered) * dr.gather(Float, poses.scale, inst, covered)
+    s_l = dr.gather(Float, points.cluster_voxel, cluster) * dr.gather(Float, poses.scale, inst)
     side = splat_side(s_l * view.f_px / point_depth, settings.footprint, view)
     reach = GRAZING_SLOPE * Float(side) * point_depth / view.f_px
     near = point_depth if view.caster else point_depth - reach  # a caster's splat is never nearer than its point
     depth = dr.select(dr.isfinite(plane_depth), dr.clip(plane_depth, near, point_depth + reach), point_depth)
-    return Winners(covered, inst, point, normal, albedo, roughness, ray, depth)
+    return Winners(pixel, inst, point, normal, albedo, roughness, ray, depth)
 
 
 @dataclass(frozen=True)
 class Winners:
-    """:func:`winners`, each a lazy device array over the pixels."""
+    """:func:`winners`, each a lazy device array over the covered pixels ``pixel``."""
 
-    covered: object
+    pixel: object
     instance: object
     point: object
     normal: object
@@ -71,17 +71,22 @@ def resolve(
     """The gbuffer of the winning keys (module docstring)."""
     w, h = size
     win = winners(points, settings, view, poses, visible, buffer)
-    covered = win.covered
-    channels = {
-        "position": dr.select(covered, view.vec("position") + win.depth * win.ray, 0.0),
-        "depth": dr.select(covered, win.depth, 0.0),
-        "normal": dr.select(covered, win.normal, 0.0),
-        "albedo": dr.select(covered, win.albedo, 0.0),
-        "roughness": dr.select(covered, win.roughness, 0.0),
-        "instance": dr.select(covered, win.instance, NO_ID),
-        "point": dr.select(covered, win.point, NO_ID),
-        "coverage": covered,
+    if not dr.width(win.pixel):
+        return empty_gbuffer(w, h)
+    values = {
+        "position": view.vec("position") + win.depth * win.ray,
+        "depth": win.depth,
+        "normal": win.normal,
+        "albedo": win.albedo,
+        "roughness": win.roughness,
+        "instance": win.instance,
+        "point": win.point,
+        "coverage": dr.full(_m.Bool, True, dr.width(win.pixel)),
     }
+    channels = {}
+    for name, value in values.items():
+        channels[name] = dr.full(type(value), NO_ID if name in ("instance", "point") else 0, w * h)
+        dr.scatter(channels[name], value, win.pixel)
     dr.eval(*channels.values())
     images = {k: v.numpy().reshape(h, w) for k, v in channels.items() if not isinstance(v, Array3f)}
     images.update({k: dr.ravel(v).numpy().reshape(h, w, 3) for k, v in channels.items() if isinstance(v, Array3f)})
@@ -92,7 +97,10 @@ def resolve(
 def resolve_depth(points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible, buffer):
     """The winning keys' depths alone, ∞ where nothing is drawn: a shadow map's texels, left on the device."""
     win = winners(points, settings, view, poses, visible, buffer)
-    return dr.select(win.covered, win.depth, dr.inf)
+    out = dr.full(Float, dr.inf, dr.width(buffer))
+    if dr.width(win.pixel):
+        dr.scatter(out, win.depth, win.pixel)
+    return out
 
 
 def empty_gbuffer(w: int, h: int) -> GBuffer:
