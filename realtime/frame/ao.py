@@ -36,12 +36,12 @@ from dataclasses import dataclass
 import drjit as dr
 
 from shared_scene.backend import array_module
-from shared_scene.camera import CameraFrame
-from shared_scene.field import device_array, opaque_vector
+from shared_scene.field import device_array
 from shared_scene.scene import Scene
 
-from ..sampling import frame_jitter, mix, run_keys, uniform
+from ..sampling import mix, run_keys, uniform
 from ..settings import FrameSettings
+from ..splat.view import View
 from .fog import Medium
 from .shading import shading_frame
 from .sky import Sky
@@ -84,48 +84,36 @@ def ao_directions(surface: Surface, rays: int, seed: int, frame: int):
 
 @dataclass(frozen=True)
 class ScreenView:
-    """The z-buffer as the march sees it: depth per pixel (∞ where empty) and the camera that projects into it,
-    jitter included, all opaque."""
+    """The z-buffer as the march sees it: the surface's depth per pixel (∞ where empty) and the splatter's view of
+    the camera that projects into it, jitter included."""
 
     depth: object  # Float, H·W
-    size: tuple[int, int]  # (W, H)
-    eye: tuple  # (position, forward, right, up) as opaque Array3f
-    scale: tuple  # (tan(fov/2) · W/H, tan(fov/2)) as opaque Floats
-    jitter: tuple  # (jx, jy) as opaque Floats
+    view: View
 
     @classmethod
     def of(cls, surface: Surface, scene: Scene, settings: FrameSettings, seed: int, frame: int) -> ScreenView:
-        cam = CameraFrame.of(scene.camera)
-        jitter = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
-        h, w = surface.shape
-        return cls(
-            surface.depth,
-            (w, h),
-            tuple(opaque_vector(v) for v in (cam.position, cam.forward, cam.right, cam.up)),
-            (dr.opaque(Float, cam.tan_half_fov * cam.aspect), dr.opaque(Float, cam.tan_half_fov)),
-            tuple(dr.opaque(Float, v) for v in jitter),
-        )
+        return cls(surface.depth, View.of(scene, settings, seed, frame))
 
     def footprint(self, z):
         """A pixel's size in metres at view depth z."""
-        return z * self.scale[1] * (2.0 / self.size[1])
+        return z / self.view.f_px
 
     def blocked(self, x, n, d, t_end, steps: int, jitter, thickness: float, depth_bias: float):
         """Whether each ray from x (normal n, direction d) is blocked by the z-buffer over [ε, t_end] (module
         docstring, Near range)."""
-        w, h = self.size
-        o, forward, right, up = self.eye
+        view = self.view
+        w, h = view.frame.width, view.frame.height
+        o, forward, right, up = (view.vec(name) for name in ("position", "forward", "right", "up"))
         eps = self.footprint(dr.dot(x - o, forward))
         origin = x + eps * n
         span = dr.maximum(t_end - eps, 0.0)
 
         def body(i, hit):
             t = eps + (Float(i) + jitter) * span / steps
-            q = origin + t * d
-            rel = q - o
+            rel = origin + t * d - o
             z = dr.dot(rel, forward)
-            px = (dr.dot(rel, right) / (z * self.scale[0]) + 1.0) * (0.5 * w) + self.jitter[0]
-            py = (1.0 - dr.dot(rel, up) / (z * self.scale[1])) * (0.5 * h) + self.jitter[1]
+            px = (dr.dot(rel, right) / (z * view.tx) + 1.0) * (0.5 * w) + view.jitter[0]
+            py = (1.0 - dr.dot(rel, up) / (z * view.ty)) * (0.5 * h) + view.jitter[1]
             on = (z > 0.0) & (px >= 0.0) & (py >= 0.0) & (px < w) & (py < h)
             zb = dr.gather(Float, self.depth, UInt32(Int32(py)) * w + UInt32(Int32(px)), on)
             front = (z > zb + depth_bias * self.footprint(zb)) & (z < zb + thickness)
@@ -155,10 +143,9 @@ def ambient_occlusion(
     far = far and cascades is not None
     reach_d = dr.opaque(Float, reach)
     handoff = dr.zeros(Float, dr.width(k))
-    if screen:
-        handoff = dr.minimum(reach_d, settings.ao_handoff * cascades.finest_voxel(x)) if far else reach_d
     hit = dr.zeros(Bool, dr.width(k))
     if screen:
+        handoff = dr.minimum(reach_d, settings.ao_handoff * cascades.finest_voxel(x)) if far else reach_d
         hit = view.blocked(x, n, d, handoff, settings.ao_screen_steps, jitter, settings.ao_thickness,
                            settings.ao_depth_bias)  # fmt: skip
     if far:

@@ -33,7 +33,7 @@ def environment_light(
     out = dr.zeros(Array3f, surface.shape[0] * surface.shape[1])
     if occlusion is not None:
         out = surface.image(_surface_light(surface, scene, sky, occlusion, medium))
-    o, ray, _ = pixel_rays(scene, surface.shape, settings, seed, frame)
+    o, ray, _ = pixel_rays(scene, settings, seed, frame)
     empty = dr.full(_m.Bool, True, dr.width(ray.x))
     if surface.count:
         dr.scatter(empty, False, surface.pixel)

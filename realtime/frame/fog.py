@@ -43,12 +43,11 @@ import numpy as np
 
 from shared_scene import lights
 from shared_scene.backend import array_module
-from shared_scene.camera import CameraFrame
-from shared_scene.field import opaque_vector
 from shared_scene.fog import box_span
 from shared_scene.scene import Scene
 
-from ..sampling import frame_jitter, run_keys, uniform
+from ..sampling import run_keys, uniform
+from ..splat.view import View
 from .cascades import scene_box
 
 _m = array_module()
@@ -250,18 +249,12 @@ def surface_transmittance(medium: Medium, light, eye, p, towards):
     return camera * medium.transmittance(p, towards, dr.norm(Array3f(*(float(v) for v in light.position)) - p))
 
 
-def pixel_rays(scene: Scene, shape: tuple[int, int], settings, seed: int, frame: int):
-    """(eye, ray, forward) of every pixel's camera ray through its sample position (the pixel centre less the
-    frame's jitter): ``ray`` reaches depth 1 along the view axis, as the splatter's resolve; all opaque."""
-    h, w = shape
-    eye = CameraFrame.of(scene.camera)
-    jx, jy = frame_jitter(seed, frame) if settings.jitter else (0.0, 0.0)
-    pixel = dr.arange(UInt32, w * h)
-    jx, jy, tx, ty = (dr.opaque(Float, v) for v in (jx, jy, eye.tan_half_fov * eye.aspect, eye.tan_half_fov))
-    sx = ((Float(pixel % w) + 0.5 - jx) * (2.0 / w) - 1.0) * tx
-    sy = (1.0 - (Float(pixel // w) + 0.5 - jy) * (2.0 / h)) * ty
-    o, forward, right, up = (opaque_vector(v) for v in (eye.position, eye.forward, eye.right, eye.up))
-    return o, forward + sx * right + sy * up, forward
+def pixel_rays(scene: Scene, settings, seed: int, frame: int):
+    """(eye, ray, forward) of every pixel's camera ray through its sample position, as the splatter's resolve
+    (:meth:`realtime.splat.view.View.pixel_ray`: ``ray`` reaches depth 1 along the view axis); all opaque."""
+    view = View.of(scene, settings, seed, frame)
+    pixel = dr.arange(UInt32, view.frame.width * view.frame.height)
+    return view.vec("position"), view.pixel_ray(pixel), view.vec("forward")
 
 
 def fog_layer(
@@ -274,7 +267,7 @@ def fog_layer(
     (:class:`.sky_probes.SkyProbes`; None: no sky in the fog)."""
     h, w = surface.shape
     pixel = dr.arange(UInt32, w * h)
-    o, ray, forward = pixel_rays(scene, (h, w), settings, seed, frame)
+    o, ray, forward = pixel_rays(scene, settings, seed, frame)
     d = dr.normalize(ray)
     depth = surface.depth
     t0, t1 = medium.span(o, d, depth * dr.norm(ray))

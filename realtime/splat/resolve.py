@@ -38,10 +38,7 @@ def winners(points: SplatScene, settings: FrameSettings, view: View, poses: Inst
     position, normal, albedo, roughness = decode(points, point, cluster)
     normal = apply(poses.rotation_rows(inst), normal)
     world = poses.to_world(inst, position)
-    w, h = view.frame.width, view.frame.height
-    sx = ((Float(pixel % w) + 0.5 - view.jitter[0]) * (2.0 / w) - 1.0) * view.tx
-    sy = (1.0 - (Float(pixel // w) + 0.5 - view.jitter[1]) * (2.0 / h)) * view.ty
-    ray = view.vec("forward") + sx * view.vec("right") + sy * view.vec("up")  # depth 1 along forward
+    ray = view.pixel_ray(pixel)
     plane_depth = dr.dot(world - view.vec("position"), normal) / dr.dot(ray, normal)
     s_l = dr.gather(Float, points.cluster_voxel, cluster) * dr.gather(Float, poses.scale, inst)
     side = splat_side(s_l * view.f_px / point_depth, settings.footprint, view)

@@ -70,6 +70,14 @@ class View:
     def vec(self, name: str):
         return Array3f(*(dr.opaque(Float, float(x)) for x in getattr(self.frame, name)))
 
+    def pixel_ray(self, pixel):
+        """The camera rays through the pixels' sample positions (each centre less the frame's jitter), reaching
+        depth 1 along the forward axis (unnormalised)."""
+        w, h = self.frame.width, self.frame.height
+        sx = ((Float(pixel % w) + 0.5 - self.jitter[0]) * (2.0 / w) - 1.0) * self.tx
+        sy = (1.0 - (Float(pixel // w) + 0.5 - self.jitter[1]) * (2.0 / h)) * self.ty
+        return self.vec("forward") + sx * self.vec("right") + sy * self.vec("up")
+
     def coc_world(self, depth):
         """Lateral displacement, in metres at ``depth``, of a thin lens's largest circle of confusion there."""
         return self.aperture * dr.abs(depth - self.focus) / self.focus
