@@ -44,6 +44,12 @@ def fresnel_dielectric(cos_i, eta: float):
     return dr.select(cos_t_sqr <= 0.0, 1.0, dr.select(cos_i_abs == 0.0, 1.0, r))
 
 
+def ggx_d(h, alpha):
+    """The GGX distribution ``D = 1 / (π α² ((h_x/α)² + (h_y/α)² + h_z²)²)`` of local half vectors h."""
+    t = dr.square(h.x / alpha) + dr.square(h.y / alpha) + dr.square(h.z)
+    return 1.0 / (math.pi * alpha * alpha * t * t)
+
+
 def _smith_g1(v, h, alpha):
     tan2 = (v.x * v.x + v.y * v.y) / (v.z * v.z)
     g1 = 2.0 / (1.0 + dr.sqrt(1.0 + alpha * alpha * tan2))
@@ -65,8 +71,7 @@ def principled_lobes(wi, wo, roughness):
     alpha = dr.maximum(MIN_ALPHA, roughness * roughness)
     h = dr.normalize(wi + wo)
     h = dr.select(h.z < 0.0, -h, h)
-    t = dr.square(h.x / alpha) + dr.square(h.y / alpha) + dr.square(h.z)
-    d = 1.0 / (math.pi * alpha * alpha * t * t)
+    d = ggx_d(h, alpha)
     d = dr.select(d * h.z > 1e-20, d, 0.0)
     g = _smith_g1(wi, h, alpha) * _smith_g1(wo, h, alpha)
     specular = fresnel_dielectric(dr.dot(wi, h), ETA) * d * g / (4.0 * cos_i)

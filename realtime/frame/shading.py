@@ -41,21 +41,15 @@ def to_local(v, s, t, n):
     return Array3f(dr.dot(v, s), dr.dot(v, t), dr.dot(v, n))
 
 
-def view_directions(surface: Surface, scene: Scene):
-    """(s, t, ωi): each pixel's tangent frame and the local direction towards the eye."""
-    s, t = shading_frame(surface.n)
-    eye = opaque_vector(scene.camera.position)
-    return s, t, to_local(dr.normalize(eye - surface.p), s, t, surface.n)
-
-
 def direct_light(surface: Surface, scene: Scene, visibility: dict | None = None, medium: Medium | None = None) -> dict:
     """``direct.light_<i>`` of each light and their sum ``radiance`` over the covered pixels of ``surface``, as
     device images (:meth:`Surface.image`, 0 where nothing is drawn); ``visibility[k]`` multiplies light k where
     given (:func:`realtime.frame.shadows.visibilities`); in a ``medium``, so does what the fog leaves of the light on
     its way to the surface and on to the eye (:func:`realtime.frame.fog.surface_transmittance`)."""
-    s, t, wi = view_directions(surface, scene)
     p, n = surface.p, surface.n
     eye = opaque_vector(scene.camera.position)
+    s, t = shading_frame(n)
+    wi = to_local(dr.normalize(eye - p), s, t, n)
     layers, total = {}, dr.zeros(Array3f, surface.count)
     for k, light in enumerate(scene.lights):
         towards, received = lights.incident(light, p)

@@ -34,7 +34,7 @@ import drjit as dr
 import numpy as np
 
 from shared_scene.backend import array_module
-from shared_scene.bsdf import MIN_ALPHA, principled_lobes
+from shared_scene.bsdf import MIN_ALPHA, ggx_d, principled_lobes
 from shared_scene.field import device_points
 from shared_scene.lights import environment_latlong, latlong_directions
 from shared_scene.scene import Scene
@@ -180,9 +180,7 @@ def albedo_table():
         m = ggx_half_vector(u1, u2, alpha)
         wo = 2.0 * dr.dot(wi, m) * m - wi
         _, f_s = principled_lobes(wi, wo, roughness)
-        t = dr.square(m.x / alpha) + dr.square(m.y / alpha) + dr.square(m.z)
-        d = 1.0 / (math.pi * alpha * alpha * t * t)
-        pdf = d * m.z / (4.0 * dr.abs(dr.dot(wo, m)))
+        pdf = ggx_d(m, alpha) * m.z / (4.0 * dr.abs(dr.dot(wo, m)))
         specular = specular + dr.select((wo.z > 0.0) & (pdf > 0.0), f_s / pdf, 0.0)
         return i + 1, diffuse, specular
 

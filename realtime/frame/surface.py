@@ -58,12 +58,11 @@ class Surface:
     def count(self) -> int:
         return dr.width(self.pixel)
 
-    def image(self, values, background=0.0):
+    def image(self, values, background: float = 0.0):
         """Per-pixel ``values`` (Array3f or Float) scattered into a device image of the full frame, ``background``
-        elsewhere (a value, or a full-frame array of the same type)."""
+        elsewhere."""
         h, w = self.shape
-        kind = type(values)
-        out = dr.full(kind, background, h * w) if isinstance(background, float) else kind(background)
+        out = dr.full(type(values), background, h * w)
         dr.scatter(out, values, self.pixel)
         return out
 

@@ -76,9 +76,7 @@ class VoxelCascades:
         pitch = dr.full(Float, float(self.voxel[-1]), dr.width(x))
         for c in reversed(range(self.count - 1)):
             g = (x - opaque_vector(self.lo[c])) / dr.opaque(Float, float(self.voxel[c]))
-            s = self.size
-            on = (g.x >= 0) & (g.y >= 0) & (g.z >= 0) & (g.x < s) & (g.y < s) & (g.z < s)
-            pitch = dr.select(on, dr.opaque(Float, float(self.voxel[c])), pitch)
+            pitch = dr.select(_inside(g, self.size), dr.opaque(Float, float(self.voxel[c])), pitch)
         return pitch
 
     def blocked(self, x, n, d, t_start, t_end, hit=None, step: float = STEP):
@@ -95,7 +93,7 @@ class VoxelCascades:
             pitch = dr.zeros(Float, dr.width(t))
             for c in reversed(range(count)):
                 g = (x + n * (LIFT * voxel[c]) + d * t - lo[c]) / voxel[c]
-                on = (g.x >= 0) & (g.y >= 0) & (g.z >= 0) & (g.x < s) & (g.y < s) & (g.z < s)
+                on = _inside(g, s)
                 chosen = dr.select(on, c, chosen)
                 cell = dr.select(on, _m.Array3i(dr.floor(g)), cell)
                 pitch = dr.select(on, voxel[c], pitch)
@@ -110,6 +108,11 @@ class VoxelCascades:
         start = (Float(t_start) + dr.zeros(Float, width), hit, dr.full(Bool, True, width))
         _, hit, _ = dr.while_loop(start, lambda t, hit, inside: inside & ~hit & (t < t_end), march)
         return hit
+
+
+def _inside(g, size: int):
+    """Whether grid coordinates g (voxel units, from a cascade's low corner) lie in its [0, size)³."""
+    return (g.x >= 0) & (g.y >= 0) & (g.z >= 0) & (g.x < size) & (g.y < size) & (g.z < size)
 
 
 def cascade_extent(scene: Scene, t: float, reach: float) -> float:
@@ -131,10 +134,10 @@ def voxel_cascades(
     voxel = 2.0 * half / size
     centre = eye.position + np.where(np.arange(count)[:, None] < count - 1, half[:, None], 0.0) * eye.forward
     lo = np.round(centre / voxel[:, None]) * voxel[:, None] - half[:, None]
+    boxes = [instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds())) for inst in scene.instances]
     segments = []  # (cascade, instance, first point, count, k)
     for c in range(count):
-        for i, inst in enumerate(scene.instances):
-            corners = instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds()))
+        for i, (inst, corners) in enumerate(zip(scene.instances, boxes, strict=True)):
             if np.any(corners.max(0) < lo[c]) or np.any(corners.min(0) > lo[c] + 2.0 * half[c]):
                 continue
             clouds = points.clouds[inst.model]
@@ -172,9 +175,8 @@ def _mark(points, scene, t, words, segments, lo, voxel, size):
     corner_cell = _m.Array3i(dr.floor(g + 0.5 - 0.5 * Float(k)))
     for dz, dy, dx in itertools.product(range(int(ks.max())), repeat=3):
         cell = corner_cell + _m.Array3i(dx, dy, dz)
-        inside = (cell.x >= 0) & (cell.y >= 0) & (cell.z >= 0) & (cell.x < size) & (cell.y < size) & (cell.z < size)
         index = ((cascade * size + UInt32(cell.z)) * size + UInt32(cell.y)) * size + UInt32(cell.x)
-        ours = inside & (dx < k) & (dy < k) & (dz < k)
+        ours = _inside(cell, size) & (dx < k) & (dy < k) & (dz < k)
         dr.scatter_reduce(dr.ReduceOp.Or, words, UInt32(1) << (index & 31), index >> 5, ours)
 
 
