@@ -13,7 +13,7 @@ import numpy as np
 
 from . import metrics
 from .decompose import decompose
-from .geometry import reference_masks
+from .geometry import both_covered
 
 
 def ao_mismatch(frame_meta: dict, reference_meta: dict) -> str | None:
@@ -30,8 +30,7 @@ def score_ao(runs: list[dict], reference: dict, maps: dict | None = None) -> dic
     ``maps`` given, ``maps["AO"]`` gets the :class:`Decomposition`."""
     if "AO" not in runs[0] or "var.AO" not in reference:
         return {}
-    covered_ref, _ = reference_masks(reference)
-    mask = covered_ref & (np.asarray(runs[0]["coverage"]) > 0)
+    mask = both_covered(runs[0], reference)
     images = np.stack([np.asarray(r["AO"], dtype=np.float64) for r in runs])
     ref = np.asarray(reference["AO"], dtype=np.float64)
     out = {

@@ -37,6 +37,11 @@ def reference_masks(reference: dict[str, np.ndarray]) -> tuple[np.ndarray, np.nd
     return coverage >= 1.0 - 1e-6, coverage <= 1e-6
 
 
+def both_covered(run: dict[str, np.ndarray], reference: dict[str, np.ndarray]) -> np.ndarray:
+    """(H, W) bool: the pixels the reference covers and the run draws."""
+    return reference_masks(reference)[0] & (np.asarray(run["coverage"]) > 0)
+
+
 def voxel_image(run: dict[str, np.ndarray], instance_voxel: list[float]) -> np.ndarray:
     """Per pixel, the voxel size of the instance the run drew there (NaN where it drew nothing)."""
     instance = np.asarray(run["instance"]).astype(np.int64)

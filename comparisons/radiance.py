@@ -16,7 +16,7 @@ from shared_scene.imageio import stage_image, stage_names
 
 from . import metrics
 from .decompose import decompose
-from .geometry import reference_masks
+from .geometry import both_covered
 
 
 def image_scores(test: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> dict:
@@ -33,8 +33,7 @@ def image_scores(test: np.ndarray, ref: np.ndarray, mask: np.ndarray) -> dict:
 def score_radiance(runs: list[dict], reference: dict, maps: dict | None = None) -> dict:
     """{stage: scores} for every light layer of the runs that the reference has (module docstring); with ≥ 2 runs
     and ``maps`` given, ``maps[stage]`` gets each stage's :class:`Decomposition`."""
-    covered_ref, _ = reference_masks(reference)
-    mask = covered_ref & (np.asarray(runs[0]["coverage"]) > 0)
+    mask = both_covered(runs[0], reference)
     out = {}
     for stage in sorted(stage_names(runs[0]), key=lambda name: (name != "radiance", name)):
         ref, ref_var = stage_image(reference, stage), stage_image(reference, stage, variance=True)

@@ -51,7 +51,7 @@ from shared_scene.settings import Settings
 
 from . import metrics
 from .ao import ao_mismatch, score_ao
-from .geometry import decompositions, error_maps, reference_masks, score_geometry, vec
+from .geometry import both_covered, decompositions, error_maps, score_geometry, vec
 from .radiance import score_radiance
 
 FORMAT = "claybench-scores"
@@ -123,8 +123,7 @@ class Scores:
 
 def albedo_image_scores(run: dict, reference: dict) -> dict:
     """Image metrics of run 0's albedo against the reference's, over the pixels both cover."""
-    covered_ref, _ = reference_masks(reference)
-    mask = covered_ref & (np.asarray(run["coverage"]) > 0)
+    mask = both_covered(run, reference)
     return metrics.image_metrics(vec(run, "albedo", "RGB"), vec(reference, "albedo", "RGB"), mask)
 
 
