@@ -34,7 +34,7 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
-from shared_scene.field import device_array, opaque_vector
+from shared_scene.field import device_array, device_points, opaque_vector
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Scene
 
@@ -168,7 +168,7 @@ def _mark(points, scene, t, words, segments, lo, voxel, size):
     point = dr.gather(UInt32, device_array(table[:, 2], UInt32), seg) + lane - begin
     position = decode(points, point, dr.gather(UInt32, points.point_cluster, point))[0]
     world = InstancePoses.at(scene, t).to_world(inst, position)
-    corner = dr.gather(Array3f, _columns(lo), cascade)
+    corner = dr.gather(Array3f, device_points(lo), cascade)
     g = (world - corner) / dr.gather(Float, device_array(voxel), cascade)
     ks = np.maximum(table[:, 4], 1)
     k = Int32(dr.gather(UInt32, device_array(ks, UInt32), seg))
@@ -178,8 +178,3 @@ def _mark(points, scene, t, words, segments, lo, voxel, size):
         index = ((cascade * size + UInt32(cell.z)) * size + UInt32(cell.y)) * size + UInt32(cell.x)
         ours = _inside(cell, size) & (dx < k) & (dy < k) & (dz < k)
         dr.scatter_reduce(dr.ReduceOp.Or, words, UInt32(1) << (index & 31), index >> 5, ours)
-
-
-def _columns(rows: np.ndarray):
-    """(N, 3) numpy rows as an Array3f of opaque columns."""
-    return Array3f(*(device_array(rows[:, k]) for k in range(3)))

@@ -200,9 +200,10 @@ def fold(table: EditTable, p, edit_index=None, begin=None, end=None) -> FieldSam
 
 
 def device_points(points: np.ndarray) -> Array3f:
-    """(N, 3) numpy points as an Array3f in 64-byte aligned float32 columns (see :func:`_aligned`)."""
+    """(N, 3) numpy points as an Array3f of 64-byte aligned float32 columns (see :func:`_aligned`), opaque as
+    :func:`device_array`'s (a single point is not folded into a kernel)."""
     pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
-    return Array3f(*(Float(_aligned(pts[:, i])) for i in range(3)))
+    return Array3f(*(device_array(pts[:, i]) for i in range(3)))
 
 
 def device_array(a, kind=None):
