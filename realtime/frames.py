@@ -133,7 +133,7 @@ def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int
                 )  # fmt: skip
         occlusion = None
         with times("ao"):
-            images["AO"] = dr.zeros(Float, gb.depth.size)
+            images["AO"] = dr.zeros(Float, surface.shape[0] * surface.shape[1])
             if drawn:
                 view = ScreenView.of(surface, scene, settings, seed, frame)
                 far = cascades if settings.ao_trace != "zbuffer" else None

@@ -12,7 +12,9 @@ brick lies within :data:`JUMP_BRICKS` = 2 of the previous one (Chebyshev distanc
 starts a new run, and each run is cut into clusters of :data:`CLUSTER_SIZE` points (the last one partially filled),
 so a cluster never spans a jump. (Within 1 brick, head_1k's clusters were 53 % full on average; within 2, 74 %:
 12,587 clusters instead of 17,516 at 512, splatting 8 % faster, for boxes that quantise positions to 0.097 voxels
-mean, 0.38 max, instead of 0.082 and 0.28.)
+mean, 0.38 max, instead of 0.082 and 0.28.) Inside a cluster the points are stored in the bit-reversed order of
+their rank along the run (:func:`_bit_reverse`), so any window of consecutive ranks (wrapping round) is a
+stratified subset of the cluster: the splatter keeps a fraction r of a cluster by drawing a window of r · count.
 A cluster stores its bounding box and its normal cone (axis = normalised mean normal, ``cone_cos`` = the smallest
 ``dot(n, axis)`` over its points).
 
@@ -47,7 +49,8 @@ from .hilbert import hilbert_index
 _m = array_module()
 Float, UInt32, Bool, Array3f, Array2f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f, _m.Array2f
 
-CLUSTER_SIZE = 256
+CLUSTER_BITS = 8
+CLUSTER_SIZE = 1 << CLUSTER_BITS
 GROUP_SIZE = 32  # clusters per group of the culling hierarchy
 JUMP_BRICKS = 2
 NEWTON_STEPS = 3
@@ -210,7 +213,8 @@ def _surface_points(field: SparseField, b, c) -> SurfacePoints:
 
 
 def _clusters(field: SparseField, b, c) -> tuple[np.ndarray, np.ndarray, int]:
-    """(Hilbert order of the points, cluster index per ordered point, brick count) (module docstring)."""
+    """(Order of the points, cluster index per ordered point, brick count): Hilbert order, bit-reversed within each
+    cluster (module docstring)."""
     blocks = np.stack([v.numpy() for v in field.block], -1).astype(np.int64)[b.numpy()]
     cn = c.numpy().astype(np.int64)
     voxels = blocks * BLOCK + np.stack(local_voxel(cn), -1)
@@ -229,7 +233,17 @@ def _clusters(field: SparseField, b, c) -> tuple[np.ndarray, np.ndarray, int]:
     rank = np.arange(len(order)) - run_start[run]
     run_clusters = -(-np.diff(np.append(run_start, len(order))) // CLUSTER_SIZE)
     cluster = (np.concatenate([[0], np.cumsum(run_clusters)[:-1]])[run] + rank // CLUSTER_SIZE).astype(np.uint32)
-    return order, cluster, len(starts)
+    within = np.argsort(cluster.astype(np.int64) * CLUSTER_SIZE + _bit_reverse(rank % CLUSTER_SIZE), kind="stable")
+    return order[within], cluster[within], len(starts)
+
+
+def _bit_reverse(k: np.ndarray) -> np.ndarray:
+    """The :data:`CLUSTER_BITS`-bit reversal of ``k``: the radical-inverse (van der Corput) order of a cluster's
+    points, in which every window of consecutive ranks is spread evenly along the cluster's Hilbert run."""
+    out = np.zeros_like(k)
+    for bit in range(CLUSTER_BITS):
+        out |= ((k >> bit) & 1) << (CLUSTER_BITS - 1 - bit)
+    return out
 
 
 def build(field: SparseField) -> tuple[PointCloud, SurfacePoints]:

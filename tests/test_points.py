@@ -107,6 +107,7 @@ def test_points_are_near_the_exact_surface(model):
 
 
 def test_clusters_partition_hilbert_ordered_bricks_without_spanning_jumps():
+    """Clusters cut the Hilbert order at jumps, each stored in bit-reversed rank order, with boxes, cones, groups."""
     model = Model(
         name="m",
         edits=(
@@ -121,10 +122,16 @@ def test_clusters_partition_hilbert_ordered_bricks_without_spanning_jumps():
     begin, count = cloud.cluster_begin.numpy().astype(np.int64), cloud.cluster_count.numpy().astype(np.int64)
     assert count.max() <= CLUSTER_SIZE and count.min() >= 1
     assert begin[0] == 0 and np.all(begin[1:] == begin[:-1] + count[:-1]) and begin[-1] + count[-1] == cloud.point_count
-    brick = np3(pts.voxel).astype(np.int64) // 4
-    order = hilbert_index(brick, 8)
-    assert np.all(np.diff(order.astype(np.int64)) >= 0)  # bricks in Hilbert order
     cluster = np.repeat(np.arange(len(count)), count)
+    voxel = np3(pts.voxel).astype(np.int64)
+    curve = hilbert_index(voxel, int(np.ceil(np.log2(voxel.max() + 1)))).astype(np.int64)
+    run = np.lexsort((curve, cluster))  # each cluster's points along the curve
+    rank = np.empty_like(run)
+    rank[run] = np.arange(len(run)) - begin[cluster[run]]
+    reversed_rank = np.array([int(f"{r:08b}"[::-1], 2) for r in rank])
+    assert np.all(np.diff(reversed_rank)[cluster[1:] == cluster[:-1]] > 0)  # stored in bit-reversed rank order
+    brick = voxel[run] // 4
+    assert np.all(np.diff(hilbert_index(brick, 8).astype(np.int64)) >= 0)  # bricks in Hilbert order
     step = np.abs(np.diff(brick, axis=0)).max(1)
     same = cluster[1:] == cluster[:-1]
     assert step[same].max() <= JUMP_BRICKS  # no cluster spans a jump

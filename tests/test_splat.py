@@ -11,6 +11,8 @@ from realtime.io import read_frames, write_frames
 from realtime.lod import build_lods
 from realtime.settings import FrameSettings
 from realtime.splat import SplatScene, splat
+from realtime.splat.kernel import EMPTY, GAP_DEPTH_PIXELS, fill_gaps, keep_window
+from realtime.splat.view import View
 from shared_scene.camera import CameraFrame
 from shared_scene.motion import axis_angle_matrix, instance_pose
 from shared_scene.primitives import Cuboid, Ellipsoid, Torus
@@ -241,3 +243,71 @@ def test_nothing_to_draw_gives_an_empty_gbuffer(blob_points):
     scene = Scene(models=(carved,), instances=(Instance(model="carved"),), camera=Camera(resolution=(32, 24)))
     gb = splat(SplatScene.of({"carved": build_lods(carved)}), scene)
     assert not gb.coverage.any() and gb.stats["group_pairs"] == 0
+
+
+def test_gap_fill_is_its_rule_stated_per_empty_pixel():
+    """The scatter from covered pixels equals the rule read from the empty pixel's side: an empty pixel whose two
+    neighbours across it on some axis are covered at depths within GAP_DEPTH_PIXELS pixel widths takes the
+    nearest such key."""
+    rng = np.random.default_rng(5)
+    h, w = 40, 56
+    depth = np.where(rng.random((h, w)) < 0.5, 2.0, 2.3).astype(np.float32)  # two surfaces: steps stay open
+    depth += rng.random((h, w)).astype(np.float32) * 1e-3
+    keys = (depth.view(np.uint32).astype(np.uint64) << np.uint64(32)) | np.arange(h * w, dtype=np.uint64).reshape(h, w)
+    keys[rng.random((h, w)) < 0.35] = EMPTY
+    scene = view((1, 0.3, 0.2), 3.0, resolution=(w, h))
+    v = View.of(scene, FrameSettings(), 0, 0)
+    got = fill_gaps(dr_u64(keys.reshape(-1)), v, (w, h)).numpy().reshape(h, w)
+    f_px = float(v.f_px[0])
+    want = keys.copy()
+    for y in range(h):
+        for x in range(w):
+            if keys[y, x] != EMPTY:
+                continue
+            for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
+                ya, xa, yb, xb = y - dy, x - dx, y + dy, x + dx
+                if not (0 <= xa < w and 0 <= xb < w and 0 <= ya < h and 0 <= yb < h):
+                    continue
+                a, b = keys[ya, xa], keys[yb, xb]
+                if a == EMPTY or b == EMPTY:
+                    continue
+                za, zb = (np.uint32(k >> np.uint64(32)).view(np.float32) for k in (a, b))
+                if abs(za - zb) < GAP_DEPTH_PIXELS * min(za, zb) / f_px:
+                    want[y, x] = min(want[y, x], a, b)
+    assert np.array_equal(got, want) and np.sum(want != keys) > 20
+
+
+def dr_u64(values: np.ndarray):
+    import drjit as dr
+
+    from shared_scene.backend import array_module
+
+    out = array_module().UInt64(values)
+    dr.eval(out)
+    return out
+
+
+def test_keep_window_keeps_each_point_at_its_rate_and_a_stratified_set():
+    """Over uniform window starts, each rank is kept with probability r, the kept count averages r · count, and
+    one frame's kept points (stored in bit-reversed order) leave no gap along the cluster's run longer than 4 / r."""
+    from shared_scene.backend import array_module
+
+    m = array_module()
+    count, rate, starts = 256, 0.3, 4096
+    u = (np.arange(starts) + 0.5) / starts
+    first, lead, length = (
+        np.asarray(a.numpy()) for a in keep_window(m.Float(u), m.UInt32(np.full(starts, count)), m.Float(rate))
+    )
+    j = np.arange(count)
+    kept = (lead[:, None] + j[None, :] < rate * count) & (j[None, :] < length[:, None])
+    assert np.all(kept.sum(1) <= length) and np.all(length <= np.ceil(rate * count) + 1)
+    rank = (first[:, None] + j[None, :]) % count
+    hits = np.zeros(count)
+    np.add.at(hits, rank[kept], 1)
+    assert np.allclose(hits / starts, rate, atol=1.5 / starts)  # the starts lie on a grid of count / starts ranks
+    assert abs(kept.sum(1).mean() - rate * count) < count / starts
+    along = np.array([int(f"{r:08b}"[::-1], 2) for r in range(count)])  # stored rank → place along the run
+    for s in range(0, starts, 97):
+        places = np.sort(along[rank[s][kept[s]]])
+        gaps = np.diff(np.concatenate([places, [places[0] + count]]))
+        assert gaps.max() <= 4 / rate

@@ -33,25 +33,24 @@ class Surface:
 
     @classmethod
     def of(cls, gbuffer: GBuffer) -> Surface:
-        """The covered pixels of ``gbuffer``, gathered on the device from its device images (uploaded from its NumPy
-        ones where it has none)."""
-        images = gbuffer.device or device_images(gbuffer)
-        pixel = dr.compress(images["coverage"])
-
-        def covered(name):
-            return dr.gather(type(images[name]), images[name], pixel)
-
+        """The covered pixels of ``gbuffer``: the resolve's own device arrays, or its NumPy images' covered pixels
+        uploaded where it has none."""
+        covered = gbuffer.device or covered_pixels(gbuffer)
+        h, w = gbuffer.shape
+        depth = dr.full(Float, dr.inf, h * w)
+        if dr.width(covered["pixel"]):
+            dr.scatter(depth, covered["depth"], covered["pixel"])
         out = cls(
-            pixel,
-            covered("position"),
-            dr.normalize(covered("normal")),
-            covered("depth"),
-            covered("albedo"),
-            covered("roughness"),
-            gbuffer.depth.shape,
-            dr.select(images["coverage"], images["depth"], dr.inf),
+            covered["pixel"],
+            covered["position"],
+            dr.normalize(covered["normal"]),
+            covered["depth"],
+            covered["albedo"],
+            covered["roughness"],
+            (h, w),
+            depth,
         )
-        dr.eval(out.pixel, out.p, out.n, out.z, out.albedo, out.roughness, out.depth)
+        dr.eval(out.n, out.depth)
         return out
 
     @property
@@ -76,9 +75,11 @@ def to_numpy(image, shape: tuple[int, int]) -> np.ndarray:
     return dr.ravel(image).numpy().reshape(h, w, 3)
 
 
-def device_images(gbuffer: GBuffer) -> dict:
-    """The gbuffer's images uploaded to the device, as :attr:`GBuffer.device` holds them."""
-    out = {"coverage": device_array(gbuffer.coverage, _m.Bool)}
-    out.update({k: device_points(getattr(gbuffer, k).reshape(-1, 3)) for k in ("position", "normal", "albedo")})
-    out.update({k: device_array(getattr(gbuffer, k)) for k in ("depth", "roughness")})
+def covered_pixels(gbuffer: GBuffer) -> dict:
+    """The covered pixels of the gbuffer's NumPy images uploaded to the device, as :attr:`GBuffer.device` holds
+    them."""
+    pixel = np.flatnonzero(gbuffer.coverage.reshape(-1))
+    out = {"pixel": device_array(pixel.astype(np.uint32), UInt32)}
+    out.update({k: device_points(getattr(gbuffer, k).reshape(-1, 3)[pixel]) for k in ("position", "normal", "albedo")})
+    out.update({k: device_array(getattr(gbuffer, k).reshape(-1)[pixel]) for k in ("depth", "roughness")})
     return out

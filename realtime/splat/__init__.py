@@ -14,9 +14,12 @@ Per frame, for every (instance, group) pair of every LOD level, then for the clu
   them).
 - Russian roulette: a level-l point is kept at rate ``r = clamp(keep · (s_l / spacing)², ¼, 1)``, so the kept
   splats average one per ``spacing²`` pixels of surface facing the camera and the density is continuous across
-  level changes. The choice is stratified along the cluster's Hilbert order: point k is kept when
-  ``floor(φ + (k + 1) r) > floor(φ + k r)``, φ uniform per (seed, frame, instance, cluster), so kept points are
-  spread evenly over the cluster rather than clumped.
+  level changes. The choice is a window of the cluster's points, which are stored in bit-reversed order along
+  its Hilbert run (:mod:`realtime.points`): the window starts at ``u · count`` on the circle of ranks, u uniform
+  per (seed, frame, instance, cluster), and a point ``d`` ranks into it is kept when ``d < r · count``
+  (:func:`.kernel.keep_window`). Each point is kept with probability r, kept points are spread evenly over the
+  cluster rather than clumped, and the kernel visits only the ``⌈r_max · count⌉`` ranks that the cluster's
+  largest rate (at its nearest depth) can keep.
 - Splat: the point moves by the frame's sub-pixel jitter (:func:`realtime.sampling.frame_jitter`) and, for a thin
   lens of radius A focused at F, by ``A (1 - F / z) f_px / F`` times a uniform lens-disc sample; it then writes
   ``(float bits of z) << 32 | slot`` with ``scatter_reduce(Min)`` into the ``side × side`` pixels whose centres lie

@@ -30,12 +30,14 @@ EMPTY = 0xFFFFFFFFFFFFFFFF
 def splat_points(
     points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer, size
 ):
-    """Splat the points of the visible lanes; returns the kept splats and their pixel writes (module docstring).
+    """Splat the points of the visible lanes; returns the kept splats, their pixel writes and the points the
+    windows visited (module docstring).
 
     Each visible (instance, cluster) pair gets :data:`BATCHES` consecutive SIMD lanes that load its transform and
-    box once; at step i lane j splats point ``i · BATCHES + j``, so the per-point work is one gather of the geometry
-    word, the arithmetic and the writes, and neighbouring lanes write neighbouring pixels (points in Hilbert order),
-    which keeps the atomics coherent."""
+    box once and bound the cluster's keep rate by its nearest depth (the window below); at step i lane j
+    splats the window's point ``i · BATCHES + j``, so the per-point work is one gather of the geometry word, the
+    arithmetic and the writes, the lanes of a cluster stop together, and they write into the cluster's own small
+    patch of pixels, which keeps the atomics coherent."""
     lanes = visible.lanes
     w, h = size
     batch = dr.arange(UInt32, visible.width() * BATCHES)
@@ -45,8 +47,8 @@ def splat_points(
     cluster = dr.gather(UInt32, lanes.index, lane)
     count = dr.gather(UInt32, points.cluster_count, cluster)
     begin = dr.gather(UInt32, points.cluster_begin, cluster)
-    lo = dr.gather(Array3f, points.box_lo, cluster)
-    step = (dr.gather(Array3f, points.box_hi, cluster) - lo) / float((1 << POSITION_BITS) - 1)
+    lo, hi = dr.gather(Array3f, points.box_lo, cluster), dr.gather(Array3f, points.box_hi, cluster)
+    step = (hi - lo) / float((1 << POSITION_BITS) - 1)
     m = poses.linear_rows(inst)
     origin = apply(m, lo) + dr.gather(Array3f, poses.translation, inst)
     axes = [Array3f(m[r].x * step.x, m[r].y * step.y, m[r].z * step.z) for r in range(3)]  # world = origin + A q
@@ -56,8 +58,11 @@ def splat_points(
     level = dr.gather(UInt32, points.cluster_level, cluster)
     z_lo, z_hi = level_depths(level, levels, voxel0, scale, view)
     voxel_px = dr.gather(Float, points.cluster_voxel, cluster) * scale * view.f_px  # s_l · depth
-    phase = uniform(view.seed, view.frame_index, inst, cluster)
     eye, forward, right, up = (view.vec(n) for n in ("position", "forward", "right", "up"))
+    nearest = dr.dot(poses.to_world(inst, (lo + hi) * 0.5) - eye, forward) - dr.norm(hi - lo) * 0.5 * scale
+    nearest = dr.maximum(dr.maximum(nearest, z_lo), view.near)
+    u = uniform(view.seed, view.frame_index, inst, cluster)
+    first, lead, length = keep_window(u, count, keep_rate(voxel_px / nearest, view))
     tx, ty = view.tx, view.ty
     jx, jy = view.jitter
     fp = settings.footprint
@@ -68,8 +73,10 @@ def splat_points(
         dr.scatter_reduce(dr.ReduceOp.Min, buffer, key, UInt32(y) * w + UInt32(x), on)
 
     def body(i, kept, writes):
-        k = i * BATCHES + offset
-        active = k < count
+        j = i * BATCHES + offset
+        active = j < length
+        k = first + j
+        k = dr.select(k >= count, k - count, k)
         q, normal = geometry_fields(dr.gather(UInt32, points.geometry, begin + k, active))
         world = origin + apply(axes, q)
         rel = world - eye
@@ -85,9 +92,7 @@ def splat_points(
             half = 0.5 * Float(side) * depth / view.f_px
             rel -= half * (dr.abs(dr.dot(world_normal, right)) + dr.abs(dr.dot(world_normal, up))) * world_normal
             z = dr.dot(rel, forward)
-        rate = dr.clip(view.keep * dr.square(s_l / view.spacing), MIN_KEEP, 1.0)
-        kf = Float(k)
-        active &= dr.floor(phase + (kf + 1.0) * rate) > dr.floor(phase + kf * rate)
+        active &= lead + Float(j) < keep_rate(s_l, view) * Float(count)
         px = (dr.dot(rel, right) / z / tx + 1.0) * (0.5 * w) + jx
         py = (1.0 - dr.dot(rel, up) / z / ty) * (0.5 * h) + jy
         slot = vis * CLUSTER_SIZE + k
@@ -120,10 +125,31 @@ def splat_points(
     zeros = dr.zeros(UInt32, dr.width(batch))
     _, kept, writes = dr.while_loop(
         (UInt32(0), zeros, UInt32(zeros)),
-        lambda i, kept, writes: i * BATCHES + offset < count,
+        lambda i, kept, writes: i * BATCHES + offset < length,
         body,
     )
-    return dr.sum(kept), dr.sum(writes)
+    visited = dr.select(offset == 0, length, 0)
+    dr.eval(kept, writes, visited)  # with the scatters in one kernel: summed one by one, each sum reruns the loop
+    return dr.sum(kept), dr.sum(writes), dr.sum(visited)
+
+
+def keep_window(u, count, rate_max):
+    """The window of a cluster's ``count`` points that may be kept this frame: the window starts at ``s = u ·
+    count`` (u uniform per cluster and frame) on the circle of ranks; rank ``(first + j) mod count``, ``first =
+    ⌈s⌉``, lies ``lead + j`` into it (``lead = first - s``), and a point of rate r is kept when ``lead + j < r ·
+    count``. Each point is then kept with probability r, and a constant rate keeps r · count points on average, a
+    stratified set (the points are stored in bit-reversed order, :mod:`realtime.points`). Returns (first, lead,
+    length): ``length = min(count, ⌈rate_max · count - lead⌉)`` ranks cover every rate up to ``rate_max``."""
+    window = u * Float(count)
+    first = UInt32(dr.ceil(window))
+    lead = Float(first) - window
+    return first, lead, dr.minimum(count, UInt32(dr.ceil(rate_max * Float(count) - lead)))
+
+
+def keep_rate(s_l, view: View):
+    """The Russian-roulette keep rate ``clamp(keep · (s_l / spacing)², ¼, 1)`` of points whose voxel covers ``s_l``
+    pixels (module docstring)."""
+    return dr.clip(view.keep * dr.square(s_l / view.spacing), MIN_KEEP, 1.0)
 
 
 def splat_side(s_l, footprint: int, view: View):
@@ -132,19 +158,24 @@ def splat_side(s_l, footprint: int, view: View):
 
 
 def fill_gaps(buffer, view: View, size):
-    """The buffer with one-pixel gaps within a surface closed (module docstring)."""
+    """The buffer with one-pixel gaps within a surface closed (module docstring), evaluated.
+
+    Written from the covered side: each covered pixel p, for each of the four axes d, offers ``min(key(p),
+    key(p + 2d))`` to the empty pixel p + d when p + 2d is covered at a close depth, by ``scatter_reduce(Min)``;
+    so the work is per covered pixel, not per pixel of the frame."""
     w, h = size
-    pixel = dr.arange(UInt32, w * h)
-    x, y = _m.Int32(pixel % w), _m.Int32(pixel // w)
-    empty = dr.gather(UInt64, buffer, pixel) == UInt64(EMPTY)
-    out = dr.gather(UInt64, buffer, pixel)
+    p = dr.compress(buffer != UInt64(EMPTY))
+    x, y = _m.Int32(p % w), _m.Int32(p // w)
+    a = dr.gather(UInt64, buffer, p)
+    za = dr.reinterpret_array(Float, UInt32(a >> 32))
+    out = UInt64(buffer)
     for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
-        inside = (x - dx >= 0) & (x + dx < w) & (y - dy >= 0) & (y + dy < h) & (y + dy >= 0) & (y - dy < h)
-        a = dr.gather(UInt64, buffer, UInt32((y - dy) * w + (x - dx)), empty & inside)
-        b = dr.gather(UInt64, buffer, UInt32((y + dy) * w + (x + dx)), empty & inside)
-        za = dr.reinterpret_array(Float, UInt32(a >> 32))
+        inside = (x + 2 * dx < w) & (y + 2 * dy >= 0) & (y + 2 * dy < h)
+        gap = UInt32((y + dy) * w + (x + dx))
+        b = dr.gather(UInt64, buffer, UInt32((y + 2 * dy) * w + (x + 2 * dx)), inside)
         zb = dr.reinterpret_array(Float, UInt32(b >> 32))
-        both = (a != UInt64(EMPTY)) & (b != UInt64(EMPTY))
-        close = dr.abs(za - zb) < GAP_DEPTH_PIXELS * dr.minimum(za, zb) / view.f_px
-        out = dr.select(empty & inside & both & close, dr.minimum(out, dr.minimum(a, b)), out)
+        on = inside & (dr.gather(UInt64, buffer, gap, inside) == UInt64(EMPTY)) & (b != UInt64(EMPTY))
+        on &= dr.abs(za - zb) < GAP_DEPTH_PIXELS * dr.minimum(za, zb) / view.f_px
+        dr.scatter_reduce(dr.ReduceOp.Min, out, dr.minimum(a, b), gap, on)
+    dr.eval(out)
     return out

@@ -65,12 +65,14 @@ class Winners:
 def resolve(
     points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer, size
 ) -> GBuffer:
-    """The gbuffer of the winning keys (module docstring)."""
+    """The gbuffer of the winning keys (module docstring), held as its covered pixels on the device
+    (:meth:`GBuffer.on_device`)."""
     w, h = size
     win = winners(points, settings, view, poses, visible, buffer)
     if not dr.width(win.pixel):
         return empty_gbuffer(w, h)
-    values = {
+    device = {
+        "pixel": win.pixel,
         "position": view.vec("position") + win.depth * win.ray,
         "depth": win.depth,
         "normal": win.normal,
@@ -78,17 +80,9 @@ def resolve(
         "roughness": win.roughness,
         "instance": win.instance,
         "point": win.point,
-        "coverage": dr.full(_m.Bool, True, dr.width(win.pixel)),
     }
-    channels = {}
-    for name, value in values.items():
-        channels[name] = dr.full(type(value), NO_ID if name in ("instance", "point") else 0, w * h)
-        dr.scatter(channels[name], value, win.pixel)
-    dr.eval(*channels.values())
-    images = {k: v.numpy().reshape(h, w) for k, v in channels.items() if not isinstance(v, Array3f)}
-    images.update({k: dr.ravel(v).numpy().reshape(h, w, 3) for k, v in channels.items() if isinstance(v, Array3f)})
-    device = {k: channels[k] for k in ("coverage", "depth", "position", "normal", "albedo", "roughness")}
-    return GBuffer(**images, stats={"covered_pixels": int(images["coverage"].sum())}, device=device)
+    dr.eval(*device.values())
+    return GBuffer.on_device((h, w), device, {"covered_pixels": dr.width(win.pixel)})
 
 
 def resolve_depth(points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible, buffer):

@@ -32,21 +32,18 @@ def splat(
     """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring).
 
     ``stats`` counts the (instance, group) pairs, the visible groups, their (instance, cluster) pairs, the visible
-    ones, the points they hold (``points_visited``), the kept splats and their pixel writes; with ``profile`` it
-    also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the phases do not
-    overlap as they otherwise may."""
+    ones, the points of their keep windows (``points_visited``), the kept splats and their pixel writes; with
+    ``profile`` it also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the
+    phases do not overlap as they otherwise may."""
     clock = _Clock(profile)
     w, h = scene.camera.resolution
-    view, poses, visible, buffer, kept, writes = _draw(points, scene, settings, seed, frame, clock, caster=False)
+    view, poses, visible, buffer, counts = _draw(points, scene, settings, seed, frame, clock, caster=False)
     if buffer is None:
         gbuffer = empty_gbuffer(w, h)
-        visited = 0
     else:
         gbuffer = resolve(points, settings, view, poses, visible, buffer, (w, h))
         clock.lap("resolve")
-        lanes = dr.gather(UInt32, visible.lanes.index, visible.index)
-        visited = int(dr.sum(dr.gather(UInt32, points.cluster_count, lanes))[0])
-        kept, writes = int(kept[0]), int(writes[0])
+    kept, writes, visited = (c if isinstance(c, int) else int(c[0]) for c in counts)
     gbuffer.stats.update(
         **visible.counts, visible_clusters=visible.width(), points_visited=visited, splats=kept, writes=writes
     )
@@ -59,29 +56,29 @@ def splat_depth(points: SplatScene, scene: Scene, settings: FrameSettings, seed:
     """The depths (a Float of W × H texels, ∞ where nothing is drawn) of ``scene``'s instances seen from its camera,
     a light's: a shadow map, splatted as a caster (module docstring), left on the device."""
     w, h = scene.camera.resolution
-    view, poses, visible, buffer, _, _ = _draw(points, scene, settings, seed, frame, _Clock(False), caster=True)
+    view, poses, visible, buffer, _ = _draw(points, scene, settings, seed, frame, _Clock(False), caster=True)
     if buffer is None:
         return dr.full(Float, dr.inf, w * h)
     return resolve_depth(points, settings, view, poses, visible, buffer)
 
 
 def _draw(points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int, clock, caster: bool):
-    """Cull, splat and fill one view: (view, poses, visible lanes, key buffer, kept splats, pixel writes); the
-    buffer None and the counts 0 when no cluster is visible."""
+    """Cull, splat and fill one view: (view, poses, visible lanes, key buffer, (kept splats, pixel writes, points
+    visited)); the buffer None and the counts 0 when no cluster is visible."""
     view = View.of(scene, settings, seed, frame, caster)
     w, h = scene.camera.resolution
     poses = InstancePoses.at(scene, frame * settings.frame_dt)
     visible = visible_clusters(points, scene, settings, view, poses)
     clock.lap("cull", visible.index)
     if not visible.width():
-        return view, poses, visible, None, 0, 0
+        return view, poses, visible, None, (0, 0, 0)
     buffer = dr.full(UInt64, EMPTY, w * h)
-    kept, writes = splat_points(points, settings, view, poses, visible, buffer, (w, h))
-    clock.lap("splat", buffer, kept, writes)
+    counts = splat_points(points, settings, view, poses, visible, buffer, (w, h))
+    clock.lap("splat", buffer, *counts)
     if settings.fill_gaps:
         buffer = fill_gaps(buffer, view, (w, h))
         clock.lap("fill", buffer)
-    return view, poses, visible, buffer, kept, writes
+    return view, poses, visible, buffer, counts
 
 
 class _Clock:
