@@ -7,7 +7,9 @@ over 5 more with every phase synchronised (``phase_ms``, medians). Raw rates sca
 pixel indices into the same 1280×720 buffer: 5M keys, and as many as the frame's pixel writes.
 
 ``splats_per_second`` counts kept splats; ``writes_per_second`` counts the pixel writes they make (a footprint
-of side k writes k² pixels). ``splat_ms`` is the whole frame: culling, splatting, gap fill and resolve.
+of side k writes k² pixels). ``splat_ms`` is the whole frame: culling, splatting, gap fill and resolve (the
+gbuffer left on the device, as the lit frame reads it); ``splat_over_C`` divides it by C, the raw scatter time of
+5M sorted keys in the same run.
 
     python scripts/bench_splat.py [--resolution 512] [--frames 10] [--json PATH]
 """
@@ -25,7 +27,7 @@ from rich.console import Console
 from rich.table import Table
 
 CLUSTER_RECORD_BYTES = 4 + 4 + 12 + 12 + 12 + 4 + 4 + 4  # begin, count, box, cone axis and cos, level, voxel
-TARGETS = {"splats_per_second / raw_scatter_per_second": 0.7, "bytes_per_point": 8.0}
+TARGETS = {"splats_per_second / raw_scatter_per_second": 0.7, "bytes_per_point": 8.0, "splat_ms / C": 1.25}
 
 
 def raw_scatter_rate(count: int, pixels: int, repeats: int = 5) -> float:
@@ -124,6 +126,8 @@ def main(argv=None) -> int:
                 "writes_per_second": st["writes"] / splat_phase_s,
                 "frame_points_per_second": lods.point_count / (splat_ms / 1e3),
                 "raw_scatter_per_second": raw5m,
+                "C_ms": 5e6 / raw5m * 1e3,
+                "splat_over_C": splat_ms / (5e6 / raw5m * 1e3),
                 "raw_scatter_same_count_per_second": raw_same,
                 "bytes_per_point": cloud.bytes_per_point,
                 "bytes_per_point_with_clusters": cloud.bytes_per_point
@@ -171,9 +175,12 @@ def main(argv=None) -> int:
         writes = row["writes_per_second"] / row["raw_scatter_per_second"]
         verdict = "met" if ratio >= TARGETS["splats_per_second / raw_scatter_per_second"] else "MISSED"
         phases = ", ".join(f"{k} {v:.1f}" for k, v in row["phase_ms"].items())
+        frame_verdict = "met" if row["splat_over_C"] <= TARGETS["splat_ms / C"] else "MISSED"
         console.print(
             f"footprint {row['footprint']}: splats/s = {ratio:.0%} of raw (target >= 70%: {verdict}); pixel writes/s "
-            f"= {writes:.0%} of raw; phases (ms, synchronised): {phases}"
+            f"= {writes:.0%} of raw; whole splat {row['splat_ms']:.1f} ms = {row['splat_over_C']:.2f} C, C = "
+            f"{row['C_ms']:.1f} ms (5M sorted keys, this run; target <= 1.25 C: {frame_verdict}); "
+            f"phases (ms, synchronised): {phases}"
         )
     verdict = "met" if rows[0]["bytes_per_point"] <= TARGETS["bytes_per_point"] else "MISSED"
     console.print(f"bytes per point {rows[0]['bytes_per_point']:.0f} (target <= 8: {verdict})")
