@@ -10,6 +10,7 @@ from strategies import models
 from shared_scene import builtin
 from shared_scene.backend import array_module
 from shared_scene.field import EDIT_BITS, EditTable, evaluate, evaluate_points
+from shared_scene.field.evaluator import APRON_ROWS
 from shared_scene.field.sparse import BLOCK, pack_material, sample_coordinates, sample_index, unpack_material
 from shared_scene.primitives import Ellipsoid, Stroke
 from shared_scene.scene import Model
@@ -135,6 +136,10 @@ def test_stats_are_consistent(resolution):
     assert 0.0 <= stats.CullingEfficiency < 1.0
     assert stats.TimePerPrimPerBlock == pytest.approx(stats.EvaluatorTime / stats.BlockEvalCount)
     assert 0 < stats.VoxelCount <= 64 * stats.BlockCount
+    blocks = {tuple(b) for b in np.stack([c.numpy() for c in field.block], -1).tolist()}
+    owned = sum(tuple(np.add(b, o)) in blocks for b in blocks for o in APRON_ROWS[:, 2].tolist())
+    assert stats.ApronRowFolds == len(APRON_ROWS) * stats.BlockCount - owned > 0  # the rest are copied
+    assert owned > 0
 
 
 def test_sample_layout_round_trips():

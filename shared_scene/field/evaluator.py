@@ -15,8 +15,10 @@ Dropped edits leave every later fold step unchanged, so the culled fold equals b
 kept stroke, a chord whose distance at the centre exceeds the stroke's by more than 2R cannot be the minimum
 anywhere in the child, so list entries also narrow each stroke's range of chords (field.edit_ref). A cell whose
 ``a(c) - R`` exceeds the band (1.5 voxels) is empty, one whose ``a(c) + R`` is below ``-band`` is full; both stop.
-Leaves are the surviving cells of 4 voxels; their 5³ samples are folded over their own lists and stored as a
-float32 distance and a packed 8-bit material (sRGB albedo, roughness).
+Leaves are the surviving cells of 4 voxels. Each folds the 4³ nodes it owns over its own list and takes its apron
+(the 5³ samples' upper faces) from the neighbour blocks that own those nodes, folding only the apron nodes whose
+owner is absent (:func:`_leaf_samples`); samples are stored as a float32 distance and a packed 8-bit material
+(sRGB albedo, roughness).
 Each level is two passes: count (and find the last dominating add), then, after a prefix sum, write the list.
 """
 
@@ -45,13 +47,13 @@ from .fold import (
 )
 from .sparse import (
     BLOCK,
-    SAMPLES,
     SAMPLES_PER_BLOCK,
     EvalStats,
     SparseField,
     node_position,
     pack_material,
     sample_coordinates,
+    sample_index,
 )
 
 _m = array_module()
@@ -203,33 +205,116 @@ def _split(table, index, cells, begin, end, size, origin, h, dims, band, slack):
 
 
 LEAF_CHUNK = 1 << 16  # blocks folded per kernel launch: bounds the loop's temporaries
+NO_BLOCK = 0xFFFFFFFF
+
+
+def _apron_rows() -> np.ndarray:
+    """The apron of a block (its 5³ samples less the 4³ nodes it owns) as 16 rows of 4 nodes, each row owned by
+    one neighbour: (16, 3, 3) of (first node, step, neighbour offset). Rows 0-11 are the faces x, y, z = 4, four
+    rows each; rows 12-14 the edges where two of them are 4; row 15 the corner (4, 4, 4), its 4 nodes one."""
+    rows = []
+    for axis in range(3):
+        along, across = [a for a in range(3) if a != axis]
+        for r in range(BLOCK):
+            first, step, offset = [0, 0, 0], [0, 0, 0], [0, 0, 0]
+            first[axis], first[across], step[along], offset[axis] = BLOCK, r, 1, 1
+            rows.append((first, step, offset))
+    for along in range(3):
+        first, step = [BLOCK] * 3, [0, 0, 0]
+        first[along], step[along] = 0, 1
+        rows.append((first, step, [int(v == BLOCK) for v in first]))
+    rows.append(([BLOCK] * 3, [0, 0, 0], [1, 1, 1]))
+    return np.array(rows, dtype=np.uint32)
+
+
+APRON_ROWS = _apron_rows()
 
 
 def _leaf_samples(table, index, blocks, begin, end, origin, h):
-    """Fold every block's 5³ samples over its own list: one lane per row of 5 samples along x.
+    """Every block's 5³ samples in the x-major layout of sparse_field: (distance, material, apron rows folded).
 
-    Returns (distance, material) in the x-major layout of sparse_field, built chunk by chunk.
-    """
+    A block folds only the 4³ nodes it owns, over its own list, one lane per 4×4 slab. Its apron comes in
+    rows of 4 nodes owned by one neighbour each (:data:`APRON_ROWS`): a row whose neighbour block exists is copied
+    from it; only the others are folded, over the block's own list, which holds for every node the block samples.
+    Every list folds to the brute-force field exactly, so a copied sample is the one the block would compute."""
     n_blocks = dr.width(blocks)
-    rows = SAMPLES * SAMPLES
     distance, material = dr.zeros(Float, n_blocks * SAMPLES_PER_BLOCK), dr.zeros(UInt32, n_blocks * SAMPLES_PER_BLOCK)
-    for first in range(0, n_blocks, LEAF_CHUNK):
-        count = min(LEAF_CHUNK, n_blocks - first)
-        lane = dr.arange(UInt32, count * rows) + dr.opaque(UInt32, first * rows)  # global lane = b · 25 + row
-        b, row = lane // rows, lane % rows
-        base = dr.gather(Array3u, blocks, b) * BLOCK + Array3u(0, row % SAMPLES, row // SAMPLES)
-        points = tuple(node_position(origin, h, base + Array3u(x, 0, 0)) for x in range(SAMPLES))
+
+    def fold_rows(b, nodes):
+        """Fold the nodes (Array3u in the block, one per point of the lane) of blocks ``b`` and store them."""
+        origin_node = dr.gather(Array3u, blocks, b) * BLOCK
+        points = tuple(node_position(origin, h, origin_node + n) for n in nodes)
         samples = fold_points(
             table, points, edit_index=index, begin=dr.gather(UInt32, begin, b), end=dr.gather(UInt32, end, b)
         )
-        packed = [pack_material(s.albedo, s.roughness) for s in samples]
-        dr.eval([s.distance for s in samples], packed)  # the loop runs once, then its outputs are placed
-        for x, s in enumerate(samples):
-            target = lane + dr.opaque(UInt32, x * rows * n_blocks)
-            dr.scatter(distance, s.distance, target)
-            dr.scatter(material, packed[x], target)
+        values = [(s.distance, pack_material(s.albedo, s.roughness)) for s in samples]
+        dr.eval(values)  # the loop runs once, then its outputs are placed
+        for node, (d, m) in zip(nodes, values, strict=True):
+            target = sample_index(b, node.x, node.y, node.z, n_blocks)
+            dr.scatter(distance, d, target)
+            dr.scatter(material, m, target)
+
+    for first, count in _chunks(n_blocks):
+        lane = dr.arange(UInt32, count * BLOCK) + dr.opaque(UInt32, first * BLOCK)  # b · 4 + z
+        b, z = lane // BLOCK, lane % BLOCK
+        fold_rows(b, [Array3u(x, y, z) for y in range(BLOCK) for x in range(BLOCK)])
         dr.eval(distance, material)
-    return distance, material
+    owner = _block_lookup(blocks)
+    table_rows = [[UInt32(APRON_ROWS[:, part, a]) for a in range(3)] for part in range(3)]
+    folded = 0
+    for first, count in _chunks(n_blocks):
+        slot = dr.arange(UInt32, count * len(APRON_ROWS)) + dr.opaque(UInt32, first * len(APRON_ROWS))
+        b, row = slot // len(APRON_ROWS), slot % len(APRON_ROWS)
+        start, step, offset = (Array3u(*(dr.gather(UInt32, c, row) for c in part)) for part in table_rows)
+        source = owner(dr.gather(Array3u, blocks, b) + offset)
+        present = source != NO_BLOCK
+        nodes = [start + step * i for i in range(BLOCK)]
+        copied = []
+        for n in nodes:
+            local = n - offset * BLOCK
+            at = sample_index(source, local.x, local.y, local.z, n_blocks)
+            copied.append((dr.gather(Float, distance, at, present), dr.gather(UInt32, material, at, present)))
+        targets = [sample_index(b, n.x, n.y, n.z, n_blocks) for n in nodes]
+        dr.eval(copied, targets, present)
+        for (d, m), target in zip(copied, targets, strict=True):
+            dr.scatter(distance, d, target, present)
+            dr.scatter(material, m, target, present)
+        missing = dr.compress(~present)
+        folded += dr.width(missing)
+        if dr.width(missing):
+            fold_rows(dr.gather(UInt32, b, missing), [dr.gather(Array3u, n, missing) for n in nodes])
+        dr.eval(distance, material)
+    return distance, material, folded
+
+
+def _chunks(n_blocks: int):
+    """(first block, block count) of each chunk of :data:`LEAF_CHUNK` blocks."""
+    return [(first, min(LEAF_CHUNK, n_blocks - first)) for first in range(0, n_blocks, LEAF_CHUNK)]
+
+
+def _block_lookup(blocks):
+    """``owner(c)``: the index of the block at block coordinates ``c`` (Array3u, each at or above some block's),
+    or :data:`NO_BLOCK`: a dense grid over the blocks' bounding box and one cell beyond it on the upper side (4
+    bytes per cell: at most 70 MB for a surface that spans a 1024³ grid)."""
+    if not dr.width(blocks):
+        return lambda c: dr.full(UInt32, NO_BLOCK, dr.width(c))
+    lo = [int(dr.min(v)[0]) for v in blocks]
+    size = [int(dr.max(v)[0]) - low + 2 for v, low in zip(blocks, lo, strict=True)]
+    grid = dr.full(UInt32, NO_BLOCK, size[0] * size[1] * size[2])
+    low = Array3u(*(dr.opaque(UInt32, v) for v in lo))
+    sx, sy, sz = (dr.opaque(UInt32, n) for n in size)
+
+    def cell(c):
+        return (c.z * sy + c.y) * sx + c.x
+
+    dr.scatter(grid, dr.arange(UInt32, dr.width(blocks)), cell(blocks - low))
+
+    def owner(c):
+        c = c - low
+        inside = (c.x < sx) & (c.y < sy) & (c.z < sz)
+        return dr.select(inside, dr.gather(UInt32, grid, cell(c), inside), NO_BLOCK)
+
+    return owner
 
 
 def evaluate(model: Model, resolution: int | None = None, table: EditTable | None = None):
@@ -260,7 +345,7 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
     if size != BLOCK:
         cells, begin, end = dr.zeros(Array3u, 0), dr.zeros(UInt32, 0), dr.zeros(UInt32, 0)
     n_blocks = dr.width(cells)
-    distance, material = _leaf_samples(table, index, cells, begin, end, origin, h)
+    distance, material, apron_folds = _leaf_samples(table, index, cells, begin, end, origin, h)
     voxels = 0
     if n_blocks:  # a model with no surface at this resolution has no blocks
         x, _, y, z = sample_coordinates(dr.arange(UInt32, n_blocks * SAMPLES_PER_BLOCK), n_blocks)
@@ -277,6 +362,7 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
         EvaluatorTime=elapsed,
         Resolution=int(round(float(np.max(hi - lo)) / h)),
         CellEvalCount=cell_evals,
+        ApronRowFolds=apron_folds,
         levels=levels,
     )
     field = SparseField(origin, h, dims, n_blocks, cells, distance, material, begin, end, index)
