@@ -19,7 +19,8 @@ Leaves are the surviving cells of 4 voxels. Each folds the 4³ nodes it owns ove
 (the 5³ samples' upper faces) from the neighbour blocks that own those nodes, folding only the apron nodes whose
 owner is absent (:func:`_leaf_samples`); samples are stored as a float32 distance and a packed 8-bit material
 (sRGB albedo, roughness).
-Each level is two passes: count (and find the last dominating add), then, after a prefix sum, write the list.
+Each level is one pass over each parent's list that writes every child's list into room reserved for it (the
+parent's length), then a compaction of the live children's lists (:func:`_split`).
 """
 
 from __future__ import annotations
@@ -103,42 +104,23 @@ def _cull_step(table, index, i, acc, centres, radius):
     return k, (first, last), ds, keep, dominates, tuple(new_acc)
 
 
-def _count_pass(table, index, begin, end, centres, radius, band):
-    """Per child of the row: (kept count after the last dominating add, position of that add, status)."""
-    n = dr.width(begin)
-
-    def body(i, acc, count, restart):
-        *_, keep, dominates, acc = _cull_step(table, index, i, acc, centres, radius)
-        count = tuple(
-            dr.select(dom, 0, c) + dr.select(kp, 1, 0) for c, kp, dom in zip(count, keep, dominates, strict=True)
-        )
-        restart = tuple(dr.select(dom, i, r) for r, dom in zip(restart, dominates, strict=True))
-        return i + 1, acc, count, restart
-
-    state = (
-        UInt32(begin),
-        tuple(dr.full(Float, dr.inf, n) for _ in centres),
-        tuple(dr.zeros(UInt32, n) for _ in centres),
-        tuple(UInt32(begin) for _ in centres),
-    )
-    _, acc, count, restart = dr.while_loop(state, lambda i, *_: i < end, body)
-    status = [UInt32(dr.select(a - radius > band, EMPTY, dr.select(a + radius < -band, FULL, SURFACE))) for a in acc]
-    return count, restart, status
+SPLIT_BUDGET = 1 << 25  # list entries reserved per chunk of parents in the single pass (128 MB)
 
 
-def _write_pass(table, index, begin, end, centres, radius, restart, offset, live, out):
-    """Scatter each live child's kept edit references, from its last dominating add on, to ``out[offset:]``,
-    narrowing each stroke to the chords that can be its minimum within the child."""
+def _cull_pass(table, index, begin, end, centres, radius, band, base, length, out):
+    """The single pass over each parent's list for a row of children: child j of lane keeps its references, from
+    its last dominating add on (a dominating add restarts the list), at ``out[base + j · length:]``, each stroke
+    narrowed to the chords that can be its minimum within the child; returns (kept count, status) per child."""
 
-    def body(i, acc, pos):
-        k, chords, ds, keep, _, acc = _cull_step(table, index, i, acc, centres, radius)
+    def body(i, acc, count):
+        k, chords, ds, keep, dominates, acc = _cull_step(table, index, i, acc, centres, radius)
         firsts, lasts = edit_chord_ranges(table, k, centres, chords, ds, radius)
-        new_pos = []
-        for j, kp in enumerate(keep):
-            kp = kp & live[j] & (i >= restart[j])
-            dr.scatter(out, edit_ref(k, firsts[j], lasts[j]), offset[j] + pos[j], active=kp)
-            new_pos.append(pos[j] + dr.select(kp, 1, 0))
-        return i + 1, acc, tuple(new_pos)
+        new_count = []
+        for j, (kp, dom) in enumerate(zip(keep, dominates, strict=True)):
+            c = dr.select(dom, 0, count[j])
+            dr.scatter(out, edit_ref(k, firsts[j], lasts[j]), base + j * length + c, active=kp)
+            new_count.append(c + dr.select(kp, 1, 0))
+        return i + 1, acc, tuple(new_count)
 
     n = dr.width(begin)
     state = (
@@ -146,62 +128,101 @@ def _write_pass(table, index, begin, end, centres, radius, restart, offset, live
         tuple(dr.full(Float, dr.inf, n) for _ in centres),
         tuple(dr.zeros(UInt32, n) for _ in centres),
     )
-    dr.while_loop(state, lambda i, *_: i < end, body)
+    _, acc, count = dr.while_loop(state, lambda i, *_: i < end, body)
+    status = [UInt32(dr.select(a - radius > band, EMPTY, dr.select(a + radius < -band, FULL, SURFACE))) for a in acc]
+    return count, status
+
+
+def _copy_lists(source, first, count, target, offset):
+    """``target[offset + i] = source[first + i]`` for ``i < count``, per lane."""
+
+    def body(i):
+        dr.scatter(target, dr.gather(UInt32, source, first + i), offset + i)
+        return (i + 1,)
+
+    dr.while_loop((dr.zeros(UInt32, dr.width(first)),), lambda i: i < count, body)
 
 
 def _split(table, index, cells, begin, end, size, origin, h, dims, band, slack):
-    """One level: the live children (size / 4) of ``cells`` with their culled lists, and the work done."""
+    """One level: the live children (size / 4) of ``cells`` with their culled lists, and the work done.
+
+    One pass over each parent's list writes every child's list into room reserved for it (the parent's length),
+    then the live children's lists are compacted; parents go in chunks of at most :data:`SPLIT_BUDGET` reserved
+    entries."""
     child_size = size // 4
-    n_lanes = dr.width(cells) * 16
+    step = dr.opaque(Float, child_size * h)
+    radius = dr.opaque(Float, 0.5 * math.sqrt(3.0) * child_size * h + slack)
+    lengths = np.atleast_1d((end - begin).numpy()).astype(np.int64)
+    reserved = np.cumsum(lengths * 16 * ROW)
+    parts, first = [], 0
+    while first < len(lengths):
+        stop = max(
+            first + 1, int(np.searchsorted(reserved, reserved[first] - lengths[first] * 64 + SPLIT_BUDGET, "right"))
+        )
+        parts.append(
+            _split_chunk(table, index, cells, begin, end, first, stop, child_size, step, origin, radius, dims, band)
+        )
+        first = stop
+    counts = [p[1] for p in parts]
+    total = sum(int(dr.sum(c)[0]) if dr.width(c) else 0 for c in counts)
+    out = dr.zeros(UInt32, max(total, 1))
+    new_cells, new_begin, new_end, at = [], [], [], 0
+    for cells_j, count, lists, first_entry in parts:
+        if not dr.width(cells_j):
+            continue
+        offset = dr.prefix_sum(count) + dr.opaque(UInt32, at)
+        _copy_lists(lists, first_entry, count, out, offset)
+        new_cells.append(cells_j)
+        new_begin.append(offset)
+        new_end.append(offset + count)
+        at += int(dr.sum(count)[0])
+    if new_cells:
+        joined = [_concat(parts_of) for parts_of in (new_begin, new_end)]
+        cells_out = Array3u(*(_concat([c[a] for c in new_cells]) for a in range(3)))
+    else:
+        joined, cells_out = [dr.zeros(UInt32, 0), dr.zeros(UInt32, 0)], dr.zeros(Array3u, 0)
+    dr.eval(out, joined, cells_out)
+    work = int(lengths.sum()) * 16 * ROW
+    return cells_out, joined[0], joined[1], out, work, total
+
+
+def _concat(arrays):
+    """The UInt32 arrays one after another."""
+    if len(arrays) == 1:
+        return arrays[0]
+    out = dr.zeros(UInt32, sum(dr.width(a) for a in arrays))
+    at = 0
+    for a in arrays:
+        dr.scatter(out, a, dr.arange(UInt32, dr.width(a)) + dr.opaque(UInt32, at))
+        at += dr.width(a)
+    return out
+
+
+def _split_chunk(table, index, cells, begin, end, first, stop, child_size, step, origin, radius, dims, band):
+    """Parents ``first ≤ p < stop`` of one level: (live child cells, their kept counts, the reserved lists, the
+    first entry of each live child's list there)."""
+    n_lanes = (stop - first) * 16
     lane = dr.arange(UInt32, n_lanes)
-    parent, row = lane // 16, lane % 16
+    parent, row = lane // 16 + dr.opaque(UInt32, first), lane % 16
     base = dr.gather(Array3u, cells, parent) * 4 + Array3u(0, row % 4, row // 4)
     coords = [base + Array3u(j, 0, 0) for j in range(ROW)]
     # Box of every node a child's blocks sample: nodes [size·c, size·c + size] (see sparse_field).
-    step = dr.opaque(Float, child_size * h)
     centres = tuple(origin + (Array3f(c) + 0.5) * step for c in coords)
-    radius = dr.opaque(Float, 0.5 * math.sqrt(3.0) * child_size * h + slack)
     p_begin, p_end = dr.gather(UInt32, begin, parent), dr.gather(UInt32, end, parent)
-    count, restart, status = _count_pass(table, index, p_begin, p_end, centres, radius, band)
-    dr.eval(count, restart, status)
+    length = p_end - p_begin
+    lane_base = dr.prefix_sum(length * ROW)  # exclusive: the lane's reserved entries start here
+    lists = dr.zeros(UInt32, max(int(dr.sum(length)[0]) * ROW, 1))
+    count, status = _cull_pass(table, index, p_begin, p_end, centres, radius, band, lane_base, length, lists)
+    dr.eval(count, status, lists)
     live = [(st == SURFACE) & dr.all(c * child_size < dims) for st, c in zip(status, coords, strict=True)]
-
     # Per-child arrays in child order (lane · ROW + j), then compaction of the live ones.
     child_id = [lane * ROW + j for j in range(ROW)]
-    flat_count = dr.zeros(UInt32, n_lanes * ROW)
+    flat = [dr.zeros(t, n_lanes * ROW) for t in (Bool, UInt32, UInt32, Array3u)]
     for j in range(ROW):
-        dr.scatter(flat_count, dr.select(live[j], count[j], 0), child_id[j])
-    flat_offset = dr.prefix_sum(flat_count)
-    total = int(dr.sum(flat_count)[0])
-    out = dr.zeros(UInt32, max(total, 1))
-    offset = [dr.gather(UInt32, flat_offset, child_id[j]) for j in range(ROW)]
-    busy = dr.compress(live[0] | live[1] | live[2] | live[3])
-    pick = lambda x: dr.gather(type(x), x, busy)  # noqa: E731
-    if dr.width(busy):  # no live child anywhere (the model has no surface here): nothing to write
-        _write_pass(
-            table,
-            index,
-            pick(p_begin),
-            pick(p_end),
-            tuple(pick(c) for c in centres),
-            radius,
-            [pick(r) for r in restart],
-            [pick(o) for o in offset],
-            [pick(lv) for lv in live],
-            out,
-        )
-    flat_live = dr.zeros(Bool, n_lanes * ROW)
-    flat_cells = dr.zeros(Array3u, n_lanes * ROW)
-    for j in range(ROW):
-        dr.scatter(flat_live, live[j], child_id[j])
-        dr.scatter(flat_cells, coords[j], child_id[j])
-    keep = dr.compress(flat_live)
-    new_begin = dr.gather(UInt32, flat_offset, keep)
-    new_end = new_begin + dr.gather(UInt32, flat_count, keep)
-    new_cells = dr.gather(Array3u, flat_cells, keep)
-    dr.eval(out, new_begin, new_end, new_cells)
-    work = int(dr.sum(p_end - p_begin)[0]) * ROW
-    return new_cells, new_begin, new_end, out, work, total
+        for target, value in zip(flat, (live[j], count[j], lane_base + j * length, coords[j]), strict=True):
+            dr.scatter(target, value, child_id[j])
+    keep = dr.compress(flat[0])
+    return dr.gather(Array3u, flat[3], keep), dr.gather(UInt32, flat[1], keep), lists, dr.gather(UInt32, flat[2], keep)
 
 
 LEAF_CHUNK = 1 << 16  # blocks folded per kernel launch: bounds the loop's temporaries
