@@ -63,7 +63,7 @@ def splat_points(
     nearest = dr.maximum(dr.maximum(nearest, z_lo), view.near)
     u = uniform(view.seed, view.frame_index, inst, cluster)
     first, lead, length = keep_window(u, count, keep_rate(voxel_px / nearest, view))
-    tx, ty = view.tx, view.ty
+    x_scale, y_scale = (0.5 * w) / view.tx, (0.5 * h) / view.ty  # pixels per unit of x / z and y / z
     jx, jy = view.jitter
     fp = settings.footprint
     offset = batch % BATCHES
@@ -85,16 +85,17 @@ def splat_points(
         world_normal = apply(rotation, normal)
         active &= dr.dot(world_normal, rel) <= BACKFACE_MARGIN * dr.norm(rel) + view.aperture
         active &= (depth >= z_lo) & (depth < z_hi)
-        s_l = voxel_px / depth
+        inv_depth = dr.rcp(depth)
+        s_l = voxel_px * inv_depth
         side = splat_side(s_l, fp, view)
-        z = depth
+        inv_z = inv_depth
         if view.caster:
             half = 0.5 * Float(side) * depth / view.f_px
             rel -= half * (dr.abs(dr.dot(world_normal, right)) + dr.abs(dr.dot(world_normal, up))) * world_normal
-            z = dr.dot(rel, forward)
+            inv_z = dr.rcp(dr.dot(rel, forward))
         active &= lead + Float(j) < keep_rate(s_l, view) * Float(count)
-        px = (dr.dot(rel, right) / z / tx + 1.0) * (0.5 * w) + jx
-        py = (1.0 - dr.dot(rel, up) / z / ty) * (0.5 * h) + jy
+        px = dr.dot(rel, right) * inv_z * x_scale + (0.5 * w + jx)
+        py = (0.5 * h + jy) - dr.dot(rel, up) * inv_z * y_scale
         slot = vis * CLUSTER_SIZE + k
         if view.thin:
             u1, u2 = (

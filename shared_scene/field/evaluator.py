@@ -48,13 +48,13 @@ from .fold import (
 )
 from .sparse import (
     BLOCK,
+    SAMPLES,
     SAMPLES_PER_BLOCK,
     EvalStats,
     SparseField,
     node_position,
     pack_material,
     sample_coordinates,
-    sample_index,
 )
 
 _m = array_module()
@@ -85,6 +85,7 @@ def grid_for(model: Model, resolution: int | None) -> tuple[np.ndarray, float, t
 
 
 ROW = 4  # children evaluated per lane: a row along x shares the gathered edit data
+CHILDREN = 64  # per cell: 16 lanes of ROW children
 
 
 def _cull_step(table, index, i, acc, centres, radius):
@@ -148,42 +149,39 @@ def _split(table, index, cells, begin, end, size, origin, h, dims, band, slack):
 
     One pass over each parent's list writes every child's list into room reserved for it (the parent's length),
     then the live children's lists are compacted; parents go in chunks of at most :data:`SPLIT_BUDGET` reserved
-    entries."""
+    entries, each compacted before the next is reserved."""
     child_size = size // 4
     step = dr.opaque(Float, child_size * h)
     radius = dr.opaque(Float, 0.5 * math.sqrt(3.0) * child_size * h + slack)
     lengths = np.atleast_1d((end - begin).numpy()).astype(np.int64)
-    reserved = np.cumsum(lengths * 16 * ROW)
-    parts, first = [], 0
+    reserved = np.cumsum(lengths * CHILDREN)  # entries reserved up to and including each parent
+    lists, cells_out, begin_out, end_out, at, first = [], [], [], [], 0, 0
     while first < len(lengths):
-        stop = max(
-            first + 1, int(np.searchsorted(reserved, reserved[first] - lengths[first] * 64 + SPLIT_BUDGET, "right"))
-        )
-        parts.append(
-            _split_chunk(table, index, cells, begin, end, first, stop, child_size, step, origin, radius, dims, band)
+        before = reserved[first] - lengths[first] * CHILDREN
+        stop = max(first + 1, int(np.searchsorted(reserved, before + SPLIT_BUDGET, "right")))
+        chunk_cells, count, room, start = _split_chunk(
+            table, index, cells, begin, end, first, stop, child_size, step, origin, radius, dims, band
         )
         first = stop
-    counts = [p[1] for p in parts]
-    total = sum(int(dr.sum(c)[0]) if dr.width(c) else 0 for c in counts)
-    out = dr.zeros(UInt32, max(total, 1))
-    new_cells, new_begin, new_end, at = [], [], [], 0
-    for cells_j, count, lists, first_entry in parts:
-        if not dr.width(cells_j):
+        total = int(dr.sum(count)[0]) if dr.width(count) else 0
+        if not total:
             continue
-        offset = dr.prefix_sum(count) + dr.opaque(UInt32, at)
-        _copy_lists(lists, first_entry, count, out, offset)
-        new_cells.append(cells_j)
-        new_begin.append(offset)
-        new_end.append(offset + count)
-        at += int(dr.sum(count)[0])
-    if new_cells:
-        joined = [_concat(parts_of) for parts_of in (new_begin, new_end)]
-        cells_out = Array3u(*(_concat([c[a] for c in new_cells]) for a in range(3)))
-    else:
-        joined, cells_out = [dr.zeros(UInt32, 0), dr.zeros(UInt32, 0)], dr.zeros(Array3u, 0)
-    dr.eval(out, joined, cells_out)
-    work = int(lengths.sum()) * 16 * ROW
-    return cells_out, joined[0], joined[1], out, work, total
+        offset = dr.prefix_sum(count)
+        compact = dr.zeros(UInt32, total)
+        _copy_lists(room, start, count, compact, offset)
+        dr.eval(compact)  # the chunk's reserved room is freed here
+        lists.append(compact)
+        cells_out.append(chunk_cells)
+        begin_out.append(offset + dr.opaque(UInt32, at))
+        end_out.append(offset + count + dr.opaque(UInt32, at))
+        at += total
+    if not lists:
+        lists, cells_out, begin_out, end_out = [UInt32(0)], [dr.zeros(Array3u, 0)], [UInt32()], [UInt32()]
+    out = _concat(lists)
+    cells_out = Array3u(*(_concat([c[a] for c in cells_out]) for a in range(3)))
+    begin_out, end_out = _concat(begin_out), _concat(end_out)
+    dr.eval(out, begin_out, end_out, cells_out)
+    return cells_out, begin_out, end_out, out, int(reserved[-1]), at
 
 
 def _concat(arrays):
@@ -201,7 +199,7 @@ def _concat(arrays):
 def _split_chunk(table, index, cells, begin, end, first, stop, child_size, step, origin, radius, dims, band):
     """Parents ``first ≤ p < stop`` of one level: (live child cells, their kept counts, the reserved lists, the
     first entry of each live child's list there)."""
-    n_lanes = (stop - first) * 16
+    n_lanes = (stop - first) * (CHILDREN // ROW)
     lane = dr.arange(UInt32, n_lanes)
     parent, row = lane // 16 + dr.opaque(UInt32, first), lane % 16
     base = dr.gather(Array3u, cells, parent) * 4 + Array3u(0, row % 4, row // 4)
@@ -251,18 +249,38 @@ def _apron_rows() -> np.ndarray:
 APRON_ROWS = _apron_rows()
 
 
+def _apron_places() -> np.ndarray:
+    """For each of the 5³ samples of a block, keyed ``(x · 5 + y) · 5 + z``: (apron row, position in the row), or
+    (16, 0) for the 4³ nodes the block owns."""
+    out = np.full((SAMPLES**3, 2), (len(APRON_ROWS), 0), dtype=np.uint32)
+    for r, (first, step, _) in enumerate(APRON_ROWS):
+        for i in range(BLOCK):
+            x, y, z = first + step * i
+            if not out[(x * SAMPLES + y) * SAMPLES + z, 0] < len(APRON_ROWS):  # the corner's 4 nodes are one
+                out[(x * SAMPLES + y) * SAMPLES + z] = (r, i)
+    return out
+
+
+APRON_PLACES = _apron_places()
+MISSING = 1 << 31  # a row source with this bit is a folded row's index, not a neighbour block
+
+
 def _leaf_samples(table, index, blocks, begin, end, origin, h):
     """Every block's 5³ samples in the x-major layout of sparse_field: (distance, material, apron rows folded).
 
-    A block folds only the 4³ nodes it owns, over its own list, one lane per 4×4 slab. Its apron comes in
-    rows of 4 nodes owned by one neighbour each (:data:`APRON_ROWS`): a row whose neighbour block exists is copied
-    from it; only the others are folded, over the block's own list, which holds for every node the block samples.
-    Every list folds to the brute-force field exactly, so a copied sample is the one the block would compute."""
+    A block folds only the 4³ nodes it owns, over its own list. Its apron comes in rows of 4 nodes owned by one
+    neighbour each (:data:`APRON_ROWS`): a row whose neighbour block exists is read from it; only the others are
+    folded, over the block's own list, which holds for every node the block samples. Every list folds to the
+    brute-force field exactly, so a row read from a neighbour is the one the block would fold. The layout is
+    written one x-plane at a time: the owned nodes of slab x (one lane per block and slab, 16 nodes) are folded
+    just before plane x is laid out from them and from the folded rows, so only slab 0 (which plane 4 reads too)
+    and one other are held at once."""
     n_blocks = dr.width(blocks)
-    distance, material = dr.zeros(Float, n_blocks * SAMPLES_PER_BLOCK), dr.zeros(UInt32, n_blocks * SAMPLES_PER_BLOCK)
+    if not n_blocks:  # a model with no surface at this resolution
+        return dr.zeros(Float, 0), dr.zeros(UInt32, 0), 0
 
-    def fold_rows(b, nodes):
-        """Fold the nodes (Array3u in the block, one per point of the lane) of blocks ``b`` and store them."""
+    def fold_into(d_out, m_out, b, nodes, places):
+        """Fold the nodes (Array3u in the block, one per point of the lane) of blocks ``b`` into ``places``."""
         origin_node = dr.gather(Array3u, blocks, b) * BLOCK
         points = tuple(node_position(origin, h, origin_node + n) for n in nodes)
         samples = fold_points(
@@ -270,47 +288,74 @@ def _leaf_samples(table, index, blocks, begin, end, origin, h):
         )
         values = [(s.distance, pack_material(s.albedo, s.roughness)) for s in samples]
         dr.eval(values)  # the loop runs once, then its outputs are placed
-        for node, (d, m) in zip(nodes, values, strict=True):
-            target = sample_index(b, node.x, node.y, node.z, n_blocks)
-            dr.scatter(distance, d, target)
-            dr.scatter(material, m, target)
+        for (d, m), place in zip(values, places, strict=True):
+            dr.scatter(d_out, d, place)
+            dr.scatter(m_out, m, place)
+        dr.eval(d_out, m_out)
 
-    for first, count in _chunks(n_blocks):
-        lane = dr.arange(UInt32, count * BLOCK) + dr.opaque(UInt32, first * BLOCK)  # b · 4 + z
-        b, z = lane // BLOCK, lane % BLOCK
-        fold_rows(b, [Array3u(x, y, z) for y in range(BLOCK) for x in range(BLOCK)])
-        dr.eval(distance, material)
-    owner = _block_lookup(blocks)
-    table_rows = [[UInt32(APRON_ROWS[:, part, a]) for a in range(3)] for part in range(3)]
-    folded = 0
-    for first, count in _chunks(n_blocks):
-        slot = dr.arange(UInt32, count * len(APRON_ROWS)) + dr.opaque(UInt32, first * len(APRON_ROWS))
-        b, row = slot // len(APRON_ROWS), slot % len(APRON_ROWS)
-        start, step, offset = (Array3u(*(dr.gather(UInt32, c, row) for c in part)) for part in table_rows)
-        source = owner(dr.gather(Array3u, blocks, b) + offset)
-        present = source != NO_BLOCK
-        nodes = [start + step * i for i in range(BLOCK)]
-        copied = []
-        for n in nodes:
-            local = n - offset * BLOCK
-            at = sample_index(source, local.x, local.y, local.z, n_blocks)
-            copied.append((dr.gather(Float, distance, at, present), dr.gather(UInt32, material, at, present)))
-        targets = [sample_index(b, n.x, n.y, n.z, n_blocks) for n in nodes]
-        dr.eval(copied, targets, present)
-        for (d, m), target in zip(copied, targets, strict=True):
-            dr.scatter(distance, d, target, present)
-            dr.scatter(material, m, target, present)
-        missing = dr.compress(~present)
-        folded += dr.width(missing)
-        if dr.width(missing):
-            fold_rows(dr.gather(UInt32, b, missing), [dr.gather(Array3u, n, missing) for n in nodes])
-        dr.eval(distance, material)
+    def own_slab(x):
+        """(distance, material) of every block's owned nodes (x, y, z), at ``b · 16 + z · 4 + y``."""
+        d, m = dr.zeros(Float, n_blocks * BLOCK**2), dr.zeros(UInt32, n_blocks * BLOCK**2)
+        for first, count in _chunks(n_blocks, 4 * LEAF_CHUNK):
+            b = dr.arange(UInt32, count) + dr.opaque(UInt32, first)
+            nodes = [Array3u(x, y, z) for z in range(BLOCK) for y in range(BLOCK)]
+            fold_into(d, m, b, nodes, [b * BLOCK**2 + n.z * BLOCK + n.y for n in nodes])
+        return d, m
+
+    rows = len(APRON_ROWS)
+    start, step, offset = ([UInt32(APRON_ROWS[:, part, a]) for a in range(3)] for part in range(3))
+    slot = dr.arange(UInt32, n_blocks * rows)
+    b, r = slot // rows, slot % rows
+    source = _block_lookup(blocks)(dr.gather(Array3u, blocks, b) + Array3u(*(dr.gather(UInt32, c, r) for c in offset)))
+    missing = dr.compress(source == NO_BLOCK)
+    folded = dr.width(missing)
+    miss = dr.zeros(Float, max(folded, 1) * BLOCK), dr.zeros(UInt32, max(folded, 1) * BLOCK)
+    if folded:
+        dr.scatter(source, dr.arange(UInt32, folded) | MISSING, missing)
+        for first, count in _chunks(folded, LEAF_CHUNK * rows):
+            k = dr.arange(UInt32, count) + dr.opaque(UInt32, first)
+            at = dr.gather(UInt32, missing, k)
+            row = dr.gather(UInt32, r, at)
+            first_node, node_step = (Array3u(*(dr.gather(UInt32, c, row) for c in part)) for part in (start, step))
+            nodes = [first_node + node_step * i for i in range(BLOCK)]
+            fold_into(*miss, dr.gather(UInt32, b, at), nodes, [k * BLOCK + i for i in range(BLOCK)])
+    dr.eval(source)
+    del slot, b, r, missing
+    distance, material = dr.zeros(Float, n_blocks * SAMPLES_PER_BLOCK), dr.zeros(UInt32, n_blocks * SAMPLES_PER_BLOCK)
+    slab0 = own_slab(0)
+    for x in range(SAMPLES):
+        slab = slab0 if x in (0, BLOCK) else own_slab(x)
+        _lay_out_plane(distance, material, x, slab, miss, source, offset, n_blocks)
     return distance, material, folded
 
 
-def _chunks(n_blocks: int):
-    """(first block, block count) of each chunk of :data:`LEAF_CHUNK` blocks."""
-    return [(first, min(LEAF_CHUNK, n_blocks - first)) for first in range(0, n_blocks, LEAF_CHUNK)]
+def _lay_out_plane(distance, material, x, slab, miss, source, offset, n_blocks):
+    """Plane x of the 5³ samples of every block (x-major layout of sparse_field), each read from slab x of the
+    owned nodes (x mod 4: the block's, or a neighbour's) or from a folded apron row; the lanes find their block and
+    sample by constant divisors."""
+    rows, plane = len(APRON_ROWS), SAMPLES * SAMPLES
+    lane = dr.arange(UInt32, n_blocks * plane)
+    b, y, z = lane // plane, lane % SAMPLES, (lane % plane) // SAMPLES
+    row, position = (dr.gather(UInt32, UInt32(APRON_PLACES[:, c]), (x * SAMPLES + y) * SAMPLES + z) for c in range(2))
+    owned = row == rows
+    row_source = dr.gather(UInt32, source, b * rows + row, ~owned)
+    folded = ~owned & ((row_source & MISSING) != 0)
+    shift = Array3u(*(dr.gather(UInt32, c, row, ~owned) * BLOCK for c in offset))  # 0 where the block owns it
+    node = dr.select(owned, b, row_source) * BLOCK**2 + (z - shift.z) * BLOCK + (y - shift.y)
+    at = dr.select(folded, (row_source & (MISSING - 1)) * BLOCK + position, node)
+    target = lane + dr.opaque(UInt32, x * plane * n_blocks)
+    for out, values, own in ((distance, miss[0], slab[0]), (material, miss[1], slab[1])):
+        dr.scatter(
+            out,
+            dr.select(folded, dr.gather(type(out), values, at, folded), dr.gather(type(out), own, at, ~folded)),
+            target,
+        )
+    dr.eval(distance, material)
+
+
+def _chunks(n: int, size: int = LEAF_CHUNK):
+    """(first, count) of each chunk of ``size`` of ``n`` items (blocks, by default)."""
+    return [(first, min(size, n - first)) for first in range(0, n, size)]
 
 
 def _block_lookup(blocks):
