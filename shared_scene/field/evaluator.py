@@ -54,7 +54,6 @@ from .sparse import (
     SparseField,
     node_position,
     pack_material,
-    sample_coordinates,
 )
 
 _m = array_module()
@@ -266,18 +265,20 @@ MISSING = 1 << 31  # a row source with this bit is a folded row's index, not a n
 
 
 def _leaf_samples(table, index, blocks, begin, end, origin, h):
-    """Every block's 5³ samples in the x-major layout of sparse_field: (distance, material, apron rows folded).
+    """Every block's 5³ samples in the x-major layout of sparse_field: (distance, material, apron rows folded,
+    owned nodes within the band: the seed's VoxelCount).
 
     A block folds only the 4³ nodes it owns, over its own list. Its apron comes in rows of 4 nodes owned by one
     neighbour each (:data:`APRON_ROWS`): a row whose neighbour block exists is read from it; only the others are
     folded, over the block's own list, which holds for every node the block samples. Every list folds to the
     brute-force field exactly, so a row read from a neighbour is the one the block would fold. The layout is
-    written one x-plane at a time: the owned nodes of slab x (one lane per block and slab, 16 nodes) are folded
-    just before plane x is laid out from them and from the folded rows, so only slab 0 (which plane 4 reads too)
-    and one other are held at once."""
+    written one x-plane at a time: the owned nodes of slab x (two lanes per block and slab, 8 nodes each: 16
+    took 10 % less time on head_1k, but compiling their kernel took the 1024³ head_50k run over 4 GiB) are folded
+    just before plane x is laid out from them and from the folded rows, and freed after it (slab 0 after plane 4,
+    which reads it too), so the layout holds one slab beside the samples."""
     n_blocks = dr.width(blocks)
     if not n_blocks:  # a model with no surface at this resolution
-        return dr.zeros(Float, 0), dr.zeros(UInt32, 0), 0
+        return dr.zeros(Float, 0), dr.zeros(UInt32, 0), 0, 0
 
     def fold_into(d_out, m_out, b, nodes, places):
         """Fold the nodes (Array3u in the block, one per point of the lane) of blocks ``b`` into ``places``."""
@@ -296,9 +297,10 @@ def _leaf_samples(table, index, blocks, begin, end, origin, h):
     def own_slab(x):
         """(distance, material) of every block's owned nodes (x, y, z), at ``b · 16 + z · 4 + y``."""
         d, m = dr.zeros(Float, n_blocks * BLOCK**2), dr.zeros(UInt32, n_blocks * BLOCK**2)
-        for first, count in _chunks(n_blocks, 4 * LEAF_CHUNK):
-            b = dr.arange(UInt32, count) + dr.opaque(UInt32, first)
-            nodes = [Array3u(x, y, z) for z in range(BLOCK) for y in range(BLOCK)]
+        for first, count in _chunks(2 * n_blocks, 4 * LEAF_CHUNK):
+            lane = dr.arange(UInt32, count) + dr.opaque(UInt32, first)  # b · 2 + half of the slab
+            b, z0 = lane // 2, (lane % 2) * 2
+            nodes = [Array3u(x, y, z0 + z) for z in range(2) for y in range(BLOCK)]
             fold_into(d, m, b, nodes, [b * BLOCK**2 + n.z * BLOCK + n.y for n in nodes])
         return d, m
 
@@ -322,11 +324,15 @@ def _leaf_samples(table, index, blocks, begin, end, origin, h):
     dr.eval(source)
     del slot, b, r, missing
     distance, material = dr.zeros(Float, n_blocks * SAMPLES_PER_BLOCK), dr.zeros(UInt32, n_blocks * SAMPLES_PER_BLOCK)
-    slab0 = own_slab(0)
-    for x in range(SAMPLES):
-        slab = slab0 if x in (0, BLOCK) else own_slab(x)
+    voxels, slab = 0, own_slab(0)
+    for x in (0, BLOCK, 1, 2, 3):  # plane 4 reads slab 0 too
+        if x not in (0, BLOCK):
+            slab = None  # freed before the next is folded
+            slab = own_slab(x)
         _lay_out_plane(distance, material, x, slab, miss, source, offset, n_blocks)
-    return distance, material, folded
+        if x < BLOCK:
+            voxels += int(dr.count(dr.abs(slab[0]) <= BAND_VOXELS * h)[0])
+    return distance, material, folded, voxels
 
 
 def _lay_out_plane(distance, material, x, slab, miss, source, offset, n_blocks):
@@ -411,12 +417,7 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
     if size != BLOCK:
         cells, begin, end = dr.zeros(Array3u, 0), dr.zeros(UInt32, 0), dr.zeros(UInt32, 0)
     n_blocks = dr.width(cells)
-    distance, material, apron_folds = _leaf_samples(table, index, cells, begin, end, origin, h)
-    voxels = 0
-    if n_blocks:  # a model with no surface at this resolution has no blocks
-        x, _, y, z = sample_coordinates(dr.arange(UInt32, n_blocks * SAMPLES_PER_BLOCK), n_blocks)
-        core = (x < BLOCK) & (y < BLOCK) & (z < BLOCK)
-        voxels = int(dr.count(core & (dr.abs(distance) <= BAND_VOXELS * h))[0])
+    distance, material, apron_folds, voxels = _leaf_samples(table, index, cells, begin, end, origin, h)
     dr.sync_thread()
     elapsed = time.perf_counter() - start_time
     lo, hi = model.extent()
