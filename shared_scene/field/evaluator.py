@@ -272,10 +272,10 @@ def _leaf_samples(table, index, blocks, begin, end, origin, h):
     neighbour each (:data:`APRON_ROWS`): a row whose neighbour block exists is read from it; only the others are
     folded, over the block's own list, which holds for every node the block samples. Every list folds to the
     brute-force field exactly, so a row read from a neighbour is the one the block would fold. The layout is
-    written one x-plane at a time: the owned nodes of slab x (two lanes per block and slab, 8 nodes each: 16
-    took 10 % less time on head_1k, but compiling their kernel took the 1024³ head_50k run over 4 GiB) are folded
-    just before plane x is laid out from them and from the folded rows, and freed after it (slab 0 after plane 4,
-    which reads it too), so the layout holds one slab beside the samples."""
+    written one x-plane at a time: the owned nodes of slab x (two lanes per block and slab, 8 nodes each) are
+    folded just before plane x is laid out from them and from the folded rows, and freed after it (slab 0 after
+    plane 4, which reads it too), so the layout holds one slab beside the samples. (16 nodes per lane folded
+    head_1k's owned nodes at 512 in 1.46 s against 1.63 s for 8, but head_50k at 1024 took 90.6 s against 57.8 s.)"""
     n_blocks = dr.width(blocks)
     if not n_blocks:  # a model with no surface at this resolution
         return dr.zeros(Float, 0), dr.zeros(UInt32, 0), 0, 0
