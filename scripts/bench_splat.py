@@ -88,6 +88,7 @@ def main(argv=None) -> int:
     scene = Scene(models=(model,), instances=(Instance(model=model.name),), camera=cam)
     pixels = 1280 * 720
     raw5m = raw_scatter_rate(5_000_000, pixels)
+    c_ms = 5e6 / raw5m * 1e3  # C: the raw scatter time of 5M sorted keys
     rows = []
     for footprint in (1, 2):
         settings = FrameSettings(footprint=footprint)
@@ -126,8 +127,8 @@ def main(argv=None) -> int:
                 "writes_per_second": st["writes"] / splat_phase_s,
                 "frame_points_per_second": lods.point_count / (splat_ms / 1e3),
                 "raw_scatter_per_second": raw5m,
-                "C_ms": 5e6 / raw5m * 1e3,
-                "splat_over_C": splat_ms / (5e6 / raw5m * 1e3),
+                "C_ms": c_ms,
+                "splat_over_C": splat_ms / c_ms,
                 "raw_scatter_same_count_per_second": raw_same,
                 "bytes_per_point": cloud.bytes_per_point,
                 "bytes_per_point_with_clusters": cloud.bytes_per_point

@@ -91,6 +91,12 @@ def level_depths(level, levels, voxel0, scale, view: View):
     return z_lo, z_hi
 
 
+def world_sphere(lo, hi, inst, scale, poses: InstancePoses):
+    """The world-space bounding sphere (centre, radius) of the model-space boxes [lo, hi] of instances ``inst``
+    (``scale`` their scales)."""
+    return poses.to_world(inst, (lo + hi) * 0.5), dr.norm(hi - lo) * 0.5 * scale
+
+
 def in_view(lo, hi, level, lanes: Lanes, view: View, settings: FrameSettings, poses: InstancePoses, cone=None):
     """Mask of the boxes [lo, hi] (model space) of the lanes' instances that may draw a point (module docstring):
     in the frustum, at a depth where their level is drawn, and, given ``cone`` (axis, cos), not facing away; every
@@ -99,8 +105,7 @@ def in_view(lo, hi, level, lanes: Lanes, view: View, settings: FrameSettings, po
         return dr.full(_m.Bool, True, lanes.width())
     inst = lanes.instance
     scale = dr.gather(Float, poses.scale, inst)
-    centre = poses.to_world(inst, (lo + hi) * 0.5)
-    radius = dr.norm(hi - lo) * 0.5 * scale
+    centre, radius = world_sphere(lo, hi, inst, scale, poses)
     rel = centre - view.vec("position")
     z = dr.dot(rel, view.vec("forward"))
     z_near = dr.maximum(z - radius, view.near)

@@ -12,7 +12,7 @@ from shared_scene.backend import array_module
 from ..points import CLUSTER_SIZE, POSITION_BITS, geometry_fields
 from ..sampling import uniform
 from ..settings import FrameSettings
-from .cull import Visible, level_depths
+from .cull import Visible, level_depths, world_sphere
 from .scene import InstancePoses, SplatScene, apply
 from .view import View
 
@@ -59,8 +59,8 @@ def splat_points(
     z_lo, z_hi = level_depths(level, levels, voxel0, scale, view)
     voxel_px = dr.gather(Float, points.cluster_voxel, cluster) * scale * view.f_px  # s_l · depth
     eye, forward, right, up = (view.vec(n) for n in ("position", "forward", "right", "up"))
-    nearest = dr.dot(poses.to_world(inst, (lo + hi) * 0.5) - eye, forward) - dr.norm(hi - lo) * 0.5 * scale
-    nearest = dr.maximum(dr.maximum(nearest, z_lo), view.near)
+    centre, radius = world_sphere(lo, hi, inst, scale, poses)
+    nearest = dr.maximum(dr.maximum(dr.dot(centre - eye, forward) - radius, z_lo), view.near)
     u = uniform(view.seed, view.frame_index, inst, cluster)
     first, lead, length = keep_window(u, count, keep_rate(voxel_px / nearest, view))
     x_scale, y_scale = (0.5 * w) / view.tx, (0.5 * h) / view.ty  # pixels per unit of x / z and y / z

@@ -16,7 +16,7 @@ kept stroke, a chord whose distance at the centre exceeds the stroke's by more t
 anywhere in the child, so list entries also narrow each stroke's range of chords (field.edit_ref). A cell whose
 ``a(c) - R`` exceeds the band (1.5 voxels) is empty, one whose ``a(c) + R`` is below ``-band`` is full; both stop.
 Leaves are the surviving cells of 4 voxels. Each folds the 4³ nodes it owns over its own list and takes its apron
-(the 5³ samples' upper faces) from the neighbour blocks that own those nodes, folding only the apron nodes whose
+(the 5³ samples' upper faces) from the neighbour blocks that own those nodes, folding only the apron rows whose
 owner is absent (:func:`_leaf_samples`); samples are stored as a float32 distance and a packed 8-bit material
 (sRGB albedo, roughness).
 Each level is one pass over each parent's list that writes every child's list into room reserved for it (the
@@ -176,23 +176,11 @@ def _split(table, index, cells, begin, end, size, origin, h, dims, band, slack):
         at += total
     if not lists:
         lists, cells_out, begin_out, end_out = [UInt32(0)], [dr.zeros(Array3u, 0)], [UInt32()], [UInt32()]
-    out = _concat(lists)
-    cells_out = Array3u(*(_concat([c[a] for c in cells_out]) for a in range(3)))
-    begin_out, end_out = _concat(begin_out), _concat(end_out)
+    out = dr.concat(lists)
+    cells_out = Array3u(*(dr.concat([c[a] for c in cells_out]) for a in range(3)))
+    begin_out, end_out = dr.concat(begin_out), dr.concat(end_out)
     dr.eval(out, begin_out, end_out, cells_out)
     return cells_out, begin_out, end_out, out, int(reserved[-1]), at
-
-
-def _concat(arrays):
-    """The UInt32 arrays one after another."""
-    if len(arrays) == 1:
-        return arrays[0]
-    out = dr.zeros(UInt32, sum(dr.width(a) for a in arrays))
-    at = 0
-    for a in arrays:
-        dr.scatter(out, a, dr.arange(UInt32, dr.width(a)) + dr.opaque(UInt32, at))
-        at += dr.width(a)
-    return out
 
 
 def _split_chunk(table, index, cells, begin, end, first, stop, child_size, step, origin, radius, dims, band):
@@ -254,9 +242,9 @@ def _apron_places() -> np.ndarray:
     out = np.full((SAMPLES**3, 2), (len(APRON_ROWS), 0), dtype=np.uint32)
     for r, (first, step, _) in enumerate(APRON_ROWS):
         for i in range(BLOCK):
-            x, y, z = first + step * i
-            if not out[(x * SAMPLES + y) * SAMPLES + z, 0] < len(APRON_ROWS):  # the corner's 4 nodes are one
-                out[(x * SAMPLES + y) * SAMPLES + z] = (r, i)
+            key = ((first + step * i) * (SAMPLES * SAMPLES, SAMPLES, 1)).sum()
+            if out[key, 0] == len(APRON_ROWS):  # the corner's 4 nodes are one: the first keeps it
+                out[key] = (r, i)
     return out
 
 

@@ -105,7 +105,9 @@ class EvalStats:
     EvaluatorTime: float  # seconds, after dr.sync_thread()
     Resolution: int
     CellEvalCount: int = 0  # (cell, edit) interval evaluations on the way down, all levels
-    ApronRowFolds: int = 0  # apron rows of 4 nodes folded because no block owns them (the rest are copied)
+    ApronRowFolds: int = (
+        0  # apron rows of 4 nodes folded because no block owns them (the rest are read from their owners)
+    )
     ClusterCount: int | None = None  # point clusters built from this field (realtime.points; None until built)
     BrickCount: int | None = None  # 4³ bricks holding at least one point (None until built)
     levels: list[dict] = field(default_factory=list)
