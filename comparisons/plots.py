@@ -10,7 +10,8 @@ import io
 import numpy as np
 
 
-def _figure(width_px: int, height_px: int):
+def figure(width_px: int, height_px: int):
+    """``(pyplot, figure)``: an Agg figure of the given size in pixels."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -20,7 +21,8 @@ def _figure(width_px: int, height_px: int):
     return plt, plt.figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
 
 
-def _png(plt, fig) -> bytes:
+def figure_png(plt, fig) -> bytes:
+    """The figure as PNG bytes; closes it."""
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
     plt.close(fig)
@@ -35,7 +37,7 @@ def heatmap(values: np.ndarray, title: str, unit: str, vmax: float | None = None
     top = vmax if vmax is not None else (float(np.percentile(finite, 99)) if finite.size else 1.0)
     top = top if top > 0 else 1.0
     h, w = v.shape
-    plt, fig = _figure(min(900, max(400, w + 160)), min(700, max(260, int((w + 160) * h / w * 0.9) + 60)))
+    plt, fig = figure(min(900, max(400, w + 160)), min(700, max(260, int((w + 160) * h / w * 0.9) + 60)))
     ax = fig.add_axes((0.02, 0.06, 0.78, 0.84))
     colours = plt.get_cmap(cmap).with_extremes(bad="#888888")
     lo = -top if cmap in ("coolwarm", "RdBu_r", "bwr") else 0.0
@@ -44,12 +46,12 @@ def heatmap(values: np.ndarray, title: str, unit: str, vmax: float | None = None
     ax.set_axis_off()
     bar = fig.colorbar(image, cax=fig.add_axes((0.83, 0.1, 0.03, 0.76)))
     bar.set_label(unit, fontsize=9)
-    return _png(plt, fig)
+    return figure_png(plt, fig)
 
 
 def sweep_plot(rows: list[dict], setting: str, metrics: list[tuple[str, str]], title: str) -> bytes:
     """One line per metric (key, label) of ``rows`` (dicts with ``value`` and the metrics) against ``setting``."""
-    plt, fig = _figure(640, 360)
+    plt, fig = figure(640, 360)
     ax = fig.add_axes((0.1, 0.14, 0.62, 0.74))
     xs = [r["value"] for r in rows]
     for key, label in metrics:
@@ -58,4 +60,4 @@ def sweep_plot(rows: list[dict], setting: str, metrics: list[tuple[str, str]], t
     ax.set_title(title, fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
-    return _png(plt, fig)
+    return figure_png(plt, fig)

@@ -50,6 +50,20 @@ class FrameSettings(Settings):
     ao_cascades: int = 4  # nested voxel cascades around the camera
     ao_cascade_size: int = 64  # voxels along a side of each cascade
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
+    taa: str = "geometric"  # history validation (realtime.frame.taa): "off", "clamp", "variance" or "geometric"
+    taa_alpha: float = 0.1  # weight of the current frame (geometric: its floor, after 1/n)
+    taa_gamma: float = 1.0  # variance clip: the box is the neighbourhood's mean ± γσ in YCoCg
+    taa_temporal_gamma: float = 2.0  # geometric: the box widens by this many of the pixel's temporal deviations
+    taa_history_filter: str = "catmull_rom"  # history resampling: "catmull_rom" (4×4) or "bilinear"
+    taa_luma_weight: bool = False  # weigh current and history by 1 / (1 + luma) (Karis)
+    taa_anti_flicker: bool = False  # colour modes: Playdead's feedback from the luma difference instead of α
+    taa_feedback_min: float = 0.88  # anti-flicker: history weight where current and history differ most
+    taa_feedback_max: float = 0.97  # anti-flicker: history weight where they agree
+    taa_depth_tolerance: float = 3.0  # geometric test: depth slack in pixel footprints, divided by max(|n·v|, 0.1)
+    taa_normal_tolerance: float = 0.8  # geometric test: least cosine between current and history normals
+    taa_instance_test: bool = True  # geometric test: the history must show the same instance
+    taa_depth_reject: bool = False  # colour modes: drop history that fails the geometric test too
+    taa_layers: bool = False  # direct light, sky light, AO and fog each in their own history, composed after
 
     def __post_init__(self):
         if not 1 <= self.footprint <= 4:
@@ -67,6 +81,8 @@ class FrameSettings(Settings):
             ("cascade_holes", ("close", "enlarge")),
             ("ism_holes", ("pull_push", "enlarge")),
             ("ao_trace", ("both", "zbuffer", "cascades")),
+            ("taa", ("off", "clamp", "variance", "geometric")),
+            ("taa_history_filter", ("catmull_rom", "bilinear")),
         )
         for name, kinds in choices:
             if getattr(self, name) not in kinds:
@@ -89,7 +105,23 @@ class FrameSettings(Settings):
         for name in ("fog_samples", "fog_sun_steps", "fog_sky_steps", "fog_sky_probes", "ao_screen_steps"):
             if not 1 <= getattr(self, name) <= 64:
                 raise ClaybenchError(f"FrameSettings.{name}: must be 1 to 64, not {getattr(self, name)}")
-        for name in ("ao_thickness", "ao_depth_bias", "ao_handoff"):
+        for name in ("taa_alpha", "taa_feedback_min", "taa_feedback_max"):
+            if not 0.0 < getattr(self, name) <= 1.0:
+                raise ClaybenchError(f"FrameSettings.{name}: must be in (0, 1], not {getattr(self, name)}")
+        if self.taa_feedback_min > self.taa_feedback_max:
+            raise ClaybenchError("FrameSettings.taa_feedback_min: must be <= taa_feedback_max")
+        if not -1.0 <= self.taa_normal_tolerance <= 1.0:
+            raise ClaybenchError(
+                f"FrameSettings.taa_normal_tolerance: must be -1 to 1, not {self.taa_normal_tolerance}"
+            )
+        for name in (
+            "ao_thickness",
+            "ao_depth_bias",
+            "ao_handoff",
+            "taa_gamma",
+            "taa_temporal_gamma",
+            "taa_depth_tolerance",
+        ):
             if not getattr(self, name) >= 0:
                 raise ClaybenchError(f"FrameSettings.{name}: must be >= 0, not {getattr(self, name)}")
         for name in ("keep", "spacing", "frame_dt", "ao_distance"):

@@ -103,17 +103,14 @@ class ScreenView:
         docstring, Near range)."""
         view = self.view
         w, h = view.frame.width, view.frame.height
-        o, forward, right, up = (view.vec(name) for name in ("position", "forward", "right", "up"))
-        eps = self.footprint(dr.dot(x - o, forward))
+        eps = self.footprint(dr.dot(x - view.vec("position"), view.vec("forward")))
         origin = x + eps * n
         span = dr.maximum(t_end - eps, 0.0)
 
         def body(i, hit):
             t = eps + (Float(i) + jitter) * span / steps
-            rel = origin + t * d - o
-            z = dr.dot(rel, forward)
-            px = (dr.dot(rel, right) / (z * view.tx) + 1.0) * (0.5 * w) + view.jitter[0]
-            py = (1.0 - dr.dot(rel, up) / (z * view.ty)) * (0.5 * h) + view.jitter[1]
+            px, py, z = view.project(origin + t * d)
+            px, py = px + view.jitter[0], py + view.jitter[1]
             on = (z > 0.0) & (px >= 0.0) & (py >= 0.0) & (px < w) & (py < h)
             zb = dr.gather(Float, self.depth, UInt32(Int32(py)) * w + UInt32(Int32(px)), on)
             front = (z > zb + depth_bias * self.footprint(zb)) & (z < zb + thickness)

@@ -78,6 +78,17 @@ class View:
         sy = (1.0 - (Float(pixel // w) + 0.5 - self.jitter[1]) * (2.0 / h)) * self.ty
         return self.vec("forward") + sx * self.vec("right") + sy * self.vec("up")
 
+    def project(self, p, direction: bool = False):
+        """(x, y, z): continuous pixel coordinates (pixel (i, j) spans [i, i+1) × [j, j+1)) and view depth of world
+        points ``p``, or of directions ``p`` seen at infinity with ``direction``: the inverse of :meth:`pixel_ray`
+        without the jitter."""
+        w, h = self.frame.width, self.frame.height
+        rel = p if direction else p - self.vec("position")
+        z = dr.dot(rel, self.vec("forward"))
+        x = (dr.dot(rel, self.vec("right")) / (z * self.tx) + 1.0) * (0.5 * w)
+        y = (1.0 - dr.dot(rel, self.vec("up")) / (z * self.ty)) * (0.5 * h)
+        return x, y, z
+
     def coc_world(self, depth):
         """Lateral displacement, in metres at ``depth``, of a thin lens's largest circle of confusion there."""
         return self.aperture * dr.abs(depth - self.focus) / self.focus

@@ -1,0 +1,48 @@
+"""Where a sequence's history is wrong by geometry: the pixels disoccluded in the last few frames.
+
+Pixel p of frame t is *disoccluded* when the nearest pixel to ``p − m_t(p)`` in frame t − 1 (m the exact motion
+vectors, :mod:`realtime.frame.taa`) shows another instance, or nothing where p shows something (or the reverse),
+or lies off the screen: what p shows now was not where it came from. Its *age* counts the frames since it last was:
+``age_t(p) = 0`` if disoccluded, else ``age_{t−1}`` at ``p − m_t(p)`` plus one (frame 0 has no history: every pixel
+starts old). The trail mask of frame t is ``age < window``: the disoccluded pixels and those a history could still
+hold a wrong value at, ``window`` frames on (1/α frames is a history's memory). The mask is computed from the runs'
+geometry alone, so every TAA mode is scored on the same pixels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+NO_ID = 0xFFFFFFFF  # the gbuffer's "nothing drawn here" (realtime.gbuffer.NO_ID)
+OLD = np.iinfo(np.int32).max // 2  # the age of a pixel with no disocclusion yet
+
+
+def disoccluded(instance: np.ndarray, previous: np.ndarray, motion: np.ndarray) -> np.ndarray:
+    """(H, W) bool: pixels of a frame (instance ids (H, W), motion vectors (H, W, 2) in pixels) that the previous
+    frame (``previous`` ids) did not show (module docstring)."""
+    h, w = instance.shape
+    source, inside = _source(motion)
+    came_from = np.full((h, w), NO_ID + 1, dtype=np.int64)  # matches no id: off screen is disoccluded
+    came_from[inside] = previous.astype(np.int64)[source[0][inside], source[1][inside]]
+    return came_from != instance.astype(np.int64)
+
+
+def _source(motion: np.ndarray):
+    """((row, column) of the pixel nearest ``p − m(p)`` for every pixel p, clamped; whether it is on screen)."""
+    h, w = motion.shape[:2]
+    y, x = np.mgrid[0:h, 0:w]
+    sx, sy = np.floor(x + 0.5 - motion[..., 0]), np.floor(y + 0.5 - motion[..., 1])
+    inside = (sx >= 0) & (sx < w) & (sy >= 0) & (sy < h)
+    return (np.clip(sy, 0, h - 1).astype(np.intp), np.clip(sx, 0, w - 1).astype(np.intp)), inside
+
+
+def trail_masks(instances: np.ndarray, motion: np.ndarray, window: int = 8) -> np.ndarray:
+    """(F, H, W) bool: each frame's pixels disoccluded within its last ``window`` frames (module docstring), from
+    the frames' instance ids (F, H, W) and motion vectors (F, H, W, 2)."""
+    out = np.zeros(instances.shape, dtype=bool)
+    age = np.full(instances.shape[1:], OLD, dtype=np.int64)
+    for t in range(1, len(instances)):
+        source, _ = _source(motion[t])
+        age = np.where(disoccluded(instances[t], instances[t - 1], motion[t]), 0, age[source] + 1)
+        out[t] = age < window
+    return out
