@@ -49,6 +49,9 @@ SetOption = Annotated[
 ]
 
 
+FrameDt = Annotated[float, typer.Option(min=1e-6, help="Seconds per frame (FrameSettings.frame_dt).")]
+TAA_MODES = ("off", "clamp", "variance", "geometric")
+
 DEBUG = {"on": False}  # --debug: let a bug's traceback through
 
 
@@ -231,6 +234,10 @@ def gt(
     ao_distance: Annotated[float, typer.Option(min=0.0, help="Ambient-occlusion ray length (m).")] = 0.5,
     mesh_factor: MeshFactor = 2.0,
     scale: Scale = 1.0,
+    frame_index: Annotated[
+        int, typer.Option("--frame", min=0, help="Render the instant of this frame (camera path, motion, edits).")
+    ] = 0,
+    frame_dt: FrameDt = 1.0 / 30.0,
     max_hours: MaxHours = 8.0,
     memory_limit: MemoryLimit = None,
     overwrite: Overwrite = False,
@@ -241,7 +248,8 @@ def gt(
     from . import pipeline
 
     scene, folder = open_scene(file)
-    settings = ReferenceSettings(spp, seeds, max_depth, ao_distance, mesh_factor, scale)
+    time = frame_index * frame_dt
+    settings = ReferenceSettings(spp, seeds, max_depth, ao_distance, mesh_factor, scale, time)
     limits = pipeline.Limits(max_hours, gib(memory_limit))
     pipeline.ground_truth(scene, out_dir, settings, folder, file, overwrite, limits, listen)
 
@@ -332,6 +340,75 @@ def score(
         scene, out_dir, runs, reference, frame, scoring=scoring, sweep=sweep, folder=folder, source=file,
         overwrite=overwrite, limits=limits, listen=listen,
     )  # fmt: skip
+
+
+@app.command()
+@reports_errors
+def sequence(
+    file: FileArg,
+    frames: Annotated[int, typer.Option(min=1, max=4096, help="Frames to render, from frame 0.")] = 32,
+    out_dir: Annotated[Path, OutDir()] = Path("out/sequence"),
+    runs: Annotated[int, typer.Option(min=1, max=64, help="Independent runs (seeds), each with its own history.")] = 1,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the first run; run k uses seed + k.")] = 0,
+    modes: Annotated[
+        str | None,
+        typer.Option(
+            help="TAA modes to render and compare, comma-separated (off, clamp, variance, geometric, or all)."
+        ),
+    ] = None,
+    reference: Annotated[
+        bool, typer.Option("--reference", help="Score every frame against its ground truth (cached per instant).")
+    ] = False,
+    spp: Spp = 64,
+    seeds: Seeds = 4,
+    mesh_factor: MeshFactor = 2.0,
+    scale: Scale = 1.0,
+    set_: SetOption = None,
+    max_hours: MaxHours = 8.0,
+    memory_limit: MemoryLimit = None,
+    overwrite: Overwrite = False,
+) -> None:
+    """Render frames 0 .. N-1 with TAA (one folder per mode: an EXR per run and frame, preview.mp4, sequence.json);
+    with --reference, score them over time against per-frame ground truth (sequence_report.html)."""
+    from offline import ReferenceSettings
+    from realtime import FrameSettings
+
+    from . import pipeline
+    from .sequence import sequence as render
+
+    scene, folder = open_scene(file)
+    settings = FrameSettings().assigned(set_ or [])
+    chosen = parse_modes(modes) if modes else [settings.taa]
+    truth = ReferenceSettings(spp=spp, seeds=seeds, mesh_factor=mesh_factor, scale=scale) if reference else None
+    if truth is None:
+        scene = scene.scaled(scale)
+    else:
+        settings = settings.replace(ao_distance=truth.ao_distance)
+    limits = pipeline.Limits(max_hours, gib(memory_limit))
+    scores = render(
+        scene, out_dir, settings, frames, runs, seed, chosen, truth, folder, file, overwrite, limits, listen
+    )
+    listen.clear()
+    for mode, s in scores.items():
+        row = s.summary()
+        out.print(
+            f"{mode:>10}: final MSE {row['final_mse']:.4g} (noise {row['final_noise']:.3g}), floor {row['floor']:.4g} "
+            f"reached at frame {row['frames_to_floor']}, flicker {row['mean_flicker']:.4g}, "
+            f"ghosting {row['mean_ghosting']:.4g}"
+        )
+    if scores:
+        out.print(f"[bold]report:[/] {(out_dir / 'sequence_report.html').resolve()}")
+
+
+def parse_modes(text: str) -> list[str]:
+    """``all`` or a comma-separated list of TAA modes, each checked."""
+    if text.strip() == "all":
+        return list(TAA_MODES)
+    chosen = [m.strip() for m in text.split(",") if m.strip()]
+    unknown = [m for m in chosen if m not in TAA_MODES]
+    if unknown or not chosen:
+        raise ClaybenchError(f"--modes: {', '.join(unknown) or text!r} is not a TAA mode ({', '.join(TAA_MODES)}, all)")
+    return list(dict.fromkeys(chosen))
 
 
 def main() -> None:

@@ -105,7 +105,7 @@ def realtime_frames(
     ``folder`` holds the scene's sidecars (an environment map)."""
     check_targets([Path(out_dir) / name for name in frame_outputs(runs)], overwrite)
     if points is None:
-        points = scene_points(scene, listen, limits.memory_bytes)
+        points = scene_points(scene.at(frame * settings.frame_dt), listen, limits.memory_bytes)
     start = time.perf_counter()
     render_frames(scene, settings, 1, seed, frame, points, folder)
     first = time.perf_counter() - start
@@ -151,7 +151,7 @@ def cached_reference(
 ) -> ReferenceSet:
     """The reference set of ``scene`` under ``settings`` from the cache (:mod:`offline.reference_cache`), rendered
     into it first when absent or damaged (a warning says so)."""
-    require_supported(scene, folder, source)
+    require_supported(scene.at(settings.time), folder, source)
     cached = reference_folder(scene, settings, folder)
     if is_complete(cached):
         try:
@@ -266,12 +266,15 @@ def field_slices(scene: Scene, out_dir: Path, listen: Listener = ignore) -> None
 
 
 DEMO_REFERENCE = ReferenceSettings(spp=16, seeds=2, mesh_factor=0.5, scale=0.25)  # the preview of `claybench demo`
+DEMO_SEQUENCE, DEMO_FRAMES = "seq_static", 16  # the demo's converging sequence, 2 runs in two TAA modes
 
 
 def demo(out_dir: Path = Path("out/demo"), overwrite: bool = False, listen: Listener = ignore) -> Path:
     """The main job on the default scene: its models, PNG slices of its field, the evaluator, the realtime gbuffer,
-    a small ground-truth preview (:data:`DEMO_REFERENCE`), and the report of realtime against that preview;
-    returns the report's path."""
+    a small ground-truth preview (:data:`DEMO_REFERENCE`), and the report of realtime against that preview; then a
+    short converging sequence of :data:`DEMO_SEQUENCE` with TAA, the seed's colour clamp against the geometric
+    mode, scored frame by frame (``sequence/sequence_report.html``: error against frame index). Returns the
+    report's path."""
     out_dir = Path(out_dir)
     scene = builtin.get("default")
     listen(Section("claybench demo: the default scene"))
@@ -279,6 +282,9 @@ def demo(out_dir: Path = Path("out/demo"), overwrite: bool = False, listen: List
     rt_dir, report_dir = out_dir / "report" / "realtime", out_dir / "report"
     targets = slice_targets(scene, out_dir) + [out_dir / "frame" / n for n in frame_outputs(1)]
     targets += [out_dir / "gt" / n for n in REFERENCE_OUTPUTS] + [rt_dir / n for n in frame_outputs(2)]
+    from .sequence import sequence, sequence_targets  # it builds on this module
+
+    targets += sequence_targets(out_dir / "sequence", ["clamp", "geometric"], DEMO_FRAMES, 2, reference=True)
     check_targets(targets + [report_dir / n for n in SCORE_OUTPUTS], overwrite)
     field_slices(scene, out_dir, listen)
     listen(EvaluatorRows(evaluator_rows(scene, listen=listen), "evaluator: default scene"))
@@ -289,6 +295,13 @@ def demo(out_dir: Path = Path("out/demo"), overwrite: bool = False, listen: List
     listen(Section("report: realtime against the ground-truth preview (claybench score default for the full one)"))
     preview = scene.scaled(DEMO_REFERENCE.scale)
     frames, _ = realtime_frames(preview, rt_dir, runs=2, points=points, overwrite=overwrite, listen=listen)
-    return compare(
+    report = compare(
         frames, reference, report_dir, sweep=(preview, points), overwrite=overwrite, listen=listen, scene=preview
     )
+    listen(Section(f"a converging sequence (claybench sequence {DEMO_SEQUENCE} --reference --modes clamp,geometric)"))
+    sequence(
+        builtin.get(DEMO_SEQUENCE), out_dir / "sequence", FrameSettings(ao_distance=DEMO_REFERENCE.ao_distance),
+        DEMO_FRAMES, 2, modes=["clamp", "geometric"], reference=DEMO_REFERENCE, source=DEMO_SEQUENCE,
+        overwrite=overwrite, listen=listen,
+    )  # fmt: skip
+    return report

@@ -1,12 +1,16 @@
 """Where a sequence's history is wrong by geometry: the pixels disoccluded in the last few frames.
 
-Pixel p of frame t is *disoccluded* when the nearest pixel to ``p − m_t(p)`` in frame t − 1 (m the exact motion
-vectors, :mod:`realtime.frame.taa`) shows another instance, or nothing where p shows something (or the reverse),
-or lies off the screen: what p shows now was not where it came from. Its *age* counts the frames since it last was:
-``age_t(p) = 0`` if disoccluded, else ``age_{t−1}`` at ``p − m_t(p)`` plus one (frame 0 has no history: every pixel
-starts old). The trail mask of frame t is ``age < window``: the disoccluded pixels and those a history could still
-hold a wrong value at, ``window`` frames on (1/α frames is a history's memory). The mask is computed from the runs'
-geometry alone, so every TAA mode is scored on the same pixels.
+Pixel p of frame t is *disoccluded* when none of the 3×3 pixels around the one nearest to ``p − m_t(p)`` in frame
+t − 1 (m the exact motion vectors, :mod:`realtime.frame.taa`) shows p's instance (or nothing, where p shows
+nothing), or that pixel lies off the screen: what p shows now was not within a pixel of where it came from. The
+pixel of slack keeps a silhouette that moves by the sub-pixel jitter out of the mask; a disocclusion's first pixel
+beside the occluder, and an instance uncovering another part of itself, are not counted.
+
+Its *age* counts the frames since it last was: ``age_t(p) = 0`` if disoccluded, else ``age_{t−1}`` at
+``p − m_t(p)`` plus one (frame 0 has no history: every pixel starts old). The trail mask of frame t is
+``age < window``: the disoccluded pixels and those a history could still hold a wrong value at, ``window`` frames
+on (1/α frames is a history's memory). The mask is computed from the runs' geometry alone, so every TAA mode is
+scored on the same pixels.
 """
 
 from __future__ import annotations
@@ -21,10 +25,14 @@ def disoccluded(instance: np.ndarray, previous: np.ndarray, motion: np.ndarray) 
     """(H, W) bool: pixels of a frame (instance ids (H, W), motion vectors (H, W, 2) in pixels) that the previous
     frame (``previous`` ids) did not show (module docstring)."""
     h, w = instance.shape
-    source, inside = _source(motion)
-    came_from = np.full((h, w), NO_ID + 1, dtype=np.int64)  # matches no id: off screen is disoccluded
-    came_from[inside] = previous.astype(np.int64)[source[0][inside], source[1][inside]]
-    return came_from != instance.astype(np.int64)
+    (row, column), inside = _source(motion)
+    ids = instance.astype(np.int64)
+    seen = np.zeros((h, w), dtype=bool)
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            there = previous.astype(np.int64)[np.clip(row + dy, 0, h - 1), np.clip(column + dx, 0, w - 1)]
+            seen |= there == ids
+    return ~(seen & inside)
 
 
 def _source(motion: np.ndarray):

@@ -67,7 +67,7 @@ class ReferenceSet:
         return {
             "spp": s.spp, "seeds": s.seeds, "ao_distance": s.ao_distance, "scene": self.scene,
             "resolution": list(self.resolution), "max_depth": s.max_depth, "mesh_factor": s.mesh_factor,
-            "scale": s.scale, "identity": self.identity,
+            "scale": s.scale, "time": s.time, "identity": self.identity,
         }  # fmt: skip
 
     def channels(self) -> dict[str, np.ndarray]:
@@ -87,7 +87,8 @@ class ReferenceSet:
     @classmethod
     def from_channels(cls, planes: dict[str, np.ndarray], meta: dict, source: str) -> ReferenceSet:
         """The inverse of :meth:`channels` and :meth:`meta`."""
-        settings = ReferenceSettings(**{k: meta[k] for k in ReferenceSettings.__dataclass_fields__})
+        fields = [k for k in ReferenceSettings.__dataclass_fields__ if k != "time"]
+        settings = ReferenceSettings(**{k: meta[k] for k in fields}, time=meta.get("time", 0.0))  # 0: before time
 
         def rgb(prefix: str) -> np.ndarray:
             return np.stack([planes[f"{prefix}{c}"] for c in "RGB"], -1)
@@ -179,10 +180,13 @@ def render_reference(
 ) -> ReferenceSet:
     """The reference set of ``scene`` (``source`` names it in errors; ``folder`` holds its sidecars): refused by
     field first when unsupported (:mod:`offline.support`), then meshed (cached; a job estimated above
-    ``memory_limit`` bytes, default the memory available, is refused) and rendered at ``settings.scale`` × its
-    resolution, every stage over ``settings.seeds`` seeds of ``settings.spp`` samples, with AO and the AOVs.
-    Before the first pass, ``on_plan`` gets the :class:`RenderPlan`; an estimate above ``max_hours`` is refused.
-    ``on_progress(task, done, total)`` after each mesh and each stage."""
+    ``memory_limit`` bytes, default the memory available, is refused) and rendered at instant ``settings.time``
+    (:meth:`Scene.at`) and ``settings.scale`` × its resolution, every stage over ``settings.seeds`` seeds of
+    ``settings.spp`` samples, with AO and the AOVs. Before the first pass, ``on_plan`` gets the
+    :class:`RenderPlan`; an estimate above ``max_hours`` is refused. ``on_progress(task, done, total)`` after each
+    mesh and each stage."""
+    moving = scene
+    scene = scene.at(settings.time)
     require_supported(scene, folder, source)
     scene = scene.scaled(settings.scale)
     spp, seeds = settings.spp, settings.seeds
@@ -232,5 +236,5 @@ def render_reference(
     timing["render_s"] = sum(v for k, v in timing.items() if k != "meshes_s")
     return ReferenceSet(
         refs, ao, aovs, aov_variance, settings, source, scene.camera.resolution,
-        identity(scene, 0.0), meshes, timing,
+        identity(moving.scaled(settings.scale), settings.time), meshes, timing,
     )  # fmt: skip

@@ -15,6 +15,7 @@ LIMITS = {  # field → (smallest, largest) allowed value
     "ao_distance": (0.0, 1e6),
     "mesh_factor": (0.125, 8.0),
     "scale": (0.01, 4.0),
+    "time": (0.0, 1e6),
 }
 
 
@@ -26,6 +27,7 @@ class ReferenceSettings(Settings):
     ao_distance: float = 0.5  # metres: ambient-occlusion ray length
     mesh_factor: float = 2.0  # mesh resolution as a multiple of each model's own
     scale: float = 1.0  # image size as a multiple of the camera's
+    time: float = 0.0  # the instant rendered, seconds (Scene.at): the camera on its path, instances, animated edits
 
     def __post_init__(self):
         for name, (lo, hi) in LIMITS.items():

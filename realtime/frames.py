@@ -82,12 +82,14 @@ def render_frames(
     points: SplatScene | None = None,
     folder: Path = Path("."),
 ) -> Frames:
-    """``runs`` gbuffers of frame ``frame``, seeds ``seed`` … ``seed + runs - 1``, splatted from ``points`` (built
-    from ``scene`` when not given), and with lighting each run's light layers (:func:`light_layers`); an
-    environment map is read from ``folder``."""
+    """``runs`` gbuffers of frame ``frame``, the scene at its instant ``frame · frame_dt`` (:meth:`Scene.at`),
+    seeds ``seed`` … ``seed + runs - 1``, splatted from ``points`` (built from the scene at that instant when not
+    given), and with lighting each run's light layers (:func:`light_layers`); an environment map is read from
+    ``folder``."""
+    t = frame * settings.frame_dt
+    drawn, scene = scene, scene.at(t)
     if points is None:
         points = SplatScene.of(build_points(scene))
-    t = frame * settings.frame_dt
     medium = Medium.of(scene, t) if settings.lighting and settings.fog else None
     sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
     gbuffers, layers, seen, timing = [], [], [], []
@@ -103,7 +105,7 @@ def render_frames(
             seen.append(planes)
         gbuffers[-1] = gbuffers[-1].without_device()
         timing.append(times.ms)
-    meta = frame_meta(scene, points, settings, seed, runs, frame)
+    meta = frame_meta(drawn, points, settings, seed, runs, frame)
     return Frames(gbuffers, {**meta, "timing_ms": timing}, layers=layers, visibility=seen if any(seen) else [])
 
 

@@ -41,6 +41,7 @@ import drjit as dr
 import numpy as np
 
 from shared_scene.backend import array_module
+from shared_scene.field import device_array
 from shared_scene.field.dual_grid import CORNERS, active_cells, corner_indices, crossing_mean, local_voxel
 from shared_scene.field.sparse import BLOCK, SparseField, pack_material, unpack_material
 
@@ -207,7 +208,7 @@ def _surface_points(field: SparseField, b, c) -> SurfacePoints:
         albedo += w * a
         roughness += w * r
     node = dr.gather(_m.Array3u, field.block, b) * BLOCK + _m.Array3u(*local_voxel(c))
-    origin = Array3f(*(float(v) for v in field.origin))
+    origin = Array3f(*(dr.opaque(Float, float(v)) for v in field.origin))  # an animated model's moves
     position = origin + (Array3f(node) + u) * field.voxel_size
     return SurfacePoints(position, dr.normalize(g), pack_material(albedo, roughness), node)
 
@@ -256,9 +257,9 @@ def build(field: SparseField) -> tuple[PointCloud, SurfacePoints]:
         )  # fmt: skip
         return empty, SurfacePoints(Array3f(), Array3f(), UInt32(), _m.Array3u())
     order, cluster_np, bricks = _clusters(field, b, c)
-    order_v = UInt32(order.astype(np.uint32))
+    order_v = device_array(order, UInt32)  # aligned and opaque: one kernel for every frame of an animated model
     pts = _surface_points(field, dr.gather(UInt32, b, order_v), dr.gather(UInt32, c, order_v))
-    cluster = UInt32(cluster_np)
+    cluster = device_array(cluster_np, UInt32)
     m = int(cluster_np[-1]) + 1
     lo = dr.full(Array3f, dr.inf, m)
     hi = dr.full(Array3f, -dr.inf, m)

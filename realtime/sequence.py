@@ -17,24 +17,19 @@ from pathlib import Path
 import drjit as dr
 import numpy as np
 
-from shared_scene.backend import array_module
+from shared_scene.field import device_array
 from shared_scene.scene import Scene
 
 from .frame.fog import Medium
 from .frame.sky import sky_of
-from .frame.surface import to_numpy
 from .frame.taa import FrameState, Geometry, temporal_resolve
 from .frames import light_layers
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
 from .splat import SplatScene, splat
-from .splat.scene import InstancePoses
 from .splat.view import View
 from .stage_times import StageTimes
-
-_m = array_module()
-Float, Array3f = _m.Float, _m.Array3f
 
 ACCUMULATED = ("direct", "direct.environment", "fog", "AO")  # the histories kept apart with taa_layers
 
@@ -46,7 +41,7 @@ class SequenceFrame:
     accumulated ``direct.environment``, ``fog`` and ``AO``), the motion vectors (H, W, 2) in pixels from the
     previous frame (0 on the first), whether each pixel's history was used (``history``, (H, W) bool) and each
     stage's milliseconds; ``rebuild_ms``: the models evaluated again for this frame and the milliseconds each took
-    (evaluator and points)."""
+    (evaluator and points); ``point_total``: the points of every model's LOD clouds."""
 
     index: int
     time: float
@@ -58,6 +53,7 @@ class SequenceFrame:
     history: list[np.ndarray]
     timing_ms: list[dict[str, float]]
     rebuild_ms: dict[str, float]
+    point_total: int
 
 
 class ScenePoints:
@@ -68,12 +64,12 @@ class ScenePoints:
         self.packed: SplatScene | None = None
 
     def update(self, scene: Scene) -> dict[str, float]:
-        """The clouds of ``scene``'s models, rebuilt where a model is not the one last built; the milliseconds of
-        each rebuild."""
+        """The clouds of ``scene``'s models, rebuilt where a model differs from the one last built (an animated
+        model between its keys); the milliseconds of each rebuild."""
         rebuilt = {}
         for model in scene.models:
             held = self.models.get(model.name)
-            if held is not None and held[0] is model:
+            if held is not None and (held[0] is model or held[0] == model):
                 continue
             start = time.perf_counter()
             points: ModelPoints = build_lods(model)
@@ -103,7 +99,7 @@ def render_sequence(
         now = scene.at(t)
         rebuild = points.update(now)
         medium = Medium.of(now, t) if settings.lighting and settings.fog else None
-        out = SequenceFrame(f, t, now, [], [], [], [], [], [], rebuild)
+        out = SequenceFrame(f, t, now, [], [], [], [], [], [], rebuild, points.packed.point_total)
         for k, state in enumerate(states):
             times = StageTimes()
             with times("splat"):
@@ -112,7 +108,7 @@ def render_sequence(
             if settings.lighting:
                 raw, _ = light_layers(gb, points.packed, now, settings, sky, medium, seed + k, f, times)
             with times("taa"):
-                geometry = Geometry.of(gb, View.of(now, settings, seed + k, f), InstancePoses.at(now, t))
+                geometry = Geometry.of(gb, View.of(now, settings, seed + k, f), now, t)
                 resolved, reprojection = temporal_resolve(state, geometry, _accumulated(raw, settings), settings)
                 resolved = _composed(resolved, gb.shape)
             out.motion.append(_motion_image(reprojection, gb.shape))
@@ -125,12 +121,13 @@ def render_sequence(
 
 
 def _upload(image: np.ndarray):
-    """An (H, W, 3) or (H, W) image as an Array3f over its pixels (a plane in all three channels)."""
-    if image.ndim == 2:
-        plane = Float(np.ascontiguousarray(image, dtype=np.float32).ravel())
-        return Array3f(plane, plane, plane)
-    flat = np.ascontiguousarray(image, dtype=np.float32).reshape(-1, 3)
-    return Array3f(*(Float(np.ascontiguousarray(flat[:, c])) for c in range(3)))
+    """An (H, W, 3) or (H, W) image (a plane in all three channels) as the RGBA image TAA reads
+    (:func:`realtime.frame.taa.pack`), uploaded aligned (:func:`shared_scene.field.device_array`) so its kernels
+    are compiled once."""
+    rgb = image[..., None] if image.ndim == 2 else image
+    rgba = np.zeros((*image.shape[:2], 4), dtype=np.float32)
+    rgba[..., :3] = rgb
+    return device_array(rgba)
 
 
 def _accumulated(raw: dict, settings: FrameSettings) -> dict:
@@ -146,8 +143,9 @@ def _accumulated(raw: dict, settings: FrameSettings) -> dict:
 
 
 def _composed(resolved: dict, shape: tuple[int, int]) -> dict[str, np.ndarray]:
-    """The resolved layers as images, the radiance composed from its parts where they were accumulated apart."""
-    out = {name: to_numpy(image, shape) for name, image in resolved.items()}
+    """The resolved RGBA layers as images, the radiance composed from its parts where they were accumulated
+    apart."""
+    out = {name: image.numpy().reshape(*shape, 4)[..., :3] for name, image in resolved.items()}
     if "AO" in out:
         out["AO"] = out["AO"][..., 0]
     if "direct" in out:

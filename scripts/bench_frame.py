@@ -12,7 +12,11 @@ maps, left on the device), ``shading`` (deferred direct light of every light), `
 ``ao`` (the AO rays), ``environment`` (the sky's light by the split sum, and the sky behind empty pixels),
 ``fog.sky_probes`` and ``fog`` (the fog's single scattering of every light and of the sky) and ``shadow.planes``
 (the visibility brought back as images for the EXR and the scores: an output a realtime frame would not make,
-counted all the same). TAA is not built yet.
+counted all the same), ``taa`` (:mod:`realtime.frame.taa`: the layers uploaded, the frame's geometry, motion vectors
+and history validation, clip and blend, the output read back) and, for a scene with animated edits, ``rebuild``
+(the changed models evaluated and their points built again, every frame). The frames run as a sequence
+(:mod:`realtime.sequence`): frame 0 (compilation) and frame 1 (TAA's first use of a history) are reported apart.
+The default scene runs in each TAA mode (geometric, clamp, variance); ``seq_lion_mouth`` opens its mouth.
 
     python scripts/bench_frame.py [--frames 5] [--json PATH]
 """
@@ -22,7 +26,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -30,35 +33,31 @@ from rich.console import Console
 from rich.table import Table
 
 FRAME_TARGET_C = 12.0  # the whole lit frame, shadows included, on 2 CPU cores
+TAA_TARGET_C = 1.0  # TAA: motion vectors, reprojection, validation, clip and blend of the radiance
 
 
-def bench_scene(name: str, scene, frames: int) -> dict:
-    import drjit as dr
-
-    from realtime import FrameSettings, build_points, render_frames
-    from realtime.splat import SplatScene
+def bench_scene(name: str, scene, frames: int, settings=None) -> dict:
+    """One scene's sequence at 1280×720: frame 0 (compilation, the point build) and frame 1 (TAA's first history,
+    compiled) reported apart, the medians of the ``frames`` frames after them."""
+    from realtime import FrameSettings
+    from realtime.sequence import render_sequence
 
     scene = scene.scaled(1280 / scene.camera.resolution[0])
-    dr.sync_thread()
-    start = time.perf_counter()
-    points = SplatScene.of(build_points(scene))
-    dr.sync_thread()
-    build_ms = (time.perf_counter() - start) * 1e3
-    settings = FrameSettings()
-
-    def stages(frame: int) -> dict[str, float]:
-        return render_frames(scene, settings, frame=frame, points=points).meta["timing_ms"][0]
-
-    first = stages(0)
-    runs = [stages(f) for f in range(1, frames + 1)]
+    settings = settings or FrameSettings()
+    records = [(f.timing_ms[0], f.rebuild_ms, f.point_total) for f in render_sequence(scene, settings, frames + 2)]
+    runs = [timing for timing, _, _ in records[2:]]
     medians = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
+    rebuilds = [sum(rebuild.values()) for _, rebuild, _ in records[2:]]
+    if any(rebuilds):
+        medians["rebuild"] = float(np.median(rebuilds))
     return {
         "scene": name,
+        "taa": settings.taa,
         "resolution": list(scene.camera.resolution),
         "lights": [light.type for light in scene.lights],
-        "points": points.point_total,
-        "build_ms": build_ms,
-        "first_frame_ms": first,
+        "points": records[0][2],
+        "build_ms": sum(records[0][1].values()),
+        "first_frame_ms": {**records[0][0], "taa": records[1][0]["taa"]},
         "median_ms": medians,
         "frame_ms": sum(medians.values()),
     }
@@ -73,26 +72,35 @@ def main(argv=None) -> int:
 
     from bench_common import lights_scene, raw_scatter_seconds
 
+    from realtime import FrameSettings
     from shared_scene import builtin
     from shared_scene.backend import select
 
     c_ms = float(np.median(raw_scatter_seconds(5_000_000, 1280 * 720, repeats=7))) * 1e3
     rows = [bench_scene("default", builtin.get("default"), args.frames)]
+    for mode in ("clamp", "variance"):
+        rows.append(bench_scene("default", builtin.get("default"), args.frames, FrameSettings(taa=mode)))
     rows.append(bench_scene("head_1k, sun + 4 spots + 2 points", lights_scene(), args.frames))
+    rows.append(bench_scene("seq_lion_mouth (animated edits)", builtin.get("seq_lion_mouth"), args.frames))
     table = Table(title=f"lit frame at 1280x720 ({select().name}); C = {c_ms:.1f} ms (5M sorted scatter_reduce(Min))")
-    for col in ("scene", "lights", "points", "stage", "median ms", "in C", "first call ms"):
-        table.add_column(col, justify="left" if col in ("scene", "stage") else "right")
+    for col in ("scene", "TAA", "lights", "points", "stage", "median ms", "in C", "first call ms"):
+        table.add_column(col, justify="left" if col in ("scene", "stage", "TAA") else "right")
     for r in rows:
         for stage, ms in [*r["median_ms"].items(), ("frame", r["frame_ms"])]:
             first = r["first_frame_ms"].get(stage)
             table.add_row(
-                r["scene"], str(len(r["lights"])), f"{r['points']:,}", stage, f"{ms:.1f}", f"{ms / c_ms:.2f}",
+                r["scene"], r["taa"], str(len(r["lights"])), f"{r['points']:,}", stage, f"{ms:.1f}", f"{ms / c_ms:.2f}",
                 "-" if first is None else f"{first:.0f}",
             )  # fmt: skip
     Console(width=160).print(table)
-    print(f"target: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C")
+    print(f"targets: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C; TAA <= {TAA_TARGET_C:g} C")
     if args.json:
-        args.json.write_text(json.dumps({"c_ms": c_ms, "target_c": FRAME_TARGET_C, "scenes": rows}, indent=1) + "\n")
+        args.json.write_text(
+            json.dumps(
+                {"c_ms": c_ms, "target_c": FRAME_TARGET_C, "taa_target_c": TAA_TARGET_C, "scenes": rows}, indent=1
+            )
+            + "\n"
+        )
     return 0
 
 

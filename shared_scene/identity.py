@@ -5,7 +5,8 @@ to score two renderings of different things instead of reporting a plausible wro
   light, environment and fog); an environment map is named by its path (the reference cache also hashes its bytes);
 - ``camera``: the same of the camera record as rendered, after any scaling (its resolution is part of it);
 - ``time``: the instant rendered, in seconds (realtime frame f is at ``f · frame_dt``; the ground truth at 0);
-- ``moving``: whether any instance moves, the only case in which the instant changes what is seen.
+- ``moving``: whether anything moves (a camera path, an instance's motion, an animated edit: :attr:`Scene.animated`),
+  the only case in which the instant changes what is seen.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ def identity(scene: Scene, time: float) -> dict:
         "scene": _digest(scene.model_dump_json(exclude={"camera"})),
         "camera": _digest(scene.camera.model_dump_json()),
         "time": float(time),
-        "moving": any(inst.motion is not None for inst in scene.instances),
+        "moving": scene.animated,
     }
 
 

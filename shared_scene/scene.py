@@ -3,11 +3,17 @@
 Conventions: right-handed, y up, metres; colours are linear sRGB; radiometric quantities use Mitsuba's units
 (sun irradiance in W/m², spot and point intensity in W/sr, environment radiance in W/(m² sr)). Every record
 is immutable and rejects unknown keys, NaN and infinity.
+
+Time: a camera may follow a keyframed ``path``, a model's edits may be keyframed (``animation``), an instance may
+move (``motion``); ``Scene.at(t)`` is the static scene at instant t. Fields that a static scene leaves out are left
+out of its document too, so a static scene serialises as it did before they existed.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import PurePosixPath
 from typing import Annotated, Literal
 
@@ -15,6 +21,8 @@ import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from .errors import ClaybenchError, from_validation_error
+from .keyframes import hermite, slerp_keys
+from .motion import instance_pose, matrix_quaternion
 from .primitives import (
     Direction,
     Edit,
@@ -35,6 +43,7 @@ MAX_MODEL_VOXELS = 2**32  # voxel grid cells of one model's extent
 MAX_GRID_SIDE = 2**20  # nodes along a side of the evaluator's grid over Model.bounds (UInt32 cell arithmetic)
 MAX_IMAGE_SIDE = 8192
 MAX_INSTANCES = 65_536
+MAX_KEYS = 1024  # keys of one camera path or edit track
 
 Name = Annotated[str, Field(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9_.\-]+$")]
 
@@ -50,13 +59,101 @@ def relative_path(value: str) -> str:
 
 
 RelativePath = Annotated[str, Field(min_length=1)]
+FieldOfView = Annotated[float, Field(gt=0, lt=180)]
+
+
+def _unset(value) -> bool:
+    return value is None
+
+
+def _empty(value) -> bool:
+    return not value
+
+
+def _issue(exc: ValidationError) -> str:
+    """The first issue of a record's validation error, as ``path: message``."""
+    issue = from_validation_error("", exc).issues[0]
+    return f"{issue.path}: {issue.message}" if issue.path else issue.message
+
+
+def _check_timeline(keys: Sequence) -> None:
+    """At least one key, and key times strictly increasing (a ValueError naming the key)."""
+    if not keys:
+        raise ValueError("keys: must have at least one key")
+    for i in range(1, len(keys)):
+        if not keys[i].time > keys[i - 1].time:
+            raise ValueError(
+                f"keys[{i}].time: {keys[i].time:g} s does not follow keys[{i - 1}].time = {keys[i - 1].time:g} s "
+                "(times must increase strictly)"
+            )
+
+
+ANIMATED_PROPERTIES = ("translation", "rotation", "scale", "blend")
+
+
+class EditKey(Record):
+    """An edit's keyed properties at ``time`` seconds: any of ``translation``, ``rotation`` (quaternion w, x, y, z),
+    ``scale`` and ``blend``."""
+
+    time: float
+    translation: Vec3 | None = Field(None, exclude_if=_unset)
+    rotation: Quaternion | None = Field(None, exclude_if=_unset)
+    scale: Positive | None = Field(None, exclude_if=_unset)
+    blend: NonNegative | None = Field(None, exclude_if=_unset)
+
+    @model_validator(mode="after")
+    def _keys_a_property(self):
+        if not self.properties():
+            raise ValueError(f"names none of {', '.join(ANIMATED_PROPERTIES)}")
+        return self
+
+    def properties(self) -> tuple[str, ...]:
+        """The properties this key names, in :data:`ANIMATED_PROPERTIES` order."""
+        return tuple(name for name in ANIMATED_PROPERTIES if getattr(self, name) is not None)
+
+
+class EditTrack(Record):
+    """Keyframes of edit number ``edit`` of the model. Between keys, translation follows the Catmull-Rom Hermite
+    spline, scale and blend the monotone one (so they stay within their keys, hence valid), rotation piecewise
+    slerp (:mod:`shared_scene.keyframes`); constant before the first key and after the last. Every key names the
+    same properties; a property the track does not key keeps the edit's own value."""
+
+    edit: Annotated[int, Field(ge=0)]
+    keys: Annotated[tuple[EditKey, ...], Field(max_length=MAX_KEYS)]
+
+    @model_validator(mode="after")
+    def _check(self):
+        _check_timeline(self.keys)
+        named = self.keys[0].properties()
+        for i, key in enumerate(self.keys):
+            if key.properties() != named:
+                raise ValueError(
+                    f"keys[{i}]: keys {', '.join(key.properties())}, but keys[0] keys {', '.join(named)} "
+                    "(every key of a track names the same properties)"
+                )
+        return self
+
+    def values_at(self, t: float) -> dict:
+        """The keyed properties at ``t`` seconds: property name → value."""
+        times = [key.time for key in self.keys]
+        out = {}
+        for name in self.keys[0].properties():
+            values = [getattr(key, name) for key in self.keys]
+            if name == "rotation":
+                value = slerp_keys(times, values, t)
+            else:
+                value = hermite(times, values, t, monotone=name != "translation")
+            out[name] = tuple(float(c) for c in value) if value.ndim else float(value)
+        return out
 
 
 class Model(Record):
     """An ordered edit list, inline (``edits``) or in a ``.npz`` sidecar (``edits_file``), plus its sampling.
 
     Exactly one of ``voxel_size`` (metres) and ``resolution`` (voxels along the longest side of the bounds).
-    After loading, ``edits`` always holds the list; ``edits_file`` records where it is saved.
+    After loading, ``edits`` always holds the list; ``edits_file`` records where it is saved. ``animation`` keys
+    some edits over time (at most one :class:`EditTrack` per edit); it lives in the scene file, never in the
+    sidecar, which holds the edits as they are without it.
     """
 
     name: Name
@@ -64,6 +161,7 @@ class Model(Record):
     edits_file: RelativePath | None = None
     voxel_size: Positive | None = None
     resolution: Annotated[int, Field(ge=8, le=MAX_MODEL_RESOLUTION)] | None = None
+    animation: tuple[EditTrack, ...] = Field((), exclude_if=_empty)
 
     @field_validator("edits_file")
     @classmethod
@@ -103,26 +201,65 @@ class Model(Record):
             )
         return self
 
+    @model_validator(mode="after")
+    def _tracks(self):
+        first: dict[int, int] = {}
+        for i, track in enumerate(self.animation):
+            if track.edit >= len(self.edits):
+                raise ValueError(f"animation[{i}].edit: no edit {track.edit}: the model has {len(self.edits)} edits")
+            if track.edit in first:
+                raise ValueError(
+                    f"animation[{i}].edit: edit {track.edit} already has a track (animation[{first[track.edit]}])"
+                )
+            first[track.edit] = i
+        return self
+
+    @property
+    def animated(self) -> bool:
+        return bool(self.animation)
+
+    def at(self, t: float) -> Model:
+        """The model at ``t`` seconds: each animated edit's properties replaced by its track's values there, no
+        animation, and voxels of this model's pitch (``voxel_size = self.voxel_pitch()``), so they keep their size
+        from frame to frame; validated like the file (a :class:`ClaybenchError` naming the model and t). Itself
+        when it is not animated. Only the animated edits are built anew, and the boxes of the others are reused."""
+        if not self.animation:
+            return self
+        edits = list(self.edits)
+        for i, track in enumerate(self.animation):
+            edit = self.edits[track.edit]
+            try:
+                edits[track.edit] = type(edit).model_validate({**dict(edit), **track.values_at(t)})
+            except ValidationError as exc:
+                raise ClaybenchError(f"model {self.name!r} at t = {t:g} s: animation[{i}]: {_issue(exc)}") from None
+        edits = tuple(edits)
+        _boxes(edits, self.edits, [track.edit for track in self.animation])
+        snapshot = self.model_copy(
+            update={"edits": edits, "animation": (), "voxel_size": self.voxel_pitch(), "resolution": None}
+        )
+        try:
+            return snapshot._check()
+        except ValueError as exc:
+            raise ClaybenchError(f"model {self.name!r} at t = {t:g} s: {exc}") from None
+
     def at_resolution(self, resolution: int) -> Model:
         """This model sampled at ``resolution`` voxels along its extent's longest side, validated like the file (a
         :class:`ClaybenchError` naming the limit it breaks)."""
         try:
             return Model.model_validate({**dict(self), "voxel_size": None, "resolution": resolution})
         except ValidationError as exc:
-            issue = from_validation_error("", exc).issues[0]
-            where = f"{issue.path}: " if issue.path else ""
-            raise ClaybenchError(f"resolution {resolution}: model {self.name!r}: {where}{issue.message}") from None
+            raise ClaybenchError(f"resolution {resolution}: model {self.name!r}: {_issue(exc)}") from None
 
     def extent(self) -> tuple[np.ndarray, np.ndarray]:
         """The sculpture's nominal box, which sizes its voxels (``resolution`` of them along its longest side) and
         frames it: the adds' boxes, each grown by blend / 4. It need not hold the whole surface (:meth:`bounds`
         does)."""
-        lo, hi = _boxes(self.edits)[0]
+        lo, hi = _boxes(self.edits).extent
         return lo.copy(), hi.copy()
 
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """A box that provably contains the surface: the hull of the adds' boxes grown by :func:`surface_margins`."""
-        lo, hi = _boxes(self.edits)[1]
+        lo, hi = _boxes(self.edits).bounds
         return lo.copy(), hi.copy()
 
     def voxel_pitch(self) -> float:
@@ -149,18 +286,40 @@ _BOX_MEMO: dict[int, tuple] = {}  # id(edits) → (edits, boxes); holding the tu
 _BOX_MEMO_SIZE = 16
 
 
-def _boxes(edits: tuple) -> tuple:
-    """(:meth:`Model.extent`, :meth:`Model.bounds`) of an edit tuple, memoised by identity (edits are immutable;
-    large models ask for their boxes at every evaluation)."""
-    entry = _BOX_MEMO.get(id(edits))
+@dataclass(frozen=True)
+class _Boxes:
+    """An edit tuple's :meth:`Model.extent` and :meth:`Model.bounds`, and its adds' world boxes."""
+
+    extent: tuple[np.ndarray, np.ndarray]
+    bounds: tuple[np.ndarray, np.ndarray]
+    adds: np.ndarray  # (N,) positions of the adds in the edit tuple
+    lo: np.ndarray  # (N, 3) their world boxes
+    hi: np.ndarray
+
+
+def _boxes(edits: tuple, base: tuple | None = None, changed: Sequence[int] = ()) -> _Boxes:
+    """The :class:`_Boxes` of an edit tuple, memoised by identity, least recently used out (edits are immutable;
+    large models ask for their boxes at every evaluation). ``base``: an edit tuple with the same operations that
+    differs from ``edits`` only at the positions ``changed`` (an animated snapshot's edits and the model's), whose
+    adds' world boxes are reused for the unchanged ones."""
+    entry = _BOX_MEMO.pop(id(edits), None)
     if entry is not None and entry[0] is edits:
+        _BOX_MEMO[id(edits)] = entry
         return entry[1]
-    adds = [e for e in edits if e.op == "add"]
-    lo, hi = world_bounds(adds)
+    positions = np.flatnonzero([e.op == "add" for e in edits])
+    adds = [edits[i] for i in positions]
+    if base is None:
+        lo, hi = world_bounds(adds)
+    else:
+        known = _boxes(base)
+        lo, hi = known.lo.copy(), known.hi.copy()
+        rows = np.flatnonzero(np.isin(positions, changed))
+        if len(rows):
+            lo[rows], hi[rows] = world_bounds([adds[r] for r in rows])
     pad = np.array([e.blend for e in adds])[:, None] / 4.0
     extent = ((lo - pad).min(axis=0), (hi + pad).max(axis=0))
     margins = surface_margins(adds, lo, hi)
-    boxes = (extent, (lo.min(axis=0) - margins[0], hi.max(axis=0) + margins[1]))
+    boxes = _Boxes(extent, (lo.min(axis=0) - margins[0], hi.max(axis=0) + margins[1]), positions, lo, hi)
     if len(_BOX_MEMO) >= _BOX_MEMO_SIZE:
         _BOX_MEMO.pop(next(iter(_BOX_MEMO)))
     _BOX_MEMO[id(edits)] = (edits, boxes)
@@ -198,14 +357,7 @@ def surface_margins(adds, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         q = np.where(linear, slope * distance, 0.0)  # a linear floor is scale-invariant: s · k (x / s) = k x
         for i, e in curved:
             q[i] = e.scale * e.distance_floor(distance[i] / e.scale)
-        # N: adds join in order of q_j - 5 r_j / 4 while that is ≤ the sum of r / 4 over those before them.
-        order = np.argsort(q - SMIN_REACH * blend, kind="stable")
-        key = (q - SMIN_REACH * blend)[order]
-        partial = np.concatenate([[0.0], np.cumsum(SMIN_DROP * blend[order])])
-        closed = np.flatnonzero(key > partial[:-1])
-        count = int(closed[0]) if len(closed) else len(adds)
-        near, total = order[:count], partial[count]
-        return bool(np.all(q[near] > total + SMIN_DROP * blend[near]))
+        return _clear_of_the_surface(q, blend)
 
     def margin(gap: np.ndarray) -> float:
         top = float(blend.max()) * SMIN_REACH
@@ -222,6 +374,31 @@ def surface_margins(adds, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         out[0, axis] = margin(lo[:, axis] - lo[:, axis].min())
         out[1, axis] = margin(hi[:, axis].max() - hi[:, axis])
     return out
+
+
+def _clear_of_the_surface(q: np.ndarray, blend: np.ndarray) -> bool:
+    """The requirement of :func:`surface_margins` at world-distance floors ``q``: ``q_j > Q + r_j / 4`` on N, where
+    with ``key = q - 5 r / 4`` the adds join N in order of key (a stable sort) while their key is ≤ the sum of
+    ``r / 4`` over those before them, and Q is that sum over N. A place in the order depends only on the smaller
+    keys, so only the smallest keys are sorted (those up to the ``size``-th smallest, ties included), four times
+    more each round until N closes among them; a round that does not close puts them all in N, so Q is at least
+    their sum and one of them already too near for it answers no."""
+    key, drop = q - SMIN_REACH * blend, SMIN_DROP * blend
+    size = min(len(key), 256)
+    while True:
+        if size < len(key):
+            candidates = np.flatnonzero(key <= np.partition(key, size - 1)[size - 1])
+        else:
+            candidates = np.arange(len(key))
+        order = candidates[np.argsort(key[candidates], kind="stable")]
+        partial = np.concatenate([[0.0], np.cumsum(drop[order])])
+        closed = np.flatnonzero(key[order] > partial[:-1])
+        if len(closed) or len(order) == len(key):
+            near = order[: int(closed[0]) if len(closed) else len(order)]
+            return bool(np.all(q[near] > partial[len(near)] + drop[near]))
+        if np.any(q[order] <= partial[-1] + drop[order]):
+            return False
+        size *= 4
 
 
 class Motion(Record):
@@ -241,15 +418,72 @@ class Instance(Record):
     scale: Positive = 1.0
     motion: Motion | None = None
 
+    def at(self, t: float) -> Instance:
+        """The instance posed at ``t`` seconds (:func:`shared_scene.motion.instance_pose`) without motion; itself
+        when it does not move."""
+        if self.motion is None:
+            return self
+        pose = instance_pose(self, t)
+        translation = tuple(float(c) for c in pose.translation)
+        placed = {"translation": translation, "rotation": matrix_quaternion(pose.rotation), "motion": None}
+        try:
+            return Instance.model_validate({**dict(self), **placed})
+        except ValidationError as exc:
+            raise ClaybenchError(f"instance of {self.model!r} at t = {t:g} s: {_issue(exc)}") from None
+
+
+class CameraKey(Record):
+    """The camera's ``position`` and ``target`` at ``time`` seconds, and its ``fov_y`` (default: the camera's)."""
+
+    time: float
+    position: Vec3
+    target: Vec3
+    fov_y: FieldOfView | None = Field(None, exclude_if=_unset)
+
+
+class CameraPath(Record):
+    """Keyframes of the camera: position and target follow the Catmull-Rom Hermite spline, fov_y the monotone one
+    (so it stays within its keys), constant before the first key and after the last (:mod:`shared_scene.keyframes`)."""
+
+    keys: Annotated[tuple[CameraKey, ...], Field(max_length=MAX_KEYS)]
+
+    @model_validator(mode="after")
+    def _times(self):
+        _check_timeline(self.keys)
+        return self
+
+    def at(self, t: float, fov_y: float) -> tuple[Vec3, Vec3, float]:
+        """(position, target, fov_y) at ``t`` seconds; ``fov_y`` stands in for the keys that give none."""
+        times = [key.time for key in self.keys]
+        position = hermite(times, [key.position for key in self.keys], t)
+        target = hermite(times, [key.target for key in self.keys], t)
+        fov = hermite(times, [fov_y if key.fov_y is None else key.fov_y for key in self.keys], t, monotone=True)
+        return tuple(float(c) for c in position), tuple(float(c) for c in target), float(fov)
+
+
+def _view_problem(position, target, up) -> str | None:
+    """Why a camera at ``position`` looking at ``target`` with ``up`` has no view frame (``field: reason``), or
+    None."""
+    with np.errstate(over="ignore"):
+        forward = np.subtract(target, position)
+    if not np.isfinite(forward).all() or np.abs(forward).max() > 1e150:
+        return "target: too far from position (target - position overflows when normalised)"
+    if np.linalg.norm(forward) < 1e-9:
+        return "target: must differ from position"
+    if np.linalg.norm(np.cross(forward, up)) < 1e-9 * np.linalg.norm(forward) * max(np.linalg.norm(up), 1e-30):
+        return "up: must not be parallel to the viewing direction"
+    return None
+
 
 class Camera(Record):
-    """Pinhole or thin-lens camera looking from ``position`` at ``target``; ``fov_y`` is vertical, in degrees."""
+    """Pinhole or thin-lens camera looking from ``position`` at ``target``; ``fov_y`` is vertical, in degrees. With a
+    ``path``, :meth:`at` takes position, target and fov_y from it; each of its keys must give a view with ``up``."""
 
     type: Literal["pinhole", "thin_lens"] = "pinhole"
     position: Vec3 = (0.0, 1.0, 4.0)
     target: Vec3 = (0.0, 0.5, 0.0)
     up: Direction = (0.0, 1.0, 0.0)
-    fov_y: Annotated[float, Field(gt=0, lt=180)] = 40.0
+    fov_y: FieldOfView = 40.0
     resolution: tuple[
         Annotated[int, Field(ge=1, le=MAX_IMAGE_SIDE)], Annotated[int, Field(ge=1, le=MAX_IMAGE_SIDE)]
     ] = (640, 360)
@@ -257,19 +491,17 @@ class Camera(Record):
     focus_distance: Positive | None = None
     near_clip: Positive = 1e-2
     far_clip: Positive = 1e4
+    path: CameraPath | None = Field(None, exclude_if=_unset)
 
     @model_validator(mode="after")
     def _check(self):
-        with np.errstate(over="ignore"):
-            forward = np.subtract(self.target, self.position)
-        if not np.isfinite(forward).all() or np.abs(forward).max() > 1e150:
-            raise ValueError("target: too far from position (target - position overflows when normalised)")
-        if np.linalg.norm(forward) < 1e-9:
-            raise ValueError("target: must differ from position")
-        if np.linalg.norm(np.cross(forward, self.up)) < 1e-9 * np.linalg.norm(forward) * max(
-            np.linalg.norm(self.up), 1e-30
-        ):
-            raise ValueError("up: must not be parallel to the viewing direction")
+        problem = _view_problem(self.position, self.target, self.up)
+        if problem:
+            raise ValueError(problem)
+        for i, key in enumerate(self.path.keys if self.path else ()):
+            problem = _view_problem(key.position, key.target, self.up)
+            if problem:
+                raise ValueError(f"path.keys[{i}]: {problem}")
         if self.type == "thin_lens" and (self.aperture_radius <= 0 or self.focus_distance is None):
             raise ValueError("aperture_radius: a thin_lens camera needs aperture_radius > 0 and focus_distance")
         if self.type == "pinhole" and self.aperture_radius > 0:
@@ -285,6 +517,20 @@ class Camera(Record):
         if max(w, h) > MAX_IMAGE_SIDE:
             raise ValueError(f"scale {factor:g}: a {w}x{h} image, at most {MAX_IMAGE_SIDE} pixels a side")
         return self.model_copy(update={"resolution": (w, h)})
+
+    def at(self, t: float) -> Camera:
+        """The camera at ``t`` seconds without a path: position, target and fov_y from :meth:`CameraPath.at`,
+        validated like the file (a :class:`ClaybenchError` naming ``camera.path`` and t where the view degenerates,
+        target on position or the view along up); itself when it has no path."""
+        if self.path is None:
+            return self
+        position, target, fov_y = self.path.at(t, self.fov_y)
+        try:
+            return Camera.model_validate(
+                {**dict(self), "position": position, "target": target, "fov_y": fov_y, "path": None}
+            )
+        except ValidationError as exc:
+            raise ClaybenchError(f"camera.path: at t = {t:g} s: {_issue(exc)}") from None
 
 
 class Sun(Record):
@@ -425,6 +671,29 @@ class Scene(Record):
 
     def edit_count(self) -> int:
         return sum(len(m.edits) for m in self.models)
+
+    @property
+    def animated(self) -> bool:
+        """Whether anything changes over time: a camera path, an animated model or a moving instance."""
+        return (
+            self.camera.path is not None
+            or any(m.animated for m in self.models)
+            or any(i.motion is not None for i in self.instances)
+        )
+
+    def at(self, t: float) -> Scene:
+        """The static scene at ``t`` seconds: the camera (:meth:`Camera.at`), each model (:meth:`Model.at`) and each
+        instance (:meth:`Instance.at`) at t. What does not change is kept as the same object (a static model keeps
+        its identity and caches); a static scene is returned itself."""
+        if not self.animated:
+            return self
+        return self.model_copy(
+            update={
+                "camera": self.camera.at(t),
+                "models": tuple(m.at(t) for m in self.models),
+                "instances": tuple(i.at(t) for i in self.instances),
+            }
+        )
 
     def scaled(self, factor: float) -> Scene:
         """The same scene seen at ``factor`` × the camera's resolution (:meth:`Camera.scaled`); a

@@ -18,7 +18,18 @@ EDIT_RANGES = {
 
 
 def test_names_and_registry():
-    assert builtin.names() == ["tiny", "head_1k", "mech_10k", "head_50k", "instances", "default"]
+    assert builtin.names() == [
+        "tiny",
+        "head_1k",
+        "mech_10k",
+        "head_50k",
+        "instances",
+        "default",
+        "seq_static",
+        "seq_orbit",
+        "seq_disocclusion",
+        "seq_lion_mouth",
+    ]
     for name, b in builtin.BUILTINS.items():
         assert b.name == name
         assert b.description

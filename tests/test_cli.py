@@ -114,6 +114,13 @@ def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     assert [r["value"] for r in scores["sweeps"]["ao_trace"]] == ["both", "cascades", "zbuffer"]
     page = (tmp_path / "report" / "report.html").read_text()
     assert "Each stage across the runs" in page and "direct.environment bias" in page and "AO noise" in page
+    sequence = json.loads((tmp_path / "sequence" / "sequence_scores.json").read_text())
+    for mode in ("clamp", "geometric"):  # the converging sequence: the error falls from its first frame
+        assert (
+            sequence[mode]["frames"] == 16 and sequence[mode]["curves"]["mse"][-1] < sequence[mode]["curves"]["mse"][0]
+        )
+    assert (tmp_path / "sequence" / "error_over_frames.png").stat().st_size > 1000
+    assert "<video" in (tmp_path / "sequence" / "sequence_report.html").read_text()
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before

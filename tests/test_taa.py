@@ -6,13 +6,13 @@ import drjit as dr
 import numpy as np
 import pytest
 
+from comparisons.disocclusion import trail_masks
 from realtime import FrameSettings
 from realtime.frame import taa
 from realtime.lod import build_lods
 from realtime.sampling import frame_jitter
 from realtime.sequence import render_sequence
 from realtime.splat import SplatScene, splat
-from realtime.splat.scene import InstancePoses
 from realtime.splat.view import View
 from shared_scene import builtin
 from shared_scene.backend import array_module
@@ -45,7 +45,7 @@ def _scene(camera: Camera, instances) -> Scene:
 
 def _geometry(points, scene: Scene, settings: FrameSettings, seed: int, frame: int):
     gb = splat(points, scene, settings, seed, frame)
-    return gb, taa.Geometry.of(gb, View.of(scene, settings, seed, frame), InstancePoses.at(scene, 0.0))
+    return gb, taa.Geometry.of(gb, View.of(scene, settings, seed, frame), scene)
 
 
 def _vector(a: np.ndarray):
@@ -72,7 +72,7 @@ def test_motion_vectors_reproject_the_previous_frame_within_a_hundredth_of_a_pix
         pa, pb = instance_pose(a, 0.0), instance_pose(b, 0.0)
         sel = inst == i
         p1[sel] = pb.apply((p0[sel] - pa.translation) @ pa.rotation / pa.scale)
-    mx, my, _ = taa.motion_vectors(_vector(p1), UInt32(inst), dr.full(Bool, True, len(inst)), g1, g0)
+    mx, my, _, _ = taa.motion_vectors(_vector(p1), UInt32(inst), dr.full(Bool, True, len(inst)), g1, g0)
     x1, y1, _ = CameraFrame.of(cam1).project(p1)
     jx, jy = frame_jitter(3, 4)
     sample_x, sample_y = qx + 0.5 - jx, qy + 0.5 - jy
@@ -84,7 +84,7 @@ def test_motion_vectors_reproject_the_previous_frame_within_a_hundredth_of_a_pix
 
     ey, ex = np.nonzero(~gb1.coverage)
     origin, d = CameraFrame.of(cam1).pinhole_ray(ex + 0.5, ey + 0.5)
-    mx, my, _ = taa.motion_vectors(_vector(d), UInt32(0), dr.full(Bool, False, len(ex)), g1, g0, _vector(d))
+    mx, my, _, _ = taa.motion_vectors(_vector(d), UInt32(0), dr.full(Bool, False, len(ex)), g1, g0, _vector(d))
     far_x, far_y, _ = CameraFrame.of(cam0).project(cam0.position + 1e7 * d)
     assert np.abs(ex + 0.5 - mx.numpy() - far_x).max() < 0.01
     assert np.abs(ey + 0.5 - my.numpy() - far_y).max() < 0.01
@@ -94,12 +94,12 @@ def test_catmull_rom_reads_texel_centres_exactly_and_keeps_constants():
     size = (7, 5)
     rng = np.random.default_rng(1)
     image = rng.random((5, 7, 3)).astype(np.float32)
-    flat = _vector(image.reshape(-1, 3))
+    flat = taa.pack(_vector(image.reshape(-1, 3)))
     y, x = np.mgrid[0:5, 0:7]
     at_centres = taa.sample_history(flat, Float(x.ravel() + 0.5), Float(y.ravel() + 0.5), size, "catmull_rom")
     assert np.allclose(np.stack([c.numpy() for c in at_centres], -1), image.reshape(-1, 3), atol=1e-6)
     u = rng.random((200, 2)) * np.array([7, 5])
-    constant = _vector(np.full((35, 3), 0.37))
+    constant = taa.pack(_vector(np.full((35, 3), 0.37)))
     for kind in ("catmull_rom", "bilinear"):
         out = taa.sample_history(constant, Float(u[:, 0]), Float(u[:, 1]), size, kind)
         assert np.allclose(out.x.numpy(), 0.37, atol=1e-6)
@@ -144,3 +144,44 @@ def test_static_scene_converges_below_a_quarter_of_one_frames_noise(static_runs)
     bias2 = (runs[:, -1].mean(0) - pooled.mean(0)) ** 2 - last / k - pooled.var(axis=0, ddof=1) / (k * f)
     assert bias2.mean() < 0.05 * one
     assert abs(runs[:, -1].mean() / pooled.mean() - 1.0) < 0.01
+
+
+def test_geometric_validation_ghosts_less_than_the_colour_clamp():
+    """Moving instances uncover the stage (``seq_disocclusion``, 160×90, 16 frames × 4 runs): in the disoccluded
+    trails (:mod:`comparisons.disocclusion`), the geometric mode's error against the frames' own expectation (the
+    mean of the runs' un-accumulated frames) is below the colour clamp's, and so is its ghost (the error's part
+    common to the runs). Measured 0.0124 against 0.0249 (MSE) over 24 frames; asserted with a 20 % margin."""
+    scene = builtin.get("seq_disocclusion")
+    scene = scene.scaled(160 / scene.camera.resolution[0])
+    error, ghost = {}, {}
+    for mode in ("clamp", "geometric"):
+        frames = list(render_sequence(scene, FrameSettings(taa=mode), frames=16, runs=4))
+        out = np.array([[f.resolved[k]["radiance"] for f in frames] for k in range(4)])
+        raw = np.array([[f.raw[k]["radiance"] for f in frames] for k in range(4)])
+        mask = trail_masks(np.array([f.gbuffers[0].instance for f in frames]), np.array([f.motion[0] for f in frames]))
+        assert mask[1:].sum() > 500  # the sequence does uncover something
+        expected = raw.mean(0)
+        error[mode] = ((out - expected) ** 2).mean(-1)[:, mask].mean()
+        common = ((out.mean(0) - expected) ** 2).mean(-1) - out.var(0, ddof=1).mean(-1) / 4
+        ghost[mode] = common[mask].mean()
+    assert error["geometric"] < 0.8 * error["clamp"]
+    assert ghost["geometric"] < 0.8 * ghost["clamp"]
+
+
+def test_the_trail_mask_follows_an_uncovered_region_and_ignores_jittered_silhouettes():
+    """A square moving 3 px per frame right over a static background: the strip it uncovers is disoccluded, stays
+    in the mask ``window`` frames, then leaves it; a silhouette moving by less than a pixel is never counted."""
+    h, w, frames = 20, 40, 12
+    ids = np.zeros((frames, h, w), dtype=np.uint32)
+    motion = np.zeros((frames, h, w, 2), dtype=np.float32)
+    for t in range(frames):
+        ids[t, 5:15, 3 * t : 3 * t + 8] = 1
+        motion[t, 5:15, 3 * t : 3 * t + 8, 0] = 3.0
+    masks = trail_masks(ids, motion, window=4)
+    assert masks[1, 6:14, 0:3].all() and not masks[1, 6:14, 3:].any()  # the strip uncovered, not the square
+    assert masks[4, 6:14, 0:3].all() and not masks[5, 6:14, 0:3].any()  # four frames on, then gone
+    assert not masks[:, :4].any() and not masks[:, 16:].any()  # beyond a pixel's slack of the square's rows
+    wobble = np.zeros((frames, h, w), dtype=np.uint32)
+    for t in range(frames):
+        wobble[t, 5:15, 10 : 18 + t % 2] = 1
+    assert not trail_masks(wobble, np.zeros_like(motion)).any()

@@ -9,7 +9,7 @@ are exact for rigid motion; an animated edit's surface moves with its instance o
 
 History. Pixel centre c reads the history at ``c − m`` with Catmull-Rom weights over the 4×4 texels around it,
 less the corners (``taa_history_filter``; or bilinear over 2×2), its moments bilinearly; a position off the screen
-has no history.
+has no history. Its moments and length are read at the nearest texel.
 
 Validation (``taa``):
 
@@ -41,18 +41,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import drjit as dr
+import numpy as np
 
 from shared_scene.backend import array_module
+from shared_scene.field import device_array
+from shared_scene.motion import instance_pose
+from shared_scene.scene import Scene
 
 from ..gbuffer import NO_ID
 from ..points import octahedral_decode, octahedral_encode
 from ..settings import FrameSettings
-from ..splat.scene import InstancePoses, apply, matrix_rows
+from ..splat.scene import apply, matrix_rows
 from ..splat.view import View
 
 _m = array_module()
 Float, UInt32, UInt64, Int32, Bool = _m.Float, _m.UInt32, _m.UInt64, _m.Int32, _m.Bool
-Array2f, Array3f = _m.Array2f, _m.Array3f
+Array2f, Array3f, Array4f = _m.Array2f, _m.Array3f, _m.Array4f
 
 FLICKER_LUMA_FLOOR = 0.2  # Playdead's floor of the luma in the anti-flicker difference
 
@@ -67,21 +71,37 @@ def from_ycocg(c):
     return Array3f(c.x + c.y - c.z, c.x + c.z, c.x - c.y - c.z)
 
 
+def fetch(image, index):
+    """Texels ``index`` of an RGBA image (a flat Float, 4 per texel: :func:`pack`) as an Array3f of their RGB, in
+    one packet gather per lane."""
+    texel = dr.gather(Array4f, image, index)
+    return Array3f(texel.x, texel.y, texel.z)
+
+
+def pack(rgb, a=0.0):
+    """An Array3f (and a fourth channel) over the pixels as an RGBA image, interleaved 4 Floats per texel."""
+    out = dr.empty(Float, 4 * dr.width(rgb))
+    dr.scatter(out, Array4f(rgb.x, rgb.y, rgb.z, a), dr.arange(UInt32, dr.width(rgb)))
+    return out
+
+
 @dataclass(frozen=True)
 class Geometry:
-    """One frame's geometry over all H·W pixels, as TAA sees it: the view and instance poses it was drawn with,
-    world position and normal, instance id (NO_ID where empty), and each pixel's :func:`surface_key`."""
+    """One frame's geometry over all H·W pixels, as TAA sees it: the view it was drawn with, each instance's pose
+    (``poses`` (N, 3, 4) float64: ``world = M[:, :3] · x + M[:, 3]`` for a model point x, scale included), world
+    position and normal, instance id (NO_ID where empty), and each pixel's :func:`surface_key`."""
 
     view: View
-    poses: InstancePoses
+    poses: np.ndarray
     position: object
     normal: object
     instance: object
     surface: object
 
     @classmethod
-    def of(cls, gbuffer, view: View, poses: InstancePoses) -> Geometry:
-        """The full-frame geometry of a gbuffer fresh from the resolve (its device arrays)."""
+    def of(cls, gbuffer, view: View, scene: Scene, t: float = 0.0) -> Geometry:
+        """The full-frame geometry of a gbuffer fresh from the resolve (its device arrays), its instances posed at
+        ``t``."""
         h, w = gbuffer.shape
         device = gbuffer.device or {}
         depth, position = dr.full(Float, dr.inf, h * w), dr.zeros(Array3f, h * w)
@@ -92,11 +112,47 @@ class Geometry:
                 dr.scatter(image, device[key], pixel)
         surface = surface_key(depth, instance, normal)
         dr.eval(position, normal, instance, surface)
+        poses = np.array([_affine(instance_pose(inst, t)) for inst in scene.instances])
         return cls(view, poses, position, normal, instance, surface)
 
     @property
     def size(self) -> tuple[int, int]:
         return self.view.frame.width, self.view.frame.height
+
+
+def _affine(pose) -> np.ndarray:
+    """A pose as the (3, 4) matrix ``[s R | T]``."""
+    return np.concatenate([pose.scale * pose.rotation, pose.translation[:, None]], axis=1)
+
+
+@dataclass(frozen=True)
+class RelativeMotion:
+    """Each instance's motion from t back to t − dt as one affine map per instance, ``p' = A p + b`` with
+    ``A = s' R' Rᵀ / s`` and ``b = T' − A T``, and the turn of its normals ``R' Rᵀ``; on the device, 12 and 9 Floats
+    per instance, row-major. None of them where no instance moved (:func:`relative_motion`)."""
+
+    affine: object
+    turn: object
+
+    def to_before(self, p, i):
+        """World points ``p`` of instances ``i`` at t, where they were at t − dt."""
+        rows = [Array3f(*(dr.gather(Float, self.affine, 12 * i + 4 * r + c) for c in range(3))) for r in range(3)]
+        return apply(rows, p) + Array3f(*(dr.gather(Float, self.affine, 12 * i + 4 * r + 3) for r in range(3)))
+
+    def turned(self, n, i):
+        """Normals ``n`` of instances ``i`` at t, turned as they were at t − dt."""
+        return apply(matrix_rows(self.turn, i), n)
+
+
+def relative_motion(now: Geometry, before: Geometry) -> RelativeMotion | None:
+    """The instances' motion between two frames (:class:`RelativeMotion`), None when every pose is the same."""
+    if np.array_equal(now.poses, before.poses):
+        return None
+    a = before.poses[:, :, :3] @ np.linalg.inv(now.poses[:, :, :3])
+    b = before.poses[:, :, 3] - np.einsum("nij,nj->ni", a, now.poses[:, :, 3])
+    scale = np.cbrt(np.linalg.det(a))[:, None, None]  # s' / s: A is that times a rotation
+    affine = np.concatenate([a, b[:, :, None]], axis=2)
+    return RelativeMotion(device_array(affine.ravel()), device_array((a / scale).ravel()))
 
 
 def surface_key(depth, instance, normal):
@@ -115,23 +171,13 @@ def unpack_surface(key):
     return dr.reinterpret_array(Float, UInt32(key >> 32)), low >> 16, octahedral_decode(e)
 
 
-def model_points(p, i, poses: InstancePoses):
-    """The model-space points of world points ``p`` of instances ``i``: ``Rᵀ (p − T) / s``."""
-    rel = (p - dr.gather(Array3f, poses.translation, i)) / dr.gather(Float, poses.scale, i)
-    return transpose_apply(matrix_rows(poses.rotation, i), rel)
-
-
-def transpose_apply(rows, v):
-    """``Rᵀ v`` for R given by its rows."""
-    return v.x * rows[0] + v.y * rows[1] + v.z * rows[2]
-
-
-def motion_vectors(p, instance, covered, now: Geometry, before: Geometry, direction=None):
-    """(mx, my, z'): each point's motion in pixels from t − dt to t and its view depth at t − dt (module docstring,
-    Motion). ``p`` are world points at t of instances ``instance`` where ``covered``; elsewhere ``direction`` (the
-    pixels' ray directions) is followed to infinity."""
-    i = dr.select(covered, instance, 0)
-    p_before = before.poses.to_world(i, model_points(p, i, now.poses))
+def motion_vectors(p, instance, covered, now: Geometry, before: Geometry, direction=None, moved=None):
+    """(mx, my, z', p'): each point's motion in pixels from t − dt to t, its view depth at t − dt and where it was
+    then (module docstring, Motion). ``p`` are world points at t of instances ``instance`` where ``covered``;
+    elsewhere ``direction`` (the pixels' ray directions) is followed to infinity. ``moved`` is
+    :func:`relative_motion` of the two frames, found when not given."""
+    moved = relative_motion(now, before) if moved is None else moved
+    p_before = p if moved is None else moved.to_before(p, dr.select(covered, instance, 0))
     x1, y1, _ = now.view.project(p)
     x0, y0, z0 = before.view.project(p_before)
     if direction is not None:
@@ -139,7 +185,7 @@ def motion_vectors(p, instance, covered, now: Geometry, before: Geometry, direct
         dx0, dy0, _ = before.view.project(direction, direction=True)
         x1, y1 = dr.select(covered, x1, dx1), dr.select(covered, y1, dy1)
         x0, y0, z0 = dr.select(covered, x0, dx0), dr.select(covered, y0, dy0), dr.select(covered, z0, dr.inf)
-    return x1 - x0, y1 - y0, z0
+    return x1 - x0, y1 - y0, z0, p_before
 
 
 def _weights_catmull_rom(t):
@@ -167,7 +213,7 @@ def _taps(u, size: int, kind: str):
 
 
 def sample_history(image, x, y, size: tuple[int, int], kind: str):
-    """``image`` (an Array3f over W·H texels) filtered at continuous pixel positions (x, y): bilinear, or
+    """``image`` (RGBA over W·H texels, :func:`pack`) filtered at continuous pixel positions (x, y): bilinear, or
     Catmull-Rom over the 4×4 texels around (x, y) less its four corners, whose weights (products of the two
     negative lobes, at most 0.0055 each) are dropped and the rest renormalised, as Jimenez's 5-tap filter does."""
     w, h = size
@@ -180,30 +226,27 @@ def sample_history(image, x, y, size: tuple[int, int], kind: str):
             if (a, b) in corners:
                 continue
             weight = weight_x * weight_y
-            out += weight * dr.gather(Array3f, image, row * w + column)
+            out += weight * fetch(image, row * w + column)
             total += weight
     return out / total
 
 
-def neighbourhood(image, size: tuple[int, int], instance=None):
-    """(min, max, mean, standard deviation) of each pixel's 3×3 neighbourhood in YCoCg (clamped at the edges), and
-    with ``instance`` ids the mean over the neighbours that show the pixel's own instance."""
+def neighbourhood(image, size: tuple[int, int]):
+    """(min, max, mean, standard deviation) of each pixel's 3×3 neighbourhood of an RGBA image (:func:`pack`) in
+    YCoCg (clamped at the edges)."""
     w, h = size
     pixel = dr.arange(UInt32, w * h)
     px, py = Int32(pixel % w), Int32(pixel // w)
     lo, hi = Array3f(dr.inf), Array3f(-dr.inf)
-    s1, s2, own, count = dr.zeros(Array3f, w * h), dr.zeros(Array3f, w * h), dr.zeros(Array3f, w * h), Float(0.0)
+    s1, s2 = dr.zeros(Array3f, w * h), dr.zeros(Array3f, w * h)
     for dy in (-1, 0, 1):
         for dx in (-1, 0, 1):
             q = UInt32(dr.clip(py + dy, 0, h - 1)) * w + UInt32(dr.clip(px + dx, 0, w - 1))
-            c = to_ycocg(dr.gather(Array3f, image, q))
+            c = to_ycocg(fetch(image, q))
             lo, hi = dr.minimum(lo, c), dr.maximum(hi, c)
             s1, s2 = s1 + c, s2 + c * c
-            if instance is not None:
-                same = dr.gather(UInt32, instance, q) == instance
-                own, count = own + dr.select(same, c, 0.0), count + dr.select(same, 1.0, 0.0)
     mean = s1 / 9.0
-    return lo, hi, mean, dr.sqrt(dr.maximum(s2 / 9.0 - mean * mean, 0.0)), own / dr.maximum(count, 1.0)
+    return lo, hi, mean, dr.sqrt(dr.maximum(s2 / 9.0 - mean * mean, 0.0))
 
 
 def clip_towards(h, centre, extent):
@@ -216,12 +259,12 @@ def clip_towards(h, centre, extent):
 
 @dataclass(frozen=True)
 class History:
-    """One layer's history over the frame's pixels: the resolved colour (RGB) and, in the geometric mode, the
-    second moments of its YCoCg and the frames it holds (None otherwise)."""
+    """One layer's history over the frame's pixels, as RGBA images (:func:`pack`): the resolved colour and, in the
+    geometric mode, the second moments of its YCoCg with the frames it holds as the fourth channel (None
+    otherwise)."""
 
     colour: object
-    moment2: object = None
-    length: object = None
+    moments: object = None
 
 
 class FrameState:
@@ -247,21 +290,34 @@ class Reprojection:
 
 
 def reproject(now: Geometry, before: Geometry, settings: FrameSettings) -> Reprojection:
-    """Every pixel's history position and validity (module docstring, Motion and Validation)."""
+    """Every pixel's history position and validity (module docstring, Motion and Validation). The 3×3 search runs
+    only over the pixels whose nearest texel fails, compressed (a few per cent of them)."""
     w, h = now.size
     pixel = dr.arange(UInt32, w * h)
     cx, cy = Float(pixel % w) + 0.5, Float(pixel // w) + 0.5
     covered = now.instance != NO_ID
-    mx, my, z_expected = motion_vectors(
-        now.position, now.instance, covered, now, before, _centre_rays(now.view, cx, cy)
-    )
+    moved = relative_motion(now, before)
+    direction = _centre_rays(now.view, cx, cy)
+    mx, my, z_expected, p_before = motion_vectors(now.position, now.instance, covered, now, before, direction, moved)
     x, y = cx - mx, cy - my
     valid = (x >= 0.0) & (y >= 0.0) & (x < w) & (y < h)
-    exact = None
-    if settings.taa == "geometric" or settings.taa_depth_reject:
-        exact, found = _same_surface(now, before, covered, x, y, z_expected, settings)
-        valid &= found
-    return Reprojection(x, y, valid, mx, my, exact)
+    if settings.taa != "geometric" and not settings.taa_depth_reject:
+        dr.eval(x, y, valid, mx, my)  # apart from the resolve: fused, the two kernels take longer than both
+        return Reprojection(x, y, valid, mx, my)
+    test = SurfaceTest.of(now, before, covered, z_expected, p_before, moved, settings)
+    exact = test.passes(pixel, x, y, 0, 0)
+    searched = valid & ~exact
+    dr.eval(x, y, valid, mx, my, exact, searched)
+    found = Bool(exact)
+    rest = dr.compress(searched)
+    if dr.width(rest):
+        xr, yr, near = dr.gather(Float, x, rest), dr.gather(Float, y, rest), dr.zeros(Bool, dr.width(rest))
+        for dy in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                if dx or dy:
+                    near |= test.passes(rest, xr, yr, dx, dy)
+        dr.scatter(found, near, rest)
+    return Reprojection(x, y, valid & found, mx, my, exact)
 
 
 def _centre_rays(view: View, cx, cy):
@@ -278,39 +334,48 @@ def _nearest(x, y, size: tuple[int, int]):
     return UInt32(dr.clip(Int32(y), 0, h - 1)) * w + UInt32(dr.clip(Int32(x), 0, w - 1))
 
 
-def _same_surface(now: Geometry, before: Geometry, covered, x, y, z_expected, settings: FrameSettings):
-    """Whether the texel nearest (x, y) in the previous frame shows the pixel's surface (module docstring,
-    Validation: instance, depth, normal), or, for an empty pixel, is empty; and whether one of the 3×3 texels
-    around it does."""
-    w, h = before.size
-    i = dr.select(covered, now.instance, 0)
-    turned = apply(
-        matrix_rows(before.poses.rotation, i), transpose_apply(matrix_rows(now.poses.rotation, i), now.normal)
-    )
-    seen_from = before.view.vec("position") - before.poses.to_world(i, model_points(now.position, i, now.poses))
-    slope = dr.maximum(dr.abs(dr.dot(turned, dr.normalize(seen_from))), 0.1)
-    tolerance = settings.taa_depth_tolerance * z_expected / (before.view.f_px * slope)
-    x0, y0 = Int32(x), Int32(y)
-    nearest, found = None, dr.zeros(Bool, dr.width(x))
-    for dy in (0, -1, 1):
-        for dx in (0, -1, 1):
-            texel = UInt32(dr.clip(y0 + dy, 0, h - 1)) * w + UInt32(dr.clip(x0 + dx, 0, w - 1))
-            depth, instance, normal = unpack_surface(dr.gather(UInt64, before.surface, texel))
-            same = dr.abs(depth - z_expected) <= tolerance
-            same &= dr.dot(turned, normal) >= settings.taa_normal_tolerance
-            if settings.taa_instance_test:
-                same &= instance == (now.instance & 0xFFFF)
-            same = dr.select(covered, same, dr.isinf(depth))
-            nearest = same if nearest is None else nearest
-            found |= same
-    return nearest, found
+@dataclass(frozen=True)
+class SurfaceTest:
+    """What a pixel expects of the texel that showed its surface in the previous frame (module docstring,
+    Validation): its instance, its depth there within the tolerance, and its normal turned back to t − dt; over
+    all pixels (indexed by ``pixel`` in :meth:`passes`)."""
+
+    before: Geometry
+    instance: object
+    covered: object
+    depth: object
+    tolerance: object
+    normal: object
+    settings: FrameSettings
+
+    @classmethod
+    def of(cls, now: Geometry, before: Geometry, covered, z_expected, p_before, moved, settings) -> SurfaceTest:
+        i = dr.select(covered, now.instance, 0)
+        turned = now.normal if moved is None else moved.turned(now.normal, i)
+        seen_from = dr.normalize(before.view.vec("position") - p_before)
+        slope = dr.maximum(dr.abs(dr.dot(turned, seen_from)), 0.1)
+        tolerance = settings.taa_depth_tolerance * z_expected / (before.view.f_px * slope)
+        return cls(before, now.instance & 0xFFFF, covered, z_expected, tolerance, turned, settings)
+
+    def passes(self, pixel, x, y, dx: int, dy: int):
+        """Whether the texel (dx, dy) from the one nearest (x, y) in the previous frame shows the surface of each
+        pixel of ``pixel`` (an index of the frame's, or all of them in order), or is empty where it is empty."""
+        w, h = self.before.size
+        texel = UInt32(dr.clip(Int32(y) + dy, 0, h - 1)) * w + UInt32(dr.clip(Int32(x) + dx, 0, w - 1))
+        depth, instance, normal = unpack_surface(dr.gather(UInt64, self.before.surface, texel))
+        mine = (lambda a, t: a) if dr.width(pixel) == dr.width(self.covered) else (lambda a, t: dr.gather(t, a, pixel))
+        same = dr.abs(depth - mine(self.depth, Float)) <= mine(self.tolerance, Float)
+        same &= dr.dot(mine(self.normal, Array3f), normal) >= self.settings.taa_normal_tolerance
+        if self.settings.taa_instance_test:
+            same &= instance == mine(self.instance, UInt32)
+        return dr.select(mine(self.covered, Bool), same, dr.isinf(depth))
 
 
-def _blend_weight(yc, yh, valid, history: History, reprojection: Reprojection, size, settings: FrameSettings):
-    """α per pixel (module docstring, Blend), 1 where the history is not valid; and the new history length."""
+def _blend_weight(yc, yh, valid, held, settings: FrameSettings):
+    """α per pixel (module docstring, Blend), 1 where the history is not valid; and the new history length from
+    the frames the history ``held`` (geometric mode)."""
     length = None
     if settings.taa == "geometric":
-        held = dr.gather(Float, history.length, _nearest(reprojection.x, reprojection.y, size))
         length = dr.select(valid, held + 1.0, 1.0)
         alpha = dr.maximum(1.0 / length, settings.taa_alpha)
     elif settings.taa_anti_flicker:
@@ -323,41 +388,40 @@ def _blend_weight(yc, yh, valid, history: History, reprojection: Reprojection, s
 
 
 def resolve_layer(current, history: History | None, reprojection: Reprojection | None, now: Geometry, settings):
-    """One layer's new :class:`History` (its ``colour`` the TAA output) from ``current``, an Array3f over the
-    frame's pixels (module docstring, Validation and Blend)."""
+    """One layer's new :class:`History` (its ``colour`` the TAA output) from ``current``, an RGBA image over the
+    frame's pixels (:func:`pack`; module docstring, Validation and Blend)."""
     size, geometric = now.size, settings.taa == "geometric"
-    yc = to_ycocg(current)
-    lo, hi, mean, sigma, own = neighbourhood(current, size, now.instance if geometric else None)
+    pixel = dr.arange(UInt32, size[0] * size[1])
+    yc = to_ycocg(fetch(current, pixel))
     if history is None or reprojection is None:
-        if not geometric:
-            return History(Array3f(current))
-        return History(dr.maximum(from_ycocg(own), 0.0), own * own, dr.full(Float, 1.0, dr.width(current)))
-    r, kind = reprojection, settings.taa_history_filter
-    yh = to_ycocg(sample_history(history.colour, r.x, r.y, size, kind))
-    moment2 = None
+        return History(current, pack(yc * yc, 1.0) if geometric else None)
+    lo, hi, mean, sigma = neighbourhood(current, size)
+    r = reprojection
+    yh = to_ycocg(sample_history(history.colour, r.x, r.y, size, settings.taa_history_filter))
+    moment2 = held = None
     if settings.taa == "clamp":
         yh = dr.clip(yh, lo, hi)
     elif settings.taa == "variance":
         yh = clip_towards(yh, mean, settings.taa_gamma * sigma)
     else:
-        moment2 = sample_history(history.moment2, r.x, r.y, size, "bilinear")
+        moments = dr.gather(Array4f, history.moments, _nearest(r.x, r.y, size))
+        moment2, held = Array3f(moments.x, moments.y, moments.z), moments.w
         sigma_t = dr.select(r.exact, dr.sqrt(dr.maximum(moment2 - yh * yh, 0.0)), 0.0)
         yh = clip_towards(yh, mean, settings.taa_gamma * sigma + settings.taa_temporal_gamma * sigma_t)
-        yc = dr.select(r.valid, yc, own)  # a pixel without history starts from its own surface's neighbours
-    alpha, length = _blend_weight(yc, yh, r.valid, history, r, size, settings)
+    alpha, length = _blend_weight(yc, yh, r.valid, held, settings)
     if settings.taa_luma_weight:
         wc, wh = alpha / (1.0 + dr.maximum(yc.x, 0.0)), (1.0 - alpha) / (1.0 + dr.maximum(yh.x, 0.0))
         out = (wc * yc + wh * yh) / (wc + wh)
     else:
         out = dr.lerp(yh, yc, alpha)
-    if geometric:
-        moment2 = dr.lerp(moment2, yc * yc, alpha)
-    return History(dr.maximum(from_ycocg(out), 0.0), moment2, length)
+    moments = pack(dr.lerp(moment2, yc * yc, alpha), length) if geometric else None
+    return History(pack(dr.maximum(from_ycocg(out), 0.0)), moments)
 
 
 def temporal_resolve(state: FrameState, geometry: Geometry, layers: dict, settings: FrameSettings):
-    """Each layer (name → Array3f over the frame's pixels) resolved against its history, which it replaces, and
-    the frame's :class:`Reprojection` (None on the first frame). With ``taa`` "off" the layers pass unchanged."""
+    """Each layer (name → RGBA image over the frame's pixels, :func:`pack`) resolved against its history, which it
+    replaces, and the frame's :class:`Reprojection` (None on the first frame). With ``taa`` "off" the layers pass
+    unchanged."""
     before = state.geometry
     reprojection = reproject(geometry, before, settings) if before is not None else None
     out = {}
@@ -369,6 +433,6 @@ def temporal_resolve(state: FrameState, geometry: Geometry, layers: dict, settin
         state.histories[name] = history
         out[name] = history.colour
     state.geometry = geometry
-    fresh = [a for h in state.histories.values() for a in (h.colour, h.moment2, h.length) if a is not None]
+    fresh = [a for h in state.histories.values() for a in (h.colour, h.moments) if a is not None]
     dr.eval(*fresh, *(() if reprojection is None else (reprojection.mx, reprojection.my, reprojection.valid)))
     return out, reprojection

@@ -12,6 +12,8 @@ Built-ins (``names()``):
   head_50k   the same lion refined to ~50,000 edits: fine mane strands, fur tufts, paint dabs.
   instances  critters, rocks and a ground slab as instances, some moving.
   default    the demo: the lion bust on a pedestal over a ground slab; sun, spot, gradient sky, light fog.
+  seq_*      small sequences over time (:mod:`.sequences`): static, a camera orbit, a disocclusion, the lion
+             opening its mouth.
 
 Units are metres, y is up, sculptures face +z. Models above ~256 edits name a ``.npz`` sidecar
 (``edits_file``) so that saving writes their edits beside the scene file.

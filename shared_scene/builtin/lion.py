@@ -66,6 +66,10 @@ class _Blob:
         )
 
 
+LOWER_JAW_CENTRE = (0.0, -0.11, 0.06)
+CHIN_CENTRE = (0.0, -0.145, 0.165)
+
+
 def _lion_face_blobs() -> list[_Blob]:
     """Skull, brow mass, cheeks, muzzle, whisker pads, chin and jaw of the face."""
     tilt = quat_axis_angle((1, 0, 0), 12.0)  # the muzzle bridge slopes down to the nose
@@ -79,8 +83,8 @@ def _lion_face_blobs() -> list[_Blob]:
         _Blob((0.05, -0.055, 0.215), (0.06, 0.05, 0.06), blend=0.03, albedo=MUZZLE_CREAM),  # whisker pads
         _Blob((-0.05, -0.055, 0.215), (0.06, 0.05, 0.06), blend=0.03, albedo=MUZZLE_CREAM),
         _Blob((0.0, -0.075, 0.225), (0.05, 0.03, 0.045), blend=0.02, albedo=MUZZLE_CREAM),  # upper lip
-        _Blob((0.0, -0.145, 0.165), (0.06, 0.04, 0.06), blend=0.03, albedo=MUZZLE_CREAM),  # chin
-        _Blob((0.0, -0.11, 0.06), (0.13, 0.08, 0.14), blend=0.05),  # lower jaw
+        _Blob(CHIN_CENTRE, (0.06, 0.04, 0.06), blend=0.03, albedo=MUZZLE_CREAM),  # chin
+        _Blob(LOWER_JAW_CENTRE, (0.13, 0.08, 0.14), blend=0.05),  # lower jaw
     ]
 
 

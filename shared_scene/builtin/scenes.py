@@ -22,6 +22,7 @@ from ..scene import (
 from .lion import LION_BOX, LION_NECK_BOTTOM, lion_model
 from .mech import mech_model
 from .props import PEDESTAL_TOP, critter_model, ground_model, pedestal_model, rock_model
+from .sequences import _disocclusion_scene, _lion_mouth_scene, _orbit_scene, _static_scene
 from .shapes import as_tuple, quat_axis_angle, quat_mul, single_model_scene, studio_lights
 
 
@@ -162,6 +163,22 @@ BUILTINS: dict[str, Builtin] = {
             "default",
             "the demo: the lion head on a stone pedestal; sun, spot, gradient sky and light fog",
             _default_scene,
+        ),
+        Builtin("seq_static", "a sequence: the critter on a stage, nothing moving (convergence)", _static_scene),
+        Builtin(
+            "seq_orbit",
+            "a sequence: the camera orbits the critter and a rock, 180° in 2 s on a 9-key path",
+            _orbit_scene,
+        ),
+        Builtin(
+            "seq_disocclusion",
+            "a sequence: a rock slides away from in front of the critter, uncovering it within 1 s",
+            _disocclusion_scene,
+        ),
+        Builtin(
+            "seq_lion_mouth",
+            "a sequence: the 1,000-edit lion head (resolution 96) opens its mouth over 1 s, its jaw's edits keyframed",
+            _lion_mouth_scene,
         ),
     )
 }

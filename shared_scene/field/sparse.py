@@ -73,9 +73,10 @@ def unpack_material(material):
 
 
 def sample_index(b, x, y, z, block_count: int):
-    """Storage index of sample (x, y, z) ∈ [0, 5)³ of block ``b``."""
+    """Storage index of sample (x, y, z) ∈ [0, 5)³ of block ``b``. The plane stride is opaque: a model whose block
+    count changes from frame to frame (an animated one) reuses the kernels."""
     rows = SAMPLES * SAMPLES
-    return x * (rows * block_count) + b * rows + z * SAMPLES + y
+    return x * dr.opaque(UInt32, rows * block_count) + b * rows + z * SAMPLES + y
 
 
 def sample_coordinates(index, block_count: int):
