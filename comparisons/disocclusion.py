@@ -4,7 +4,8 @@ Pixel p of frame t is *disoccluded* when none of the 3×3 pixels around the one 
 t − 1 (m the exact motion vectors, :mod:`realtime.frame.taa`) shows p's instance (or nothing, where p shows
 nothing), or that pixel lies off the screen: what p shows now was not within a pixel of where it came from. The
 pixel of slack keeps a silhouette that moves by the sub-pixel jitter out of the mask; a disocclusion's first pixel
-beside the occluder, and an instance uncovering another part of itself, are not counted.
+beside the occluder, and an instance uncovering another part of itself, are not counted; nor are the holes the
+stochastic splat leaves in a surface (:func:`splat_holes`), which are the splat's noise, not disocclusions.
 
 Its *age* counts the frames since it last was: ``age_t(p) = 0`` if disoccluded, else ``age_{t−1}`` at
 ``p − m_t(p)`` plus one (frame 0 has no history: every pixel starts old). The trail mask of frame t is
@@ -17,7 +18,9 @@ from __future__ import annotations
 
 import numpy as np
 
-NO_ID = 0xFFFFFFFF  # the gbuffer's "nothing drawn here" (realtime.gbuffer.NO_ID)
+from realtime.frame.taa import HOLE_NEIGHBOURS
+from realtime.gbuffer import NO_ID
+
 OLD = np.iinfo(np.int32).max // 2  # the age of a pixel with no disocclusion yet
 
 
@@ -32,7 +35,16 @@ def disoccluded(instance: np.ndarray, previous: np.ndarray, motion: np.ndarray) 
         for dx in (-1, 0, 1):
             there = previous.astype(np.int64)[np.clip(row + dy, 0, h - 1), np.clip(column + dx, 0, w - 1)]
             seen |= there == ids
-    return ~(seen & inside)
+    return ~(seen & inside) & ~splat_holes(instance)
+
+
+def splat_holes(instance: np.ndarray) -> np.ndarray:
+    """(H, W) bool: empty pixels with at least :data:`realtime.frame.taa.HOLE_NEIGHBOURS` of their 8 neighbours
+    covered, holes the stochastic splat left in a surface (:func:`realtime.frame.taa.splat_hole`)."""
+    covered = np.pad(instance != NO_ID, 1, mode="edge")
+    h, w = instance.shape
+    count = sum(covered[1 + dy : 1 + dy + h, 1 + dx : 1 + dx + w] for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dx or dy)
+    return (instance == NO_ID) & (count >= HOLE_NEIGHBOURS)
 
 
 def _source(motion: np.ndarray):

@@ -72,3 +72,26 @@ def test_sequence_command_writes_frames_video_and_scores_against_per_frame_truth
     assert "<video" in (out / "sequence_report.html").read_text()
     again = CliRunner().invoke(app, args)
     assert again.exit_code == 2 and "--overwrite" in again.output
+
+
+def test_frame_and_gt_at_one_frame_of_a_moving_scene_compare_and_other_frames_are_refused(tmp_path):
+    """``frame --frame 6`` and ``gt --frame 6`` of a scene whose instances move render the same instant: compare
+    scores them; the ground truth of frame 0 is refused as a different instant."""
+    from typer.testing import CliRunner
+
+    from claybench.cli import app
+
+    def cli(*args):
+        return CliRunner().invoke(app, [str(a) for a in args])
+
+    common = ("seq_disocclusion", "--scale", 0.1)
+    assert cli("frame", *common, "--frame", 6, "--runs", 2, "--out", tmp_path / "rt").exit_code == 0
+    truth = ("--spp", 2, "--seeds", 2, "--mesh-factor", 0.5)
+    for f in (0, 6):
+        r = cli("gt", *common, *truth, "--frame", f, "--out", tmp_path / f"gt{f}")
+        assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "gt6" / "reference.json").read_text())["identity"]["time"] == 6 / 30
+    ok = cli("compare", tmp_path / "rt", tmp_path / "gt6", "--out", tmp_path / "cmp")
+    assert ok.exit_code == 0, ok.output
+    refused = cli("compare", tmp_path / "rt", tmp_path / "gt0", "--out", tmp_path / "cmp0")
+    assert refused.exit_code == 2 and "different instants" in refused.output

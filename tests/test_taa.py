@@ -170,7 +170,8 @@ def test_geometric_validation_ghosts_less_than_the_colour_clamp():
 
 def test_the_trail_mask_follows_an_uncovered_region_and_ignores_jittered_silhouettes():
     """A square moving 3 px per frame right over a static background: the strip it uncovers is disoccluded, stays
-    in the mask ``window`` frames, then leaves it; a silhouette moving by less than a pixel is never counted."""
+    in the mask ``window`` frames, then leaves it; a silhouette moving by less than a pixel and a splat hole (an
+    empty pixel amid the surface) are never counted."""
     h, w, frames = 20, 40, 12
     ids = np.zeros((frames, h, w), dtype=np.uint32)
     motion = np.zeros((frames, h, w, 2), dtype=np.float32)
@@ -184,4 +185,66 @@ def test_the_trail_mask_follows_an_uncovered_region_and_ignores_jittered_silhoue
     wobble = np.zeros((frames, h, w), dtype=np.uint32)
     for t in range(frames):
         wobble[t, 5:15, 10 : 18 + t % 2] = 1
+    wobble[6, 9, 13] = 0xFFFFFFFF  # a hole in frame 6
     assert not trail_masks(wobble, np.zeros_like(motion)).any()
+
+
+def _uniform_frame(w: int = 8, h: int = 6):
+    """A Geometry of an empty w × h frame, and a Reprojection reading every pixel's history at its own centre."""
+    scene = _scene(Camera(resolution=(w, h)), (Instance(model="block"),))
+    view = View.of(scene, FrameSettings(), 0, 0)
+    n = w * h
+    empty = taa.Geometry(view, np.zeros((1, 3, 4)), dr.zeros(Array3f, n), dr.zeros(Array3f, n), UInt32(), UInt32())
+    pixel = np.arange(n)
+    x, y = Float(pixel % w + 0.5), Float(pixel // w + 0.5)
+    return empty, taa.Reprojection(x, y, dr.full(Bool, True, n), Float(0.0), Float(0.0))
+
+
+def _ycocg(c: np.ndarray) -> np.ndarray:
+    r, g, b = c[:, 0], c[:, 1], c[:, 2]
+    return np.stack([r / 4 + g / 2 + b / 4, r / 2 - b / 2, -r / 4 + g / 2 - b / 4], -1)
+
+
+@pytest.mark.parametrize("option", ["luma_weight", "anti_flicker"])
+def test_the_blend_options_are_their_closed_forms(option):
+    """With the clip box wide open (variance clip, γ = 10⁶), Karis's luma weighting and Playdead's anti-flicker
+    feedback give their formulas, computed here in NumPy from the same current and history colours."""
+    rng = np.random.default_rng(3)
+    now, reprojection = _uniform_frame()
+    current, history = rng.random((48, 3)) * 2.0, rng.random((48, 3)) * 2.0
+    settings = FrameSettings(taa="variance", taa_gamma=1e6, **{f"taa_{option}": True})
+    out = taa.resolve_layer(
+        taa.pack(_vector(current)), taa.History(taa.pack(_vector(history))), reprojection, now, settings
+    )
+    got = out.colour.numpy().reshape(-1, 4)[:, :3]
+    yc, yh = _ycocg(current), _ycocg(history)
+    if option == "luma_weight":
+        a = settings.taa_alpha
+        wc, wh = a / (1 + yc[:, :1]), (1 - a) / (1 + yh[:, :1])
+        y = (wc * yc + wh * yh) / (wc + wh)
+    else:
+        difference = np.abs(yc[:, 0] - yh[:, 0]) / np.maximum(np.maximum(yc[:, 0], yh[:, 0]), 0.2)
+        keep = (
+            settings.taa_feedback_min + (settings.taa_feedback_max - settings.taa_feedback_min) * (1 - difference) ** 2
+        )
+        y = keep[:, None] * yh + (1 - keep[:, None]) * yc
+    rgb = np.stack([y[:, 0] + y[:, 1] - y[:, 2], y[:, 0] + y[:, 2], y[:, 0] - y[:, 1] - y[:, 2]], -1)
+    assert np.allclose(got, np.maximum(rgb, 0.0), atol=1e-5)
+
+
+def test_layers_accumulated_apart_compose_the_radiance_and_converge():
+    """With ``taa_layers``, the direct light, the sky's light, the fog and the AO keep histories of their own: the
+    radiance composed of them stays on the frames' own mean (within 1 %), and both it and the AO converge over 16
+    frames below ¼ of one frame's variance."""
+    scene = builtin.get("tiny").scaled(0.2)
+    frames = list(render_sequence(scene, FrameSettings(taa_layers=True), frames=16, runs=3))
+    last = frames[-1].resolved[0]
+    assert {"radiance", "direct.environment", "AO"} <= set(last)
+    direct = frames[-1].raw[0]["radiance"] - frames[-1].raw[0]["direct.environment"]
+    assert np.abs(direct).max() > 0  # the frame has direct light besides the sky's
+    raw = np.mean([f.raw[k]["radiance"] for f in frames for k in range(3)])
+    assert abs(np.mean([frames[-1].resolved[k]["radiance"] for k in range(3)]) / raw - 1.0) < 0.01
+    for name in ("radiance", "AO"):
+        first = np.var([f.raw[k][name] for f in frames[:1] for k in range(3)], axis=0, ddof=1).mean()
+        final = np.var([frames[-1].resolved[k][name] for k in range(3)], axis=0, ddof=1).mean()
+        assert final < 0.25 * first, name

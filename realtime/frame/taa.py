@@ -1,15 +1,16 @@
 """Temporal antialiasing: each frame's stochastic layers accumulated into a history that follows exact motion.
 
 Motion. A covered pixel shows the world point p of instance i (the gbuffer's position: its ray's hit on the
-point's tangent plane). Its model point is ``x = Rᵀ (p − T) / s`` (the instance's pose at t,
-:mod:`shared_scene.motion`); at t − dt it was ``p' = T' + s' R' x``, and the pixel's motion vector is
+point's tangent plane). At t − dt it was at ``p' = A_i p + b_i``, the instance's pose at t − dt composed with the
+inverse of its pose at t (:class:`RelativeMotion`; p itself where nothing moved), and the pixel's motion vector is
 ``m = π_t(p) − π_{t−dt}(p')``, π a camera's projection to continuous pixel coordinates (:meth:`View.project`). An
 empty pixel sees the sky at infinity: its motion is the camera's turn alone, π of its ray's direction. The vectors
 are exact for rigid motion; an animated edit's surface moves with its instance only.
 
 History. Pixel centre c reads the history at ``c − m`` with Catmull-Rom weights over the 4×4 texels around it,
-less the corners (``taa_history_filter``; or bilinear over 2×2), its moments bilinearly; a position off the screen
-has no history. Its moments and length are read at the nearest texel.
+less the corners (``taa_history_filter``; or bilinear over 2×2); its moments and length are read at the nearest
+texel; a position off the screen has no history. Images are RGBA, 4 Floats per texel (:func:`pack`), so each tap
+is one packet gather.
 
 Validation (``taa``):
 
@@ -17,16 +18,19 @@ Validation (``taa``):
   YCoCg;
 - ``variance``: the history is clipped towards the centre of the box ``μ ± γσ`` of the neighbourhood's YCoCg
   moments (Salvi), γ = ``taa_gamma``;
-- ``geometric``: validity comes from geometry. One of the 3×3 texels around ``c − m`` must show the same instance
+- ``geometric``: validity comes from geometry. The texel nearest ``c − m``, or one of the 8 around it (searched
+  only where the nearest fails, a few per cent of the pixels), must show the same instance
   (``taa_instance_test``), at the depth that p' has in the previous camera within ``taa_depth_tolerance`` pixel
   footprints there divided by ``max(|n·v|, 0.1)``, with a normal agreeing with the current one turned from t to
-  t − dt (cosine ≥ ``taa_normal_tolerance``); an empty pixel needs an empty texel. (One texel suffices: a
-  pixel on a silhouette blends both sides, and so does its history.) Invalid history is
-  dropped. Where the nearest texel itself passes, the history is clipped to ``μ ± (γ σ + γ_t σ_t)``, σ_t the
-  pixel's temporal deviation from its accumulated moments (``E[y²] − E[y]²`` per YCoCg channel, γ_t =
-  ``taa_temporal_gamma``): a noisy pixel's history is averaged with its noise rather than clipped to its
-  neighbours' noise, and a change larger than that noise (a moving shadow) is still clipped. Where only a
-  neighbour passes (a silhouette, or a surface just uncovered beside one), the filtered history may hold the
+  t − dt (cosine ≥ ``taa_normal_tolerance``); an empty pixel needs an empty texel. (A neighbour suffices: a
+  pixel on a silhouette blends both sides, and so does its history; the sub-pixel jitter moves silhouettes.) The
+  texels' depth, instance and normal are packed in one UInt64 each (:func:`surface_key`). An empty pixel with
+  :data:`HOLE_NEIGHBOURS` of its 8 neighbours covered is a hole the stochastic splat left (:func:`splat_hole`), and
+  keeps a history that shows a surface. Invalid history is dropped. Where the nearest texel itself passes, the history
+  is clipped to ``μ ± (γ σ + γ_t σ_t)``, σ_t the pixel's temporal deviation from its accumulated moments (``E[y²] −
+  E[y]²`` per YCoCg channel, γ_t = ``taa_temporal_gamma``): a noisy pixel's history is averaged with its noise rather
+  than clipped to its neighbours' noise, and a change larger than that noise (a moving shadow) is still clipped. Where
+  only a neighbour passes (a silhouette, or a surface just uncovered beside one), the filtered history may hold the
   other side, and it is clipped to ``μ ± γ σ`` as in ``variance``.
 - ``taa_depth_reject`` applies the geometric test in the colour modes too.
 
@@ -59,6 +63,7 @@ Float, UInt32, UInt64, Int32, Bool = _m.Float, _m.UInt32, _m.UInt64, _m.Int32, _
 Array2f, Array3f, Array4f = _m.Array2f, _m.Array3f, _m.Array4f
 
 FLICKER_LUMA_FLOOR = 0.2  # Playdead's floor of the luma in the anti-flicker difference
+HOLE_NEIGHBOURS = 6  # an empty pixel with this many of its 8 neighbours covered is a splat hole (geometric mode)
 
 
 def to_ycocg(c):
@@ -316,8 +321,24 @@ def reproject(now: Geometry, before: Geometry, settings: FrameSettings) -> Repro
             for dx in (-1, 0, 1):
                 if dx or dy:
                     near |= test.passes(rest, xr, yr, dx, dy)
+        depth_before, _, _ = unpack_surface(dr.gather(UInt64, before.surface, _nearest(xr, yr, (w, h))))
+        near |= splat_hole(now, rest) & ~dr.isinf(depth_before)
         dr.scatter(found, near, rest)
     return Reprojection(x, y, valid & found, mx, my, exact)
+
+
+def splat_hole(now: Geometry, pixel, least: int = HOLE_NEIGHBOURS):
+    """Whether each pixel of ``pixel`` is empty with at least ``least`` of its 8 neighbours covered: a hole the
+    stochastic splat left in a surface, not a view of the sky."""
+    w, h = now.size
+    px, py = Int32(pixel % w), Int32(pixel // w)
+    covered = dr.zeros(UInt32, dr.width(pixel))
+    for dy in (-1, 0, 1):
+        for dx in (-1, 0, 1):
+            if dx or dy:
+                q = UInt32(dr.clip(py + dy, 0, h - 1)) * w + UInt32(dr.clip(px + dx, 0, w - 1))
+                covered += dr.select(dr.gather(UInt32, now.instance, q) != NO_ID, 1, 0)
+    return (dr.gather(UInt32, now.instance, pixel) == NO_ID) & (covered >= least)
 
 
 def _centre_rays(view: View, cx, cy):
