@@ -23,7 +23,8 @@ from offline import ReferenceSettings
 from realtime import FrameSettings
 from realtime.sequence import render_sequence
 from realtime.sequence_io import META, PREVIEW, frame_record, outputs, preview_image, sequence_meta, write_frame
-from shared_scene import Scene
+from shared_scene import ClaybenchError, Scene
+from shared_scene.field.sizing import require_memory
 from shared_scene.files import atomic_write, check_targets, write_document
 from shared_scene.video import write_mp4
 
@@ -75,10 +76,18 @@ def sequence(
     out_dir, modes = Path(out_dir), modes or [settings.taa]
     check_targets(sequence_targets(out_dir, modes, frames, runs, reference is not None), overwrite)
     view = scene.scaled(reference.scale) if reference is not None else scene
+    if reference is not None:
+        if not settings.lighting:
+            raise ClaybenchError("FrameSettings.lighting: the scores need the lit radiance; it is off")
+        w, h = view.camera.resolution
+        held = len(modes) * (2 * runs + 1) * frames * w * h * 3 * 4  # TAA output and frames alone, float32, scored
+        require_memory("scoring the sequence", held, limits.memory_bytes, "fewer frames, runs or modes, or --scale")
     kept = {}
     for mode in modes:
         listen(Section(f"sequence: {frames} frames x {runs} runs, TAA {mode}"))
-        kept[mode] = _render_mode(view, out_dir / mode, settings.replace(taa=mode), frames, runs, seed, folder, listen)
+        kept[mode] = _render_mode(
+            view, out_dir / mode, settings.replace(taa=mode), frames, runs, seed, folder, listen, reference is not None
+        )
     if reference is None:
         return {}
     listen(Section("ground truth per frame"))
@@ -94,28 +103,26 @@ def sequence(
     return scores
 
 
-def _render_mode(scene, out_dir: Path, settings: FrameSettings, frames, runs, seed, folder, listen) -> ModeRun:
-    """One mode's sequence written to ``out_dir``; what its scores need."""
+def _render_mode(scene, out_dir: Path, settings: FrameSettings, frames, runs, seed, folder, listen, keep) -> ModeRun:
+    """One mode's sequence written to ``out_dir``; with ``keep``, what its scores need (else None)."""
     resolved, raw, instance, motion, previews, records = [], [], [], [], [], []
     for frame in render_sequence(scene, settings, frames, runs, seed, folder):
         write_frame(frame, out_dir)
-        resolved.append([r.get("radiance") for r in frame.resolved])
-        raw.append([r.get("radiance") for r in frame.raw])
-        instance.append(frame.gbuffers[0].instance)
-        motion.append(frame.motion[0])
+        if keep:
+            resolved.append([r.get("radiance") for r in frame.resolved])
+            raw.append([r.get("radiance") for r in frame.raw])
+            instance.append(frame.gbuffers[0].instance)
+            motion.append(frame.motion[0])
         previews.append(preview_image(frame))
         records.append(frame_record(scene, frame, settings))
         listen(Progressed(f"TAA {settings.taa}", frame.index + 1, frames))
     write_mp4(out_dir / PREVIEW, previews, 1.0 / settings.frame_dt)
     write_document(out_dir / META, "claybench-sequence", sequence_meta(settings, frames, runs, seed, records))
     listen(Wrote([out_dir / PREVIEW, out_dir / META]))
-    lit = settings.lighting
-    return ModeRun(
-        np.stack(resolved).swapaxes(0, 1) if lit else np.empty(0),
-        np.stack(raw).swapaxes(0, 1) if lit else np.empty(0),
-        np.stack(instance),
-        np.stack(motion),
-    )
+    if not keep:
+        return None
+    runs_first = (np.stack(images).swapaxes(0, 1) for images in (resolved, raw))  # (K, F, H, W, 3)
+    return ModeRun(*runs_first, np.stack(instance), np.stack(motion))
 
 
 def frame_references(scene, reference: ReferenceSettings, frames, frame_dt, folder, source, limits, listen) -> list:

@@ -1,6 +1,8 @@
 """The noise and bias each realtime approximation introduces, measured against the ground truth:
-``score(frames, reference, ScoreSettings(...)) -> Scores``, written by :func:`comparisons.io.write_scores`."""
+``score(frames, reference, ScoreSettings(...)) -> Scores``, written by :func:`comparisons.io.write_scores`; over the
+frames of a sequence, ``temporal_scores(runs, references, mask, raw) -> TemporalScores`` (:mod:`.temporal`)."""
 
 from .score import Scores, ScoreSettings, score
+from .temporal import TemporalScores, temporal_scores
 
-__all__ = ["ScoreSettings", "Scores", "score"]
+__all__ = ["ScoreSettings", "Scores", "TemporalScores", "score", "temporal_scores"]

@@ -196,7 +196,8 @@ class TemporalScores:
 
     def summary(self) -> dict:
         """The figures of the report's table: final noise, bias² and MSE (the last frame), the floor and the frames
-        to reach it, the mean flicker, ghosting and trail error, and the blur of the converged frames (its floor)."""
+        to reach it, the mean flicker, ghosting (and the disoccluded pixels per frame it is over) and trail error, and
+        the blur of the converged frames (its floor)."""
         return {
             "final_noise": float(self.noise[-1]),
             "final_bias2": float(self.bias2[-1]),
@@ -205,6 +206,7 @@ class TemporalScores:
             "frames_to_floor": self.frames_to_floor,
             "mean_flicker": float(np.mean(self.flicker)) if self.flicker.size else float("nan"),
             "mean_ghosting": self.mean_ghosting,
+            "disoccluded_pixels": None if self.ghosting is None else float(np.mean(self.ghosting["pixels"])),
             "mean_trail": None if self.trail is None else float(np.mean(self.trail)),
             "blur": floor_of(self.blur, self.tail),
         }

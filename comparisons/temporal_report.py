@@ -34,6 +34,7 @@ COLUMNS = [
     ("floor", "MSE floor", "{:.4g}"),
     ("frames_to_floor", "frames to floor", "{}"),
     ("mean_ghosting", "mean ghosting (MSE)", "{:.4g}"),
+    ("disoccluded_pixels", "disoccluded px / frame", "{:.1f}"),
     ("mean_flicker", "mean flicker", "{:.4g}"),
     ("mean_trail", "mean trail error", "{:.4g}"),
     ("blur", "blur (converged)", "{:.4g}"),

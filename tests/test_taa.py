@@ -123,10 +123,10 @@ def test_ycocg_round_trips_and_the_clip_lands_in_the_box():
 
 @pytest.fixture(scope="module")
 def static_runs():
-    """32 frames × 4 runs of the static built-in scene, TAA in each mode (off: the frames alone)."""
+    """32 frames × 4 runs of the static built-in scene, without TAA (the frames alone) and in the geometric mode."""
     scene = builtin.get("tiny").scaled(0.2)
     out = {}
-    for mode in ("off", "clamp", "geometric"):
+    for mode in ("off", "geometric"):
         frames = list(render_sequence(scene, FrameSettings(taa=mode), frames=32, runs=4))
         out[mode] = np.array([[f.resolved[k]["radiance"] for f in frames] for k in range(4)])  # K, F, H, W, 3
     return out
@@ -194,7 +194,7 @@ def _uniform_frame(w: int = 8, h: int = 6):
     scene = _scene(Camera(resolution=(w, h)), (Instance(model="block"),))
     view = View.of(scene, FrameSettings(), 0, 0)
     n = w * h
-    empty = taa.Geometry(view, np.zeros((1, 3, 4)), dr.zeros(Array3f, n), dr.zeros(Array3f, n), UInt32(), UInt32())
+    empty = taa.Geometry(view, np.zeros((1, 3, 4)), dr.full(_m.UInt64, taa.EMPTY_SURFACE, n))
     pixel = np.arange(n)
     x, y = Float(pixel % w + 0.5), Float(pixel // w + 0.5)
     return empty, taa.Reprojection(x, y, dr.full(Bool, True, n), Float(0.0), Float(0.0))

@@ -52,7 +52,6 @@ from shared_scene.field import device_array
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Scene
 
-from ..gbuffer import NO_ID
 from ..points import octahedral_decode, octahedral_encode
 from ..settings import FrameSettings
 from ..splat.scene import apply, matrix_rows
@@ -93,14 +92,13 @@ def pack(rgb, a=0.0):
 @dataclass(frozen=True)
 class Geometry:
     """One frame's geometry over all H·W pixels, as TAA sees it: the view it was drawn with, each instance's pose
-    (``poses`` (N, 3, 4) float64: ``world = M[:, :3] · x + M[:, 3]`` for a model point x, scale included), world
-    position and normal, instance id (NO_ID where empty), and each pixel's :func:`surface_key`."""
+    (``poses`` (N, 3, 4) float64: ``world = M[:, :3] · x + M[:, 3]`` for a model point x, scale included), and each
+    pixel's :func:`surface_key` (depth, instance, normal; the depth ∞ where empty). A pixel's world point is
+    ``o + z · r``, r its ray through the frame's jittered sample position (:meth:`View.pixel_ray`): the gbuffer's
+    position, rebuilt where it is needed."""
 
     view: View
     poses: np.ndarray
-    position: object
-    normal: object
-    instance: object
     surface: object
 
     @classmethod
@@ -108,21 +106,27 @@ class Geometry:
         """The full-frame geometry of a gbuffer fresh from the resolve (its device arrays), its instances posed at
         ``t``."""
         h, w = gbuffer.shape
+        surface = dr.full(UInt64, EMPTY_SURFACE, h * w)
         device = gbuffer.device or {}
-        depth, position = dr.full(Float, dr.inf, h * w), dr.zeros(Array3f, h * w)
-        normal, instance = dr.zeros(Array3f, h * w), dr.full(UInt32, NO_ID, h * w)
         if device and dr.width(device["pixel"]):
-            pixel = device["pixel"]
-            for image, key in ((depth, "depth"), (position, "position"), (normal, "normal"), (instance, "instance")):
-                dr.scatter(image, device[key], pixel)
-        surface = surface_key(depth, instance, normal)
-        dr.eval(position, normal, instance, surface)
+            key = surface_key(device["depth"], device["instance"], device["normal"])
+            dr.scatter(surface, key, device["pixel"])
+        dr.eval(surface)
         poses = np.array([_affine(instance_pose(inst, t)) for inst in scene.instances])
-        return cls(view, poses, position, normal, instance, surface)
+        return cls(view, poses, surface)
 
     @property
     def size(self) -> tuple[int, int]:
         return self.view.frame.width, self.view.frame.height
+
+    def pixels(self):
+        """(depth, instance, normal, world point, covered) of every pixel, from its surface key."""
+        depth, instance, normal = unpack_surface(self.surface)
+        covered = ~dr.isinf(depth)
+        point = self.view.vec("position") + dr.select(covered, depth, 0.0) * self.view.pixel_ray(
+            dr.arange(UInt32, dr.width(self.surface))
+        )
+        return depth, instance, normal, point, covered
 
 
 def _affine(pose) -> np.ndarray:
@@ -158,6 +162,9 @@ def relative_motion(now: Geometry, before: Geometry) -> RelativeMotion | None:
     scale = np.cbrt(np.linalg.det(a))[:, None, None]  # s' / s: A is that times a rotation
     affine = np.concatenate([a, b[:, :, None]], axis=2)
     return RelativeMotion(device_array(affine.ravel()), device_array((a / scale).ravel()))
+
+
+EMPTY_SURFACE = 0x7F800000 << 32  # the surface key of an empty pixel: depth ∞
 
 
 def surface_key(depth, instance, normal):
@@ -300,16 +307,16 @@ def reproject(now: Geometry, before: Geometry, settings: FrameSettings) -> Repro
     w, h = now.size
     pixel = dr.arange(UInt32, w * h)
     cx, cy = Float(pixel % w) + 0.5, Float(pixel // w) + 0.5
-    covered = now.instance != NO_ID
+    _, instance, normal, point, covered = now.pixels()
     moved = relative_motion(now, before)
     direction = _centre_rays(now.view, cx, cy)
-    mx, my, z_expected, p_before = motion_vectors(now.position, now.instance, covered, now, before, direction, moved)
+    mx, my, z_expected, p_before = motion_vectors(point, instance, covered, now, before, direction, moved)
     x, y = cx - mx, cy - my
     valid = (x >= 0.0) & (y >= 0.0) & (x < w) & (y < h)
     if settings.taa != "geometric" and not settings.taa_depth_reject:
         dr.eval(x, y, valid, mx, my)  # apart from the resolve: fused, the two kernels take longer than both
         return Reprojection(x, y, valid, mx, my)
-    test = SurfaceTest.of(now, before, covered, z_expected, p_before, moved, settings)
+    test = SurfaceTest.of(before, instance, normal, covered, z_expected, p_before, moved, settings)
     exact = test.passes(pixel, x, y, 0, 0)
     searched = valid & ~exact
     dr.eval(x, y, valid, mx, my, exact, searched)
@@ -337,8 +344,13 @@ def splat_hole(now: Geometry, pixel, least: int = HOLE_NEIGHBOURS):
         for dx in (-1, 0, 1):
             if dx or dy:
                 q = UInt32(dr.clip(py + dy, 0, h - 1)) * w + UInt32(dr.clip(px + dx, 0, w - 1))
-                covered += dr.select(dr.gather(UInt32, now.instance, q) != NO_ID, 1, 0)
-    return (dr.gather(UInt32, now.instance, pixel) == NO_ID) & (covered >= least)
+                covered += dr.select(_is_empty(dr.gather(UInt64, now.surface, q)), 0, 1)
+    return _is_empty(dr.gather(UInt64, now.surface, pixel)) & (covered >= least)
+
+
+def _is_empty(key):
+    """Whether surface keys are an empty pixel's (depth ∞)."""
+    return UInt32(key >> 32) == 0x7F800000
 
 
 def _centre_rays(view: View, cx, cy):
@@ -370,13 +382,14 @@ class SurfaceTest:
     settings: FrameSettings
 
     @classmethod
-    def of(cls, now: Geometry, before: Geometry, covered, z_expected, p_before, moved, settings) -> SurfaceTest:
-        i = dr.select(covered, now.instance, 0)
-        turned = now.normal if moved is None else moved.turned(now.normal, i)
+    def of(cls, before: Geometry, instance, normal, covered, z_expected, p_before, moved, settings) -> SurfaceTest:
+        """The test of pixels showing ``instance`` with ``normal`` where ``covered``, expected at depth
+        ``z_expected`` in the previous camera, at ``p_before``."""
+        turned = normal if moved is None else moved.turned(normal, dr.select(covered, instance, 0))
         seen_from = dr.normalize(before.view.vec("position") - p_before)
         slope = dr.maximum(dr.abs(dr.dot(turned, seen_from)), 0.1)
         tolerance = settings.taa_depth_tolerance * z_expected / (before.view.f_px * slope)
-        return cls(before, now.instance & 0xFFFF, covered, z_expected, tolerance, turned, settings)
+        return cls(before, instance, covered, z_expected, tolerance, turned, settings)
 
     def passes(self, pixel, x, y, dx: int, dy: int):
         """Whether the texel (dx, dy) from the one nearest (x, y) in the previous frame shows the surface of each
