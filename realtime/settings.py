@@ -60,7 +60,7 @@ class FrameSettings(Settings):
     taa_feedback_min: float = 0.88  # anti-flicker: history weight where current and history differ most
     taa_feedback_max: float = 0.97  # anti-flicker: history weight where they agree
     taa_depth_tolerance: float = 3.0  # geometric test: depth slack in pixel footprints, divided by max(|n·v|, 0.1)
-    taa_normal_tolerance: float = 0.8  # geometric test: least cosine between current and history normals
+    taa_normal_tolerance: float = 0.0  # geometric test: least cosine between current and history normals (0: a flip)
     taa_instance_test: bool = True  # geometric test: the history must show the same instance
     taa_depth_reject: bool = False  # colour modes: drop history that fails the geometric test too
     taa_layers: bool = False  # direct light, sky light, AO and fog each in their own history, composed after
