@@ -101,7 +101,7 @@ def render_frames(
             run_layers, planes = light_layers(
                 gbuffers[-1], points, scene, settings, sky, medium, seed + k, frame, times
             )
-            layers.append(run_layers)
+            layers.append(layer_images(run_layers, gbuffers[-1].shape))
             seen.append(planes)
         gbuffers[-1] = gbuffers[-1].without_device()
         timing.append(times.ms)
@@ -110,7 +110,8 @@ def render_frames(
 
 
 def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int, times: StageTimes):
-    """One run's light layers as (H, W, 3) images, ``AO`` as (H, W), and each shadowed light's visibility plane:
+    """One run's light layers as device images over its H·W pixels (Array3f, ``AO`` a Float: :func:`layer_images`
+    reads them back), and each shadowed light's visibility plane:
 
     - ``direct.light_<i>``: each light's direct light with its shadow maps' visibility (:mod:`.frame.shading`);
     - with ``ao``: ``AO`` and ``direct.environment``, the sky's light through AO rays, voxel cascades and the split
@@ -146,20 +147,25 @@ def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int
                 env = environment_light(surface, scene, sky, occlusion, medium, settings, seed, frame)
                 images["direct.environment"] = env
                 images["radiance"] = images["radiance"] + env
-    out = {name: to_numpy(v, surface.shape) for name, v in images.items()}
     if medium is not None:
         probes = None
         if sky_fog:
             with times("fog.sky_probes"):
                 probes = sky_probes(scene, medium, sky, cascades, settings, seed, frame)
         with times("fog"):
-            out["fog"] = fog_layer(surface, scene, medium, settings, maps, seed, frame, probes)
-            out["radiance"] = out["radiance"] + out["fog"]
+            images["fog"] = fog_layer(surface, scene, medium, settings, maps, seed, frame, probes)
+            images["radiance"] = images["radiance"] + images["fog"]
+            dr.eval(images["radiance"])
     planes = {}
     if drawn and visibility:
         with times("shadow.planes"):
             planes = visibility_planes(visibility, surface)
-    return out, planes
+    return images, planes
+
+
+def layer_images(images: dict, shape: tuple[int, int]) -> dict[str, np.ndarray]:
+    """:func:`light_layers`' device images read back: (H, W, 3), and ``AO`` (H, W)."""
+    return {name: to_numpy(v, shape) for name, v in images.items()}
 
 
 def _dark(scene: Scene, surface: Surface) -> dict:

@@ -17,19 +17,21 @@ from pathlib import Path
 import drjit as dr
 import numpy as np
 
-from shared_scene.field import device_array
+from shared_scene.backend import array_module
 from shared_scene.scene import Scene
 
 from .frame.fog import Medium
 from .frame.sky import sky_of
-from .frame.taa import FrameState, Geometry, temporal_resolve
-from .frames import light_layers
+from .frame.taa import FrameState, Geometry, pack, temporal_resolve
+from .frames import layer_images, light_layers
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
 from .splat import SplatScene, splat
 from .splat.view import View
 from .stage_times import StageTimes
+
+Array3f = array_module().Array3f
 
 ACCUMULATED = ("direct", "direct.environment", "fog", "AO")  # the histories kept apart with taa_layers
 
@@ -110,24 +112,19 @@ def render_sequence(
             with times("taa"):
                 geometry = Geometry.of(gb, View.of(now, settings, seed + k, f), now, t)
                 resolved, reprojection = temporal_resolve(state, geometry, _accumulated(raw, settings), settings)
-                resolved = _composed(resolved, gb.shape)
             out.motion.append(_motion_image(reprojection, gb.shape))
             out.history.append(_history_image(reprojection, gb.shape))
             out.gbuffers.append(gb.without_device())
-            out.raw.append(raw)
-            out.resolved.append(resolved)
+            out.raw.append(layer_images(raw, gb.shape))
+            out.resolved.append(_composed(resolved, gb.shape))
             out.timing_ms.append(times.ms)
         yield out
 
 
-def _upload(image: np.ndarray):
-    """An (H, W, 3) or (H, W) image (a plane in all three channels) as the RGBA image TAA reads
-    (:func:`realtime.frame.taa.pack`), uploaded aligned (:func:`shared_scene.field.device_array`) so its kernels
-    are compiled once."""
-    rgb = image[..., None] if image.ndim == 2 else image
-    rgba = np.zeros((*image.shape[:2], 4), dtype=np.float32)
-    rgba[..., :3] = rgb
-    return device_array(rgba)
+def _rgba(image):
+    """A device image over the pixels (an Array3f, or a Float plane put in all three channels) as the RGBA image TAA
+    reads (:func:`realtime.frame.taa.pack`)."""
+    return pack(image if isinstance(image, Array3f) else Array3f(image, image, image))
 
 
 def _accumulated(raw: dict, settings: FrameSettings) -> dict:
@@ -136,10 +133,10 @@ def _accumulated(raw: dict, settings: FrameSettings) -> dict:
     if not raw:
         return {}
     if not settings.taa_layers:
-        return {"radiance": _upload(raw["radiance"])}
+        return {"radiance": _rgba(raw["radiance"])}
     parts = {name: raw[name] for name in ACCUMULATED[1:] if name in raw}
-    direct = raw["radiance"] - sum((v for k, v in parts.items() if k != "AO"), np.zeros_like(raw["radiance"]))
-    return {name: _upload(image) for name, image in {"direct": direct, **parts}.items()}
+    direct = raw["radiance"] - sum((v for k, v in parts.items() if k != "AO"), Array3f(0.0))
+    return {name: _rgba(image) for name, image in {"direct": direct, **parts}.items()}
 
 
 def _composed(resolved: dict, shape: tuple[int, int]) -> dict[str, np.ndarray]:

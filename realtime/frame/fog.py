@@ -257,14 +257,12 @@ def pixel_rays(scene: Scene, settings, seed: int, frame: int):
     return view.vec("position"), view.pixel_ray(pixel), view.vec("forward")
 
 
-def fog_layer(
-    surface, scene: Scene, medium: Medium, settings, maps: dict, seed: int, frame: int, probes=None
-) -> np.ndarray:
-    """The ``fog`` layer (H, W, 3) of one run (its :class:`.surface.Surface`) in ``medium`` (the scene's at the
-    frame's time, :meth:`Medium.of`; module docstring): every pixel's camera ray (through its sample position, to
-    its surface or escaping), each light's single scattering along it, visibility from ``maps`` ({light index:
-    :class:`.shadows.LightMaps`}; a light without maps is unshadowed), and the sky's from ``probes``
-    (:class:`.sky_probes.SkyProbes`; None: no sky in the fog)."""
+def fog_layer(surface, scene: Scene, medium: Medium, settings, maps: dict, seed: int, frame: int, probes=None):
+    """The ``fog`` layer of one run, an Array3f over the H·W pixels on the device (its :class:`.surface.Surface`) in
+    ``medium`` (the scene's at the frame's time, :meth:`Medium.of`; module docstring): every pixel's camera ray
+    (through its sample position, to its surface or escaping), each light's single scattering along it, visibility
+    from ``maps`` ({light index: :class:`.shadows.LightMaps`}; a light without maps is unshadowed), and the sky's
+    from ``probes`` (:class:`.sky_probes.SkyProbes`; None: no sky in the fog)."""
     h, w = surface.shape
     pixel = dr.arange(UInt32, w * h)
     o, ray, forward = pixel_rays(scene, settings, seed, frame)
@@ -293,4 +291,4 @@ def fog_layer(
 
         total += sky_scattering(medium, probes, o, d, t0, t1, jitter, settings.fog_sky_steps)
     dr.eval(total)
-    return dr.ravel(total).numpy().reshape(h, w, 3)
+    return total
