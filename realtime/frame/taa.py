@@ -119,14 +119,12 @@ class Geometry:
     def size(self) -> tuple[int, int]:
         return self.view.frame.width, self.view.frame.height
 
-    def pixels(self):
-        """(depth, instance, normal, world point, covered) of every pixel, from its surface key."""
-        depth, instance, normal = unpack_surface(self.surface)
+    def at(self, pixel):
+        """(instance, normal, world point, covered) of pixels ``pixel``, from their surface keys."""
+        depth, instance, normal = unpack_surface(dr.gather(UInt64, self.surface, pixel))
         covered = ~dr.isinf(depth)
-        point = self.view.vec("position") + dr.select(covered, depth, 0.0) * self.view.pixel_ray(
-            dr.arange(UInt32, dr.width(self.surface))
-        )
-        return depth, instance, normal, point, covered
+        point = self.view.vec("position") + dr.select(covered, depth, 0.0) * self.view.pixel_ray(pixel)
+        return instance, normal, point, covered
 
 
 def _affine(pose) -> np.ndarray:
@@ -305,33 +303,42 @@ def reproject(now: Geometry, before: Geometry, settings: FrameSettings) -> Repro
     """Every pixel's history position and validity (module docstring, Motion and Validation). The 3×3 search runs
     only over the pixels whose nearest texel fails, compressed (a few per cent of them)."""
     w, h = now.size
-    pixel = dr.arange(UInt32, w * h)
-    cx, cy = Float(pixel % w) + 0.5, Float(pixel // w) + 0.5
-    _, instance, normal, point, covered = now.pixels()
     moved = relative_motion(now, before)
-    direction = _centre_rays(now.view, cx, cy)
-    mx, my, z_expected, p_before = motion_vectors(point, instance, covered, now, before, direction, moved)
-    x, y = cx - mx, cy - my
+    pixel = dr.arange(UInt32, w * h)
+    x, y, mx, my, test = _reprojected(now, before, moved, pixel, settings)
     valid = (x >= 0.0) & (y >= 0.0) & (x < w) & (y < h)
     if settings.taa != "geometric" and not settings.taa_depth_reject:
         dr.eval(x, y, valid, mx, my)  # apart from the resolve: fused, the two kernels take longer than both
         return Reprojection(x, y, valid, mx, my)
-    test = SurfaceTest.of(before, instance, normal, covered, z_expected, p_before, moved, settings)
-    exact = test.passes(pixel, x, y, 0, 0)
+    exact = test.passes(x, y, 0, 0)
     searched = valid & ~exact
     dr.eval(x, y, valid, mx, my, exact, searched)
     found = Bool(exact)
     rest = dr.compress(searched)
     if dr.width(rest):
-        xr, yr, near = dr.gather(Float, x, rest), dr.gather(Float, y, rest), dr.zeros(Bool, dr.width(rest))
+        xr, yr, _, _, near_test = _reprojected(now, before, moved, rest, settings)
+        near = dr.zeros(Bool, dr.width(rest))
         for dy in (-1, 0, 1):
             for dx in (-1, 0, 1):
                 if dx or dy:
-                    near |= test.passes(rest, xr, yr, dx, dy)
+                    near |= near_test.passes(xr, yr, dx, dy)
         depth_before, _, _ = unpack_surface(dr.gather(UInt64, before.surface, _nearest(xr, yr, (w, h))))
         near |= splat_hole(now, rest) & ~dr.isinf(depth_before)
         dr.scatter(found, near, rest)
     return Reprojection(x, y, valid & found, mx, my, exact)
+
+
+def _reprojected(now: Geometry, before: Geometry, moved, pixel, settings: FrameSettings):
+    """For pixels ``pixel``: where their history is (x, y), their motion vectors (mx, my) and their
+    :class:`SurfaceTest`, all from their surface keys."""
+    w = now.size[0]
+    cx, cy = Float(pixel % w) + 0.5, Float(pixel // w) + 0.5
+    instance, normal, point, covered = now.at(pixel)
+    mx, my, z_expected, p_before = motion_vectors(
+        point, instance, covered, now, before, _centre_rays(now.view, cx, cy), moved
+    )
+    test = SurfaceTest.of(before, instance, normal, covered, z_expected, p_before, moved, settings)
+    return cx - mx, cy - my, mx, my, test
 
 
 def splat_hole(now: Geometry, pixel, least: int = HOLE_NEIGHBOURS):
@@ -369,9 +376,8 @@ def _nearest(x, y, size: tuple[int, int]):
 
 @dataclass(frozen=True)
 class SurfaceTest:
-    """What a pixel expects of the texel that showed its surface in the previous frame (module docstring,
-    Validation): its instance, its depth there within the tolerance, and its normal turned back to t − dt; over
-    all pixels (indexed by ``pixel`` in :meth:`passes`)."""
+    """What some pixels expect of the texel that showed their surface in the previous frame (module docstring,
+    Validation): their instance, their depth there within the tolerance, and their normal turned back to t − dt."""
 
     before: Geometry
     instance: object
@@ -391,18 +397,17 @@ class SurfaceTest:
         tolerance = settings.taa_depth_tolerance * z_expected / (before.view.f_px * slope)
         return cls(before, instance, covered, z_expected, tolerance, turned, settings)
 
-    def passes(self, pixel, x, y, dx: int, dy: int):
-        """Whether the texel (dx, dy) from the one nearest (x, y) in the previous frame shows the surface of each
-        pixel of ``pixel`` (an index of the frame's, or all of them in order), or is empty where it is empty."""
+    def passes(self, x, y, dx: int, dy: int):
+        """Whether the texel (dx, dy) from the one nearest (x, y) in the previous frame shows each pixel's surface,
+        or is empty where the pixel is."""
         w, h = self.before.size
         texel = UInt32(dr.clip(Int32(y) + dy, 0, h - 1)) * w + UInt32(dr.clip(Int32(x) + dx, 0, w - 1))
         depth, instance, normal = unpack_surface(dr.gather(UInt64, self.before.surface, texel))
-        mine = (lambda a, t: a) if dr.width(pixel) == dr.width(self.covered) else (lambda a, t: dr.gather(t, a, pixel))
-        same = dr.abs(depth - mine(self.depth, Float)) <= mine(self.tolerance, Float)
-        same &= dr.dot(mine(self.normal, Array3f), normal) >= self.settings.taa_normal_tolerance
+        same = dr.abs(depth - self.depth) <= self.tolerance
+        same &= dr.dot(self.normal, normal) >= self.settings.taa_normal_tolerance
         if self.settings.taa_instance_test:
-            same &= instance == mine(self.instance, UInt32)
-        return dr.select(mine(self.covered, Bool), same, dr.isinf(depth))
+            same &= instance == self.instance
+        return dr.select(self.covered, same, dr.isinf(depth))
 
 
 def _blend_weight(yc, yh, valid, held, settings: FrameSettings):
