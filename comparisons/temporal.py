@@ -133,15 +133,26 @@ def high_pass(luminance: np.ndarray) -> np.ndarray:
     return luminance - box
 
 
-def blur(images, reference, coverage=None) -> np.ndarray:
+HIGH_PASS_NOISE = 8.0 / 9.0  # Var(Y − box₃(Y)) / Var(Y) for pixel noise independent between pixels: (8/9)² + 8/81
+
+
+def blur(images, reference, coverage=None, reference_variance=None) -> np.ndarray:
     """(F,): ``1 - E_hf(Ī) / E_hf(R)``, the high-frequency energy lost against the reference, where Ī is the mean
     over the runs, ``E_hf(I) = mean(high_pass(Y(I))²)`` over the counted pixels and ``Y`` the luminance
-    (:data:`LUMINANCE`). 0: as sharp as the reference; > 0: blurrier; < 0: noisier or sharper. Noise raises E_hf
-    (the mean over K runs keeps 1/K of the runs' variance, the reference keeps its own), so blur is most meaningful
-    on converged frames. NaN where the reference has no high frequencies."""
-    mean, ref = _as_runs(images).mean(0), np.asarray(reference, dtype=np.float64)
+    (:data:`LUMINANCE`). 0: as sharp as the reference; > 0: blurrier; < 0: noisier or sharper. Noise is not
+    detail: the noise each energy holds, :data:`HIGH_PASS_NOISE` × the mean variance of its luminance, is taken
+    out, for Ī the variance across the runs / K (with several runs) and for R its ``reference_variance`` (per
+    channel, the channels' noise taken as independent), so a noisy reference does not make every rendering look
+    blurred. NaN where the reference has no high frequencies."""
+    runs, ref = _as_runs(images), np.asarray(reference, dtype=np.float64)
     counted = _counted(coverage, ref.shape[:3])
+    mean = runs.mean(0)
     energy = [_frame_mean(high_pass(im @ LUMINANCE) ** 2, counted) for im in (mean, ref)]
+    if len(runs) > 1:
+        energy[0] = energy[0] - HIGH_PASS_NOISE * _frame_mean((runs @ LUMINANCE).var(0, ddof=1) / len(runs), counted)
+    if reference_variance is not None:
+        luminance_variance = np.asarray(reference_variance, dtype=np.float64) @ LUMINANCE**2
+        energy[1] = energy[1] - HIGH_PASS_NOISE * _frame_mean(luminance_variance, counted)
     return 1.0 - np.divide(energy[0], energy[1], out=np.full(len(ref), np.nan), where=energy[1] > 0)
 
 
@@ -250,7 +261,7 @@ def temporal_scores(
         tail=tail,
         **curves,
         flicker=flicker(runs, reference, coverage),
-        blur=blur(runs, reference, coverage),
+        blur=blur(runs, reference, coverage, reference_variance),
         ghosting=None if mask is None else ghosting(runs, reference, mask, coverage),
         trail=None if raw is None else trail_error(runs, raw, reference, coverage),
     )

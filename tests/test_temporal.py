@@ -200,3 +200,15 @@ def test_sequence_report_is_self_contained_and_holds_the_table(tmp_path, monkeyp
     monkeypatch.setattr(temporal_report, "VIDEO_EMBED_BYTES", 8)
     page = write_sequence_report(out, scores, {"MSE over frames": plot}, video, overwrite=True).read_text()
     assert [s for s in sources(page) if not s.startswith("data:")] == ["../clips/sequence.mp4"]
+
+
+def test_blur_takes_the_noise_out_of_both_energies():
+    """Runs of the exact image (64 × 64 white texture) with noise σ = 0.1 against a reference with noise 0.1 (its
+    variance given): blur is 0 within 0.05; without the reference's variance the same runs look blurred."""
+    r = rng()
+    exact = r.uniform(0.2, 0.8, (4, 64, 64, 3))
+    runs = exact[None] + r.normal(0, 0.1, (8, *exact.shape))
+    reference = exact + r.normal(0, 0.1, exact.shape)
+    variance = np.full(exact.shape, 0.01)
+    assert np.abs(blur(runs, reference, reference_variance=variance)).max() < 0.05
+    assert (blur(runs, reference) > 0.05).all()
