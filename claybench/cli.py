@@ -43,6 +43,10 @@ MemoryLimit = Annotated[
     float | None, typer.Option(min=0.0, help="GiB a job may use (default: the memory available now).")
 ]
 CropOption = Annotated[str | None, typer.Option(help="Score only the pixels of this crop: y0,y1,x0,x1.")]
+SettingsFile = Annotated[
+    Path | None,
+    typer.Option("--settings", help="A FrameSettings file (recommended.json from `claybench tune`) as the base."),
+]
 SetOption = Annotated[
     list[str] | None,
     typer.Option("--set", help="A frame setting NAME=VALUE (any FrameSettings field, e.g. ao_rays=4); repeatable."),
@@ -267,18 +271,20 @@ def frame(
     footprint: Annotated[int, typer.Option(min=1, max=4, help="Splat side in pixels.")] = 2,
     jitter: Annotated[bool, typer.Option(help="Per-frame sub-pixel jitter.")] = True,
     scale: Scale = 1.0,
+    settings_file: SettingsFile = None,
     set_: SetOption = None,
     memory_limit: MemoryLimit = None,
     overwrite: Overwrite = False,
 ) -> None:
     """Build the LOD point clouds, splat and light the frame once per run, and write the gbuffers and light layers
     (EXR per run, PNG previews, frame.json)."""
-    from realtime import FrameSettings
-
     from . import pipeline
 
     scene, folder = open_scene(file)
-    settings = FrameSettings(lod_bias=lod_bias, keep=keep, footprint=footprint, jitter=jitter).assigned(set_ or [])
+    given = {"lod_bias": lod_bias, "keep": keep, "footprint": footprint, "jitter": jitter}
+    defaults = {"lod_bias": 0.0, "keep": 1.0, "footprint": 2, "jitter": True}
+    base = frame_settings(settings_file, [])
+    settings = base.replace(**{k: v for k, v in given.items() if v != defaults[k]}).assigned(set_ or [])
     limits = pipeline.Limits(memory_bytes=gib(memory_limit))
     view = scene.scaled(scale)
     pipeline.realtime_frames(view, out_dir, settings, runs, seed, frame_index, None, overwrite, limits, listen, folder)
@@ -319,6 +325,7 @@ def score(
         bool, typer.Option(help="Also sweep the splatter's settings and the light estimators' sample counts.")
     ] = True,
     crop: CropOption = None,
+    settings_file: SettingsFile = None,
     set_: SetOption = None,
     max_hours: MaxHours = 8.0,
     memory_limit: MemoryLimit = None,
@@ -327,13 +334,12 @@ def score(
     """Realtime, then ground truth (cached), then compare, end to end; with the setting sweeps."""
     from comparisons import ScoreSettings
     from offline import ReferenceSettings
-    from realtime import FrameSettings
 
     from . import pipeline
 
     scene, folder = open_scene(file)
     reference = ReferenceSettings(spp=spp, seeds=seeds, mesh_factor=mesh_factor, scale=scale)
-    frame = FrameSettings().assigned(set_ or [])
+    frame = frame_settings(settings_file, set_)
     scoring = ScoreSettings(crop=parse_crop(crop))
     limits = pipeline.Limits(max_hours, gib(memory_limit))
     pipeline.score_scene(
@@ -363,6 +369,7 @@ def sequence(
     seeds: Seeds = 4,
     mesh_factor: MeshFactor = 2.0,
     scale: Scale = 1.0,
+    settings_file: SettingsFile = None,
     set_: SetOption = None,
     max_hours: MaxHours = 8.0,
     memory_limit: MemoryLimit = None,
@@ -371,13 +378,12 @@ def sequence(
     """Render frames 0 .. N-1 with TAA (one folder per mode: an EXR per run and frame, preview.mp4, sequence.json);
     with --reference, score them over time against per-frame ground truth (sequence_report.html)."""
     from offline import ReferenceSettings
-    from realtime import FrameSettings
 
     from . import pipeline
     from .sequence import sequence as render
 
     scene, folder = open_scene(file)
-    settings = FrameSettings().assigned(set_ or [])
+    settings = frame_settings(settings_file, set_)
     chosen = parse_modes(modes) if modes else [settings.taa]
     truth = ReferenceSettings(spp=spp, seeds=seeds, mesh_factor=mesh_factor, scale=scale) if reference else None
     if truth is None:
@@ -398,6 +404,73 @@ def sequence(
         )
     if scores:
         out.print(f"[bold]report:[/] {(out_dir / 'sequence_report.html').resolve()}")
+
+
+@app.command()
+@reports_errors
+def tune(
+    file: FileArg,
+    budget_ms: Annotated[float, typer.Option(min=0.0, help="Frame budget: the recommendation's ms per frame at most.")],
+    out_dir: Annotated[Path, OutDir()] = Path("out/tune"),
+    trials: Annotated[
+        int, typer.Option(min=1, max=100_000, help="Trials to complete (a resumed tune counts its own).")
+    ] = 24,
+    space_file: Annotated[Path | None, typer.Option("--space", help="A search space, TOML or JSON.")] = None,
+    scheduler: Annotated[
+        str | None, typer.Option(help="A Dask scheduler tcp://HOST:PORT, or 'local' for a LocalCluster.")
+    ] = None,
+    processes: Annotated[int, typer.Option(min=0, max=64, help="Local worker processes (0: this process).")] = 0,
+    sampler: Annotated[str, typer.Option(help="nsga2, tpe or grid.")] = "nsga2",
+    frames: Annotated[int, typer.Option(min=2, max=1024, help="Frames of each trial's sequence.")] = 12,
+    warmup: Annotated[int, typer.Option(min=0, help="Frames before scoring starts.")] = 4,
+    runs: Annotated[int, typer.Option(min=2, max=64, help="Runs (seeds) of each trial: bias and noise apart.")] = 2,
+    spp: Spp = 16,
+    seeds: Seeds = 2,
+    mesh_factor: MeshFactor = 1.0,
+    scale: Scale = 0.25,
+    max_hours: MaxHours = 8.0,
+    memory_limit: MemoryLimit = None,
+    overwrite: Overwrite = False,
+) -> None:
+    """Search the frame settings for the Pareto of error against ms per frame, and recommend the best within the
+    budget (pareto.json, recommended.json for --settings, tune_report.html). Run again to resume."""
+    from offline import ReferenceSettings
+    from tuning.search import SAMPLERS
+    from tuning.space import DEFAULT_SPACE, read_space
+
+    from . import pipeline
+    from .tune import tune_scene
+
+    if sampler not in SAMPLERS:
+        raise ClaybenchError(f"--sampler: must be one of {', '.join(SAMPLERS)}, not {sampler!r}")
+    if warmup >= frames:
+        raise ClaybenchError(f"--warmup: {warmup} leaves none of the {frames} frames to score")
+    scene, folder = open_scene(file)
+    space = DEFAULT_SPACE if space_file is None else read_space(space_file)
+    reference = ReferenceSettings(spp=spp, seeds=seeds, mesh_factor=mesh_factor, scale=scale)
+    limits = pipeline.Limits(max_hours, gib(memory_limit))
+    result = tune_scene(
+        scene, out_dir, budget_ms, trials, space, frames, warmup, runs, reference, scheduler, processes, sampler,
+        folder, file, overwrite, limits, listen,
+    )  # fmt: skip
+    listen.clear()
+    for host, front in result.pareto.items():
+        out.print(f"Pareto front on {host}: {len(front)} of {len(result.trials)} trials")
+    if result.recommended is None:
+        out.print(f"no trial fits {budget_ms:g} ms per frame: nothing recommended")
+    else:
+        m = result.recommended.metrics
+        out.print(f"recommended (trial {result.recommended.number}): relMSE {m['relmse']:.4g}, {m['ms']:.1f} ms")
+        out.print(f"[bold]settings:[/] {(out_dir / 'recommended.json').resolve()}")
+    out.print(f"[bold]report:[/] {(out_dir / 'tune_report.html').resolve()}")
+
+
+def frame_settings(path: Path | None, assignments: list[str] | None):
+    """The frame settings of a command: the ``--settings`` file (or the defaults), then each ``--set``."""
+    from realtime import FrameSettings
+
+    base = FrameSettings() if path is None else FrameSettings.read(path)
+    return base.assigned(assignments or [])
 
 
 def parse_modes(text: str) -> list[str]:

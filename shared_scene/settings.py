@@ -49,6 +49,42 @@ class Settings:
             changes[name] = _typed(types[name], value.strip(), f"{option} {name}")
         return self.replace(**changes)
 
+    def write(self, path, extra: dict | None = None) -> None:
+        """A settings file (``"format": "claybench-settings"``, the class name and every field, and ``extra``
+        fields beside them) that :meth:`read` takes back; written atomically."""
+        from .files import write_document
+
+        write_document(
+            path, SETTINGS_FORMAT, {"kind": type(self).__name__, "settings": self.as_dict(), **(extra or {})}
+        )
+
+    @classmethod
+    def read(cls, path) -> Self:
+        """The settings of a file :meth:`write` wrote; fields it does not give keep their defaults. A
+        :class:`ClaybenchError` names the file and the field that is wrong."""
+        from .files import read_document
+
+        doc = read_document(path, SETTINGS_FORMAT, "claybench tune (recommended.json) or Settings.write")
+        fields = doc.get("settings")
+        if doc.get("kind") != cls.__name__ or not isinstance(fields, dict):
+            raise ClaybenchError(f"{path}: kind: holds {doc.get('kind')!r} settings, not {cls.__name__}")
+        types = typing.get_type_hints(cls)
+        for name, value in fields.items():
+            if name not in types:
+                raise ClaybenchError(f"{path}: settings.{name}: not a {cls.__name__} field")
+            kind = types[name]
+            if kind in (bool, int, float, str) and not (
+                isinstance(value, kind) or (kind is float and isinstance(value, int) and not isinstance(value, bool))
+            ):
+                raise ClaybenchError(f"{path}: settings.{name}: {value!r} is not a {kind.__name__}")
+        try:
+            return cls(**fields)
+        except ClaybenchError as exc:
+            raise ClaybenchError(f"{path}: {exc}") from None
+
+
+SETTINGS_FORMAT = "claybench-settings"
+
 
 def _typed(kind, value: str, where: str):
     """``value`` read as ``kind`` (bool, int, float or str)."""

@@ -1,0 +1,170 @@
+"""Tuning (tuning/, claybench tune): the space as data, a search that finds a known optimum, resuming, the executors
+agreeing, the settings file, and a scheduler that is not there."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from offline import ReferenceSettings
+from realtime import FrameSettings
+from shared_scene import builtin
+from shared_scene.errors import ClaybenchError
+from tuning.executors import DaskExecutor, LocalExecutor
+from tuning.objective import Problem
+from tuning.search import run_trial, tune
+from tuning.space import Parameter, SearchSpace, read_space
+
+TRUTH = ReferenceSettings(spp=4, seeds=2, mesh_factor=0.5, scale=0.1)  # tiny at 64×36
+FRAMES, WARMUP = 6, 2
+
+
+@pytest.fixture(scope="module")
+def problem() -> Problem:
+    """tiny's static sequence at 64×36 against its ground truth (one render: it does not move)."""
+    from claybench.pipeline import Limits
+    from claybench.sequence import frame_references
+
+    scene = builtin.get("tiny")
+    truth = frame_references(scene, TRUTH, FRAMES, FrameSettings().frame_dt, ".", "tiny", Limits(), lambda e: None)
+    mean, variance = np.stack([r.radiance.mean for r in truth]), np.stack([r.radiance.variance for r in truth])
+    return Problem(scene.scaled(TRUTH.scale), mean, variance, FRAMES, WARMUP, runs=2)
+
+
+# The optimum by construction: TAA lowers the noise, and the finest LOD the bias; the base settings are the worst.
+TOY = SearchSpace(
+    (Parameter("taa", "choice", choices=("off", "geometric")), Parameter("lod_bias", "choice", choices=(0.0, 3.0))),
+    FrameSettings(taa="off", lod_bias=3.0, ao_distance=TRUTH.ao_distance),
+)
+
+
+def test_the_space_is_read_from_toml_and_json_and_bad_fields_are_named(tmp_path):
+    toml = tmp_path / "space.toml"
+    toml.write_text('[parameters.taa_alpha]\nkind = "float"\nlow = 0.05\nhigh = 0.3\nlog = true\n'
+                    '[parameters.ao_rays]\nkind = "choice"\nchoices = [1, 2, 4]\n')  # fmt: skip
+    space = read_space(toml)
+    assert [p.name for p in space.parameters] == ["taa_alpha", "ao_rays"]
+    assert np.allclose(space.parameters[0].grid(3), [0.05, np.sqrt(0.05 * 0.3), 0.3])
+    assert len(space.grid(3)) == 9 and read_space(_as_json(tmp_path, space)).as_dict() == space.as_dict()
+    bad = tmp_path / "bad.json"
+    for body, field in (
+        ({"parameters": {"ao_rays": {"kind": "choice", "choices": [1, 3]}}}, "parameters.ao_rays"),
+        ({"parameters": {"no_such": {"kind": "float", "low": 0, "high": 1}}}, "parameters.no_such"),
+        ({"parameters": {"taa_alpha": {"kind": "float", "low": 0.5, "high": 0.1}}}, "parameters.taa_alpha"),
+        ({"parameters": {"taa_alpha": {"kind": "float", "low": 0.1, "high": 0.5, "width": 2}}}, "taa_alpha.width"),
+    ):
+        bad.write_text(json.dumps(body))
+        with pytest.raises(ClaybenchError, match=f"{bad}: .*{field}"):
+            read_space(bad)
+
+
+def _as_json(tmp_path, space: SearchSpace):
+    path = tmp_path / "space.json"
+    path.write_text(json.dumps(space.as_dict()))
+    return path
+
+
+def test_a_grid_finds_the_known_optimum_and_nsga2_reaches_it(problem, tmp_path):
+    """Every grid point, and 8 seeded NSGA-II trials, over a space whose best point is known (TOY): both recommend
+    it with an unlimited budget, and NSGA-II's relMSE equals the grid's."""
+    grid = tune(problem, TOY, 0, tmp_path / "grid", LocalExecutor(), budget_ms=1e9, sampler="grid")
+    assert len(grid.trials) == 5 and grid.baseline.values == {"taa": "off", "lod_bias": 3.0}
+    assert grid.recommended.values == {"taa": "geometric", "lod_bias": 0.0}
+    errors = {json.dumps(r.values, sort_keys=True): r.metrics["relmse"] for r in grid.trials}
+    assert min(errors.values()) < 0.8 * sorted(set(errors.values()))[1]  # a clear optimum
+    search = tune(problem, TOY, 8, tmp_path / "nsga2", LocalExecutor(), budget_ms=1e9, sampler="nsga2", seed=1)
+    assert search.recommended.metrics["relmse"] == grid.recommended.metrics["relmse"]  # same settings, same bits
+    nothing = tune(problem, TOY, 0, tmp_path / "grid", LocalExecutor(), budget_ms=0.0, sampler="grid")
+    assert nothing.recommended is None  # no trial fits a budget of 0 ms
+
+
+def _fake(job) -> dict:
+    """A trial's metrics in closed form, for the search machinery alone: relMSE (α − 0.2)² + 0.01 / rays."""
+    _, settings = job
+    relmse = (settings.taa_alpha - 0.2) ** 2 + 0.01 / settings.ao_rays
+    metrics = dict.fromkeys(("flip", "bias2", "noise", "ghosting", "flicker"), 0.0)
+    return {**metrics, "relmse": relmse, "ms": 1.0 + settings.ao_rays, "host": "test"}
+
+
+FAKE_SPACE = SearchSpace(
+    (Parameter("taa_alpha", "float", 0.05, 0.5), Parameter("ao_rays", "choice", choices=(1, 2, 4)))
+)
+
+
+def test_an_interrupted_tune_resumes_without_rerunning_its_trials(tmp_path):
+    """A tune stopped by an interrupt at its fourth evaluation continues from the three it completed; asking for more
+    trials later runs only the new ones."""
+    calls = []
+
+    def stops_at_the_fourth(job):
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        calls.append(job[1])
+        return _fake(job)
+
+    scene = builtin.get("tiny").scaled(0.05)
+    w, h = scene.camera.resolution
+    problem = Problem(scene, np.zeros((2, h, w, 3)), np.zeros((2, h, w, 3)), 2, 1)
+    with pytest.raises(KeyboardInterrupt):
+        tune(problem, FAKE_SPACE, 6, tmp_path, LocalExecutor(), 10.0, run=stops_at_the_fourth)
+    resumed = []
+    result = tune(
+        problem, FAKE_SPACE, 6, tmp_path, LocalExecutor(), 10.0, run=lambda job: resumed.append(1) or _fake(job)
+    )
+    assert len(result.trials) == 6 and len(calls) == 3 and len(resumed) <= 3
+    more = tune(
+        problem, FAKE_SPACE, 8, tmp_path, LocalExecutor(), 10.0, run=lambda job: resumed.append(1) or _fake(job)
+    )
+    assert len(more.trials) == 8 and len(resumed) <= 5
+    assert [r.number for r in more.trials][:6] == [r.number for r in result.trials]
+
+
+@pytest.mark.slow
+def test_a_local_dask_cluster_of_two_workers_gives_the_local_executors_trials(problem, tmp_path):
+    """The same seeded search on a LocalCluster of 2 worker processes and in this process: the same settings tried
+    and the same errors, bit for bit, so the same Pareto wherever the times order the trials alike (each worker
+    renders and times its own trials, and times differ between runs)."""
+    local = tune(problem, TOY, 5, tmp_path / "local", LocalExecutor(), 1e9, seed=3)
+    cluster = DaskExecutor("local", local_workers=2)
+    try:
+        assert cluster.workers == 2
+        remote = tune(problem, TOY, 5, tmp_path / "dask", cluster, 1e9, seed=3, run=run_trial)
+    finally:
+        cluster.close()
+
+    def errors(result):
+        return sorted(
+            (json.dumps(r.values, sort_keys=True), r.metrics["relmse"], r.metrics["flip"]) for r in result.trials
+        )
+
+    assert len(remote.trials) == 5 and errors(local) == errors(remote)
+
+
+def test_tune_writes_its_outputs_and_the_recommendation_drives_frame(tmp_path):
+    """``claybench tune`` on TOY's space: pareto.json, recommended.json and the report; ``frame --settings`` takes the
+    recommendation; a scheduler that is not there is exit code 2 in seconds, not a hang."""
+    from typer.testing import CliRunner
+
+    from claybench.cli import app
+
+    space = _as_json(tmp_path, TOY)
+    out = tmp_path / "tune"
+    args = ["tune", "tiny", "--budget-ms", "1e6", "--space", space, "--sampler", "grid", "--frames", FRAMES]
+    args += ["--warmup", WARMUP, "--spp", 4, "--seeds", 2, "--mesh-factor", 0.5, "--scale", 0.1, "--out", out]
+    r = CliRunner().invoke(app, [str(a) for a in args])
+    assert r.exit_code == 0, r.output
+    pareto = json.loads((out / "pareto.json").read_text())
+    assert len(pareto["trials"]) == 5 and pareto["recommended"] is not None
+    recommended = FrameSettings.read(out / "recommended.json")
+    assert recommended.taa == "geometric" and recommended.lod_bias == 0.0
+    assert "Pareto" in (out / "tune_report.html").read_text()
+    frame = CliRunner().invoke(app, ["frame", "tiny", "--scale", "0.1", "--settings", str(out / "recommended.json"),
+                                     "--set", "ao_rays=2", "--out", str(tmp_path / "frame")])  # fmt: skip
+    assert frame.exit_code == 0, frame.output
+    settings = json.loads((tmp_path / "frame" / "frame.json").read_text())["settings"]
+    assert settings["taa"] == "geometric" and settings["ao_rays"] == 2
+    gone = CliRunner().invoke(app, ["tune", "tiny", "--budget-ms", "10", "--scheduler", "tcp://127.0.0.1:9",
+                                    "--out", str(tmp_path / "nowhere")])  # fmt: skip
+    assert gone.exit_code == 2 and "no Dask scheduler answered" in gone.output
