@@ -191,13 +191,13 @@ def export(
 @app.command()
 @reports_errors
 def demo(out_dir: Annotated[Path, OutDir()] = Path("out/demo"), overwrite: Overwrite = False) -> None:
-    """The main job on the default scene: validate, summarize, write PNG slices of its field, run the evaluator,
-    splat the realtime gbuffer, render a small ground-truth preview (1/4 size, half-resolution meshes, 2 seeds x
-    16 spp), and end with the report of realtime against that preview."""
-    from . import pipeline
+    """The main jobs: on the default scene, PNG slices of its field, the evaluator, the realtime gbuffer, a small
+    ground-truth preview (1/4 size, half-resolution meshes, 2 seeds x 16 spp) and the report against it; a short
+    converging sequence scored frame by frame; a small tune with its Pareto. Prints each report's path."""
+    from .demo import demo as run
 
-    report = pipeline.demo(out_dir, overwrite, listen)
-    out.print(f"[bold]report:[/] {report.resolve()}")
+    for report in run(out_dir, overwrite, listen):
+        out.print(f"[bold]report:[/] {report.resolve()}")
 
 
 @app.command("eval")

@@ -31,7 +31,7 @@ from realtime.io import outputs as frame_outputs
 from realtime.io import write_frames
 from realtime.points import build
 from realtime.splat import SplatScene
-from shared_scene import Scene, builtin
+from shared_scene import Scene
 from shared_scene.errors import ClaybenchError, ClaybenchWarning
 from shared_scene.field import EditTable, evaluate
 from shared_scene.field.sizing import POINTS_BYTES_PER_BLOCK, estimated_blocks, require_memory
@@ -41,10 +41,8 @@ from shared_scene.slices import PLANES, field_slice, slice_image
 from tuning.sweeps import frame_sweeps
 
 from .events import (
-    EvaluatorRows,
     FramesRendered,
     Listener,
-    ModelsListed,
     PointsBuilt,
     Progressed,
     ReferenceCached,
@@ -263,45 +261,3 @@ def field_slices(scene: Scene, out_dir: Path, listen: Listener = ignore) -> None
             done += 1
         listen(Progressed("field slices", done, len(scene.models) * len(PLANES)))
         listen(SlicesWritten(model.name, len(PLANES), time.perf_counter() - start, Path(out_dir)))
-
-
-DEMO_REFERENCE = ReferenceSettings(spp=16, seeds=2, mesh_factor=0.5, scale=0.25)  # the preview of `claybench demo`
-DEMO_SEQUENCE, DEMO_FRAMES = "seq_static", 16  # the demo's converging sequence, 2 runs in two TAA modes
-
-
-def demo(out_dir: Path = Path("out/demo"), overwrite: bool = False, listen: Listener = ignore) -> Path:
-    """The main job on the default scene: its models, PNG slices of its field, the evaluator, the realtime gbuffer,
-    a small ground-truth preview (:data:`DEMO_REFERENCE`), and the report of realtime against that preview; then a
-    short converging sequence of :data:`DEMO_SEQUENCE` with TAA, the seed's colour clamp against the geometric
-    mode, scored frame by frame (``sequence/sequence_report.html``: error against frame index). Returns the
-    report's path."""
-    out_dir = Path(out_dir)
-    scene = builtin.get("default")
-    listen(Section("claybench demo: the default scene"))
-    listen(ModelsListed(scene))
-    rt_dir, report_dir = out_dir / "report" / "realtime", out_dir / "report"
-    targets = slice_targets(scene, out_dir) + [out_dir / "frame" / n for n in frame_outputs(1)]
-    targets += [out_dir / "gt" / n for n in REFERENCE_OUTPUTS] + [rt_dir / n for n in frame_outputs(2)]
-    from .sequence import sequence, sequence_targets  # it builds on this module
-
-    targets += sequence_targets(out_dir / "sequence", ["clamp", "geometric"], DEMO_FRAMES, 2, reference=True)
-    check_targets(targets + [report_dir / n for n in SCORE_OUTPUTS], overwrite)
-    field_slices(scene, out_dir, listen)
-    listen(EvaluatorRows(evaluator_rows(scene, listen=listen), "evaluator: default scene"))
-    listen(Section("realtime gbuffer (claybench frame default)"))
-    _, points = realtime_frames(scene, out_dir / "frame", overwrite=overwrite, listen=listen)
-    listen(Section("ground-truth preview (claybench gt default for the full reference)"))
-    reference = ground_truth(scene, out_dir / "gt", DEMO_REFERENCE, Path.cwd(), "default", overwrite, listen=listen)
-    listen(Section("report: realtime against the ground-truth preview (claybench score default for the full one)"))
-    preview = scene.scaled(DEMO_REFERENCE.scale)
-    frames, _ = realtime_frames(preview, rt_dir, runs=2, points=points, overwrite=overwrite, listen=listen)
-    report = compare(
-        frames, reference, report_dir, sweep=(preview, points), overwrite=overwrite, listen=listen, scene=preview
-    )
-    listen(Section(f"a converging sequence (claybench sequence {DEMO_SEQUENCE} --reference --modes clamp,geometric)"))
-    sequence(
-        builtin.get(DEMO_SEQUENCE), out_dir / "sequence", FrameSettings(ao_distance=DEMO_REFERENCE.ao_distance),
-        DEMO_FRAMES, 2, modes=["clamp", "geometric"], reference=DEMO_REFERENCE, source=DEMO_SEQUENCE,
-        overwrite=overwrite, listen=listen,
-    )  # fmt: skip
-    return report

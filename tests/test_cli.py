@@ -121,6 +121,9 @@ def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
         )
     assert (tmp_path / "sequence" / "error_over_frames.png").stat().st_size > 1000
     assert "<video" in (tmp_path / "sequence" / "sequence_report.html").read_text()
+    tuned = json.loads((tmp_path / "tune" / "pareto.json").read_text())  # the small tune: every grid point, once
+    assert len(tuned["trials"]) == 5 and all(t["metrics"]["ms"] > 0 for t in tuned["trials"])
+    assert str((tmp_path / "tune" / "tune_report.html").resolve()) in r.output.replace("\n", "")
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
