@@ -1,2 +1,3 @@
-"""Searches of the realtime settings against the ground truth; nothing else imports it. Today: one-setting sweeps
-of the splatter (:mod:`tuning.sweeps`)."""
+"""Searches of the realtime settings against the ground truth; nothing imports it but the CLI (:mod:`claybench`):
+one-setting sweeps (:mod:`tuning.sweeps`) and the tune (:mod:`tuning.space` → :mod:`tuning.objective` →
+:mod:`tuning.search` on :mod:`tuning.executors`, written by :mod:`tuning.report`)."""
