@@ -53,6 +53,9 @@ SetOption = Annotated[
 ]
 
 
+SchedulerOption = Annotated[
+    str | None, typer.Option(help="A Dask scheduler tcp://HOST:PORT, or 'local' for a LocalCluster on this machine.")
+]
 FrameDt = Annotated[float, typer.Option(min=1e-6, help="Seconds per frame (FrameSettings.frame_dt).")]
 TAA_MODES = ("off", "clamp", "variance", "geometric")
 
@@ -242,12 +245,14 @@ def gt(
         int, typer.Option("--frame", min=0, help="Render the instant of this frame (camera path, motion, edits).")
     ] = 0,
     frame_dt: FrameDt = 1.0 / 30.0,
+    scheduler: SchedulerOption = None,
     max_hours: MaxHours = 8.0,
     memory_limit: MemoryLimit = None,
     overwrite: Overwrite = False,
 ) -> None:
     """Render Mitsuba ground truth: radiance, AO and AOVs with per-pixel variance, as EXR plus PNG previews."""
     from offline import ReferenceSettings
+    from tuning.executors import executor
 
     from . import pipeline
 
@@ -255,7 +260,12 @@ def gt(
     time = frame_index * frame_dt
     settings = ReferenceSettings(spp, seeds, max_depth, ao_distance, mesh_factor, scale, time)
     limits = pipeline.Limits(max_hours, gib(memory_limit))
-    pipeline.ground_truth(scene, out_dir, settings, folder, file, overwrite, limits, listen)
+    runner = None if scheduler is None else executor(scheduler)
+    try:
+        pipeline.ground_truth(scene, out_dir, settings, folder, file, overwrite, limits, listen, runner)
+    finally:
+        if runner is not None:
+            runner.close()
 
 
 @app.command()
@@ -416,9 +426,7 @@ def tune(
         int, typer.Option(min=1, max=100_000, help="Trials to complete (a resumed tune counts its own).")
     ] = 24,
     space_file: Annotated[Path | None, typer.Option("--space", help="A search space, TOML or JSON.")] = None,
-    scheduler: Annotated[
-        str | None, typer.Option(help="A Dask scheduler tcp://HOST:PORT, or 'local' for a LocalCluster.")
-    ] = None,
+    scheduler: SchedulerOption = None,
     processes: Annotated[int, typer.Option(min=0, max=64, help="Local worker processes (0: this process).")] = 0,
     sampler: Annotated[str, typer.Option(help="nsga2, tpe or grid.")] = "nsga2",
     frames: Annotated[int, typer.Option(min=2, max=1024, help="Frames of each trial's sequence.")] = 12,

@@ -124,13 +124,15 @@ def ground_truth(
     overwrite: bool = False,
     limits: Limits = Limits(),
     listen: Listener = ignore,
+    executor=None,
 ) -> ReferenceSet:
     """The reference set of ``scene`` (``source`` names it in errors, ``folder`` holds its sidecars), written to
-    ``out_dir`` (:mod:`offline.io`), which becomes its ``source``; refused before its first pass beyond ``limits``."""
+    ``out_dir`` (:mod:`offline.io`), which becomes its ``source``; refused before its first pass beyond ``limits``;
+    its seeds spread over the ``executor``'s workers when given (:mod:`tuning.executors`)."""
     check_targets([Path(out_dir) / name for name in REFERENCE_OUTPUTS], overwrite)
     reference = render_reference(
         scene, settings, folder, source, _progress(listen), lambda plan: listen(ReferencePlanned(plan)),
-        limits.max_hours, limits.memory_bytes,
+        limits.max_hours, limits.memory_bytes, executor,
     )  # fmt: skip
     written = write_reference(reference, out_dir, overwrite)
     reference = dataclasses.replace(reference, source=str(out_dir))

@@ -29,7 +29,7 @@ from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
 from .aov import AOVs, aov_mean_and_variance
-from .one_bounce import render_one_bounce
+from .one_bounce import OneBounce, render_one_bounce
 from .render import Reference, mean_and_variance, model_mesh, render_seed, spp_passes
 from .settings import ReferenceSettings
 from .support import require_supported
@@ -43,7 +43,7 @@ class ReferenceSet:
     """A scene's reference set (module docstring), rendered with ``settings``; ``meshes`` and ``timing`` are empty for
     a set read back from a folder (:mod:`offline.io`). ``timing`` (seconds): ``meshes_s``; ``render_s``, everything
     after meshing, and its parts ``scenes_s`` (Mitsuba scene and BVH builds), ``pilot_s``, ``radiance_s`` and
-    ``one_bounce_s`` (every other stage, AO and the AOVs)."""
+    ``one_bounce_s`` (every other stage, AO and the AOVs), or ``workers_s`` where an executor rendered the seeds."""
 
     stages: dict[str, Reference]  # "radiance", "direct.<light>", "fog"
     ao: Reference
@@ -177,6 +177,7 @@ def render_reference(
     on_plan: Callable[[RenderPlan], None] | None = None,
     max_hours: float | None = None,
     memory_limit: int | None = None,
+    executor=None,
 ) -> ReferenceSet:
     """The reference set of ``scene`` (``source`` names it in errors; ``folder`` holds its sidecars): refused by
     field first when unsupported (:mod:`offline.support`), then meshed (cached; a job estimated above
@@ -184,57 +185,113 @@ def render_reference(
     (:meth:`Scene.at`) and ``settings.scale`` × its resolution, every stage over ``settings.seeds`` seeds of
     ``settings.spp`` samples, with AO and the AOVs. Before the first pass, ``on_plan`` gets the
     :class:`RenderPlan`; an estimate above ``max_hours`` is refused. ``on_progress(task, done, total)`` after each
-    mesh and each stage."""
-    moving = scene
-    scene = scene.at(settings.time)
-    require_supported(scene, folder, source)
-    scene = scene.scaled(settings.scale)
-    spp, seeds = settings.spp, settings.seeds
+    mesh and each stage. With an ``executor`` (:mod:`tuning.executors`' interface: ``workers`` and ``map``), the
+    seeds are spread over its workers (:func:`render_seeds`) and merged here: the same seeds give the same set,
+    bit for bit."""
     timing: dict[str, float] = {}
-
-    @contextmanager
-    def clock(key: str):
-        start = time.perf_counter()
-        yield
-        timing[key] = timing.get(key, 0.0) + time.perf_counter() - start
-
-    meshes = {}
-    for i, m in enumerate(scene.models):
-        on_progress(f"meshing {m.name}", i, len(scene.models))
-        with clock("meshes_s"):
-            meshes[m.name] = model_mesh(m, factor=settings.mesh_factor, memory_cap=memory_limit)
-    on_progress("meshing", len(scene.models), len(scene.models))
-    task = f"rendering radiance and the one-bounce stages x {seeds} seeds x {spp} spp"
-    # Mitsuba renders the radiance; every other stage comes from one pass of offline.one_bounce through a scene
-    # without the fog box (its fog is in closed form), which is the same scene when there is no box.
-    with clock("scenes_s"):
-        boxed = scene.fog is not None and scene.fog.bounds is not None
-        shapes = instance_shapes(scene, meshes) if boxed else None  # no media on them
-        mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=settings.max_depth, shapes=shapes)
-        no_box = scene.model_copy(update={"fog": None})
-        surfaces = mitsuba_scene(no_box, folder, meshes, spp, max_depth=1, shapes=shapes) if boxed else mi_scene
-    with clock("pilot_s"):
-        render_plan = RenderPlan.measure(mi_scene, seeds, spp)
+    prepared = prepare(scene, settings, folder, source, on_progress, memory_limit, timing)
+    with _clock(timing, "pilot_s"):
+        render_plan = RenderPlan.measure(prepared.mi_scene, settings.seeds, settings.spp)
     if on_plan is not None:
         on_plan(render_plan)
     render_plan.require_within(max_hours)
-    on_progress(task, 0, 2)
-    with clock("radiance_s"):
-        radiance = [render_seed(mi_scene, spp, k) for k in range(seeds)]
-    on_progress(task, 1, 2)
-    with clock("one_bounce_s"):
-        runs = [
-            render_one_bounce(surfaces, scene, spp, settings.ao_distance, ONE_BOUNCE_SEED + k) for k in range(seeds)
-        ]
-    on_progress(task, 2, 2)
-    refs = {"radiance": mean_and_variance(radiance, spp)}
+    task = f"rendering radiance and the one-bounce stages x {settings.seeds} seeds x {settings.spp} spp"
+    on_progress(task, 0, 1)
+    if executor is None:
+        passes = prepared.render(range(settings.seeds), timing)
+    else:
+        with _clock(timing, "workers_s"):
+            chunks = [list(range(k, settings.seeds, executor.workers)) for k in range(executor.workers)]
+            jobs = [(scene, settings, folder, source, seeds) for seeds in chunks if seeds]
+            passes = sorted((p for _, done in executor.map(render_seeds, jobs) for p in done), key=lambda p: p.seed)
+    on_progress(task, 1, 1)
+    timing["render_s"] = sum(v for k, v in timing.items() if k != "meshes_s")
+    return merge_passes(passes, prepared, settings, source, identity(scene.scaled(settings.scale), settings.time),
+                        timing)  # fmt: skip
+
+
+@contextmanager
+def _clock(timing: dict, key: str):
+    start = time.perf_counter()
+    yield
+    timing[key] = timing.get(key, 0.0) + time.perf_counter() - start
+
+
+@dataclass(frozen=True)
+class SeedPass:
+    """One seed of a reference set: its radiance image and its one-bounce estimates."""
+
+    seed: int
+    radiance: np.ndarray
+    one_bounce: OneBounce
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A scene ready to render at one instant and scale: its meshes and Mitsuba scenes (the radiance's, and the
+    surfaces' for the one-bounce pass, without the fog box)."""
+
+    scene: Scene
+    meshes: dict
+    mi_scene: object
+    surfaces: object
+    settings: ReferenceSettings
+
+    def render(self, seeds, timing: dict | None = None) -> list[SeedPass]:
+        """The passes of ``seeds`` (seed k of the radiance, seed ONE_BOUNCE_SEED + k of the one-bounce pass), their
+        seconds added to ``timing`` (``radiance_s``, ``one_bounce_s``)."""
+        s, timing = self.settings, {} if timing is None else timing
+        with _clock(timing, "radiance_s"):
+            radiance = [render_seed(self.mi_scene, s.spp, k) for k in seeds]
+        with _clock(timing, "one_bounce_s"):
+            bounce = [
+                render_one_bounce(self.surfaces, self.scene, s.spp, s.ao_distance, ONE_BOUNCE_SEED + k) for k in seeds
+            ]
+        return [SeedPass(k, r, b) for k, r, b in zip(seeds, radiance, bounce, strict=True)]
+
+
+def prepare(scene, settings, folder, source, on_progress=silent, memory_limit=None, timing=None) -> Prepared:
+    """``scene`` at ``settings.time`` and ``settings.scale``, checked, meshed and built for Mitsuba."""
+    timing = {} if timing is None else timing
+    scene = scene.at(settings.time)
+    require_supported(scene, folder, source)
+    scene = scene.scaled(settings.scale)
+    meshes = {}
+    for i, m in enumerate(scene.models):
+        on_progress(f"meshing {m.name}", i, len(scene.models))
+        with _clock(timing, "meshes_s"):
+            meshes[m.name] = model_mesh(m, factor=settings.mesh_factor, memory_cap=memory_limit)
+    on_progress("meshing", len(scene.models), len(scene.models))
+    # Mitsuba renders the radiance; every other stage comes from one pass of offline.one_bounce through a scene
+    # without the fog box (its fog is in closed form), which is the same scene when there is no box.
+    with _clock(timing, "scenes_s"):
+        boxed = scene.fog is not None and scene.fog.bounds is not None
+        shapes = instance_shapes(scene, meshes) if boxed else None  # no media on them
+        mi_scene = mitsuba_scene(scene, folder, meshes, settings.spp, max_depth=settings.max_depth, shapes=shapes)
+        no_box = scene.model_copy(update={"fog": None})
+        surfaces = (
+            mitsuba_scene(no_box, folder, meshes, settings.spp, max_depth=1, shapes=shapes) if boxed else mi_scene
+        )
+    return Prepared(scene, meshes, mi_scene, surfaces, settings)
+
+
+def render_seeds(job) -> list[SeedPass]:
+    """The passes of some seeds of a reference set where an executor put them: ``job`` is (scene, settings, folder,
+    source, seeds); the scene is prepared there (meshes from that host's cache)."""
+    scene, settings, folder, source, seeds = job
+    return prepare(scene, settings, folder, source).render(seeds)
+
+
+def merge_passes(passes: list[SeedPass], prepared: Prepared, settings, source, what: dict, timing) -> ReferenceSet:
+    """The reference set of the passes of every seed, in seed order: each stage's mean and the variance of that mean
+    (:func:`offline.render.mean_and_variance`)."""
+    spp, runs = settings.spp, [p.one_bounce for p in passes]
+    refs = {"radiance": mean_and_variance([p.radiance for p in passes], spp)}
     refs.update({f"direct.{key}": mean_and_variance([r.direct[key] for r in runs], spp) for key in runs[0].direct})
-    if scene.fog is not None:
+    if prepared.scene.fog is not None:
         refs["fog"] = mean_and_variance([r.fog for r in runs], spp)
     ao = mean_and_variance([r.ao for r in runs], spp)
     aovs, aov_variance = aov_mean_and_variance([r.aovs for r in runs], spp)
-    timing["render_s"] = sum(v for k, v in timing.items() if k != "meshes_s")
     return ReferenceSet(
-        refs, ao, aovs, aov_variance, settings, source, scene.camera.resolution,
-        identity(moving.scaled(settings.scale), settings.time), meshes, timing,
+        refs, ao, aovs, aov_variance, settings, source, prepared.scene.camera.resolution, what, prepared.meshes, timing,
     )  # fmt: skip

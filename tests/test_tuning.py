@@ -168,3 +168,25 @@ def test_tune_writes_its_outputs_and_the_recommendation_drives_frame(tmp_path):
     gone = CliRunner().invoke(app, ["tune", "tiny", "--budget-ms", "10", "--scheduler", "tcp://127.0.0.1:9",
                                     "--out", str(tmp_path / "nowhere")])  # fmt: skip
     assert gone.exit_code == 2 and "no Dask scheduler answered" in gone.output
+
+
+@pytest.mark.slow
+def test_ground_truth_merged_from_two_workers_equals_the_one_process_render():
+    """The seeds of a reference set spread over a LocalCluster of 2 workers and merged here: every stage's mean and
+    variance equal the one-process render's, bit for bit (the same seeds and passes)."""
+    from offline import render_reference
+
+    scene, settings = builtin.get("tiny"), ReferenceSettings(spp=2, seeds=4, mesh_factor=0.5, scale=0.1)
+    alone = render_reference(scene, settings)
+    cluster = DaskExecutor("local", local_workers=2)
+    try:
+        merged = render_reference(scene, settings, executor=cluster)
+    finally:
+        cluster.close()
+    assert set(merged.stages) == set(alone.stages)
+    for name, stage in alone.stages.items():
+        assert np.array_equal(merged.stages[name].mean, stage.mean) and np.array_equal(
+            merged.stages[name].variance, stage.variance
+        ), name
+    assert np.array_equal(merged.ao.mean, alone.ao.mean) and np.array_equal(merged.aovs.depth, alone.aovs.depth)
+    assert merged.identity == alone.identity and "workers_s" in merged.timing
