@@ -148,9 +148,10 @@ def cached_reference(
     source: str = "scene",
     limits: Limits = Limits(),
     listen: Listener = ignore,
+    executor=None,
 ) -> ReferenceSet:
     """The reference set of ``scene`` under ``settings`` from the cache (:mod:`offline.reference_cache`), rendered
-    into it first when absent or damaged (a warning says so)."""
+    into it first when absent or damaged (a warning says so), its seeds on the ``executor``'s workers when given."""
     require_supported(scene.at(settings.time), folder, source)
     cached = reference_folder(scene, settings, folder)
     if is_complete(cached):
@@ -161,7 +162,9 @@ def cached_reference(
         else:
             listen(ReferenceCached(cached))
             return reference
-    return ground_truth(scene, cached, settings, folder, source, overwrite=True, limits=limits, listen=listen)
+    return ground_truth(
+        scene, cached, settings, folder, source, overwrite=True, limits=limits, listen=listen, executor=executor
+    )
 
 
 def compare(

@@ -125,14 +125,17 @@ def _render_mode(scene, out_dir: Path, settings: FrameSettings, frames, runs, se
     return ModeRun(*runs_first, np.stack(instance), np.stack(motion))
 
 
-def frame_references(scene, reference: ReferenceSettings, frames, frame_dt, folder, source, limits, listen) -> list:
+def frame_references(
+    scene, reference: ReferenceSettings, frames, frame_dt, folder, source, limits, listen, executor=None
+) -> list:
     """The cached ground truth of each frame's instant (of instant 0 for every frame of a scene that does not
-    move)."""
+    move), each rendered with its seeds on the ``executor``'s workers when given."""
     out, held = [], {}
     for f in range(frames):
         t = f * frame_dt if scene.animated else 0.0
         if t not in held:
-            held[t] = cached_reference(scene, dataclasses.replace(reference, time=t), folder, source, limits, listen)
+            at = dataclasses.replace(reference, time=t)
+            held[t] = cached_reference(scene, at, folder, source, limits, listen, executor)
         out.append(held[t])
         listen(Progressed("ground truth per frame", f + 1, frames))
     return out

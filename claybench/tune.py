@@ -53,7 +53,8 @@ def tune_scene(
     runner = executor(scheduler, processes)  # first: a scheduler that does not answer is refused before any work
     try:
         listen(Section(f"ground truth of {frames} frames"))
-        truth = frame_references(scene, reference, frames, space.base.frame_dt, folder, source, limits, listen)
+        cluster = runner if scheduler is not None else None  # the ground truth's seeds on the cluster too
+        truth = frame_references(scene, reference, frames, space.base.frame_dt, folder, source, limits, listen, cluster)
         problem = Problem(
             scene.scaled(reference.scale), np.stack([r.radiance.mean for r in truth]),
             np.stack([r.radiance.variance for r in truth]), frames, warmup, runs,

@@ -14,7 +14,7 @@ from shared_scene import builtin
 from shared_scene.errors import ClaybenchError
 from tuning.executors import DaskExecutor, LocalExecutor
 from tuning.objective import Problem
-from tuning.search import run_trial, tune
+from tuning.search import open_study, run_trial, tune
 from tuning.space import Parameter, SearchSpace, read_space
 
 TRUTH = ReferenceSettings(spp=4, seeds=2, mesh_factor=0.5, scale=0.1)  # tiny at 64×36
@@ -78,6 +78,10 @@ def test_a_grid_finds_the_known_optimum_and_nsga2_reaches_it(problem, tmp_path):
     assert search.recommended.metrics["relmse"] == grid.recommended.metrics["relmse"]  # same settings, same bits
     nothing = tune(problem, TOY, 0, tmp_path / "grid", LocalExecutor(), budget_ms=0.0, sampler="grid")
     assert nothing.recommended is None  # no trial fits a budget of 0 ms
+    best = open_study(tmp_path / "nsga2", TOY).best_trials  # one host: the front is Optuna's, each setting once
+    (front,) = search.pareto.values()
+    assert {r.number for r in front} <= {t.number for t in best}
+    assert {json.dumps(r.values, sort_keys=True) for r in front} == {json.dumps(t.params, sort_keys=True) for t in best}
 
 
 def _fake(job) -> dict:
@@ -140,6 +144,10 @@ def test_a_local_dask_cluster_of_two_workers_gives_the_local_executors_trials(pr
         )
 
     assert len(remote.trials) == 5 and errors(local) == errors(remote)
+    assert (
+        min(local.trials, key=lambda r: r.metrics["relmse"]).values
+        == min(remote.trials, key=lambda r: r.metrics["relmse"]).values
+    )  # the front's low-error end, where the times do not decide
 
 
 def test_tune_writes_its_outputs_and_the_recommendation_drives_frame(tmp_path):
@@ -190,3 +198,23 @@ def test_ground_truth_merged_from_two_workers_equals_the_one_process_render():
         ), name
     assert np.array_equal(merged.ao.mean, alone.ao.mean) and np.array_equal(merged.aovs.depth, alone.aovs.depth)
     assert merged.identity == alone.identity and "workers_s" in merged.timing
+
+
+def test_the_replayed_error_is_the_trials_and_its_gradient_is_the_finite_difference(problem):
+    """Over a recording of the sequence, the TAA error replayed at the trial's settings equals the black-box trial's
+    relMSE; its AD gradient in α and γ agrees with a central difference within 5 %; Adam from α = 0.5 lowers it."""
+    from tuning import gradient
+    from tuning.objective import evaluate
+
+    settings = FrameSettings(taa="variance", taa_alpha=0.2, taa_gamma=1.0, ao_distance=TRUTH.ao_distance)
+    recording = gradient.record(problem, settings)
+    replayed = gradient.replay_loss(recording, problem, settings)[0]
+    assert replayed == pytest.approx(evaluate(problem, settings)["relmse"], rel=1e-5)
+    loss, slope = gradient.loss_and_gradient(recording, problem, settings, ["taa_alpha", "taa_gamma"])
+    for name in ("taa_alpha", "taa_gamma"):
+        h = 1e-3
+        ahead = gradient.replay_loss(recording, problem, settings.replace(**{name: getattr(settings, name) + h}))[0]
+        behind = gradient.replay_loss(recording, problem, settings.replace(**{name: getattr(settings, name) - h}))[0]
+        assert slope[name] == pytest.approx((ahead - behind) / (2 * h), rel=0.05), name
+    steps = gradient.descend(problem, settings.replace(taa_alpha=0.5), {"taa_alpha": (0.03, 0.5)}, steps=4, rate=0.1)
+    assert steps[-1].loss < steps[0].loss

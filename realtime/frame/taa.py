@@ -103,12 +103,12 @@ class Geometry:
 
     @classmethod
     def of(cls, gbuffer, view: View, scene: Scene, t: float = 0.0) -> Geometry:
-        """The full-frame geometry of a gbuffer fresh from the resolve (its device arrays), its instances posed at
-        ``t``."""
+        """The full-frame geometry of a gbuffer (fresh from the resolve, or its images read back), its instances
+        posed at ``t``."""
         h, w = gbuffer.shape
         surface = dr.full(UInt64, EMPTY_SURFACE, h * w)
-        device = gbuffer.device or {}
-        if device and dr.width(device["pixel"]):
+        device = gbuffer.device or _covered(gbuffer)
+        if dr.width(device["pixel"]):
             key = surface_key(device["depth"], device["instance"], device["normal"])
             dr.scatter(surface, key, device["pixel"])
         dr.eval(surface)
@@ -125,6 +125,17 @@ class Geometry:
         covered = ~dr.isinf(depth)
         point = self.view.vec("position") + dr.select(covered, depth, 0.0) * self.view.pixel_ray(pixel)
         return instance, normal, point, covered
+
+
+def _covered(gbuffer) -> dict:
+    """The depth, instance and normal of a read-back gbuffer's covered pixels, uploaded as the resolve holds them."""
+    pixel = np.flatnonzero(gbuffer.coverage.reshape(-1))
+    return {
+        "pixel": device_array(pixel, UInt32),
+        "depth": device_array(gbuffer.depth.reshape(-1)[pixel]),
+        "instance": device_array(gbuffer.instance.reshape(-1)[pixel], UInt32),
+        "normal": Array3f(*(device_array(gbuffer.normal.reshape(-1, 3)[pixel, c]) for c in range(3))),
+    }
 
 
 def _affine(pose) -> np.ndarray:
@@ -410,25 +421,35 @@ class SurfaceTest:
         return dr.select(self.covered, same, dr.isinf(depth))
 
 
-def _blend_weight(yc, yh, valid, held, settings: FrameSettings):
+CONTINUOUS = ("taa_alpha", "taa_gamma", "taa_temporal_gamma")  # the knobs :func:`temporal_resolve` may take as arrays
+
+
+def _knob(settings: FrameSettings, knobs: dict | None, name: str):
+    """A continuous knob: from ``knobs`` (Dr.Jit scalars, e.g. with gradients enabled) where given, else the
+    settings' value."""
+    return knobs[name] if knobs and name in knobs else getattr(settings, name)
+
+
+def _blend_weight(yc, yh, valid, held, settings: FrameSettings, knobs: dict | None = None):
     """α per pixel (module docstring, Blend), 1 where the history is not valid; and the new history length from
     the frames the history ``held`` (geometric mode)."""
     length = None
     if settings.taa == "geometric":
         length = dr.select(valid, held + 1.0, 1.0)
-        alpha = dr.maximum(1.0 / length, settings.taa_alpha)
+        alpha = dr.maximum(1.0 / length, _knob(settings, knobs, "taa_alpha"))
     elif settings.taa_anti_flicker:
         difference = dr.abs(yc.x - yh.x) / dr.maximum(dr.maximum(yc.x, yh.x), FLICKER_LUMA_FLOOR)
         feedback = dr.lerp(settings.taa_feedback_min, settings.taa_feedback_max, dr.square(1.0 - difference))
         alpha = 1.0 - feedback
     else:
-        alpha = Float(settings.taa_alpha)
+        alpha = Float(_knob(settings, knobs, "taa_alpha"))
     return dr.select(valid, alpha, 1.0), length
 
 
-def resolve_layer(current, history: History | None, reprojection: Reprojection | None, now: Geometry, settings):
+def resolve_layer(current, history, reprojection, now: Geometry, settings: FrameSettings, knobs: dict | None = None):
     """One layer's new :class:`History` (its ``colour`` the TAA output) from ``current``, an RGBA image over the
-    frame's pixels (:func:`pack`; module docstring, Validation and Blend)."""
+    frame's pixels (:func:`pack`; module docstring, Validation and Blend). ``knobs`` may give the
+    :data:`CONTINUOUS` knobs as Dr.Jit scalars (with gradients enabled, for :mod:`tuning.gradient`)."""
     size, geometric = now.size, settings.taa == "geometric"
     pixel = dr.arange(UInt32, size[0] * size[1])
     yc = to_ycocg(fetch(current, pixel))
@@ -441,13 +462,14 @@ def resolve_layer(current, history: History | None, reprojection: Reprojection |
     if settings.taa == "clamp":
         yh = dr.clip(yh, lo, hi)
     elif settings.taa == "variance":
-        yh = clip_towards(yh, mean, settings.taa_gamma * sigma)
+        yh = clip_towards(yh, mean, _knob(settings, knobs, "taa_gamma") * sigma)
     else:
         moments = dr.gather(Array4f, history.moments, _nearest(r.x, r.y, size))
         moment2, held = Array3f(moments.x, moments.y, moments.z), moments.w
         sigma_t = dr.select(r.exact, dr.sqrt(dr.maximum(moment2 - yh * yh, 0.0)), 0.0)
-        yh = clip_towards(yh, mean, settings.taa_gamma * sigma + settings.taa_temporal_gamma * sigma_t)
-    alpha, length = _blend_weight(yc, yh, r.valid, held, settings)
+        gamma, gamma_t = (_knob(settings, knobs, name) for name in ("taa_gamma", "taa_temporal_gamma"))
+        yh = clip_towards(yh, mean, gamma * sigma + gamma_t * sigma_t)
+    alpha, length = _blend_weight(yc, yh, r.valid, held, settings, knobs)
     if settings.taa_luma_weight:
         wc, wh = alpha / (1.0 + dr.maximum(yc.x, 0.0)), (1.0 - alpha) / (1.0 + dr.maximum(yh.x, 0.0))
         out = (wc * yc + wh * yh) / (wc + wh)
@@ -457,10 +479,10 @@ def resolve_layer(current, history: History | None, reprojection: Reprojection |
     return History(pack(dr.maximum(from_ycocg(out), 0.0)), moments)
 
 
-def temporal_resolve(state: FrameState, geometry: Geometry, layers: dict, settings: FrameSettings):
+def temporal_resolve(state: FrameState, geometry: Geometry, layers: dict, settings: FrameSettings, knobs=None):
     """Each layer (name → RGBA image over the frame's pixels, :func:`pack`) resolved against its history, which it
-    replaces, and the frame's :class:`Reprojection` (None on the first frame). With ``taa`` "off" the layers pass
-    unchanged."""
+    replaces, and the frame's :class:`Reprojection` (None on the first frame); ``knobs`` as :func:`resolve_layer`
+    takes them. With ``taa`` "off" the layers pass unchanged."""
     before = state.geometry
     reprojection = reproject(geometry, before, settings) if before is not None else None
     out = {}
@@ -468,7 +490,7 @@ def temporal_resolve(state: FrameState, geometry: Geometry, layers: dict, settin
         if settings.taa == "off":
             out[name] = image
             continue
-        history = resolve_layer(image, state.histories.get(name), reprojection, geometry, settings)
+        history = resolve_layer(image, state.histories.get(name), reprojection, geometry, settings, knobs)
         state.histories[name] = history
         out[name] = history.colour
     state.geometry = geometry
