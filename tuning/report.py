@@ -89,7 +89,7 @@ def _front(result: TuneResult) -> list[TrialRecord]:
 def pareto_plot(result: TuneResult) -> bytes:
     """Every trial (grey), the front of the busiest host, the budget line and the recommendation, as PNG."""
     plt, fig = figure(640, 400)
-    ax = fig.add_axes((0.12, 0.13, 0.84, 0.8))
+    ax = fig.add_axes((0.17, 0.13, 0.79, 0.8))
     ax.scatter([r.metrics["ms"] for r in result.trials], [r.metrics["relmse"] for r in result.trials],
                color="0.7", s=14, label="trials")  # fmt: skip
     front = _front(result)
@@ -110,7 +110,7 @@ def pareto_plot(result: TuneResult) -> bytes:
 def parts_plot(result: TuneResult) -> bytes:
     """bias² and noise of the front's trials against their ms, as PNG."""
     plt, fig = figure(640, 400)
-    ax = fig.add_axes((0.12, 0.13, 0.84, 0.8))
+    ax = fig.add_axes((0.17, 0.13, 0.79, 0.8))
     ordered = sorted(_front(result), key=lambda r: r.metrics["ms"])
     ms = [r.metrics["ms"] for r in ordered]
     for key, label in (("bias2", "bias²"), ("noise", "noise")):
