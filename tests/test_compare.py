@@ -7,12 +7,12 @@ import html
 import io
 import json
 import re
-import shutil
 import subprocess
 from html.parser import HTMLParser
 
 import numpy as np
 import pytest
+from browser import CHROMIUM, FLAGS, NEEDS_CHROMIUM, assert_healthy, page_health
 from PIL import Image
 from typer.testing import CliRunner
 
@@ -164,39 +164,21 @@ def test_compare_reads_the_folders_and_refuses_mismatches(tmp_path):
         assert r.exit_code == 2 and "crop" in r.output and not (tmp_path / "bad").exists()
 
 
-CHROMIUM = next((p for p in (shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome")) if p), None)
-
-
-@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here (.ci/run installs Debian's chromium package)")
+@NEEDS_CHROMIUM
 def test_report_renders_in_headless_chromium(scored, tmp_path):
     out, _ = scored
+    assert_healthy(out / "report.html", images=8)  # every inlined image decoded, no script error
+    _, dom, _ = page_health(out / "report.html")
     page = (out / "report.html").resolve().as_uri()
-    flags = [
-        CHROMIUM,
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--hide-scrollbars",
-        "--virtual-time-budget=20000",
-    ]
-    dom = subprocess.run(
-        [*flags, "--enable-logging=stderr", "--v=0", "--dump-dom", page], capture_output=True, text=True, timeout=120
-    )
-    assert dom.returncode == 0, dom.stderr[-2000:]
-    body = re.search(r"<body([^>]*)>", dom.stdout).group(1)
-    attrs = dict(re.findall(r'data-([a-z]+)="([^"]*)"', body))
-    assert attrs.get("ready") == "1" and attrs.get("errors") == "0", attrs
-    images = len(re.findall(r"<img ", dom.stdout))
-    assert images >= 8 and attrs.get("images") == str(images)  # every inlined image decoded
-    assert "Uncaught" not in dom.stderr and not re.search(r"CONSOLE\(\d+\)].*[Ee]rror", dom.stderr)
     shot = tmp_path / "report.png"
     run = subprocess.run(
-        [*flags, "--window-size=1400,2200", f"--screenshot={shot}", page], capture_output=True, text=True, timeout=120
-    )
+        [CHROMIUM, *FLAGS, "--window-size=1400,2200", f"--screenshot={shot}", page],
+        capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
     assert run.returncode == 0 and shot.is_file(), run.stderr[-2000:]
     pixels = np.asarray(Image.open(shot).convert("RGB"), dtype=np.float64)
     assert pixels.shape[:2] == (2200, 1400) and pixels.std() > 20  # not a blank page
-    check_report_content(dom.stdout, json.loads((out / "scores.json").read_text()))
+    check_report_content(dom, json.loads((out / "scores.json").read_text()))
 
 
 class Tables(HTMLParser):
@@ -269,7 +251,7 @@ def viewer_images(dom: str) -> list[tuple[str, np.ndarray]]:
     ]
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here (.ci/run installs Debian's chromium package)")
+@NEEDS_CHROMIUM
 def test_report_viewer_zooms_flips_and_exposes_in_chromium(scored):
     """Playwright drives the report's viewer in Chromium as a person would: keys flip realtime and reference and
     show the error, the wheel zooms about the cursor (the pixel under it stays), ] raises the exposure. Each

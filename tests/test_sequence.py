@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from browser import CHROMIUM, assert_healthy
 
 from realtime.lod import build_lods
 from realtime.sequence import ScenePoints
@@ -70,6 +71,8 @@ def test_sequence_command_writes_frames_video_and_scores_against_per_frame_truth
     curves = scores["geometric"]["curves"]
     assert np.allclose(np.add(curves["bias2"], curves["noise"]), curves["mse"], rtol=1e-6)
     assert "<video" in (out / "sequence_report.html").read_text()
+    if CHROMIUM is not None:  # .ci/run installs it: the page's plots load and its script runs cleanly
+        assert_healthy(out / "sequence_report.html", images=3)
     again = CliRunner().invoke(app, args)
     assert again.exit_code == 2 and "--overwrite" in again.output
 
