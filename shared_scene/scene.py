@@ -4,9 +4,10 @@ Conventions: right-handed, y up, metres; colours are linear sRGB; radiometric qu
 (sun irradiance in W/m², spot and point intensity in W/sr, environment radiance in W/(m² sr)). Every record
 is immutable and rejects unknown keys, NaN and infinity.
 
-Time: a camera may follow a keyframed ``path``, a model's edits may be keyframed (``animation``), an instance may
-move (``motion``); ``Scene.at(t)`` is the static scene at instant t. Fields that a static scene leaves out are left
-out of its document too, so a static scene serialises as it did before they existed.
+Time: a camera may follow a keyframed ``path``, a model's edits may be keyframed (``animation``; both timelines in
+:mod:`shared_scene.timeline`), an instance may move (``motion``); ``Scene.at(t)`` is the static scene at instant t.
+Fields that a static scene leaves out are left out of its document too, so a static scene serialises as it did
+before they existed.
 """
 
 from __future__ import annotations
@@ -21,7 +22,6 @@ import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from .errors import ClaybenchError, from_validation_error
-from .keyframes import hermite, slerp_keys
 from .motion import instance_pose, matrix_quaternion
 from .primitives import (
     Direction,
@@ -33,6 +33,7 @@ from .primitives import (
     Vec3,
     world_bounds,
 )
+from .timeline import CameraPath, EditTrack, FieldOfView, is_unset
 
 FORMAT_NAME = "claybench-scene"
 FORMAT_VERSION = 1
@@ -43,7 +44,6 @@ MAX_MODEL_VOXELS = 2**32  # voxel grid cells of one model's extent
 MAX_GRID_SIDE = 2**20  # nodes along a side of the evaluator's grid over Model.bounds (UInt32 cell arithmetic)
 MAX_IMAGE_SIDE = 8192
 MAX_INSTANCES = 65_536
-MAX_KEYS = 1024  # keys of one camera path or edit track
 
 Name = Annotated[str, Field(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9_.\-]+$")]
 
@@ -59,11 +59,6 @@ def relative_path(value: str) -> str:
 
 
 RelativePath = Annotated[str, Field(min_length=1)]
-FieldOfView = Annotated[float, Field(gt=0, lt=180)]
-
-
-def _unset(value) -> bool:
-    return value is None
 
 
 def _empty(value) -> bool:
@@ -74,77 +69,6 @@ def _issue(exc: ValidationError) -> str:
     """The first issue of a record's validation error, as ``path: message``."""
     issue = from_validation_error("", exc).issues[0]
     return f"{issue.path}: {issue.message}" if issue.path else issue.message
-
-
-def _check_timeline(keys: Sequence) -> None:
-    """At least one key, and key times strictly increasing (a ValueError naming the key)."""
-    if not keys:
-        raise ValueError("keys: must have at least one key")
-    for i in range(1, len(keys)):
-        if not keys[i].time > keys[i - 1].time:
-            raise ValueError(
-                f"keys[{i}].time: {keys[i].time:g} s does not follow keys[{i - 1}].time = {keys[i - 1].time:g} s "
-                "(times must increase strictly)"
-            )
-
-
-ANIMATED_PROPERTIES = ("translation", "rotation", "scale", "blend")
-
-
-class EditKey(Record):
-    """An edit's keyed properties at ``time`` seconds: any of ``translation``, ``rotation`` (quaternion w, x, y, z),
-    ``scale`` and ``blend``."""
-
-    time: float
-    translation: Vec3 | None = Field(None, exclude_if=_unset)
-    rotation: Quaternion | None = Field(None, exclude_if=_unset)
-    scale: Positive | None = Field(None, exclude_if=_unset)
-    blend: NonNegative | None = Field(None, exclude_if=_unset)
-
-    @model_validator(mode="after")
-    def _keys_a_property(self):
-        if not self.properties():
-            raise ValueError(f"names none of {', '.join(ANIMATED_PROPERTIES)}")
-        return self
-
-    def properties(self) -> tuple[str, ...]:
-        """The properties this key names, in :data:`ANIMATED_PROPERTIES` order."""
-        return tuple(name for name in ANIMATED_PROPERTIES if getattr(self, name) is not None)
-
-
-class EditTrack(Record):
-    """Keyframes of edit number ``edit`` of the model. Between keys, translation follows the Catmull-Rom Hermite
-    spline, scale and blend the monotone one (so they stay within their keys, hence valid), rotation piecewise
-    slerp (:mod:`shared_scene.keyframes`); constant before the first key and after the last. Every key names the
-    same properties; a property the track does not key keeps the edit's own value."""
-
-    edit: Annotated[int, Field(ge=0)]
-    keys: Annotated[tuple[EditKey, ...], Field(max_length=MAX_KEYS)]
-
-    @model_validator(mode="after")
-    def _check(self):
-        _check_timeline(self.keys)
-        named = self.keys[0].properties()
-        for i, key in enumerate(self.keys):
-            if key.properties() != named:
-                raise ValueError(
-                    f"keys[{i}]: keys {', '.join(key.properties())}, but keys[0] keys {', '.join(named)} "
-                    "(every key of a track names the same properties)"
-                )
-        return self
-
-    def values_at(self, t: float) -> dict:
-        """The keyed properties at ``t`` seconds: property name → value."""
-        times = [key.time for key in self.keys]
-        out = {}
-        for name in self.keys[0].properties():
-            values = [getattr(key, name) for key in self.keys]
-            if name == "rotation":
-                value = slerp_keys(times, values, t)
-            else:
-                value = hermite(times, values, t, monotone=name != "translation")
-            out[name] = tuple(float(c) for c in value) if value.ndim else float(value)
-        return out
 
 
 class Model(Record):
@@ -432,35 +356,6 @@ class Instance(Record):
             raise ClaybenchError(f"instance of {self.model!r} at t = {t:g} s: {_issue(exc)}") from None
 
 
-class CameraKey(Record):
-    """The camera's ``position`` and ``target`` at ``time`` seconds, and its ``fov_y`` (default: the camera's)."""
-
-    time: float
-    position: Vec3
-    target: Vec3
-    fov_y: FieldOfView | None = Field(None, exclude_if=_unset)
-
-
-class CameraPath(Record):
-    """Keyframes of the camera: position and target follow the Catmull-Rom Hermite spline, fov_y the monotone one
-    (so it stays within its keys), constant before the first key and after the last (:mod:`shared_scene.keyframes`)."""
-
-    keys: Annotated[tuple[CameraKey, ...], Field(max_length=MAX_KEYS)]
-
-    @model_validator(mode="after")
-    def _times(self):
-        _check_timeline(self.keys)
-        return self
-
-    def at(self, t: float, fov_y: float) -> tuple[Vec3, Vec3, float]:
-        """(position, target, fov_y) at ``t`` seconds; ``fov_y`` stands in for the keys that give none."""
-        times = [key.time for key in self.keys]
-        position = hermite(times, [key.position for key in self.keys], t)
-        target = hermite(times, [key.target for key in self.keys], t)
-        fov = hermite(times, [fov_y if key.fov_y is None else key.fov_y for key in self.keys], t, monotone=True)
-        return tuple(float(c) for c in position), tuple(float(c) for c in target), float(fov)
-
-
 def _view_problem(position, target, up) -> str | None:
     """Why a camera at ``position`` looking at ``target`` with ``up`` has no view frame (``field: reason``), or
     None."""
@@ -491,7 +386,7 @@ class Camera(Record):
     focus_distance: Positive | None = None
     near_clip: Positive = 1e-2
     far_clip: Positive = 1e4
-    path: CameraPath | None = Field(None, exclude_if=_unset)
+    path: CameraPath | None = Field(None, exclude_if=is_unset)
 
     @model_validator(mode="after")
     def _check(self):

@@ -15,7 +15,8 @@ from shared_scene.keyframes import catmull_rom_tangents, hermite, slerp, slerp_k
 from shared_scene.motion import instance_pose, matrix_quaternion
 from shared_scene.packing import EditColumns
 from shared_scene.primitives import rotation_matrix
-from shared_scene.scene import MAX_KEYS, Camera, Model, Scene
+from shared_scene.scene import Camera, Model, Scene
+from shared_scene.timeline import MAX_KEYS
 
 RNG = np.random.default_rng(7)
 

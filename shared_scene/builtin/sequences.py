@@ -14,7 +14,8 @@ import math
 import numpy as np
 
 from ..primitives import Biscuit, EditBase, Stroke, rotation_matrix
-from ..scene import Camera, CameraKey, CameraPath, EditKey, EditTrack, GradientSky, Instance, Model, Motion, Scene
+from ..scene import Camera, GradientSky, Instance, Model, Motion, Scene
+from ..timeline import CameraKey, CameraPath, EditKey, EditTrack
 from .lion import CHIN_CENTRE, LION_BOX, LOWER_JAW_CENTRE, MOUTH_CENTRE, lion_model
 from .props import critter_model, rock_model
 from .shapes import as_tuple, make_model, quat_axis_angle, quat_mul, single_model_scene, studio_lights
