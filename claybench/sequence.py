@@ -26,6 +26,7 @@ from realtime.sequence_io import META, PREVIEW, frame_record, outputs, preview_i
 from shared_scene import ClaybenchError, Scene
 from shared_scene.field.sizing import require_memory
 from shared_scene.files import atomic_write, check_targets, write_document
+from shared_scene.identity import identity_over_time
 from shared_scene.video import write_mp4
 
 from .events import Listener, Progressed, Section, Wrote, ignore
@@ -106,6 +107,7 @@ def sequence(
 def _render_mode(scene, out_dir: Path, settings: FrameSettings, frames, runs, seed, folder, listen, keep) -> ModeRun:
     """One mode's sequence written to ``out_dir``; with ``keep``, what its scores need (else None)."""
     resolved, raw, instance, motion, previews, records = [], [], [], [], [], []
+    identity_at = identity_over_time(scene)
     for frame in render_sequence(scene, settings, frames, runs, seed, folder):
         write_frame(frame, out_dir)
         if keep:
@@ -114,7 +116,7 @@ def _render_mode(scene, out_dir: Path, settings: FrameSettings, frames, runs, se
             instance.append(frame.gbuffers[0].instance)
             motion.append(frame.motion[0])
         previews.append(preview_image(frame))
-        records.append(frame_record(scene, frame, settings))
+        records.append(frame_record(identity_at, frame))
         listen(Progressed(f"TAA {settings.taa}", frame.index + 1, frames))
     write_mp4(out_dir / PREVIEW, previews, 1.0 / settings.frame_dt)
     write_document(out_dir / META, "claybench-sequence", sequence_meta(settings, frames, runs, seed, records))

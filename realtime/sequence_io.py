@@ -15,9 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, linear_to_srgb, stage_prefix, write_exr
-from shared_scene.scene import Scene
 
 from .sequence import SequenceFrame
 from .settings import FrameSettings
@@ -77,14 +75,15 @@ def preview_image(frame: SequenceFrame) -> np.ndarray:
     return np.round(linear_to_srgb(both) * 255.0).astype(np.uint8)
 
 
-def frame_record(scene: Scene, frame: SequenceFrame, settings: FrameSettings) -> dict:
-    """What ``sequence.json`` records of one frame."""
+def frame_record(identity_at, frame: SequenceFrame) -> dict:
+    """What ``sequence.json`` records of one frame; ``identity_at(t)`` is the sequence's identity at an instant
+    (:func:`shared_scene.identity.identity_over_time`)."""
     stages = sorted({name for ms in frame.timing_ms for name in ms})
     mean_ms = {s: float(np.mean([ms.get(s, 0.0) for ms in frame.timing_ms])) for s in stages}
     return {
         "frame": frame.index,
         "time": frame.time,
-        "identity": identity(scene, frame.time),
+        "identity": identity_at(frame.time),
         "timing_ms": mean_ms,
         "rebuild_ms": frame.rebuild_ms,
         "history_used": float(np.mean([h.mean() for h in frame.history])),

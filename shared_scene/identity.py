@@ -30,6 +30,13 @@ def identity(scene: Scene, time: float) -> dict:
     }
 
 
+def identity_over_time(scene: Scene):
+    """``identity(scene, t)`` as a function of t, the scene's and camera's hashes computed once (for the frames of
+    a sequence: a large scene's document takes a noticeable time to hash)."""
+    fixed = identity(scene, 0.0)
+    return lambda time: {**fixed, "time": float(time)}
+
+
 def differences(a: dict, b: dict) -> list[str]:
     """What differs between two identities, in words (empty when they render the same thing)."""
     out = []

@@ -19,6 +19,9 @@ measurement.
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import json
 import platform
 from dataclasses import dataclass
 
@@ -49,6 +52,15 @@ class Problem:
         w, h = self.scene.camera.resolution
         if self.reference.shape != (self.frames, h, w, 3):
             raise ValueError(f"reference: {self.reference.shape}, not ({self.frames}, {h}, {w}, 3)")
+
+    @functools.cached_property
+    def digest(self) -> str:
+        """SHA-256 of what decides every trial's errors but the settings: the scene, the ground truth, the frames,
+        warm-up, runs and seed (computed once: a large scene takes a while to hash)."""
+        digest = hashlib.sha256(self.scene.model_dump_json().encode())
+        digest.update(np.ascontiguousarray(self.reference, dtype=np.float32).tobytes())
+        digest.update(json.dumps([self.frames, self.warmup, self.runs, self.seed]).encode())
+        return digest.hexdigest()
 
 
 METRICS = ("relmse", "flip", "bias2", "noise", "ghosting", "flicker", "ms")

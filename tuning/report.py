@@ -86,40 +86,47 @@ def _front(result: TuneResult) -> list[TrialRecord]:
     return max(result.pareto.values(), key=len) if result.pareto else []
 
 
-def pareto_plot(result: TuneResult) -> bytes:
-    """Every trial (grey), the front of the busiest host, the budget line and the recommendation, as PNG."""
+def _against_ms(draw, ylabel: str | None = None) -> bytes:
+    """A PNG of ``draw(ax)``'s curves against ms per frame, on a log y axis."""
     plt, fig = figure(640, 400)
     ax = fig.add_axes((0.17, 0.13, 0.79, 0.8))
-    ax.scatter([r.metrics["ms"] for r in result.trials], [r.metrics["relmse"] for r in result.trials],
-               color="0.7", s=14, label="trials")  # fmt: skip
-    front = _front(result)
-    ordered = sorted(front, key=lambda r: r.metrics["ms"])
-    ax.plot([r.metrics["ms"] for r in ordered], [r.metrics["relmse"] for r in ordered], "o-", label="Pareto front")
-    ax.axvline(result.budget_ms, linestyle="--", color="k", linewidth=1, label="budget")
-    for label, record, marker in (("defaults", result.baseline, "s"), ("recommended", result.recommended, "*")):
-        if record is not None:
-            ax.plot(record.metrics["ms"], record.metrics["relmse"], marker, markersize=12, label=label)
+    draw(ax)
     ax.set_xlabel("ms per frame")
-    ax.set_ylabel("relMSE")
+    if ylabel:
+        ax.set_ylabel(ylabel)
     ax.set_yscale("log")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     return figure_png(plt, fig)
+
+
+def pareto_plot(result: TuneResult) -> bytes:
+    """Every trial (grey), the front of the busiest host, the budget line and the recommendation, as PNG."""
+
+    def draw(ax):
+        ax.scatter([r.metrics["ms"] for r in result.trials], [r.metrics["relmse"] for r in result.trials],
+                   color="0.7", s=14, label="trials")  # fmt: skip
+        ordered = sorted(_front(result), key=lambda r: r.metrics["ms"])
+        ax.plot([r.metrics["ms"] for r in ordered], [r.metrics["relmse"] for r in ordered], "o-", label="Pareto front")
+        ax.axvline(result.budget_ms, linestyle="--", color="k", linewidth=1, label="budget")
+        for label, record, marker in (("defaults", result.baseline, "s"), ("recommended", result.recommended, "*")):
+            if record is not None:
+                ax.plot(record.metrics["ms"], record.metrics["relmse"], marker, markersize=12, label=label)
+
+    return _against_ms(draw, "relMSE")
 
 
 def parts_plot(result: TuneResult) -> bytes:
     """bias² and noise of the front's trials against their ms, as PNG."""
-    plt, fig = figure(640, 400)
-    ax = fig.add_axes((0.17, 0.13, 0.79, 0.8))
-    ordered = sorted(_front(result), key=lambda r: r.metrics["ms"])
-    ms = [r.metrics["ms"] for r in ordered]
-    for key, label in (("bias2", "bias²"), ("noise", "noise")):
-        ax.plot(ms, [max(r.metrics[key], 1e-12) for r in ordered], "o-", label=label)
-    ax.set_xlabel("ms per frame")
-    ax.set_yscale("log")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    return figure_png(plt, fig)
+
+    def draw(ax):
+        ordered = sorted(_front(result), key=lambda r: r.metrics["ms"])
+        for key, label in (("bias2", "bias²"), ("noise", "noise")):
+            ax.plot(
+                [r.metrics["ms"] for r in ordered], [max(r.metrics[key], 1e-12) for r in ordered], "o-", label=label
+            )
+
+    return _against_ms(draw)
 
 
 def effects_plot(result: TuneResult) -> bytes:

@@ -24,8 +24,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from realtime import FrameSettings
 from shared_scene.files import atomic_write
 
@@ -74,13 +72,9 @@ def run_trial(job: tuple[Problem, FrameSettings]) -> dict:
 
 
 def trial_key(problem: Problem, settings: FrameSettings) -> str:
-    """24 hex digits of SHA-256 over what decides a trial's errors: the scene, the ground truth, the frames, warm-up,
-    runs and seed, and the settings."""
-    digest = hashlib.sha256(problem.scene.model_dump_json().encode())
-    digest.update(np.ascontiguousarray(problem.reference, dtype=np.float32).tobytes())
-    digest.update(json.dumps([problem.frames, problem.warmup, problem.runs, problem.seed]).encode())
-    digest.update(settings.key().encode())
-    return digest.hexdigest()[:24]
+    """24 hex digits of SHA-256 over what decides a trial's errors: the problem (:attr:`Problem.digest`) and the
+    settings."""
+    return hashlib.sha256(f"{problem.digest} {settings.key()}".encode()).hexdigest()[:24]
 
 
 def _sampler(kind: str, space: SearchSpace, seed: int, grid_points: int):
