@@ -87,7 +87,7 @@ def render_frames(
     given), and with lighting each run's light layers (:func:`light_layers`); an environment map is read from
     ``folder``."""
     t = frame * settings.frame_dt
-    drawn, scene = scene, scene.at(t)
+    original, scene = scene, scene.at(t)  # what is drawn is the instant; the record names the scene asked for
     if points is None:
         points = SplatScene.of(build_points(scene))
     medium = Medium.of(scene, t) if settings.lighting and settings.fog else None
@@ -105,7 +105,7 @@ def render_frames(
             seen.append(planes)
         gbuffers[-1] = gbuffers[-1].without_device()
         timing.append(times.ms)
-    meta = frame_meta(drawn, points, settings, seed, runs, frame)
+    meta = frame_meta(original, points, settings, seed, runs, frame)
     return Frames(gbuffers, {**meta, "timing_ms": timing}, layers=layers, visibility=seen if any(seen) else [])
 
 

@@ -14,6 +14,7 @@ import typing
 from typing import Self
 
 from .errors import ClaybenchError
+from .files import read_document, write_document
 
 TRUE, FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
 
@@ -52,8 +53,6 @@ class Settings:
     def write(self, path, extra: dict | None = None) -> None:
         """A settings file (``"format": "claybench-settings"``, the class name and every field, and ``extra``
         fields beside them) that :meth:`read` takes back; written atomically."""
-        from .files import write_document
-
         write_document(
             path, SETTINGS_FORMAT, {"kind": type(self).__name__, "settings": self.as_dict(), **(extra or {})}
         )
@@ -62,8 +61,6 @@ class Settings:
     def read(cls, path) -> Self:
         """The settings of a file :meth:`write` wrote; fields it does not give keep their defaults. A
         :class:`ClaybenchError` names the file and the field that is wrong."""
-        from .files import read_document
-
         doc = read_document(path, SETTINGS_FORMAT, "claybench tune (recommended.json) or Settings.write")
         fields = doc.get("settings")
         if doc.get("kind") != cls.__name__ or not isinstance(fields, dict):
