@@ -25,17 +25,6 @@ from shared_scene.trace import occluded
 LIFT = 1.5  # voxels of the drawn level along the normal, off the splatted surface before the exact march
 
 
-def light_rays(light, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit directions (N, 3) from the points ``p`` (N, 3) towards ``light`` and the distances to it (∞ for a
-    sun)."""
-    if light.type == "sun":
-        d = -np.asarray(light.direction, dtype=np.float64)
-        return np.broadcast_to(d / np.linalg.norm(d), p.shape), np.full(len(p), np.inf)
-    to_light = np.asarray(light.position, dtype=np.float64) - p
-    length = np.linalg.norm(to_light, axis=-1)
-    return to_light / np.maximum(length, 1e-12)[:, None], length
-
-
 def shaded_points(depth: np.ndarray, scene: Scene, jitter: tuple[float, float]) -> np.ndarray:
     """(H, W, 3) world points at view depth ``depth`` (H, W) on the rays through the pixel centres less ``jitter``."""
     frame = CameraFrame.of(scene.camera)
@@ -63,7 +52,7 @@ def exact_lit(frames: Frames, scene: Scene) -> list[dict[int, np.ndarray]]:
         lifted = p + (LIFT * drawn)[:, None] * gb.normal[covered]
         run = {}
         for k in seen:
-            d, length = light_rays(scene.lights[k], lifted)
+            d, length = scene.lights[k].rays(lifted)
             run[k] = ~occluded(scene, lifted, np.ascontiguousarray(d), length)
         out.append(run)
     return out

@@ -23,8 +23,9 @@ def reference_key(scene: Scene, settings: ReferenceSettings, folder: Path) -> st
     """The cache key of ``scene``'s reference set under ``settings`` (``folder`` holds its sidecars)."""
     digest = hashlib.sha256(f"claybench-reference-{REFERENCE_CACHE_FORMAT}".encode())
     digest.update(scene.model_dump_json().encode())
-    if scene.environment.type == "envmap":
-        digest.update((Path(folder) / scene.environment.path).read_bytes())
+    env = scene.environment
+    if env.sidecar is not None:
+        digest.update((Path(folder) / getattr(env, env.sidecar)).read_bytes())
     digest.update(settings.key().encode())
     return digest.hexdigest()[:24]
 

@@ -57,23 +57,19 @@ def unsupported(scene: Scene, folder: Path) -> list[Issue]:
     if camera_fog_side(scene) == ON_FACE:
         issues.append(Issue("camera.position", "lies on a face of the fog box; move it inside or outside"))
     env = scene.environment
-    if env.type == "envmap":
-        path = folder / env.path
+    if env.sidecar is not None:
+        path = folder / getattr(env, env.sidecar)
         if not path.is_file():
             issues.append(Issue("environment.path", f"no such file: {path}"))
         elif _magic(path) != EXR_MAGIC:
             issues.append(Issue("environment.path", f"{path} is not an OpenEXR file"))
-    if scene.fog is not None and scene.fog.bounds is None and scene.lights and _emits(env):
+    if scene.fog is not None and scene.fog.bounds is None and scene.lights and env.emits:
         issues.append(
             Issue(
                 "fog.bounds", "fog everywhere with the environment and a light: give the fog a box (module docstring)"
             )
         )
     return issues
-
-
-def _emits(env) -> bool:
-    return env.type != "constant" or any(env.radiance)
 
 
 def require_supported(scene: Scene, folder: Path, source: str) -> None:

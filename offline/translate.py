@@ -3,10 +3,9 @@
 Material (the one BSDF of the project; the realtime shader must reproduce it): Mitsuba's ``principled`` with
 ``metallic = 0``, ``specular = 0.5`` (F0 = 0.04), ``base_color`` = the field's albedo and ``roughness`` = the field's
 roughness, both per vertex through ``mesh_attribute`` (``vertex_albedo``, ``vertex_roughness``).
-Lights: sun → ``directional`` (irradiance × colour, ``direction`` = direction of travel); spot → ``spot``
-(``beam_width`` = inner, ``cutoff_angle`` = outer: the falloff of :func:`shared_scene.lights.spot_falloff`);
-point → ``point``. Environment: ``constant``, ``envmap`` (scene-relative EXR), or the gradient sky baked into a
-lat-long bitmap (:func:`shared_scene.lights.latlong_directions`). Fog: a ``homogeneous`` medium (σt = σs + σa,
+Lights and the environment: each record's own ``emitter`` (:mod:`shared_scene.lights`: sun → ``directional``,
+spot → ``spot``, point → ``point``; ``constant``, ``envmap``, or the gradient sky baked into a lat-long bitmap; a
+black environment is left out). Fog: a ``homogeneous`` medium (σt = σs + σa,
 albedo σs / σt, Henyey–Greenstein g) filling space, or a box of it; either makes the integrator ``volpath``.
 """
 
@@ -18,9 +17,7 @@ from pathlib import Path
 import mitsuba as mi
 import numpy as np
 
-from shared_scene import lights
 from shared_scene.errors import ClaybenchError
-from shared_scene.lights import environment_latlong
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Scene
 
@@ -59,19 +56,10 @@ def sensor(camera: Camera, spp: int, seed: int = 0) -> dict:
 def emitters(scene: Scene, folder: Path) -> dict:
     """The Mitsuba emitters of the scene's lights and environment, by key (``light_<i>``, ``environment``)."""
     mitsuba_variant()
-    out = {}
-    for i, light in enumerate(scene.lights):
-        out[f"light_{i}"] = lights.emitter(light)
-    env = scene.environment
-    if env.type == "constant" and not any(env.radiance):
-        pass  # a black environment emits nothing; leaving it out keeps Mitsuba from spending light samples on it
-    elif env.type == "constant":
-        out["environment"] = {"type": "constant", "radiance": {"type": "rgb", "value": list(env.radiance)}}
-    elif env.type == "gradient_sky":
-        sky = environment_latlong(env, folder)
-        out["environment"] = {"type": "envmap", "bitmap": mi.Bitmap(sky.astype(np.float32))}
-    else:
-        out["environment"] = {"type": "envmap", "filename": str(folder / env.path), "scale": env.scale}
+    out = {f"light_{i}": light.emitter() for i, light in enumerate(scene.lights)}
+    environment = scene.environment.emitter(folder)
+    if environment is not None:
+        out["environment"] = environment
     return out
 
 

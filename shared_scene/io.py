@@ -17,8 +17,8 @@ from pydantic import TypeAdapter, ValidationError
 from .errors import Issue, SceneError, from_validation_error
 from .files import atomic_write, check_targets, parse_json
 from .packing import EditColumns
-from .primitives import Edit
-from .scene import MAX_EDITS_PER_MODEL, Scene, relative_path
+from .primitives import Edit, relative_path
+from .scene import MAX_EDITS_PER_MODEL, Scene
 
 _EDITS = TypeAdapter(tuple[Edit, ...])
 MAX_SCENE_BYTES = 256 * 2**20  # a scene file larger than this is refused unread (edits belong in sidecars)
@@ -93,12 +93,13 @@ def load(path: str | os.PathLike) -> Scene:
     except ValidationError as exc:
         raise from_validation_error(file, exc) from None
     env = scene.environment
-    if env.type == "envmap":
-        target = _inside(folder, env.path)
+    if env.sidecar is not None:
+        field, path = f"environment.{env.sidecar}", getattr(env, env.sidecar)
+        target = _inside(folder, path)
         if target is None:
-            raise SceneError(file, [Issue("environment.path", "must stay inside the scene file's folder")])
+            raise SceneError(file, [Issue(field, "must stay inside the scene file's folder")])
         if not target.is_file():
-            raise SceneError(file, [Issue("environment.path", f"environment map {env.path!r} not found")])
+            raise SceneError(file, [Issue(field, f"environment map {path!r} not found")])
     return scene
 
 

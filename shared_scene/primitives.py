@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
+from pathlib import PurePosixPath
 from typing import Annotated, ClassVar, Literal
 
 import numpy as np
@@ -46,6 +47,19 @@ Vec3 = tuple[float, float, float]
 PositiveVec3 = tuple[Positive, Positive, Positive]
 Colour = tuple[Unit, Unit, Unit]
 Power = Annotated[float, Field(ge=2, le=16)]
+
+
+def relative_path(value: str) -> str:
+    """A path relative to the scene's folder that stays inside it (checked again against the real folder on load)."""
+    p = PurePosixPath(value.replace("\\", "/"))
+    if p.is_absolute() or (len(value) > 1 and value[1] == ":"):
+        raise ValueError("must be a path relative to the scene file's folder, not an absolute path")
+    if ".." in p.parts:
+        raise ValueError("must stay inside the scene file's folder (no '..')")
+    return value
+
+
+RelativePath = Annotated[str, Field(min_length=1)]
 
 
 MAX_NORMALISED = 1e150  # components of normalised vectors: their squares stay finite in float64

@@ -15,13 +15,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import PurePosixPath
 from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from .errors import ClaybenchError, from_validation_error
+from .lights import AnyLight, ConstantEnvironment, Environment
 from .motion import instance_pose, matrix_quaternion
 from .primitives import (
     Direction,
@@ -30,7 +30,9 @@ from .primitives import (
     Positive,
     Quaternion,
     Record,
+    RelativePath,
     Vec3,
+    relative_path,
     world_bounds,
 )
 from .timeline import CameraPath, EditTrack, FieldOfView, is_unset
@@ -46,19 +48,6 @@ MAX_IMAGE_SIDE = 8192
 MAX_INSTANCES = 65_536
 
 Name = Annotated[str, Field(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9_.\-]+$")]
-
-
-def relative_path(value: str) -> str:
-    """A path relative to the scene's folder that stays inside it (checked again against the real folder on load)."""
-    p = PurePosixPath(value.replace("\\", "/"))
-    if p.is_absolute() or (len(value) > 1 and value[1] == ":"):
-        raise ValueError("must be a path relative to the scene file's folder, not an absolute path")
-    if ".." in p.parts:
-        raise ValueError("must stay inside the scene file's folder (no '..')")
-    return value
-
-
-RelativePath = Annotated[str, Field(min_length=1)]
 
 
 def _empty(value) -> bool:
@@ -428,78 +417,6 @@ class Camera(Record):
             raise ClaybenchError(f"camera.path: at t = {t:g} s: {_issue(exc)}") from None
 
 
-class Sun(Record):
-    """Directional light; ``direction`` is the direction the light travels (from the sun into the scene)."""
-
-    type: Literal["sun"] = "sun"
-    direction: Direction = (-0.4, -1.0, -0.3)
-    irradiance: NonNegative = 3.0
-    colour: tuple[NonNegative, NonNegative, NonNegative] = (1.0, 1.0, 1.0)
-
-
-class Spot(Record):
-    """Spot light: full ``intensity`` inside ``inner_angle``, falling to 0 at ``outer_angle`` (half-angles, degrees),
-    linearly in angle between them (:func:`shared_scene.lights.spot_falloff`)."""
-
-    type: Literal["spot"] = "spot"
-    position: Vec3
-    direction: Direction
-    intensity: NonNegative = 10.0
-    colour: tuple[NonNegative, NonNegative, NonNegative] = (1.0, 1.0, 1.0)
-    inner_angle: Annotated[float, Field(ge=0, lt=90)] = 20.0
-    outer_angle: Annotated[float, Field(gt=0, lt=90)] = 30.0
-
-    @model_validator(mode="after")
-    def _cone(self):
-        if self.inner_angle >= self.outer_angle:
-            raise ValueError("inner_angle: must be < outer_angle")
-        return self
-
-
-class Point(Record):
-    """Isotropic point light of ``intensity`` W/sr."""
-
-    type: Literal["point"] = "point"
-    position: Vec3
-    intensity: NonNegative = 10.0
-    colour: tuple[NonNegative, NonNegative, NonNegative] = (1.0, 1.0, 1.0)
-
-
-Light = Annotated[Sun | Spot | Point, Field(discriminator="type")]
-
-
-class ConstantEnvironment(Record):
-    type: Literal["constant"] = "constant"
-    radiance: tuple[NonNegative, NonNegative, NonNegative] = (0.5, 0.5, 0.5)
-
-
-class GradientSky(Record):
-    """Radiance by elevation: ``ground`` below the horizon, ``horizon`` → ``zenith`` as sin(elevation) goes 0 → 1."""
-
-    type: Literal["gradient_sky"] = "gradient_sky"
-    zenith: tuple[NonNegative, NonNegative, NonNegative] = (0.25, 0.45, 0.9)
-    horizon: tuple[NonNegative, NonNegative, NonNegative] = (0.8, 0.85, 0.9)
-    ground: tuple[NonNegative, NonNegative, NonNegative] = (0.25, 0.22, 0.2)
-
-
-class EnvironmentMap(Record):
-    """Lat-long EXR map (relative to the scene file's folder) scaled by ``scale``."""
-
-    type: Literal["envmap"] = "envmap"
-    path: RelativePath
-    scale: NonNegative = 1.0
-
-    @field_validator("path")
-    @classmethod
-    def _exr(cls, v):
-        if not v.lower().endswith(".exr"):
-            raise ValueError("must name an .exr file")
-        return relative_path(v)
-
-
-Environment = Annotated[ConstantEnvironment | GradientSky | EnvironmentMap, Field(discriminator="type")]
-
-
 class Box(Record):
     min: Vec3
     max: Vec3
@@ -526,7 +443,7 @@ class Scene(Record):
     models: tuple[Model, ...]
     instances: tuple[Instance, ...]
     camera: Camera = Camera()
-    lights: tuple[Light, ...] = ()
+    lights: tuple[AnyLight, ...] = ()
     environment: Environment = ConstantEnvironment()
     fog: Fog | None = None
 

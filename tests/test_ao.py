@@ -20,8 +20,9 @@ from realtime.frame.voxels import voxel_cascades
 from realtime.splat import SplatScene
 from shared_scene.backend import array_module
 from shared_scene.field import device_points
+from shared_scene.lights import ConstantEnvironment, GradientSky
 from shared_scene.primitives import Cuboid, Ellipsoid
-from shared_scene.scene import Camera, ConstantEnvironment, GradientSky, Instance, Model, Scene
+from shared_scene.scene import Camera, Instance, Model, Scene
 
 _m = array_module()
 Float, Array3f = _m.Float, _m.Array3f

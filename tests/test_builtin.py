@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 
 from shared_scene import builtin, load, save
+from shared_scene.lights import GradientSky, Spot, Sun
 from shared_scene.primitives import OPERATIONS, PRIMITIVES
-from shared_scene.scene import MAX_MODEL_RESOLUTION, GradientSky, Scene, Spot, Sun
+from shared_scene.scene import MAX_MODEL_RESOLUTION, Scene
 
 EDIT_RANGES = {
     "tiny": (1, 16),

@@ -14,9 +14,10 @@ from offline import ReferenceSettings, render_reference
 from realtime import FrameSettings, render_frames
 from realtime.frame.fog import Medium, equiangular_pdf, equiangular_sample, local_light_scattering, sun_scattering
 from shared_scene.backend import array_module
+from shared_scene.lights import ConstantEnvironment, Point, Spot, Sun
 from shared_scene.lights.spot import spot_falloff
 from shared_scene.primitives import Cuboid
-from shared_scene.scene import Box, Camera, ConstantEnvironment, Fog, Instance, Model, Point, Scene, Spot, Sun
+from shared_scene.scene import Box, Camera, Fog, Instance, Model, Scene
 
 _m = array_module()
 Float, Array3f = _m.Float, _m.Array3f

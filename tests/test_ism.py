@@ -13,7 +13,7 @@ from realtime.frame.shadow_map import MapView, locate, view_table
 from realtime.splat import SplatScene
 from shared_scene.backend import array_module
 from shared_scene.field import device_points
-from shared_scene.scene import Point, Spot
+from shared_scene.lights import Point, Spot
 
 _m = array_module()
 

@@ -19,22 +19,9 @@ from offline.support import unsupported
 from offline.translate import Isolate, emitters, mitsuba_scene, sensor
 from offline.variant import mitsuba_variant
 from shared_scene.errors import ClaybenchError, SceneError
-from shared_scene.lights import gradient_sky_radiance, spot_falloff
+from shared_scene.lights import ConstantEnvironment, EnvironmentMap, GradientSky, Point, Spot, Sun, spot_falloff
 from shared_scene.primitives import Cuboid, Ellipsoid
-from shared_scene.scene import (
-    Box,
-    Camera,
-    ConstantEnvironment,
-    EnvironmentMap,
-    Fog,
-    GradientSky,
-    Instance,
-    Model,
-    Point,
-    Scene,
-    Spot,
-    Sun,
-)
+from shared_scene.scene import Box, Camera, Fog, Instance, Model, Scene
 
 mitsuba_variant()
 
@@ -133,17 +120,16 @@ def test_spot_falloff_is_mitsubas(inner, outer):
 def test_each_lights_incident_profile_is_its_mitsuba_emitters(light):
     """What the realtime shader receives from a light (direction and radiometric weight) is what the ground truth's
     emitter gives Mitsuba's own light sampling at the same points."""
-    from shared_scene import lights
     from shared_scene.backend import array_module
 
     rng = np.random.default_rng(4)
     p = rng.uniform(-1.0, 1.0, (500, 3)) * [1.5, 0.5, 1.5]
-    emitter = mi.load_dict(lights.emitter(light))
+    emitter = mi.load_dict(light.emitter())
     it = dr.zeros(mi.SurfaceInteraction3f, len(p))
     it.p = mi.Point3f(*p.T.astype(np.float32))
     ds, weight = emitter.sample_direction(it, mi.Point2f(0.5, 0.5))
     _m = array_module()
-    towards, received = lights.incident(light, _m.Array3f(*(_m.Float(c.astype(np.float32)) for c in p.T)))
+    towards, received = light.incident(_m.Array3f(*(_m.Float(c.astype(np.float32)) for c in p.T)))
 
     def rows(v) -> np.ndarray:  # a 3-vector of arrays or literals as (N, 3)
         return np.stack([np.broadcast_to(np.asarray(c), len(p)) for c in v], -1)
@@ -167,7 +153,7 @@ def test_gradient_sky_bake_matches_the_shared_profile():
     si = dr.zeros(mi.SurfaceInteraction3f, len(d))
     si.wi = mi.Vector3f(*(-d).T)
     got = np.stack([np.asarray(c) for c in env.eval(si)], -1)
-    np.testing.assert_allclose(got, gradient_sky_radiance(sky, d), atol=2e-3)
+    np.testing.assert_allclose(got, sky.radiance(d), atol=2e-3)
 
 
 def test_model_mesh_carries_the_fields_material():

@@ -11,8 +11,9 @@ from offline import ReferenceSettings, render_reference
 from realtime import FrameSettings, render_frames
 from shared_scene.backend import array_module
 from shared_scene.bsdf import principled_eval
+from shared_scene.lights import ConstantEnvironment, Point, Spot, Sun
 from shared_scene.primitives import Cuboid
-from shared_scene.scene import Camera, ConstantEnvironment, Instance, Model, Point, Scene, Spot, Sun
+from shared_scene.scene import Camera, Instance, Model, Scene
 
 _m = array_module()
 SUN = Sun(direction=(-0.3, -0.2, -1.0), irradiance=2.0, colour=(1.0, 0.9, 0.8))
@@ -244,14 +245,13 @@ def test_imperfect_shadow_maps_shadow_what_the_exact_ball_shadows(kind, holes):
 def test_exact_visibility_marches_the_field_as_the_analytic_ball(kind):
     """shared_scene.trace.occluded from points just above the slab (outside the ball) towards the light: blocked
     exactly where the segment meets the analytic ball, but for points whose ray grazes it within 1e-3."""
-    from comparisons.shadows import light_rays
     from shared_scene.trace import occluded
 
     light = SHADOW_LIGHTS[kind]
     rng = np.random.default_rng(3)
     p = np.c_[rng.uniform(-1.2, 1.2, 4000), np.full(4000, 0.01), rng.uniform(-1.2, 1.2, 4000)]
     p = p[np.linalg.norm(p - BALL_CENTRE, axis=-1) > BALL_RADIUS + 0.01]  # outside the ball, by its foot too
-    d, length = light_rays(light, p)
+    d, length = light.rays(p)
     got = occluded(ball_scene(light), p, np.ascontiguousarray(d), length)
     blocked, _ = _ball_shadow(light, p)
     oc = p - BALL_CENTRE

@@ -15,8 +15,9 @@ from offline.translate import ModelMesh, emitters, sensor
 from offline.variant import mitsuba_variant
 from shared_scene.camera import CameraFrame
 from shared_scene.field import EditTable, evaluate
+from shared_scene.lights import ConstantEnvironment, Sun
 from shared_scene.primitives import Cuboid, Pyramid, rotation_matrix
-from shared_scene.scene import Camera, ConstantEnvironment, Instance, Model, Scene, Sun
+from shared_scene.scene import Camera, Instance, Model, Scene
 
 mitsuba_variant()
 

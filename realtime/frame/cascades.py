@@ -23,9 +23,10 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
+from shared_scene.lights import Sun
 from shared_scene.lights.spot import perpendicular_up
 from shared_scene.motion import instance_pose
-from shared_scene.scene import Camera, Scene, Sun
+from shared_scene.scene import Camera, Scene
 
 from ..settings import FrameSettings
 from ..splat import SplatScene

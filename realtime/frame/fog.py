@@ -10,24 +10,24 @@ light (g > 0 scatters forward).
 For a camera ray o + t d whose part in the fog is [t0, t1] (t1 = ∞ for a ray that escapes fog everywhere), the
 ``fog`` layer is ``L = ∫ σs T(t0, t) Σ_k p(θ_k) E_k(x) T_k(x) V_k(x) dt`` over x = o + t d, with
 ``T(t0, t) = exp(−σt (t − t0))`` (the fog fills [t0, t1]), E_k what light k delivers at x
-(:func:`shared_scene.lights.incident`), T_k the transmittance from x to it and V_k its visibility from its shadow
+(:meth:`shared_scene.lights.Light.incident`), T_k the transmittance from x to it and V_k its visibility from its shadow
 maps (:mod:`.shadows`; a medium point is looked up as a point facing the light). The camera rays are the
-splatter's, through each pixel's sample position (the pixel centre less the frame's jitter):
+splatter's, through each pixel's sample position (the pixel centre less the frame's jitter). Each light is sampled
+as it declares (:class:`shared_scene.lights.FogSampling`):
 
-- **spots and point lights:** ``fog_samples`` equi-angular samples per pixel per frame (Kulla & Fajardo 2012) over
-  [t0, t1], clipped to a spot's outer cone (:func:`cone_span`). With Δ = (P − o)·d and D = |P − o − Δ d| for the light
-  at P, and θa, θb = atan2(t_a − Δ, D), atan2(t_b − Δ, D): ``t = Δ + D tan(θa + ξ (θb − θa))`` with pdf
-  ``D / ((θb − θa)(D² + (t − Δ)²))``, which cancels the light's 1/r². Where θb − θa < 1e-6 (a short segment far
-  from the light) the sample is uniform on [t_a, t_b].
-- **the sun:** ``fog_sun_steps`` points stratified along [t0, min(t1, t0 + fog_sun_reach)], one jittered offset per
-  pixel and frame, each weighted by its stratum's length; a sun's T_k runs to the box's far side, or, with fog
-  everywhere, over ``2 R`` (Mitsuba's directional emitter places its samples at twice the scene's bounding radius R;
-  R here is that of the instances' model boxes, which hold Mitsuba's meshes).
-- **the environment:** ``fog_sky_steps`` points stratified along [t0, min(t1, end)] as the sun's (end: the scene
-  sphere's far side with fog everywhere, beyond which the last point's light is integrated in closed form), each
-  weighted by its stratum's length and reading the phase-weighted sky it sees from the probes of
-  :mod:`.sky_probes` (the sky's visibility through the voxel cascades, and its transmittance, in L1 spherical
-  harmonics).
+- **equi-angular** (spots and point lights): ``fog_samples`` equi-angular samples per pixel per frame (Kulla & Fajardo
+  2012) over [t0, t1], clipped to the light's cone where it has one (a spot's outer cone, :func:`cone_span`). With Δ =
+  (P − o)·d and D = |P − o − Δ d| for the light at P, and θa, θb = atan2(t_a − Δ, D), atan2(t_b − Δ, D): ``t = Δ + D
+  tan(θa + ξ (θb − θa))`` with pdf ``D / ((θb − θa)(D² + (t − Δ)²))``, which cancels the light's 1/r². Where θb − θa <
+  1e-6 (a short segment far from the light) the sample is uniform on [t_a, t_b].
+- **march** (the sun): ``fog_sun_steps`` points stratified along [t0, min(t1, t0 + fog_sun_reach)], one jittered offset
+  per pixel and frame, each weighted by its stratum's length; a sun's T_k runs to the box's far side, or, with fog
+  everywhere, over ``2 R`` (Mitsuba's directional emitter places its samples at twice the scene's bounding radius R; R
+  here is that of the instances' model boxes, which hold Mitsuba's meshes).
+- **probes** (the environment): ``fog_sky_steps`` points stratified along [t0, min(t1, end)] as the sun's (end: the
+  scene sphere's far side with fog everywhere, beyond which the last point's light is integrated in closed form), each
+  weighted by its stratum's length and reading the phase-weighted sky it sees from the probes of :mod:`.sky_probes` (the
+  sky's visibility through the voxel cascades, and its transmittance, in L1 spherical harmonics).
 
 The surface behind the fog is attenuated by T(t0, t1) along the camera ray and by T_k along each light's way
 (:func:`transmittance`), as the reference's ``direct.<light>`` stages are.
@@ -41,9 +41,9 @@ from dataclasses import dataclass
 import drjit as dr
 import numpy as np
 
-from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.fog import box_span
+from shared_scene.lights import Category, FogSampling, require_implemented
 from shared_scene.scene import Scene
 
 from ..sampling import run_keys, uniform
@@ -53,6 +53,7 @@ from .cascades import scene_box
 _m = array_module()
 Float, UInt32, Bool, Array3f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f
 
+SAMPLINGS = (FogSampling.MARCH, FogSampling.EQUIANGULAR)  # of the lights; the environment's probes are its own
 MIN_ANGLE = 1e-6  # equi-angular: below this angle range the sample is uniform in distance
 
 
@@ -167,13 +168,14 @@ def local_light_scattering(medium: Medium, light, o, d, t0, t1, u, visibility=No
     (None: unshadowed)."""
     apex = Array3f(*(float(v) for v in light.position))
     t_a, t_b = t0, t1
-    if light.type == "spot":
-        axis = dr.normalize(Array3f(*(float(v) for v in light.direction)))
-        t_a, t_b = cone_span(o, d, apex, axis, math.cos(math.radians(light.outer_angle)), t0, t1)
+    cone = light.cone()
+    if cone is not None:
+        axis = dr.normalize(Array3f(*(float(v) for v in cone[0])))
+        t_a, t_b = cone_span(o, d, apex, axis, math.cos(math.radians(cone[1])), t0, t1)
     active = t_b > t_a
     t, pdf = equiangular_sample(u, o, d, apex, t_a, dr.select(active, t_b, t_a + 1.0))
     x = o + t * d
-    towards, received = lights.incident(light, x)
+    towards, received = light.incident(x)
     to_light = dr.norm(apex - x)
     weight = medium.sigma_s * dr.exp(-medium.sigma_t * (t - t0)) * medium.phase(dr.dot(d, towards)) / pdf
     weight *= medium.transmittance(x, towards, to_light)
@@ -186,7 +188,7 @@ def sun_scattering(medium: Medium, light, o, d, t0, t1, offset, steps: int, visi
     """The sun's single scattering along each ray's fog part, marched at ``steps`` stratified points moved by
     ``offset`` ∈ [0, 1) (module docstring). With fog everywhere the march stops where the ray leaves the scene's
     sphere, and the rest, unshadowed, is integrated in closed form."""
-    towards, received = lights.incident(light, o)
+    towards, received = light.incident(o)
     end = _march_end(medium, o, d, t0, t1)
     length = dr.maximum(end - t0, 0.0)
     stratum = length / steps
@@ -244,7 +246,7 @@ def surface_transmittance(medium: Medium, light, eye, p, towards):
     T_k along the light's way (module docstring)."""
     view = p - eye
     camera = medium.transmittance(eye, dr.normalize(view), dr.norm(view))
-    if light.type == "sun":
+    if light.category == Category.DIRECTIONAL:
         return camera * to_infinity(medium, p, towards)
     return camera * medium.transmittance(p, towards, dr.norm(Array3f(*(float(v) for v in light.position)) - p))
 
@@ -272,11 +274,12 @@ def fog_layer(surface, scene: Scene, medium: Medium, settings, maps: dict, seed:
     keys = run_keys(seed, frame)
     total = dr.zeros(Array3f, w * h)
     for k, light in enumerate(scene.lights):
+        require_implemented(light, k, "the realtime fog", "fog_sampling", SAMPLINGS)
 
         def seen(x, towards, k=k):
             return maps[k].lit(x, towards, dr.dot(x - o, forward), settings.shadow_bias) if k in maps else 1.0
 
-        if light.type == "sun":
+        if light.fog_sampling == FogSampling.MARCH:
             offset = uniform(*keys, 0xF0650000 + k, pixel)
             total += sun_scattering(medium, light, o, d, t0, t1, offset, settings.fog_sun_steps, seen)
             continue

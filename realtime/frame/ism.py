@@ -1,7 +1,8 @@
 """Imperfect shadow maps (Ritschel et al. 2008) of the spots and point lights: every map in one atlas, each splatted
 from its own sparse random subset of the scene's surface points.
 
-Maps: a spot gets one perspective map along its axis over its outer cone; a point light gets a dual paraboloid, two
+Maps, by the light's declared shadow projection (:class:`shared_scene.lights.ShadowProjection`): ``perspective``
+(a spot) gets one perspective map along its cone's axis over the cone; ``dual_paraboloid`` (a point light) two
 maps facing +a and −a (:mod:`.shadow_map` has both projections). Each is ``ism_resolution`` texels a side; map j
 occupies ``[j R², (j + 1) R²)`` of the atlas.
 
@@ -36,8 +37,9 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.field import device_array
+from shared_scene.lights import Light, ShadowProjection
 from shared_scene.lights.spot import perpendicular_up
-from shared_scene.scene import Camera, Point, Scene, Spot
+from shared_scene.scene import Camera, Scene
 
 from ..points import decode
 from ..sampling import run_keys, uniform
@@ -59,38 +61,39 @@ HIDDEN_SHARE = 0.6  # push: ... and replaces a texel's hidden surface by it when
 GAP_TEXELS = 4.0  # pull-push: depths within this many texels (of the level's size) lie on one surface
 
 
-def spot_view(light: Spot, resolution: int) -> MapView:
-    """A spot's perspective map: from its position along its axis, over the outer cone and a margin."""
-    d = np.asarray(light.direction, dtype=np.float64)
-    d /= np.linalg.norm(d)
+def perspective_view(light: Light, resolution: int) -> MapView:
+    """A perspective map of a local light with a cone (a spot): from its position along the cone's axis, over the
+    cone and a margin."""
+    d, half_angle = light.cone()
     return MapView.of_camera(
         Camera(
             position=light.position,
             target=tuple(np.asarray(light.position) + d),
             up=tuple(perpendicular_up(d)),
-            fov_y=min(2.0 * (light.outer_angle + CONE_MARGIN_DEG), 179.0),
+            fov_y=min(2.0 * (half_angle + CONE_MARGIN_DEG), 179.0),
             resolution=(resolution, resolution),
             near_clip=1e-3,
         )
     )
 
 
-def paraboloid_views(light: Point, resolution: int) -> list[MapView]:
-    """A point light's dual paraboloid: the maps facing +a and −a (a = :data:`PARABOLOID_AXIS`)."""
+def paraboloid_views(light: Light, resolution: int) -> list[MapView]:
+    """A local light's dual paraboloid: the maps facing +a and −a (a = :data:`PARABOLOID_AXIS`)."""
     a = np.asarray(PARABOLOID_AXIS)
     up = perpendicular_up(a)
     return [MapView.paraboloid(light.position, s * a, up, resolution) for s in (1.0, -1.0)]
 
 
+PROJECTIONS = {  # the imperfect shadow maps' projections: a light's maps' views
+    ShadowProjection.PERSPECTIVE: lambda light, r: [perspective_view(light, r)],
+    ShadowProjection.DUAL_PARABOLOID: paraboloid_views,
+}
+
+
 def ism_views(scene: Scene, resolution: int) -> dict[int, list[MapView]]:
-    """{light index: its maps' views} of every spot and point light, in atlas order."""
-    out = {}
-    for k, light in enumerate(scene.lights):
-        if light.type == "spot":
-            out[k] = [spot_view(light, resolution)]
-        elif light.type == "point":
-            out[k] = paraboloid_views(light, resolution)
-    return out
+    """{light index: its maps' views} of every light shadowed by one of the :data:`PROJECTIONS`, in atlas order."""
+    lights = enumerate(scene.lights)
+    return {k: PROJECTIONS[light.shadow](light, resolution) for k, light in lights if light.shadow in PROJECTIONS}
 
 
 def surface_table(points: SplatScene, scene: Scene) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:

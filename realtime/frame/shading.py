@@ -1,6 +1,6 @@
 """Deferred direct lighting: per covered pixel of the gbuffer, the sum over the scene's lights of the shared BSDF
 (:func:`shared_scene.bsdf.principled_eval`, cosine included) times what the light delivers there
-(:func:`shared_scene.lights.incident`), each light also kept alone as ``direct.light_<i>``.
+(:meth:`shared_scene.lights.Light.incident`), each light also kept alone as ``direct.light_<i>``.
 
 ``L = Σ_k f(wi, wo_k) cos θ_k · E_k(p) · V_k(p)``, with p the pixel's world position, ``wi`` towards the eye (the
 pinhole: a thin lens's blur is the splatter's, its per-sample view directions are not modelled), ``wo_k`` towards
@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import drjit as dr
 
-from shared_scene import lights
 from shared_scene.backend import array_module
 from shared_scene.bsdf import principled_eval
 from shared_scene.field import opaque_vector
@@ -52,7 +51,7 @@ def direct_light(surface: Surface, scene: Scene, visibility: dict | None = None,
     wi = to_local(dr.normalize(eye - p), s, t, n)
     layers, total = {}, dr.zeros(Array3f, surface.count)
     for k, light in enumerate(scene.lights):
-        towards, received = lights.incident(light, p)
+        towards, received = light.incident(p)
         value = principled_eval(wi, to_local(towards, s, t, n), surface.albedo, surface.roughness) * received
         if visibility and k in visibility:
             value *= visibility[k]

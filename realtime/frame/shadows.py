@@ -1,9 +1,11 @@
 """Every light's shadow maps and the frame's visibility from them (the seed's imperfect shadow maps).
 
-A sun gets cascades splatted by the frame's own splatter (:mod:`.cascades`); the spots and point lights share one
-atlas of imperfect shadow maps, each from a sparse random subset of the surface points (:mod:`.ism`): a spot's
-perspective map, a point light's dual paraboloid. The lookup is :func:`.shadow_map.compare`: a depth compare with a
-slope-scaled bias, optionally moved by one stochastic PCF tap per pixel per frame, which TAA averages.
+Each light is shadowed by the projection it declares (:class:`shared_scene.lights.ShadowProjection`): ``cascades``
+(a sun) splatted by the frame's own splatter (:mod:`.cascades`); ``perspective`` (a spot) and ``dual_paraboloid``
+(a point light) share one atlas of imperfect shadow maps, each from a sparse random subset of the surface points
+(:mod:`.ism`). A light declaring another projection is refused by name. The lookup is :func:`.shadow_map.compare`:
+a depth compare with a slope-scaled bias, optionally moved by one stochastic PCF tap per pixel per frame, which TAA
+averages.
 """
 
 from __future__ import annotations
@@ -16,18 +18,22 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.field import device_array, device_points, opaque_vector
+from shared_scene.lights import ShadowProjection, require_implemented
 from shared_scene.scene import Scene
 
 from ..settings import FrameSettings
 from ..splat import SplatScene
 from ..stage_times import StageTimes
 from .cascades import cascade_map, sun_cameras
+from .ism import PROJECTIONS as ISM_PROJECTIONS
 from .ism import ism_atlas
 from .shadow_map import ShadowMap, compare, pcf_taps, view_table
 from .surface import Surface, to_numpy
 
 _m = array_module()
 Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
+
+PROJECTIONS = (ShadowProjection.CASCADES, *ISM_PROJECTIONS)  # the lights' shadow projections the frame implements
 
 
 @dataclass(frozen=True)
@@ -94,21 +100,22 @@ class LightMaps:
 
 
 def sun_maps(points: SplatScene, scene: Scene, light, settings: FrameSettings, seed: int, frame: int) -> LightMaps:
-    """A sun's cascades (:mod:`.cascades`)."""
+    """A directional light's cascades (:mod:`.cascades`)."""
     splits, cameras = sun_cameras(scene, light, settings, frame * settings.frame_dt)
     return LightMaps([cascade_map(points, scene, c, settings, seed, frame) for c in cameras], splits=splits)
 
 
 def light_maps(points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int, times=None):
-    """{light index: :class:`LightMaps`} of every light (module docstring); ``times`` gets each sun's cascades as
+    """{light index: :class:`LightMaps`} of every light (module docstring); ``times`` gets each cascaded light's maps as
     ``shadow.light_<i>`` and the atlas of the others as ``shadow.ism``."""
     times = times or StageTimes()
     out = {}
     for k, light in enumerate(scene.lights):
-        if light.type == "sun":
+        require_implemented(light, k, "the realtime shadows", "shadow", PROJECTIONS)
+        if light.shadow == ShadowProjection.CASCADES:
             with times(f"shadow.light_{k}"):
                 out[k] = sun_maps(points, scene, light, settings, seed, frame)
-    if any(light.type != "sun" for light in scene.lights):
+    if any(light.shadow in ISM_PROJECTIONS for light in scene.lights):
         with times("shadow.ism"):
             out.update({k: LightMaps(maps) for k, maps in ism_atlas(points, scene, settings, seed, frame).items()})
     return out

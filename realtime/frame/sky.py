@@ -1,7 +1,7 @@
 """The environment on the device: its radiance by direction, its light on a surface by the split sum, and the
 tables that split needs.
 
-Radiance: the lat-long map of :func:`shared_scene.lights.environment_latlong` (Mitsuba's ``envmap`` layout: row v
+Radiance: the lat-long map of :meth:`shared_scene.lights.EnvironmentLight.latlong` (Mitsuba's ``envmap`` layout: row v
 at polar angle ``θ = π v / (H − 1)`` from +y, column u at azimuth ``φ = 2π (u + ½) / W``), looked up bilinearly,
 wrapping in φ (:func:`latlong_lookup`).
 
@@ -36,7 +36,7 @@ import numpy as np
 from shared_scene.backend import array_module
 from shared_scene.bsdf import MIN_ALPHA, ggx_d, principled_lobes
 from shared_scene.field import device_points
-from shared_scene.lights import environment_latlong, latlong_directions
+from shared_scene.lights import latlong_directions
 from shared_scene.scene import Scene
 
 from .shading import shading_frame
@@ -108,7 +108,7 @@ def sky_of(scene: Scene, folder: Path = Path(".")) -> Sky:
 
 @lru_cache(maxsize=4)
 def _sky(environment, folder: Path) -> Sky:
-    radiance = environment_latlong(environment, folder)
+    radiance = environment.latlong(folder)
     h, w = radiance.shape[:2]
     texels = device_points(radiance.reshape(-1, 3))
     return Sky(texels, (w, h), prefilter(texels, (w, h)), bool(np.any(radiance > 0.0)))

@@ -8,17 +8,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..lights import GradientSky, Spot, Sun
 from ..scene import Box as FogBox
-from ..scene import (
-    Camera,
-    Fog,
-    GradientSky,
-    Instance,
-    Motion,
-    Scene,
-    Spot,
-    Sun,
-)
+from ..scene import Camera, Fog, Instance, Motion, Scene
 from .lion import LION_BOX, LION_NECK_BOTTOM, lion_model
 from .mech import mech_model
 from .props import PEDESTAL_TOP, critter_model, ground_model, pedestal_model, rock_model

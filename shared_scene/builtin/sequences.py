@@ -13,8 +13,9 @@ import math
 
 import numpy as np
 
+from ..lights import GradientSky
 from ..primitives import Biscuit, EditBase, Stroke, rotation_matrix
-from ..scene import Camera, GradientSky, Instance, Model, Motion, Scene
+from ..scene import Camera, Instance, Model, Motion, Scene
 from ..timeline import CameraKey, CameraPath, EditKey, EditTrack
 from .lion import CHIN_CENTRE, LION_BOX, LOWER_JAW_CENTRE, MOUTH_CENTRE, lion_model
 from .props import critter_model, rock_model

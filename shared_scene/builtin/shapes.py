@@ -9,19 +9,13 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..lights import GradientSky, Sun
 from ..primitives import (
     EditBase,
     Ellipsoid,
     Stroke,
 )
-from ..scene import (
-    Camera,
-    GradientSky,
-    Instance,
-    Model,
-    Scene,
-    Sun,
-)
+from ..scene import Camera, Instance, Model, Scene
 
 SIDECAR_THRESHOLD = 256  # models with more edits than this are saved to a .npz sidecar
 IDENTITY: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)

@@ -1,33 +1,44 @@
-"""The lights, one module per type with one small interface, defined once for both renderers:
-``incident(light, p) -> (direction towards the light, what a surface facing it receives)`` for the realtime shader,
-and ``emitter(light) -> dict``, the Mitsuba emitter of the ground truth. The gradient sky lives in :mod:`.sky`.
-"""
+"""The lights, one module per type behind one interface (:mod:`.base`: a category, a shadow projection, a fog
+sampling, ``incident``, ``rays``, ``emitter``, ``cone``), each owning its scene-file record, its realtime profile
+and its Mitsuba emitter, defined once for both renderers: :mod:`.sun`, :mod:`.spot`, :mod:`.point`, and the
+environment's types in :mod:`.environment`. A new light type is a module here and one entry in :data:`AnyLight`."""
 
 from __future__ import annotations
 
-from . import point, spot, sun
-from .sky import environment_latlong, gradient_sky_radiance, latlong_directions
-from .spot import spot_falloff
+from typing import Annotated
 
-MODULES = {"sun": sun, "spot": spot, "point": point}
+from pydantic import Field
 
+from .base import Category, FogSampling, Light, ShadowProjection, require_implemented
+from .environment import (
+    ConstantEnvironment,
+    Environment,
+    EnvironmentLight,
+    EnvironmentMap,
+    GradientSky,
+    latlong_directions,
+)
+from .point import Point
+from .spot import Spot, spot_falloff
+from .sun import Sun
 
-def incident(light, p):
-    """:func:`incident` of the light's own module."""
-    return MODULES[light.type].incident(light, p)
-
-
-def emitter(light) -> dict:
-    """:func:`emitter` of the light's own module."""
-    return MODULES[light.type].emitter(light)
-
+AnyLight = Annotated[Sun | Spot | Point, Field(discriminator="type")]  # a record of Scene.lights
 
 __all__ = [
-    "MODULES",
-    "emitter",
-    "environment_latlong",
-    "gradient_sky_radiance",
-    "incident",
+    "AnyLight",
+    "Category",
+    "ConstantEnvironment",
+    "Environment",
+    "EnvironmentLight",
+    "EnvironmentMap",
+    "FogSampling",
+    "GradientSky",
+    "Light",
+    "Point",
+    "ShadowProjection",
+    "Spot",
+    "Sun",
     "latlong_directions",
+    "require_implemented",
     "spot_falloff",
 ]
