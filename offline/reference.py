@@ -25,6 +25,7 @@ import numpy as np
 from shared_scene.errors import ClaybenchError
 from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, stage_image, stage_names, stage_prefix
+from shared_scene.layers import FOG, RADIANCE, direct
 from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
@@ -160,11 +161,11 @@ def stages(scene: Scene, folder: Path, max_depth: int) -> dict[str, tuple[Isolat
     The reference renders the radiance so; the others are their expectations, estimated in one pass by
     :mod:`offline.one_bounce` (tests/test_offline.py renders each so and compares)."""
     fog = scene.fog is not None
-    out = {"radiance": (Isolate(), max_depth)}
+    out = {RADIANCE: (Isolate(), max_depth)}
     for key in emitters(scene, folder):
-        out[f"direct.{key}"] = (Isolate(lights=(key,), fog_albedo=0.0 if fog else None), 2)
+        out[direct(key)] = (Isolate(lights=(key,), fog_albedo=0.0 if fog else None), 2)
     if fog:
-        out["fog"] = (Isolate(bsdf=BLACK, hide_emitters=True), 2)
+        out[FOG] = (Isolate(bsdf=BLACK, hide_emitters=True), 2)
     return out
 
 
@@ -286,10 +287,10 @@ def merge_passes(passes: list[SeedPass], prepared: Prepared, settings, source, w
     """The reference set of the passes of every seed, in seed order: each stage's mean and the variance of that mean
     (:func:`offline.render.mean_and_variance`)."""
     spp, runs = settings.spp, [p.one_bounce for p in passes]
-    refs = {"radiance": mean_and_variance([p.radiance for p in passes], spp)}
-    refs.update({f"direct.{key}": mean_and_variance([r.direct[key] for r in runs], spp) for key in runs[0].direct})
+    refs = {RADIANCE: mean_and_variance([p.radiance for p in passes], spp)}
+    refs.update({direct(key): mean_and_variance([r.direct[key] for r in runs], spp) for key in runs[0].direct})
     if prepared.scene.fog is not None:
-        refs["fog"] = mean_and_variance([r.fog for r in runs], spp)
+        refs[FOG] = mean_and_variance([r.fog for r in runs], spp)
     ao = mean_and_variance([r.ao for r in runs], spp)
     aovs, aov_variance = aov_mean_and_variance([r.aovs for r in runs], spp)
     return ReferenceSet(

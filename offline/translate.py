@@ -18,6 +18,7 @@ import mitsuba as mi
 import numpy as np
 
 from shared_scene.errors import ClaybenchError
+from shared_scene.layers import ENVIRONMENT, light_key
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Scene
 
@@ -54,12 +55,12 @@ def sensor(camera: Camera, spp: int, seed: int = 0) -> dict:
 
 
 def emitters(scene: Scene, folder: Path) -> dict:
-    """The Mitsuba emitters of the scene's lights and environment, by key (``light_<i>``, ``environment``)."""
+    """The Mitsuba emitters of the scene's lights and environment, by emitter key (:mod:`shared_scene.layers`)."""
     mitsuba_variant()
-    out = {f"light_{i}": light.emitter() for i, light in enumerate(scene.lights)}
+    out = {light_key(i): light.emitter() for i, light in enumerate(scene.lights)}
     environment = scene.environment.emitter(folder)
     if environment is not None:
-        out["environment"] = environment
+        out[ENVIRONMENT] = environment
     return out
 
 

@@ -9,41 +9,31 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import drjit as dr
 import numpy as np
 
-from shared_scene.backend import array_module
 from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, stage_prefix
 from shared_scene.scene import Scene
 
-from .frame.ao import ScreenView, ambient_occlusion
-from .frame.environment import environment_light
-from .frame.fog import Medium, fog_layer
-from .frame.shading import direct_light
-from .frame.shadows import light_maps, visibilities, visibility_planes
+from .frame import STAGES, Stage
+from .frame.driver import run_frame
+from .frame.fog import Medium
 from .frame.sky import sky_of
-from .frame.sky_probes import sky_probes
-from .frame.surface import Surface, to_numpy
-from .frame.voxels import voxel_cascades
+from .frame.surface import to_numpy
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
-from .splat import SplatScene, splat
-from .stage_times import StageTimes
-
-_m = array_module()
-Float, Array3f = _m.Float, _m.Array3f
+from .splat import SplatScene
 
 VISIBILITY = "V.light_"  # EXR plane of a light's visibility: V.light_<i>
 
 
 @dataclass(frozen=True)
 class Frames:
-    """``runs`` gbuffers of one frame, each run's light layers (:func:`light_layers`: ``radiance``,
-    ``direct.light_<i>``, ``direct.environment``, ``fog`` as (H, W, 3), ``AO`` as (H, W); none with lighting off)
-    and what ``frame.json`` records of them (:func:`frame_meta`, and ``timing_ms``: per run, the milliseconds of
-    each stage, :mod:`realtime.stage_times`; the first run's include kernel compilation)."""
+    """``runs`` gbuffers of one frame, each run's light layers (the stages' layers, :mod:`realtime.frame`:
+    ``radiance``, ``direct.light_<i>``, ``direct.environment``, ``fog`` as (H, W, 3), ``AO`` as (H, W); none with
+    lighting off) and what ``frame.json`` records of them (:func:`frame_meta`, and ``timing_ms``: per run, the
+    milliseconds of each stage's timers, :mod:`realtime.stage_times`; the first run's include kernel compilation)."""
 
     runs: list[GBuffer]
     meta: dict
@@ -81,11 +71,12 @@ def render_frames(
     frame: int = 0,
     points: SplatScene | None = None,
     folder: Path = Path("."),
+    stages: tuple[Stage, ...] = STAGES,
 ) -> Frames:
     """``runs`` gbuffers of frame ``frame``, the scene at its instant ``frame · frame_dt`` (:meth:`Scene.at`),
     seeds ``seed`` … ``seed + runs - 1``, splatted from ``points`` (built from the scene at that instant when not
-    given), and with lighting each run's light layers (:func:`light_layers`); an environment map is read from
-    ``folder``."""
+    given), and with lighting each run's light layers from ``stages`` (:func:`.frame.driver.run_frame`); an
+    environment map is read from ``folder``."""
     t = frame * settings.frame_dt
     original, scene = scene, scene.at(t)  # what is drawn is the instant; the record names the scene asked for
     if points is None:
@@ -94,84 +85,19 @@ def render_frames(
     sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
     gbuffers, layers, seen, timing = [], [], [], []
     for k in range(runs):
-        times = StageTimes()
-        with times("splat"):
-            gbuffers.append(splat(points, scene, settings, seed + k, frame))
+        run = run_frame(points, scene, settings, seed + k, frame, medium=medium, sky=sky, stages=stages)
         if settings.lighting:
-            run_layers, planes = light_layers(
-                gbuffers[-1], points, scene, settings, sky, medium, seed + k, frame, times
-            )
-            layers.append(layer_images(run_layers, gbuffers[-1].shape))
-            seen.append(planes)
-        gbuffers[-1] = gbuffers[-1].without_device()
-        timing.append(times.ms)
+            layers.append(layer_images(run.layers, run.gbuffer.shape))
+            seen.append(run.products.get("shadow.planes", {}))
+        gbuffers.append(run.gbuffer.without_device())
+        timing.append(run.timing_ms)
     meta = frame_meta(original, points, settings, seed, runs, frame)
     return Frames(gbuffers, {**meta, "timing_ms": timing}, layers=layers, visibility=seen if any(seen) else [])
 
 
-def light_layers(gb, points, scene, settings, sky, medium, seed: int, frame: int, times: StageTimes):
-    """One run's light layers as device images over its H·W pixels (Array3f, ``AO`` a Float: :func:`layer_images`
-    reads them back), and each shadowed light's visibility plane:
-
-    - ``direct.light_<i>``: each light's direct light with its shadow maps' visibility (:mod:`.frame.shading`);
-    - with ``ao``: ``AO`` and ``direct.environment``, the sky's light through AO rays, voxel cascades and the split
-      sum, and the sky behind empty pixels (:mod:`.frame.ao`, :mod:`.frame.environment`);
-    - in fog: ``fog``, the single scattering (:mod:`.frame.fog`);
-    - ``radiance``: their sum."""
-    with times("surface"):
-        surface = Surface.of(gb)
-    drawn = surface.count > 0  # with nothing drawn, only the sky and the fog remain
-    maps = light_maps(points, scene, settings, seed, frame, times) if settings.shadows else {}
-    visibility = visibilities(surface, maps, settings, seed, frame, times) if drawn else {}
-    with times("shading"):
-        images = direct_light(surface, scene, visibility, medium) if drawn else _dark(scene, surface)
-    cascades = None
-    sky_fog = sky is not None and sky.emits and medium is not None
-    if sky is not None:
-        if settings.ao_trace != "zbuffer" or sky_fog:
-            with times("ao.voxels"):
-                cascades = voxel_cascades(
-                    points, scene, settings.ao_cascades, settings.ao_cascade_size, settings.ao_distance,
-                    frame * settings.frame_dt,
-                )  # fmt: skip
-        occlusion = None
-        with times("ao"):
-            images["AO"] = dr.zeros(Float, surface.shape[0] * surface.shape[1])
-            if drawn:
-                view = ScreenView.of(surface, scene, settings, seed, frame)
-                far = cascades if settings.ao_trace != "zbuffer" else None
-                occlusion = ambient_occlusion(surface, view, settings, far, sky, medium, seed, frame)
-                images["AO"] = surface.image(occlusion.ao)
-        if sky.emits:
-            with times("environment"):
-                env = environment_light(surface, scene, sky, occlusion, medium, settings, seed, frame)
-                images["direct.environment"] = env
-                images["radiance"] = images["radiance"] + env
-    if medium is not None:
-        probes = None
-        if sky_fog:
-            with times("fog.sky_probes"):
-                probes = sky_probes(scene, medium, sky, cascades, settings, seed, frame)
-        with times("fog"):
-            images["fog"] = fog_layer(surface, scene, medium, settings, maps, seed, frame, probes)
-            images["radiance"] = images["radiance"] + images["fog"]
-            dr.eval(images["radiance"])
-    planes = {}
-    if drawn and visibility:
-        with times("shadow.planes"):
-            planes = visibility_planes(visibility, surface)
-    return images, planes
-
-
 def layer_images(images: dict, shape: tuple[int, int]) -> dict[str, np.ndarray]:
-    """:func:`light_layers`' device images read back: (H, W, 3), and ``AO`` (H, W)."""
+    """A run's device layers read back: (H, W, 3), and a plane (``AO``) (H, W)."""
     return {name: to_numpy(v, shape) for name, v in images.items()}
-
-
-def _dark(scene: Scene, surface: Surface) -> dict:
-    """Every light's layer and the radiance as black device images (nothing drawn)."""
-    black = dr.zeros(Array3f, surface.shape[0] * surface.shape[1])
-    return {**{f"direct.light_{k}": black for k in range(len(scene.lights))}, "radiance": black}
 
 
 def instance_voxels(scene: Scene, points: SplatScene) -> list[float]:

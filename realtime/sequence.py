@@ -17,23 +17,19 @@ from pathlib import Path
 import drjit as dr
 import numpy as np
 
-from shared_scene.backend import array_module
+from shared_scene.layers import AO, RADIANCE
 from shared_scene.scene import Scene
 
+from .frame import STAGES, Stage
+from .frame.driver import FrameRun, run_frame
 from .frame.fog import Medium
 from .frame.sky import sky_of
-from .frame.taa import FrameState, Geometry, pack, temporal_resolve
-from .frames import layer_images, light_layers
+from .frame.taa import FrameState
+from .frames import layer_images
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
-from .splat import SplatScene, splat
-from .splat.view import View
-from .stage_times import StageTimes
-
-Array3f = array_module().Array3f
-
-ACCUMULATED = ("direct", "direct.environment", "fog", "AO")  # the histories kept apart with taa_layers
+from .splat import SplatScene
 
 
 @dataclass(frozen=True)
@@ -90,9 +86,11 @@ def render_sequence(
     runs: int = 1,
     seed: int = 0,
     folder: Path = Path("."),
+    stages: tuple[Stage, ...] = STAGES,
 ) -> Iterator[SequenceFrame]:
-    """Frames 0 … ``frames − 1`` of ``scene``, ``runs`` independent runs each (module docstring), one
-    :class:`SequenceFrame` at a time; an environment map is read from ``folder``."""
+    """Frames 0 … ``frames − 1`` of ``scene``, ``runs`` independent runs each (module docstring) through ``stages``
+    (:func:`.frame.driver.run_frame`, TAA the last), one :class:`SequenceFrame` at a time; an environment map is
+    read from ``folder``."""
     points = ScenePoints()
     states = [FrameState() for _ in range(runs)]
     sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
@@ -103,51 +101,32 @@ def render_sequence(
         medium = Medium.of(now, t) if settings.lighting and settings.fog else None
         out = SequenceFrame(f, t, now, [], [], [], [], [], [], rebuild, points.packed.point_total)
         for k, state in enumerate(states):
-            times = StageTimes()
-            with times("splat"):
-                gb = splat(points.packed, now, settings, seed + k, f)
-            raw = {}
-            if settings.lighting:
-                raw, _ = light_layers(gb, points.packed, now, settings, sky, medium, seed + k, f, times)
-            with times("taa"):
-                geometry = Geometry.of(gb, View.of(now, settings, seed + k, f), now, t)
-                resolved, reprojection = temporal_resolve(state, geometry, _accumulated(raw, settings), settings)
-            out.motion.append(_motion_image(reprojection, gb.shape))
-            out.history.append(_history_image(reprojection, gb.shape))
-            out.gbuffers.append(gb.without_device())
-            out.raw.append(layer_images(raw, gb.shape))
-            out.resolved.append(_composed(resolved, gb.shape))
-            out.timing_ms.append(times.ms)
+            run = run_frame(
+                points.packed, now, settings, seed + k, f, medium=medium, sky=sky, state=state, stages=stages
+            )
+            resolved, reprojection = run.products["taa"]
+            shape = run.gbuffer.shape
+            out.motion.append(_motion_image(reprojection, shape))
+            out.history.append(_history_image(reprojection, shape))
+            out.gbuffers.append(run.gbuffer.without_device())
+            out.raw.append(layer_images(run.layers, shape))
+            out.resolved.append(_composed(resolved, run, shape))
+            out.timing_ms.append(run.timing_ms)
         yield out
 
 
-def _rgba(image):
-    """A device image over the pixels (an Array3f, or a Float plane put in all three channels) as the RGBA image TAA
-    reads (:func:`realtime.frame.taa.pack`)."""
-    return pack(image if isinstance(image, Array3f) else Array3f(image, image, image))
-
-
-def _accumulated(raw: dict, settings: FrameSettings) -> dict:
-    """The layers TAA keeps histories of: the radiance, or with ``taa_layers`` its parts (:data:`ACCUMULATED`:
-    the direct light is the radiance less the sky's light and the fog) and the AO."""
-    if not raw:
-        return {}
-    if not settings.taa_layers:
-        return {"radiance": _rgba(raw["radiance"])}
-    parts = {name: raw[name] for name in ACCUMULATED[1:] if name in raw}
-    direct = raw["radiance"] - sum((v for k, v in parts.items() if k != "AO"), Array3f(0.0))
-    return {name: _rgba(image) for name, image in {"direct": direct, **parts}.items()}
-
-
-def _composed(resolved: dict, shape: tuple[int, int]) -> dict[str, np.ndarray]:
-    """The resolved RGBA layers as images, the radiance composed from its parts where they were accumulated
-    apart."""
+def _composed(resolved: dict, run: FrameRun, shape: tuple[int, int]) -> dict[str, np.ndarray]:
+    """The resolved RGBA layers as images: the radiance, or with ``taa_layers`` the radiance composed from the
+    resolved shares and every resolved layer the frame writes (``direct.environment``, ``fog``, ``AO``)."""
     out = {name: image.numpy().reshape(*shape, 4)[..., :3] for name, image in resolved.items()}
-    if "AO" in out:
-        out["AO"] = out["AO"][..., 0]
-    if "direct" in out:
-        out["radiance"] = out.pop("direct") + sum((v for k, v in out.items() if k != "AO"), 0.0)
-    return out
+    if RADIANCE in out:
+        return {RADIANCE: out[RADIANCE]}
+    composed = {name: out[name] for name in out if name in run.layers}
+    if AO in composed:
+        composed[AO] = composed[AO][..., 0]
+    if run.shares:
+        composed[RADIANCE] = sum(out[name] for name in run.shares)
+    return composed
 
 
 def _motion_image(reprojection, shape: tuple[int, int]) -> np.ndarray:

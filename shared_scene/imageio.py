@@ -9,6 +9,7 @@ from PIL import Image
 
 from .errors import ClaybenchError
 from .files import atomic_write
+from .layers import RADIANCE
 
 
 def linear_to_srgb(linear: np.ndarray) -> np.ndarray:
@@ -24,13 +25,13 @@ def write_png(path: Path, image: np.ndarray) -> None:
     atomic_write(Path(path), lambda tmp: Image.fromarray(np.ascontiguousarray(image)).save(tmp, format="PNG"))
 
 
-LIGHT_STAGE_PREFIXES = ("direct.", "fog")  # the light stages besides radiance, as the reference names them
+AOV_TRIPLES = ("albedo",)  # the RGB planes of a gbuffer or of the reference's AOVs: no light stage
 
 
 def stage_prefix(stage: str) -> str:
     """The channel prefix of a light stage: ``radiance`` is ``R G B``, any other stage ``<stage>.R …``; its variance
     inserts ``var.`` after the prefix."""
-    return "" if stage == "radiance" else f"{stage}."
+    return "" if stage == RADIANCE else f"{stage}."
 
 
 def stage_image(planes: dict[str, np.ndarray], stage: str, variance: bool = False) -> np.ndarray | None:
@@ -42,12 +43,16 @@ def stage_image(planes: dict[str, np.ndarray], stage: str, variance: bool = Fals
 
 
 def stage_names(planes: dict[str, np.ndarray]) -> list[str]:
-    """The light stages among ``planes``, in their order: ``radiance`` when ``R G B`` are there, and every
-    ``direct.<light>`` and ``fog`` (their ``var.`` planes and the AOVs are not stages)."""
-    names = ["radiance"] if {"R", "G", "B"} <= set(planes) else []
-    names += [
-        k[: -len(".R")] for k in planes if k.endswith(".R") and ".var." not in k and k.startswith(LIGHT_STAGE_PREFIXES)
-    ]
+    """The light stages among ``planes``, in their order: ``radiance`` when ``R G B`` are there, and every other
+    ``<stage>.R <stage>.G <stage>.B`` (:mod:`shared_scene.layers`); variances (a ``var`` part in the name) and the
+    AOVs (:data:`AOV_TRIPLES`) are not stages."""
+    names = [RADIANCE] if {"R", "G", "B"} <= set(planes) else []
+    for k in planes:
+        name = k[: -len(".R")]
+        if not k.endswith(".R") or name in AOV_TRIPLES or "var" in name.split("."):
+            continue
+        if {f"{name}.G", f"{name}.B"} <= set(planes):
+            names.append(name)
     return names
 
 

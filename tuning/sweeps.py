@@ -21,9 +21,11 @@ from comparisons.metrics import crop
 from comparisons.radiance import score_radiance
 from comparisons.score import ScoreSettings
 from offline.reference import ReferenceSet
+from realtime.frame import stage_ms
 from realtime.frames import render_frames
 from realtime.settings import FrameSettings
 from realtime.splat import SplatScene
+from shared_scene.layers import AO, ENVIRONMENT, FOG, direct
 from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
@@ -32,10 +34,10 @@ SWEEPS = {
     "keep": [0.25, 0.5, 1.0, 2.0],
     "jitter": [False, True],
 }
-LIGHT_SWEEPS = {  # setting: (the stage it moves, the timed stages it costs, its values)
-    "fog_samples": ("fog", ("fog",), [1, 2, 4]),
-    "ao_rays": ("AO", ("ao", "environment"), [1, 2, 4, 8]),
-    "ao_trace": ("AO", ("ao.voxels", "ao"), ["both", "cascades", "zbuffer"]),  # cascades on, only, off
+LIGHT_SWEEPS = {  # setting: (the layer it moves, the frame stages whose time it costs, its values)
+    "fog_samples": (FOG, (FOG,), [1, 2, 4]),
+    "ao_rays": (AO, (AO, direct(ENVIRONMENT)), [1, 2, 4, 8]),
+    "ao_trace": (AO, ("ao.voxels", AO), ["both", "cascades", "zbuffer"]),  # cascades on, only, off
 }
 SWEEP_RUNS = 2
 LIGHT_SWEEP_RUNS = 4  # the first run of a value compiles its kernels: its milliseconds are left out
@@ -108,12 +110,12 @@ def light_sweeps(scene: Scene, points: SplatScene, base, planes: dict, box, on_p
         rows = []
         for i, value in enumerate(values):
             frames, runs = sweep_runs(scene, points, base, setting, value, box, LIGHT_SWEEP_RUNS)
-            scores = {**score_radiance(runs, planes), "AO": score_ao(runs, planes)}
+            scores = {**score_radiance(runs, planes), AO: score_ao(runs, planes)}
             parts = scores[stage]["decomposition"]
-            ms = float(np.median([sum(t.get(k, 0.0) for k in timed) for t in frames.meta["timing_ms"][1:]]))
+            ms = float(np.median([stage_ms(t, timed, scene) for t in frames.meta["timing_ms"][1:]]))
             row = {"value": value, "bias2": parts["bias2"], "noise": parts["noise"], "ms": ms}
-            if stage == "AO" and "direct.environment" in scores:
-                sky = scores["direct.environment"]["decomposition"]
+            if stage == AO and direct(ENVIRONMENT) in scores:
+                sky = scores[direct(ENVIRONMENT)]["decomposition"]
                 row.update(sky_bias2=sky["bias2"], sky_noise=sky["noise"])
             rows.append(row)
             on_progress(f"sweeping {setting}", i + 1, len(values))

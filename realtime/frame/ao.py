@@ -37,6 +37,7 @@ import drjit as dr
 
 from shared_scene.backend import array_module
 from shared_scene.field import device_array
+from shared_scene.layers import AO
 from shared_scene.scene import Scene
 
 from ..sampling import mix, run_keys, uniform
@@ -45,6 +46,7 @@ from ..splat.view import View
 from .fog import Medium
 from .shading import shading_frame
 from .sky import Sky
+from .stage import FrameContext, Output, Stage
 from .surface import Surface
 from .voxels import VoxelCascades
 
@@ -157,3 +159,26 @@ def ambient_occlusion(
     out = AmbientOcclusion(ao, dr.block_sum(light, rays) / rays)
     dr.eval(out.ao, out.sky)
     return out
+
+
+class OcclusionStage(Stage):
+    """The ``AO`` layer and, for the environment's light, the occlusion of every covered pixel (0 where nothing is
+    drawn): the z-buffer near, the voxel cascades far where they were built and ``ao_trace`` marches them."""
+
+    name, timer = AO, "ao"
+
+    def layers(self, scene: Scene) -> tuple[str, ...]:
+        return (AO,)
+
+    def enabled(self, ctx: FrameContext) -> bool:
+        return ctx.settings.lighting and ctx.sky is not None
+
+    def run(self, ctx: FrameContext) -> Output:
+        surface, s = ctx.surface, ctx.settings
+        image = dr.zeros(Float, surface.shape[0] * surface.shape[1])
+        if not ctx.drawn:
+            return Output({AO: image})
+        view = ScreenView.of(surface, ctx.scene, s, ctx.seed, ctx.frame)
+        far = ctx.products.get("ao.voxels") if s.ao_trace != "zbuffer" else None
+        occlusion = ambient_occlusion(surface, view, s, far, ctx.sky, ctx.medium, ctx.seed, ctx.frame)
+        return Output({AO: surface.image(occlusion.ao)}, products=occlusion)

@@ -13,11 +13,13 @@ import drjit as dr
 
 from shared_scene.backend import array_module
 from shared_scene.field import opaque_vector
+from shared_scene.layers import AO, ENVIRONMENT, direct
 from shared_scene.scene import Scene
 
 from .ao import AmbientOcclusion
 from .fog import Medium, pixel_rays
 from .sky import Sky, directional_albedo
+from .stage import FrameContext, Output, Stage
 from .surface import Surface
 
 _m = array_module()
@@ -64,3 +66,22 @@ def _surface_light(surface: Surface, scene: Scene, sky: Sky, occlusion: AmbientO
         view = p - eye
         value *= medium.transmittance(eye, dr.normalize(view), dr.norm(view))
     return value
+
+
+class EnvironmentStage(Stage):
+    """The ``direct.environment`` layer, added to the radiance, where the environment emits."""
+
+    name, timer = direct(ENVIRONMENT), "environment"
+
+    def layers(self, scene: Scene) -> tuple[str, ...]:
+        return (self.name,)
+
+    def enabled(self, ctx: FrameContext) -> bool:
+        return ctx.settings.lighting and ctx.sky is not None and ctx.sky.emits
+
+    def run(self, ctx: FrameContext) -> Output:
+        occlusion = ctx.products.get(AO)
+        image = environment_light(
+            ctx.surface, ctx.scene, ctx.sky, occlusion, ctx.medium, ctx.settings, ctx.seed, ctx.frame
+        )
+        return Output({self.name: image}, image)

@@ -43,12 +43,14 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.fog import box_span
+from shared_scene.layers import FOG
 from shared_scene.lights import Category, FogSampling, require_implemented
 from shared_scene.scene import Scene
 
 from ..sampling import run_keys, uniform
 from ..splat.view import View
 from .cascades import scene_box
+from .stage import FrameContext, Output, Stage
 
 _m = array_module()
 Float, UInt32, Bool, Array3f = _m.Float, _m.UInt32, _m.Bool, _m.Array3f
@@ -295,3 +297,20 @@ def fog_layer(surface, scene: Scene, medium: Medium, settings, maps: dict, seed:
         total += sky_scattering(medium, probes, o, d, t0, t1, jitter, settings.fog_sky_steps)
     dr.eval(total)
     return total
+
+
+class FogStage(Stage):
+    """The ``fog`` layer, added to the radiance, where the scene has fog and it is on."""
+
+    name = timer = FOG
+
+    def layers(self, scene: Scene) -> tuple[str, ...]:
+        return (FOG,)
+
+    def enabled(self, ctx: FrameContext) -> bool:
+        return ctx.settings.lighting and ctx.medium is not None
+
+    def run(self, ctx: FrameContext) -> Output:
+        maps, probes = ctx.products.get("shadow.maps", {}), ctx.products.get("fog.sky_probes")
+        image = fog_layer(ctx.surface, ctx.scene, ctx.medium, ctx.settings, maps, ctx.seed, ctx.frame, probes)
+        return Output({FOG: image}, image)

@@ -65,6 +65,7 @@ def perspective_view(light: Light, resolution: int) -> MapView:
     """A perspective map of a local light with a cone (a spot): from its position along the cone's axis, over the
     cone and a margin."""
     d, half_angle = light.cone()
+    d = d / np.linalg.norm(d)
     return MapView.of_camera(
         Camera(
             position=light.position,

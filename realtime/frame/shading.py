@@ -17,9 +17,11 @@ import drjit as dr
 from shared_scene.backend import array_module
 from shared_scene.bsdf import principled_eval
 from shared_scene.field import opaque_vector
+from shared_scene.layers import direct, light_key
 from shared_scene.scene import Scene
 
 from .fog import Medium, surface_transmittance
+from .stage import FrameContext, Output, Stage
 from .surface import Surface
 
 _m = array_module()
@@ -40,9 +42,11 @@ def to_local(v, s, t, n):
     return Array3f(dr.dot(v, s), dr.dot(v, t), dr.dot(v, n))
 
 
-def direct_light(surface: Surface, scene: Scene, visibility: dict | None = None, medium: Medium | None = None) -> dict:
-    """``direct.light_<i>`` of each light and their sum ``radiance`` over the covered pixels of ``surface``, as
-    device images (:meth:`Surface.image`, 0 where nothing is drawn); ``visibility[k]`` multiplies light k where
+def direct_light(
+    surface: Surface, scene: Scene, visibility: dict | None = None, medium: Medium | None = None
+) -> tuple[dict, object]:
+    """``direct.light_<i>`` of each light over the covered pixels of ``surface`` and their sum, as device images
+    (:meth:`Surface.image`, 0 where nothing is drawn); ``visibility[k]`` multiplies light k where
     given (:func:`realtime.frame.shadows.visibilities`); in a ``medium``, so does what the fog leaves of the light on
     its way to the surface and on to the eye (:func:`realtime.frame.fog.surface_transmittance`)."""
     p, n = surface.p, surface.n
@@ -58,8 +62,25 @@ def direct_light(surface: Surface, scene: Scene, visibility: dict | None = None,
         if medium is not None:
             value *= surface_transmittance(medium, light, eye, p, towards)
         total += value
-        layers[f"direct.light_{k}"] = value
-    layers["radiance"] = total
+        layers[direct(light_key(k))] = value
     out = {name: surface.image(v) for name, v in layers.items()}
-    dr.eval(*out.values())
-    return out
+    total = surface.image(total)
+    dr.eval(*out.values(), total)
+    return out, total
+
+
+class DirectLight(Stage):
+    """The deferred direct light of every light, shadowed by the lights' visibility where looked up, in the fog
+    where there is one; black where nothing is drawn."""
+
+    name, timer = "direct", "shading"
+
+    def layers(self, scene: Scene) -> tuple[str, ...]:
+        return tuple(direct(light_key(k)) for k in range(len(scene.lights)))
+
+    def run(self, ctx: FrameContext) -> Output:
+        if not ctx.drawn:
+            black = dr.zeros(Array3f, ctx.surface.shape[0] * ctx.surface.shape[1])
+            return Output(dict.fromkeys(self.layers(ctx.scene), black), black)
+        layers, total = direct_light(ctx.surface, ctx.scene, ctx.products.get("shadow.lookup"), ctx.medium)
+        return Output(layers, total)

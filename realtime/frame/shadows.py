@@ -28,6 +28,7 @@ from .cascades import cascade_map, sun_cameras
 from .ism import PROJECTIONS as ISM_PROJECTIONS
 from .ism import ism_atlas
 from .shadow_map import ShadowMap, compare, pcf_taps, view_table
+from .stage import FrameContext, Output, Stage
 from .surface import Surface, to_numpy
 
 _m = array_module()
@@ -140,3 +141,48 @@ def visibilities(
 def visibility_planes(visibility: dict[int, object], surface: Surface) -> dict[int, np.ndarray]:
     """:func:`visibilities` as (H, W) images, 1 where nothing is drawn."""
     return {k: to_numpy(surface.image(v, 1.0), surface.shape) for k, v in visibility.items()}
+
+
+class ShadowMaps(Stage):
+    """Every light's shadow maps (:func:`light_maps`), timed per cascaded light and for the atlas."""
+
+    name, timer = "shadow.maps", None
+
+    def timers(self, scene: Scene) -> tuple[str, ...]:
+        lights = enumerate(scene.lights)
+        cascaded = [f"shadow.light_{k}" for k, light in lights if light.shadow == ShadowProjection.CASCADES]
+        return (*cascaded, "shadow.ism")
+
+    def enabled(self, ctx: FrameContext) -> bool:
+        return ctx.settings.lighting and ctx.settings.shadows
+
+    def run(self, ctx: FrameContext) -> Output:
+        return Output(products=light_maps(ctx.points, ctx.scene, ctx.settings, ctx.seed, ctx.frame, ctx.times))
+
+
+class ShadowLookup(Stage):
+    """Each shadowed light's visibility at the covered pixels (:func:`visibilities`), timed per light."""
+
+    name, timer = "shadow.lookup", None
+
+    def timers(self, scene: Scene) -> tuple[str, ...]:
+        return tuple(f"shadow.lookup_{k}" for k in range(len(scene.lights)))
+
+    def enabled(self, ctx: FrameContext) -> bool:
+        return ctx.drawn and "shadow.maps" in ctx.products
+
+    def run(self, ctx: FrameContext) -> Output:
+        maps = ctx.products["shadow.maps"]
+        return Output(products=visibilities(ctx.surface, maps, ctx.settings, ctx.seed, ctx.frame, ctx.times))
+
+
+class VisibilityPlanes(Stage):
+    """The lights' visibility as (H, W) images for the frame EXR (:func:`visibility_planes`)."""
+
+    name = timer = "shadow.planes"
+
+    def enabled(self, ctx: FrameContext) -> bool:
+        return bool(ctx.products.get("shadow.lookup"))
+
+    def run(self, ctx: FrameContext) -> Output:
+        return Output(products=visibility_planes(ctx.products["shadow.lookup"], ctx.surface))

@@ -34,6 +34,7 @@ from ..sampling import mix
 from .cascades import scene_box
 from .fog import Medium, to_infinity
 from .sky import Sky
+from .stage import FrameContext, Output, Stage
 from .voxels import VoxelCascades
 
 _m = array_module()
@@ -114,3 +115,18 @@ def sky_probes(scene, medium: Medium, sky: Sky, cascades: VoxelCascades | None, 
     c1 = tuple(dr.block_sum(value * (weight * Y1) * axis, rays) for axis in (d.y, d.z, d.x))
     dr.eval(c00, *c1)
     return SkyProbes(lo, hi, count, c00, c1)
+
+
+class SkyProbeStage(Stage):
+    """The sky probes of the fog, where the environment emits into it."""
+
+    name = timer = "fog.sky_probes"
+
+    def enabled(self, ctx: FrameContext) -> bool:
+        lit = ctx.settings.lighting and ctx.sky is not None
+        return lit and ctx.sky.emits and ctx.medium is not None
+
+    def run(self, ctx: FrameContext) -> Output:
+        cascades = ctx.products.get("ao.voxels")
+        probes = sky_probes(ctx.scene, ctx.medium, ctx.sky, cascades, ctx.settings, ctx.seed, ctx.frame)
+        return Output(products=probes)

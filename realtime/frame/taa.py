@@ -49,6 +49,7 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.field import device_array
+from shared_scene.layers import RADIANCE
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Scene
 
@@ -56,6 +57,7 @@ from ..points import octahedral_decode, octahedral_encode
 from ..settings import FrameSettings
 from ..splat.scene import apply, matrix_rows
 from ..splat.view import View
+from .stage import FrameContext, Output, Stage
 
 _m = array_module()
 Float, UInt32, UInt64, Int32, Bool = _m.Float, _m.UInt32, _m.UInt64, _m.Int32, _m.Bool
@@ -497,3 +499,32 @@ def temporal_resolve(state: FrameState, geometry: Geometry, layers: dict, settin
     fresh = [a for h in state.histories.values() for a in (h.colour, h.moments) if a is not None]
     dr.eval(*fresh, *(() if reprojection is None else (reprojection.mx, reprojection.my, reprojection.valid)))
     return out, reprojection
+
+
+def accumulated(ctx: FrameContext) -> dict:
+    """The layers TAA keeps histories of, as RGBA images (:func:`pack`): the radiance, or with ``taa_layers`` each
+    stage's share of it (by stage name) and every plane layer (``AO``), each a Float put in all three channels."""
+    if not ctx.layers:
+        return {}
+    if not ctx.settings.taa_layers:
+        return {RADIANCE: pack(ctx.layers[RADIANCE])}
+    planes = {name: image for name, image in ctx.layers.items() if not isinstance(image, Array3f)}
+    return {
+        **{name: pack(share) for name, share in ctx.shares.items()},
+        **{name: pack(Array3f(image, image, image)) for name, image in planes.items()},
+    }
+
+
+class TemporalStage(Stage):
+    """TAA over a sequence's run (:func:`temporal_resolve` of :func:`accumulated`, with or without lighting):
+    products (resolved RGBA layers, :class:`Reprojection` or None on the first frame)."""
+
+    name = timer = "taa"
+
+    def enabled(self, ctx: FrameContext) -> bool:
+        return ctx.state is not None
+
+    def run(self, ctx: FrameContext) -> Output:
+        view = View.of(ctx.scene, ctx.settings, ctx.seed, ctx.frame)
+        geometry = Geometry.of(ctx.gbuffer, view, ctx.scene, ctx.time)
+        return Output(products=temporal_resolve(ctx.state, geometry, accumulated(ctx), ctx.settings))

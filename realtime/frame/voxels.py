@@ -42,6 +42,7 @@ from ..points import decode
 from ..splat import SplatScene
 from ..splat.scene import InstancePoses
 from .cascades import box_corners, scene_box
+from .stage import FrameContext, Output, Stage
 
 _m = array_module()
 Float, UInt32, Int32, Bool, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Bool, _m.Array3f
@@ -178,3 +179,19 @@ def _mark(points, scene, t, words, segments, lo, voxel, size):
         index = ((cascade * size + UInt32(cell.z)) * size + UInt32(cell.y)) * size + UInt32(cell.x)
         ours = _inside(cell, size) & (dx < k) & (dy < k) & (dz < k)
         dr.scatter_reduce(dr.ReduceOp.Or, words, UInt32(1) << (index & 31), index >> 5, ours)
+
+
+class VoxelCascadeStage(Stage):
+    """The 1-bit voxel cascades, built where the AO rays march them or the sky's light reaches the fog."""
+
+    name = timer = "ao.voxels"
+
+    def enabled(self, ctx: FrameContext) -> bool:
+        if not (ctx.settings.lighting and ctx.sky is not None):
+            return False
+        return ctx.settings.ao_trace != "zbuffer" or (ctx.sky.emits and ctx.medium is not None)
+
+    def run(self, ctx: FrameContext) -> Output:
+        s = ctx.settings
+        cascades = voxel_cascades(ctx.points, ctx.scene, s.ao_cascades, s.ao_cascade_size, s.ao_distance, ctx.time)
+        return Output(products=cascades)

@@ -95,8 +95,9 @@ class Light(Record):
         """The Mitsuba emitter (a ``load_dict`` dictionary); it may need Mitsuba with a variant set."""
 
     def cone(self) -> tuple[np.ndarray, float] | None:
-        """(unit axis, half-angle in degrees) of the cone about ``position`` outside which the light emits nothing;
-        None where it emits in every direction."""
+        """(axis, half-angle in degrees) of the cone about ``position`` outside which the light emits nothing, the
+        axis as the record gives it (callers normalise it in their own precision); None where it emits in every
+        direction."""
         return None
 
 

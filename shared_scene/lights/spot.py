@@ -69,8 +69,7 @@ class Spot(Light):
         return local_rays(self.position, p)
 
     def cone(self) -> tuple[np.ndarray, float]:
-        d = np.asarray(self.direction, dtype=np.float64)
-        return d / np.linalg.norm(d), self.outer_angle
+        return np.asarray(self.direction, dtype=np.float64), self.outer_angle
 
     def emitter(self) -> dict:
         """The Mitsuba emitter; its ``to_world`` needs Mitsuba (with a variant set) at call time."""

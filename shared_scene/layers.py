@@ -1,0 +1,38 @@
+"""The names of the light layers both renderers write: each realtime layer is named after the reference stage that
+isolates it, and is scored against the reference stage of its name (:mod:`comparisons.radiance`).
+
+- :data:`RADIANCE`: the whole frame (EXR ``R G B``);
+- :func:`direct` of an emitter key: that emitter alone, one bounce, the fog attenuating but not scattering; the keys
+  are :func:`light_key` of ``Scene.lights[i]`` and :data:`ENVIRONMENT` (:func:`emitter_keys`);
+- :data:`FOG`: the fog's single scattering from every emitter;
+- :data:`AO`: ambient occlusion, a plane rather than a light.
+
+Any other name a stage writes is a layer too (EXR ``<name>.R …``), scored wherever a reference has a stage of it.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .scene import Scene
+
+RADIANCE = "radiance"
+FOG = "fog"
+AO = "AO"
+ENVIRONMENT = "environment"  # the emitter key of the environment
+
+
+def light_key(i: int) -> str:
+    """The emitter key of ``Scene.lights[i]``."""
+    return f"light_{i}"
+
+
+def direct(key: str) -> str:
+    """The layer of one emitter's direct light."""
+    return f"direct.{key}"
+
+
+def emitter_keys(scene: Scene) -> list[str]:
+    """The emitter keys of ``scene``: each light's, then the environment's where it emits."""
+    return [light_key(i) for i in range(len(scene.lights))] + ([ENVIRONMENT] if scene.environment.emits else [])
