@@ -1,4 +1,5 @@
-"""The Dreams-style realtime path in Dr.Jit: point clouds with LODs, the compute splatter, the frame.
+"""The Dreams-style realtime path in Dr.Jit: point clouds with LODs, the compute splatter, the frame as an ordered
+tuple of stages over one contract (:data:`realtime.frame.STAGES`, :mod:`realtime.frame.stage`).
 
 ``render_frames(scene, FrameSettings(...), runs) -> Frames``; ``build_points(scene)`` once per scene when several
 calls splat the same models; ``render_sequence(scene, FrameSettings(...), frames, runs)`` yields the frames of a

@@ -36,7 +36,7 @@ def raw_scatter_seconds(count: int, pixels: int, repeats: int = 5) -> list[float
 def lights_scene():
     """``head_1k`` under a sun, 4 spots around it and 2 point lights."""
     from shared_scene import builtin
-    from shared_scene.scene import Point, Spot, Sun
+    from shared_scene.lights import Point, Spot, Sun
 
     scene = builtin.get("head_1k")
     spots = tuple(

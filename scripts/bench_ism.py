@@ -4,7 +4,8 @@ atlas's time.
 Scene: ``head_1k`` under a sun, 4 spots and 2 point lights (:func:`bench_common.lights_scene`) at ``--width``. Per
 setting (``ism_holes`` × ``ism_points``, at ``ism_resolution`` 128, and 256 at the default count): ``--runs`` runs
 (seeds, so each draws its own subsets), scored by :func:`comparisons.shadows.shadow_scores` against the exact field
-(traced once: the gbuffers do not depend on the maps), averaged over the spots and over the point lights, beside
+(traced once: the gbuffers do not depend on the maps), averaged over the perspective maps (the spots) and over the
+dual paraboloids (the point lights), beside
 the sun's cascades (dense, 512²: the floor the scoring itself sets at this resolution, the main view's points and
 the exact march's lift disagreeing on the head's finest relief); and the
 median of ``shadow.ism`` (the atlas: sampling, splatting, hole filling) over the runs, in ms and in units of C (the
@@ -39,15 +40,17 @@ def main(argv=None) -> int:
 
     from comparisons.shadows import exact_lit, shadow_scores
     from realtime import FrameSettings, build_points, render_frames
+    from realtime.frame.ism import PROJECTIONS as ISM_PROJECTIONS
     from realtime.splat import SplatScene
     from shared_scene.backend import select
+    from shared_scene.lights import ShadowProjection
 
     c_ms = float(np.median(raw_scatter_seconds(5_000_000, 1280 * 720, repeats=7))) * 1e3
     scene = lights_scene()
     scene = scene.scaled(args.width / scene.camera.resolution[0])
     points = SplatScene.of(build_points(scene))
-    kinds = {k: light.type for k, light in enumerate(scene.lights) if light.type != "sun"}
-    sun = next(k for k, light in enumerate(scene.lights) if light.type == "sun")
+    kinds = {k: str(light.shadow) for k, light in enumerate(scene.lights) if light.shadow in ISM_PROJECTIONS}
+    sun = next(k for k, light in enumerate(scene.lights) if light.shadow == ShadowProjection.CASCADES)
     default = FrameSettings()
     configs = [(h, n, 128) for h in ("pull_push", "enlarge") for n in POINTS]
     configs += [(h, default.ism_points, 256) for h in ("pull_push", "enlarge")]
@@ -60,7 +63,7 @@ def main(argv=None) -> int:
         scores = shadow_scores(frames, scene, exact)
         row = {"holes": holes, "ism_points": count, "ism_resolution": res}
         row["sun"] = {key: scores[f"light_{sun}"][key] for key in ("leak", "over", "disagree")}
-        for kind in ("spot", "point"):
+        for kind in ISM_PROJECTIONS:
             s = [scores[f"light_{k}"] for k, t in kinds.items() if t == kind]
             row[kind] = {key: float(np.mean([x[key] for x in s])) for key in ("leak", "over", "disagree")}
         row["ism_ms"] = float(np.median([t["shadow.ism"] for t in frames.meta["timing_ms"]]))
@@ -68,13 +71,14 @@ def main(argv=None) -> int:
     title = (f"imperfect shadow maps, head_1k at {scene.camera.resolution[0]}x{scene.camera.resolution[1]}, "
              f"{len(kinds)} lights ({select().name}); C = {c_ms:.1f} ms")  # fmt: skip
     table = Table(title=title)
-    columns = [f"{k} {m} %" for k in ("spot", "point", "sun") for m in ("leak", "over")]
+    groups = (*ISM_PROJECTIONS, "sun")
+    columns = [f"{k} {m} %" for k in groups for m in ("leak", "over")]
     for col in ("holes", "points", "R", *columns, "ms", "in C"):
         table.add_column(col, justify="left" if col == "holes" else "right")
     for r in rows:
         table.add_row(
             r["holes"], f"{r['ism_points']:,}", str(r["ism_resolution"]),
-            *(f"{100 * r[k][m]:.2f}" for k in ("spot", "point", "sun") for m in ("leak", "over")),
+            *(f"{100 * r[k][m]:.2f}" for k in groups for m in ("leak", "over")),
             f"{r['ism_ms']:.1f}", f"{r['ism_ms'] / c_ms:.2f}",
         )  # fmt: skip
     Console(width=160).print(table)
