@@ -1,8 +1,9 @@
 """The scene format both renderers read, and the one definition of the SDF field.
 
-``load``/``save`` and the records live here (the lights' in :mod:`shared_scene.lights`, one interface for every
-type; the layer names both renderers write in :mod:`shared_scene.layers`) without Dr.Jit; the field (:mod:`shared_scene.field`,
-:mod:`shared_scene.sdf`) selects the Dr.Jit backend (:mod:`shared_scene.backend`) when first imported.
+``load``/``save`` and the records live here without Dr.Jit (the lights' in :mod:`shared_scene.lights`, one
+interface for every type; the layer names both renderers write in :mod:`shared_scene.layers`); the field
+(:mod:`shared_scene.field`, :mod:`shared_scene.sdf`) selects the Dr.Jit backend (:mod:`shared_scene.backend`) when
+first imported.
 """
 
 from .errors import ClaybenchError, SceneError

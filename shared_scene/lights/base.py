@@ -101,6 +101,16 @@ class Light(Record):
         return None
 
 
+def drjit_vectors():
+    """(``drjit``, the backend's Array3f), imported when a light's realtime profile is first evaluated: the records
+    load without Dr.Jit (:mod:`shared_scene`)."""
+    import drjit
+
+    from ..backend import array_module
+
+    return drjit, array_module().Array3f
+
+
 def require_implemented(light, k: int, what: str, declaration: str, implemented) -> None:
     """A :class:`ClaybenchError` naming ``lights[k]`` when it is not a :class:`Light` or its ``declaration``
     (``category``, ``shadow``, ``fog_sampling``) is none of the ``implemented`` ones of ``what`` uses it."""

@@ -6,12 +6,10 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
-import drjit as dr
 import numpy as np
 
-from ..backend import array_module
 from ..primitives import NonNegative, Vec3
-from .base import Category, FogSampling, Light, ShadowProjection
+from .base import Category, FogSampling, Light, ShadowProjection, drjit_vectors
 
 
 def local_rays(position, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -35,7 +33,7 @@ class Point(Light):
 
     def incident(self, p):
         """(unit direction from the points ``p`` towards the light, ``I · colour / d²``)."""
-        Array3f = array_module().Array3f
+        dr, Array3f = drjit_vectors()
         to_light = Array3f(*(float(v) for v in self.position)) - p
         d2 = dr.squared_norm(to_light)
         return to_light * dr.rsqrt(d2), Array3f(*(self.intensity * float(c) for c in self.colour)) / d2

@@ -8,13 +8,11 @@ from __future__ import annotations
 import math
 from typing import Annotated, ClassVar, Literal
 
-import drjit as dr
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..backend import array_module
 from ..primitives import Direction, NonNegative, Vec3
-from .base import Category, FogSampling, Light, ShadowProjection
+from .base import Category, FogSampling, Light, ShadowProjection, drjit_vectors
 from .point import local_rays
 
 
@@ -23,6 +21,7 @@ def spot_falloff(cos_theta, inner_deg: float, outer_deg: float):
     if isinstance(cos_theta, np.ndarray | float | int):
         theta = np.degrees(np.arccos(np.clip(cos_theta, -1.0, 1.0)))
         return np.clip((outer_deg - theta) / (outer_deg - inner_deg), 0.0, 1.0)
+    dr, _ = drjit_vectors()
     theta = dr.acos(dr.clip(cos_theta, -1.0, 1.0)) * (180.0 / math.pi)
     return dr.clip((outer_deg - theta) / (outer_deg - inner_deg), 0.0, 1.0)
 
@@ -57,7 +56,7 @@ class Spot(Light):
 
     def incident(self, p):
         """(unit direction from the points ``p`` towards the light, ``I · colour · falloff / d²``)."""
-        Array3f = array_module().Array3f
+        dr, Array3f = drjit_vectors()
         to_light = Array3f(*(float(v) for v in self.position)) - p
         d2 = dr.squared_norm(to_light)
         towards = to_light * dr.rsqrt(d2)

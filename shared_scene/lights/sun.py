@@ -5,12 +5,10 @@ from __future__ import annotations
 
 from typing import ClassVar, Literal
 
-import drjit as dr
 import numpy as np
 
-from ..backend import array_module
 from ..primitives import Direction, NonNegative
-from .base import Category, FogSampling, Light, ShadowProjection
+from .base import Category, FogSampling, Light, ShadowProjection, drjit_vectors
 
 
 class Sun(Light):
@@ -27,7 +25,7 @@ class Sun(Light):
 
     def incident(self, p):
         """(−direction normalised, E · colour), as Array3f literals that broadcast against ``p``."""
-        Array3f = array_module().Array3f
+        dr, Array3f = drjit_vectors()
         towards = -dr.normalize(Array3f(*(float(v) for v in self.direction)))
         return towards, Array3f(*(self.irradiance * float(c) for c in self.colour))
 
