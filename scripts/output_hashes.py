@@ -30,9 +30,11 @@ COMMANDS = {  # name: claybench arguments (the output folder is appended)
     "score": ["score", "tiny", "--runs", "2", "--spp", "4", "--seeds", "2", "--mesh-factor", "0.5", "--scale", "0.125"],
     "sequence": ["sequence", "seq_disocclusion", "--frames", "4", "--runs", "2", "--modes", "clamp,geometric",
                  "--reference", "--spp", "4", "--seeds", "2", "--mesh-factor", "0.5", "--scale", "0.125"],
-    "tune": ["tune", "tiny", "--budget-ms", "1000", "--trials", "3", "--sampler", "grid", "--frames", "3",
-             "--warmup", "1", "--spp", "4", "--scale", "0.125", "--mesh-factor", "0.5"],
+    "tune": ["tune", "tiny", "--budget-ms", "1000", "--trials", "4", "--sampler", "grid", "--frames", "3",
+             "--warmup", "1", "--spp", "4", "--scale", "0.125", "--mesh-factor", "0.5", "--space", "{space}"],
 }  # fmt: skip
+SPACE = {"parameters": {"taa": {"kind": "choice", "choices": ["clamp", "geometric"]},
+                        "ao_rays": {"kind": "choice", "choices": [1, 4]}}}  # fmt: skip
 MEASURED = re.compile(r"(^|_)(ms|s|seconds|time_s|timing|timing_ms|host|hosts|date|elapsed|wall|duration)$|_ms$")
 NUMBER = re.compile(r"-?\d+(\.\d+)?([eE][-+]?\d+)?")
 
@@ -57,9 +59,14 @@ def file_hash(path: Path) -> str:
 
 
 def run_all(out: Path, claybench: str) -> None:
+    """Every command of :data:`COMMANDS` into ``out``, the tune over the small grid :data:`SPACE`."""
     env = {**os.environ, "CLAYBENCH_CACHE": str(out / "cache")}
+    space = out / "inputs" / "space.json"
+    space.parent.mkdir(parents=True)
+    space.write_text(json.dumps(SPACE))
     for name, args in COMMANDS.items():
         print(f"running {name} ...", flush=True)
+        args = [a.replace("{space}", str(space)) for a in args]
         subprocess.run([claybench, *args, "--out", str(out / name)], check=True, env=env, stdout=subprocess.DEVNULL)
 
 
