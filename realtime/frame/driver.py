@@ -22,7 +22,7 @@ from ..stage_times import StageTimes
 from . import STAGES
 from .fog import Medium
 from .sky import Sky
-from .stage import FrameContext, Output, Stage
+from .stage import FrameContext, Stage
 from .surface import Surface
 
 LIGHT_CATEGORIES = (Category.DIRECTIONAL, Category.LOCAL)  # of Scene.lights; the environment is Scene.environment
@@ -66,19 +66,20 @@ def run_frame(
     ctx = FrameContext(scene, settings, seed, frame, points, gbuffer, surface, medium, sky, times, state)
     for stage in stages:
         if stage.enabled(ctx):
-            ctx = ctx.after(stage.name, _timed(stage, ctx))
+            ctx = _timed(stage, ctx)
     return FrameRun(gbuffer, dict(ctx.layers), tuple(ctx.shares), ctx.products, times.ms)
 
 
-def _timed(stage: Stage, ctx: FrameContext) -> Output:
-    """``stage.run(ctx)``, timed whole under its one timer, or in the parts it declares."""
+def _timed(stage: Stage, ctx: FrameContext) -> FrameContext:
+    """The context after ``stage`` ran on ``ctx`` (its share added to the radiance within its time), timed whole
+    under its one timer, or in the parts it declares."""
     declared = stage.timers(ctx.scene)
     if declared == (stage.timer,):
         with ctx.times(stage.timer):
-            return stage.run(ctx)
+            return ctx.after(stage.name, stage.run(ctx))
     before = set(ctx.times.ms)
-    out = stage.run(ctx)
+    after = ctx.after(stage.name, stage.run(ctx))
     undeclared = sorted(set(ctx.times.ms) - before - set(declared))
     if undeclared:
         raise RuntimeError(f"frame stage {stage.name!r} timed {', '.join(undeclared)}, which it does not declare")
-    return out
+    return after

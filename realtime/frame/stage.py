@@ -19,10 +19,13 @@ A new stage is one module defining its stage, one entry in ``STAGES`` and its se
 from __future__ import annotations
 
 import dataclasses
+from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import TYPE_CHECKING
+
+import drjit as dr
 
 from shared_scene.layers import RADIANCE
 
@@ -72,12 +75,13 @@ class FrameContext:
         return self.surface is not None and self.surface.count > 0
 
     def after(self, name: str, out: Output) -> FrameContext:
-        """This context with stage ``name``'s output added."""
+        """This context with stage ``name``'s output added, its share to the radiance (evaluated)."""
         layers, shares = dict(self.layers), dict(self.shares)
         layers.update(out.layers)
         if out.share is not None:
             shares[name] = out.share
             layers[RADIANCE] = out.share if RADIANCE not in layers else layers[RADIANCE] + out.share
+            dr.eval(layers[RADIANCE])
         return dataclasses.replace(
             self,
             products=MappingProxyType({**self.products, name: out.products}),
@@ -96,7 +100,7 @@ class Output:
     products: object | None = None
 
 
-class Stage:
+class Stage(ABC):
     """The base of a frame stage (module docstring): one timer, no layers, enabled with lighting."""
 
     name: str
@@ -111,5 +115,6 @@ class Stage:
     def enabled(self, ctx: FrameContext) -> bool:
         return ctx.settings.lighting
 
+    @abstractmethod
     def run(self, ctx: FrameContext) -> Output:
-        raise NotImplementedError(f"frame stage {self.name!r} has no run()")
+        """The stage's work on ``ctx`` (module docstring)."""
