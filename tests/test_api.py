@@ -58,7 +58,7 @@ def test_every_edit_column_changes_the_cache_key(column, value):
 
 def test_the_environment_maps_bytes_change_the_cache_key(tmp_path):
     from shared_scene.imageio import write_exr
-    from shared_scene.scene import EnvironmentMap
+    from shared_scene.lights import EnvironmentMap
 
     scene = TINY.model_copy(update={"environment": EnvironmentMap(path="sky.exr")})
     keys = []
