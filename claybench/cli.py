@@ -252,7 +252,7 @@ def gt(
 ) -> None:
     """Render Mitsuba ground truth: radiance, AO and AOVs with per-pixel variance, as EXR plus PNG previews."""
     from offline import ReferenceSettings
-    from tuning.executors import executor
+    from shared_scene.executors import executor
 
     from . import pipeline
 

@@ -128,7 +128,7 @@ def ground_truth(
 ) -> ReferenceSet:
     """The reference set of ``scene`` (``source`` names it in errors, ``folder`` holds its sidecars), written to
     ``out_dir`` (:mod:`offline.io`), which becomes its ``source``; refused before its first pass beyond ``limits``;
-    its seeds spread over the ``executor``'s workers when given (:mod:`tuning.executors`)."""
+    its seeds spread over the ``executor``'s workers when given (:class:`shared_scene.executors.Executor`)."""
     check_targets([Path(out_dir) / name for name in REFERENCE_OUTPUTS], overwrite)
     reference = render_reference(
         scene, settings, folder, source, _progress(listen), lambda plan: listen(ReferencePlanned(plan)),

@@ -2,8 +2,9 @@
 
 The ground truth of each frame's instant is rendered once and cached (:func:`claybench.sequence.frame_references`);
 every trial renders the sequence at that resolution and is scored against it (:mod:`tuning.objective`), where the
-executor runs it (:mod:`tuning.executors`); the study and each trial's result are kept in the output folder, so a tune
-stopped at any point continues when run again (:mod:`tuning.search`). The outputs are :mod:`tuning.report`'s.
+executor runs it (:mod:`shared_scene.executors`); the study and each trial's result are kept in the output folder,
+so a tune stopped at any point continues when run again (:mod:`tuning.search`). The outputs are
+:mod:`tuning.report`'s.
 """
 
 from __future__ import annotations
@@ -14,8 +15,8 @@ import numpy as np
 
 from offline import ReferenceSettings
 from shared_scene import Scene
+from shared_scene.executors import executor
 from shared_scene.files import check_targets
-from tuning.executors import executor
 from tuning.objective import Problem
 from tuning.report import OUTPUTS, write_outputs
 from tuning.search import TuneResult, tune

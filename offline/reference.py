@@ -23,6 +23,7 @@ import mitsuba as mi
 import numpy as np
 
 from shared_scene.errors import ClaybenchError
+from shared_scene.executors import Executor
 from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, stage_image, stage_names, stage_prefix
 from shared_scene.progress import Progress, silent
@@ -177,7 +178,7 @@ def render_reference(
     on_plan: Callable[[RenderPlan], None] | None = None,
     max_hours: float | None = None,
     memory_limit: int | None = None,
-    executor=None,
+    executor: Executor | None = None,
 ) -> ReferenceSet:
     """The reference set of ``scene`` (``source`` names it in errors; ``folder`` holds its sidecars): refused by
     field first when unsupported (:mod:`offline.support`), then meshed (cached; a job estimated above
@@ -185,9 +186,8 @@ def render_reference(
     (:meth:`Scene.at`) and ``settings.scale`` × its resolution, every stage over ``settings.seeds`` seeds of
     ``settings.spp`` samples, with AO and the AOVs. Before the first pass, ``on_plan`` gets the
     :class:`RenderPlan`; an estimate above ``max_hours`` is refused. ``on_progress(task, done, total)`` after each
-    mesh and each stage. With an ``executor`` (:mod:`tuning.executors`' interface: ``workers`` and ``map``), the
-    seeds are spread over its workers (:func:`render_seeds`) and merged here: the same seeds give the same set,
-    bit for bit."""
+    mesh and each stage. With an ``executor`` (:class:`shared_scene.executors.Executor`), the seeds are spread over
+    its workers (:func:`render_seeds`) and merged here: the same seeds give the same set, bit for bit."""
     timing: dict[str, float] = {}
     prepared = prepare(scene, settings, folder, source, on_progress, memory_limit, timing)
     with _clock(timing, "pilot_s"):

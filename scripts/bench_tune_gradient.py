@@ -47,8 +47,8 @@ def main(argv=None) -> int:
     from offline import ReferenceSettings
     from realtime import FrameSettings
     from shared_scene import builtin
+    from shared_scene.executors import LocalExecutor
     from tuning import gradient
-    from tuning.executors import LocalExecutor
     from tuning.objective import Problem, evaluate
     from tuning.search import tune
     from tuning.space import Parameter, SearchSpace

@@ -8,6 +8,7 @@ import json
 import re
 import subprocess
 import sys
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -105,6 +106,19 @@ def test_layers_import_forward_only():
             for imported in pattern.findall(path.read_text()):
                 if imported in rank and imported != package:
                     assert rank[imported] < level, f"{path.relative_to(ROOT)} imports {imported}"
+
+
+def test_the_executor_interface_lies_below_the_reference_that_uses_it():
+    """The reference types its executor with shared_scene's interface, which the local executor offers, and offline
+    neither imports nor names anything of tuning."""
+    from offline import render_reference
+    from shared_scene.executors import Executor, LocalExecutor
+
+    assert Executor in typing.get_args(typing.get_type_hints(render_reference)["executor"])
+    local = LocalExecutor()
+    assert isinstance(local, Executor) and list(local.map(abs, [-2, 3])) == [(0, 2), (1, 3)]
+    for path in (ROOT / "offline").rglob("*.py"):
+        assert "tuning" not in path.read_text(), path.relative_to(ROOT)
 
 
 class Log(list):

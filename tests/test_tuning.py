@@ -13,7 +13,7 @@ from offline import ReferenceSettings
 from realtime import FrameSettings
 from shared_scene import builtin
 from shared_scene.errors import ClaybenchError
-from tuning.executors import DaskExecutor, LocalExecutor
+from shared_scene.executors import DaskExecutor, LocalExecutor
 from tuning.objective import Problem
 from tuning.search import open_study, run_trial, tune
 from tuning.space import Parameter, SearchSpace, read_space

@@ -4,7 +4,8 @@ and the settings it recommends within a frame budget.
 - Samplers: NSGA-II (``"nsga2"``, Optuna's multi-objective default), TPE (``"tpe"``), or every point of the space's
   grid (``"grid"``, :meth:`SearchSpace.grid`, each queued as a trial). The first trial is always the space's base
   settings (the defaults), which the report sets beside the recommendation.
-- Trials are asked in batches of the executor's width, run there (:mod:`tuning.executors`), and told back.
+- Trials are asked in batches of the executor's width, run there (:mod:`shared_scene.executors`), and told back;
+  a worker renders and times its own trial, so each result carries the host that measured it (:mod:`tuning.objective`).
 - Resuming: the study is stored in SQLite beside the output (:data:`STUDY`), and every trial's result is cached
   under ``trials/<key>.json`` by the hash of the problem (scene, ground truth, frames, runs, seed) and the settings.
   A tune stopped at any point and run again continues from the trials it completed, and reruns none whose result

@@ -1,13 +1,13 @@
-"""Where trials run, behind one small interface: :meth:`Executor.map` yields ``(index, result)`` of ``fn(item)``
-as each finishes, in any order; :attr:`Executor.workers` says how many run at once.
+"""Where independent jobs run, behind one small interface (:class:`Executor`): :meth:`Executor.map` yields
+``(index, result)`` of ``fn(item)`` as each finishes, in any order; :attr:`Executor.workers` says how many run at once.
 
 - :class:`LocalExecutor`: in this process (``processes=0``, the default), or in a pool of spawned processes;
 - :class:`DaskExecutor`: a ``dask.distributed`` cluster at ``tcp://HOST:PORT``, or ``"local"`` for a
-  ``LocalCluster`` on this machine, through futures and ``as_completed``. A scheduler that does not answer within
-  :data:`CONNECT_SECONDS` is a :class:`ClaybenchError`, not a hang.
+  ``LocalCluster`` on this machine, through futures and ``as_completed`` (dask is imported only then). A scheduler
+  that does not answer within :data:`CONNECT_SECONDS` is a :class:`ClaybenchError`, not a hang.
 
-A worker renders and times its own trial, so each result carries the host that measured it
-(:mod:`tuning.objective`). The search (:mod:`tuning.search`) is the same whichever executor runs it.
+Its users: a reference set's seeds (:func:`offline.render_reference`) and a tune's trials (:mod:`tuning.search`);
+each job is a module-level function of a picklable item, so it runs the same whichever executor runs it.
 """
 
 from __future__ import annotations
@@ -15,14 +15,31 @@ from __future__ import annotations
 import multiprocessing
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Protocol, runtime_checkable
 
-from shared_scene.errors import ClaybenchError
+from .errors import ClaybenchError
 
 CONNECT_SECONDS = 10.0
 
 
+@runtime_checkable
+class Executor(Protocol):
+    """The interface every executor offers (module docstring)."""
+
+    workers: int
+
+    def map(self, fn: Callable, items: Iterable) -> Iterator[tuple[int, object]]:
+        """``(index, fn(item))`` for each of ``items``, as each finishes, in any order."""
+
+    def close(self) -> None:
+        """Release the workers."""
+
+    def describe(self) -> str:
+        """Where the jobs run, for messages."""
+
+
 class LocalExecutor:
-    """Trials in this process, or in ``processes`` spawned worker processes (each imports the project afresh)."""
+    """Jobs in this process, or in ``processes`` spawned worker processes (each imports the project afresh)."""
 
     def __init__(self, processes: int = 0):
         self.workers = max(1, processes)
@@ -48,7 +65,7 @@ class LocalExecutor:
 
 
 class DaskExecutor:
-    """Trials on a Dask cluster: ``address`` ``tcp://HOST:PORT`` of a running scheduler, or ``"local"`` for a
+    """Jobs on a Dask cluster: ``address`` ``tcp://HOST:PORT`` of a running scheduler, or ``"local"`` for a
     ``LocalCluster`` of ``local_workers`` single-threaded worker processes."""
 
     def __init__(self, address: str, local_workers: int = 2):
@@ -88,6 +105,6 @@ class DaskExecutor:
         return f"Dask at {self.address} ({self.workers} workers)"
 
 
-def executor(scheduler: str | None = None, processes: int = 0):
+def executor(scheduler: str | None = None, processes: int = 0) -> Executor:
     """The executor a command asks for: Dask at ``scheduler`` when given, else local."""
     return LocalExecutor(processes) if scheduler is None else DaskExecutor(scheduler)
