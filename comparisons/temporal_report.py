@@ -1,6 +1,6 @@
 """Figures and ``sequence_report.html`` for the scores over time of :mod:`comparisons.temporal`.
 
-The report is one self-contained page in the style of :mod:`comparisons.report`: the scores per mode (one
+The report is one self-contained page of :mod:`comparisons.html`: the scores per mode (one
 :class:`TemporalScores` per TAA mode or settings), the plots over the frames inlined as PNG, and the sequence's MP4
 inlined when it is under :data:`VIDEO_EMBED_BYTES`, else linked by its path relative to the page. Files are written
 under a temporary name and renamed (:mod:`shared_scene.files`); existing ones are replaced only when asked.
@@ -18,8 +18,8 @@ import numpy as np
 
 from shared_scene.files import atomic_write, check_targets
 
+from .html import page, png_figure, table
 from .plots import figure, figure_png
-from .report import page, png_figure, table
 from .temporal import TemporalScores
 
 REPORT = "sequence_report.html"

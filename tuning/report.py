@@ -14,8 +14,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from comparisons.html import page, png_figure, table
 from comparisons.plots import figure, figure_png
-from comparisons.report import page, png_figure, table
 from shared_scene.files import atomic_write
 
 from .search import TrialRecord, TuneResult
