@@ -38,6 +38,7 @@ from shared_scene.field.sizing import POINTS_BYTES_PER_BLOCK, estimated_blocks, 
 from shared_scene.files import check_targets
 from shared_scene.imageio import write_png
 from shared_scene.slices import PLANES, field_slice, slice_image
+from tuning.sweep_report import sweeps_appendix
 from tuning.sweeps import frame_sweeps
 
 from .events import (
@@ -184,10 +185,9 @@ def compare(
     scores = score(frames, reference, settings)
     if scene is not None:
         scores = dataclasses.replace(scores, shadows=shadow_scores(frames, scene))
-    if sweep is not None:
-        scores = dataclasses.replace(scores, sweeps=frame_sweeps(*sweep, reference, settings, _progress(listen)))
+    sweeps = {} if sweep is None else frame_sweeps(*sweep, reference, settings, _progress(listen))
     listen(Scored(scores))
-    written = write_scores(scores, out_dir, overwrite)
+    written = write_scores(scores, out_dir, overwrite, [sweeps_appendix(sweeps)])
     listen(Wrote(written))
     return written[1]
 

@@ -1,4 +1,5 @@
-"""Figures for the report, as PNG bytes: per-pixel error heatmaps with a colour bar, and setting sweeps.
+"""Figures for the reports, as PNG bytes: per-pixel error heatmaps with a colour bar, and the Agg figures every plot
+is drawn on (:func:`figure`, :func:`figure_png`).
 
 Matplotlib runs with the Agg backend (no display needed). Heatmaps show NaN (no value there) in grey.
 """
@@ -46,18 +47,4 @@ def heatmap(values: np.ndarray, title: str, unit: str, vmax: float | None = None
     ax.set_axis_off()
     bar = fig.colorbar(image, cax=fig.add_axes((0.83, 0.1, 0.03, 0.76)))
     bar.set_label(unit, fontsize=9)
-    return figure_png(plt, fig)
-
-
-def sweep_plot(rows: list[dict], setting: str, metrics: list[tuple[str, str]], title: str) -> bytes:
-    """One line per metric (key, label) of ``rows`` (dicts with ``value`` and the metrics) against ``setting``."""
-    plt, fig = figure(640, 360)
-    ax = fig.add_axes((0.1, 0.14, 0.62, 0.74))
-    xs = [r["value"] for r in rows]
-    for key, label in metrics:
-        ax.plot(xs, [r[key] for r in rows], marker="o", label=label)
-    ax.set_xlabel(setting)
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8)
     return figure_png(plt, fig)

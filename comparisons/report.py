@@ -3,13 +3,15 @@
 
 Sections: what was compared; the score tables; with radiance, a viewer (:func:`comparisons.html.viewer`) over
 realtime and reference; realtime and reference side by side: radiance drawn on canvases under the exposure slider,
-display images (albedo, normals) as PNG; the error heatmaps; the setting sweeps when there are any.
+display images (albedo, normals) as PNG; the error heatmaps; then the sections of the appendices a layer above adds
+(:class:`comparisons.io.Appendix`).
 """
 
 from __future__ import annotations
 
 import html
 import json
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -17,29 +19,15 @@ from shared_scene.imageio import linear_to_srgb, stage_image, stage_names
 
 from .geometry import vec
 from .html import image_png, linear_canvas, page, png_figure, table, viewer
-from .plots import heatmap, sweep_plot
+from .plots import heatmap
 
 VIEWER_PAIRS = 4  # realtime/reference pairs in the viewer, with the error image nine: one key each
 
 
-SWEEP_METRICS = (
-    ("holes", "holes (fraction)"),
-    ("extra", "extra (fraction)"),
-    ("depth_voxels", "depth error, mean |ΔZ| (voxels)"),
-    ("normal_degrees", "normal error, mean (degrees)"),
-    ("albedo_delta_e2000", "albedo ΔE2000, mean"),
-    ("splats", "kept splats"),
-    ("bias2", "bias² (stage, mean over pixels)"),
-    ("noise", "noise, variance per run (mean over pixels)"),
-    ("sky_bias2", "sky light bias² (direct.environment)"),
-    ("sky_noise", "sky light noise (direct.environment)"),
-    ("ms", "stage time (ms, median)"),
-)
-
-
-def render(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
+def render(scores: dict, images: dict, heatmaps: dict[str, bytes], appended: Sequence[tuple[str, str]] = ()) -> str:
     """The claybench report of ``scores`` (the scores.json document of :mod:`comparisons.score`), its images and
-    its error heatmaps (titled by :data:`comparisons.io.HEATMAPS`)."""
+    its error heatmaps (titled by :data:`comparisons.io.HEATMAPS`), then the ``appended`` (heading, inner HTML)
+    sections."""
     sections = [
         ("What was compared", _intro(scores)),
         ("Geometry: gbuffer against the reference AOVs", _geometry(scores["geometry"]["mean"])),
@@ -60,8 +48,7 @@ def render(scores: dict, images: dict, heatmaps: dict[str, bytes]) -> str:
     sections.append(("Side by side (the exposure slider applies to radiance)", _side_by_side(images)))
     maps = "".join(png_figure(data, title) for title, data in heatmaps.items())
     sections.append(("Error maps (run 0; grey: not defined there)", f"<div class='row'>{maps}</div>"))
-    for setting, rows in scores.get("sweeps", {}).items():
-        sections.append((f"Sweep: {setting}", _sweep(setting, rows)))
+    sections.extend(appended)
     return page("claybench: realtime against ground truth", sections, scores)
 
 
@@ -213,10 +200,3 @@ def _viewer(images: dict) -> str:
     both = ((run["coverage"] > 0) & (ref["coverage"] > 0))[..., None]
     error = np.where(both, np.abs(stage_image(run, "radiance") - stage_image(ref, "radiance")), 0.0)
     return viewer([*shown, ("|realtime − reference| radiance", error)])
-
-
-def _sweep(setting: str, rows: list[dict]) -> str:
-    metrics = [(key, label) for key, label in SWEEP_METRICS if key in rows[0]]
-    figures = "".join(png_figure(sweep_plot(rows, setting, [(key, label)], label), label) for key, label in metrics)
-    cols = [("value", setting, "{}")] + [(k, label, "{:.4g}") for k, label in metrics]
-    return f"<div class='row'>{figures}</div>" + table(rows, cols)

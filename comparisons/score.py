@@ -26,7 +26,7 @@ name (:mod:`comparisons.radiance`). The note says what the frame still lacks.
 - ``albedo_image``: ``mse``, ``rel_mse`` with ``rel_mse_epsilon``, ``smape`` with ``smape_epsilon``, ``psnr``,
   ``flip_ldr``, ``delta_e2000``, over ``pixels`` pixels (run 0, sRGB display values for PSNR, FLIP and ΔE);
 - ``crop``: ``[y0, y1, x0, x1]`` when the scores cover a crop, else null;
-- ``sweeps``: lists of rows (``setting``, ``value``, and the mean geometry scores flattened), when given.
+- then the sections a layer above adds (:class:`comparisons.io.Appendix`), each under its own key.
 
 Outputs (:mod:`comparisons.io`): ``scores.json``, ``report.html``, the heatmaps ``error_depth.png``,
 ``error_normal.png``, ``error_albedo.png`` and ``error_coverage.png``, and ``errors.exr`` (run 0: ``depth_voxels``,
@@ -91,7 +91,6 @@ class Scores:
     albedo_image: dict
     crop: Crop | None
     images: dict = field(repr=False)
-    sweeps: dict = field(default_factory=dict)
     radiance: dict = field(default_factory=dict)  # comparisons.radiance, when the frame carries light layers
     ao: dict = field(default_factory=dict)  # comparisons.ao, when the frame carries an AO plane
     shadows: dict = field(default_factory=dict)  # comparisons.shadows, when the scene was given and maps were used
@@ -116,9 +115,8 @@ class Scores:
             "ao": self.ao,
             "shadows": self.shadows,
             "crop": list(self.crop) if self.crop is not None else None,
-            "sweeps": self.sweeps,
         }
-        return _finite(_plain(doc))
+        return json_values(doc)
 
 
 def albedo_image_scores(run: dict, reference: dict) -> dict:
@@ -190,6 +188,11 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         ao=ao,
         note=LIT_NOTE if radiance else NOTE,
     )
+
+
+def json_values(value):
+    """``value`` as plain JSON values, recursively: numpy scalars and tuples as Python's, inf and NaN as null."""
+    return _finite(_plain(value))
 
 
 def _plain(value):

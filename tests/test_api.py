@@ -16,6 +16,7 @@ import pytest
 
 from claybench import events, pipeline
 from comparisons import ScoreSettings, score
+from comparisons.io import Appendix, write_scores
 from comparisons.shadows import shadow_scores
 from offline import ReferenceSettings
 from offline.io import read_reference
@@ -166,7 +167,9 @@ def test_scores_from_values_equal_scores_of_the_folders_read_back(pipeline_run):
     for name, plane in rendered.reference.channels().items():
         assert np.array_equal(plane, reference.channels()[name]), name
     from_folders = dataclasses.replace(score(frames, reference), shadows=shadow_scores(frames, TINY_VIEW)).to_json()
-    assert from_folders == json.loads((out / "first" / "scores.json").read_text())
+    written = json.loads((out / "first" / "scores.json").read_text())
+    assert written.pop("sweeps") == {}  # the pipeline's appendix (tuning.sweep_report), after the scores
+    assert from_folders == written
 
 
 def test_a_damaged_cached_reference_is_rendered_again(pipeline_run):
@@ -179,6 +182,23 @@ def test_a_damaged_cached_reference_is_rendered_again(pipeline_run):
         healed = pipeline.cached_reference(TINY, SMALL, listen=again)
     assert again.of(events.ReferenceRendered) and not again.of(events.ReferenceCached)
     assert np.array_equal(healed.channels()["R"], rendered.reference.channels()["R"])  # seeded: the same bits
+
+
+def test_an_appendix_follows_the_scores_that_know_nothing_of_it(pipeline_run, tmp_path):
+    """A layer above adds a section to a comparison's outputs: after the scores' keys in scores.json, as plain JSON,
+    and after the frame report's sections; a key the scores hold is refused before anything is written."""
+    out, _, log, _ = pipeline_run
+    (rendered,) = log.of(events.ReferenceRendered)
+    scores = score(read_frames(out / "first" / "realtime"), rendered.reference)
+    extra = Appendix("extra", {"x": np.float64(0.5), "y": (np.inf, 1)}, [("Extra", "<p id='extra'>x</p>")])
+    write_scores(scores, tmp_path / "a", appendices=[extra])
+    doc = json.loads((tmp_path / "a" / "scores.json").read_text())
+    assert list(doc)[-1] == "extra" and doc["extra"] == {"x": 0.5, "y": [None, 1]}
+    page = (tmp_path / "a" / "report.html").read_text()
+    assert page.index("<h2>Error maps") < page.index("<h2>Extra</h2><p id='extra'>x</p>") < page.index("id='scores'")
+    with pytest.raises(ValueError, match="geometry"):
+        write_scores(scores, tmp_path / "b", appendices=[Appendix("geometry", {})])
+    assert not (tmp_path / "b").exists()
 
 
 def test_compare_refuses_another_view(pipeline_run, tmp_path):
