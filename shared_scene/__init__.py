@@ -1,8 +1,9 @@
 """The scene format both renderers read, the one definition of the SDF field, and what every layer above shares:
 the executors that spread independent jobs over workers (:mod:`shared_scene.executors`).
 
-``load``/``save`` and the records live here without Dr.Jit; the field (:mod:`shared_scene.field`,
-:mod:`shared_scene.sdf`) selects the Dr.Jit backend (:mod:`shared_scene.backend`) when first imported.
+``load``/``save`` and the records live here without Dr.Jit, with the boxes that bound each model's field
+(:mod:`shared_scene.bounds`, NumPy); the field itself (:mod:`shared_scene.field`, :mod:`shared_scene.sdf`)
+selects the Dr.Jit backend (:mod:`shared_scene.backend`) when first imported.
 """
 
 from .errors import ClaybenchError, SceneError

@@ -9,7 +9,7 @@ import json
 import numpy as np
 import pytest
 
-import shared_scene.scene as scene_module
+import shared_scene.bounds as bounds_module
 from shared_scene import ClaybenchError, SceneError, builtin, load, save, to_json
 from shared_scene.keyframes import catmull_rom_tangents, hermite, slerp, slerp_keys
 from shared_scene.motion import instance_pose, matrix_quaternion
@@ -226,13 +226,13 @@ def test_model_at_rebuilds_the_boxes_of_the_animated_edits_only(scene, monkeypat
     blob = scene.model("blob")
     blob.bounds()
     sizes = []
-    real = scene_module.world_bounds
+    real = bounds_module.world_bounds
 
     def spy(edits):
         sizes.append(len(edits))
         return real(edits)
 
-    monkeypatch.setattr(scene_module, "world_bounds", spy)
+    monkeypatch.setattr(bounds_module, "world_bounds", spy)
     snapshot = blob.at(0.25)
     assert sizes == [1]  # the one animated add; the other edits keep their boxes
     lo, hi = snapshot.bounds()
@@ -243,19 +243,19 @@ def test_model_at_rebuilds_the_boxes_of_the_animated_edits_only(scene, monkeypat
 
 def test_surface_margins_sort_only_the_nearest_adds_and_agree_with_a_full_sort(monkeypatch):
     def full_sort(q, blend):
-        key = q - scene_module.SMIN_REACH * blend
+        key = q - bounds_module.SMIN_REACH * blend
         order = np.argsort(key, kind="stable")
-        partial = np.concatenate([[0.0], np.cumsum(scene_module.SMIN_DROP * blend[order])])
+        partial = np.concatenate([[0.0], np.cumsum(bounds_module.SMIN_DROP * blend[order])])
         closed = np.flatnonzero(key[order] > partial[:-1])
         count = int(closed[0]) if len(closed) else len(key)
         near = order[:count]
-        return bool(np.all(q[near] > partial[count] + scene_module.SMIN_DROP * blend[near]))
+        return bool(np.all(q[near] > partial[count] + bounds_module.SMIN_DROP * blend[near]))
 
     adds = [e for e in builtin.get("head_1k").models[0].edits if e.op == "add"]
-    bounds = scene_module.world_bounds(adds)
-    fast = scene_module.surface_margins(adds, *bounds)
-    monkeypatch.setattr(scene_module, "_clear_of_the_surface", full_sort)
-    np.testing.assert_array_equal(fast, scene_module.surface_margins(adds, *bounds))
+    bounds = bounds_module.world_bounds(adds)
+    fast = bounds_module.surface_margins(adds, *bounds)
+    monkeypatch.setattr(bounds_module, "_clear_of_the_surface", full_sort)
+    np.testing.assert_array_equal(fast, bounds_module.surface_margins(adds, *bounds))
 
 
 def test_camera_at_follows_its_path(scene):

@@ -97,6 +97,17 @@ def test_importing_offline_neither_imports_realtime_nor_sets_a_variant():
     assert run.stdout.split() == ["[]", "None"]
 
 
+def test_a_scene_and_its_bounds_need_no_drjit():
+    """The records and the field's bounds are NumPy: loading a scene selects no Dr.Jit backend."""
+    code = (
+        "import sys; from shared_scene import builtin; builtin.get('head_1k').models[0].bounds(); "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] == 'drjit'))"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["[]"]
+
+
 def test_layers_import_forward_only():
     """No module imports a layer above its own (DESIGN.md: shared_scene → realtime | offline → comparisons →
     tuning → claybench)."""

@@ -8,9 +8,10 @@ from reference_field import reference_fold
 from strategies import models
 
 from offline.mesh import surface_nets, unmatched_edges
+from shared_scene.bounds import surface_margins
 from shared_scene.field import EditTable, evaluate
 from shared_scene.primitives import Cuboid, Ellipsoid, Markoid, Stroke, world_bounds
-from shared_scene.scene import Model, surface_margins
+from shared_scene.scene import Model
 
 # A hard slab, then a soft ball whose blend (1.0) reaches the slab's side faces: smin pushes them out by ~r/4 there.
 PUSHED = Model(

@@ -5,7 +5,8 @@
 - :mod:`.sparse`: what the evaluator hands on (:class:`SparseField`, :class:`EvalStats`);
 - :mod:`.dual_grid`: the voxels between the samples that the surface crosses, for the point builder and the mesher.
 
-Importing it selects the Dr.Jit backend (:mod:`shared_scene.backend`).
+Importing it selects the Dr.Jit backend (:mod:`shared_scene.backend`). The boxes that bound the field are NumPy and
+lie beside it, for the scene's records (:mod:`shared_scene.bounds`).
 """
 
 from .evaluator import evaluate
