@@ -41,9 +41,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from offline.io import FORMAT as REFERENCE_FORMAT
+from offline.io import META as REFERENCE_META
 from offline.reference import ReferenceSet
 from realtime.frames import Frames
 from realtime.io import FORMAT as FRAME_FORMAT
+from realtime.io import META as FRAME_META
 from shared_scene.errors import ClaybenchError
 from shared_scene.files import document
 from shared_scene.identity import differences
@@ -130,12 +132,12 @@ def check_same_render(frames: Frames, reference: ReferenceSet) -> None:
     differs."""
     if list(frames.meta.get("resolution", [])) != list(reference.resolution):
         raise ClaybenchError(
-            f"{frames.source}/frame.json: resolution: {frames.meta.get('resolution')} differs from "
-            f"{reference.source}/reference.json's {list(reference.resolution)}; render both from the same camera"
+            f"{frames.source}/{FRAME_META}: resolution: {frames.meta.get('resolution')} differs from "
+            f"{reference.source}/{REFERENCE_META}'s {list(reference.resolution)}; render both from the same camera"
         )
     for what, found, name in (
-        (frames, frames.meta.get("identity"), "frame.json"),
-        (reference, reference.identity, "reference.json"),
+        (frames, frames.meta.get("identity"), FRAME_META),
+        (reference, reference.identity, REFERENCE_META),
     ):
         if not isinstance(found, dict) or set(found) != {"scene", "camera", "time", "moving"}:
             raise ClaybenchError(

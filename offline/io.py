@@ -15,7 +15,8 @@ from shared_scene.imageio import linear_to_srgb, read_exr, write_exr, write_png
 
 from .reference import ReferenceSet
 
-OUTPUTS = ("reference.exr", "radiance.png", "ao.png", "normal.png", "albedo.png", "reference.json")
+META = "reference.json"
+OUTPUTS = ("reference.exr", "radiance.png", "ao.png", "normal.png", "albedo.png", META)
 FORMAT = "claybench-reference"
 
 
@@ -44,19 +45,19 @@ def file_sha256(path: Path) -> str:
 
 def is_complete(folder: Path) -> bool:
     """Whether ``folder`` holds a reference set :func:`write_reference` finished."""
-    return (Path(folder) / OUTPUTS[-1]).is_file()
+    return (Path(folder) / META).is_file()
 
 
 def read_reference(folder: Path) -> ReferenceSet:
     """The reference set of a folder :func:`write_reference` wrote; a :class:`ClaybenchError` naming the file when
     the EXR is missing, does not match the SHA-256 recorded in ``reference.json``, or holds non-finite values."""
     folder = Path(folder)
-    meta = read_document(folder / OUTPUTS[-1], FORMAT, "claybench gt")
+    meta = read_document(folder / META, FORMAT, "claybench gt")
     exr = folder / OUTPUTS[0]
     if not exr.is_file():
         raise ClaybenchError(f"{exr}: no such file; is {folder} the output of `claybench gt`?")
     if meta.get("exr_sha256") != file_sha256(exr):
-        raise ClaybenchError(f"{exr}: does not match the SHA-256 in {folder / OUTPUTS[-1]} (damaged or replaced)")
+        raise ClaybenchError(f"{exr}: does not match the SHA-256 in {folder / META} (damaged or replaced)")
     planes = read_exr(exr)
     bad = [name for name, plane in planes.items() if not np.isfinite(plane).all()]
     if bad:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shared_scene.cache import cache_folder
+from shared_scene.cache import KEY_DIGITS, cache_folder
 from shared_scene.errors import DamagedEntry
 from shared_scene.files import atomic_write
 from shared_scene.packing import EditColumns
@@ -51,7 +51,7 @@ def mesh_key(model: Model, resolution: int) -> str:
     cols = EditColumns.from_edits(model.edits)
     for name in ("primitive", "op", "params", "translation", "rotation", "scale", "blend", "albedo", "roughness"):
         digest.update(np.ascontiguousarray(getattr(cols, name)).tobytes())
-    return digest.hexdigest()[:24]
+    return digest.hexdigest()[:KEY_DIGITS]
 
 
 def cache_path(model: Model, resolution: int) -> Path:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-from shared_scene.cache import cache_folder
+from shared_scene.cache import KEY_DIGITS, cache_folder
 from shared_scene.scene import Scene
 
 from .settings import ReferenceSettings
@@ -26,7 +26,7 @@ def reference_key(scene: Scene, settings: ReferenceSettings, folder: Path) -> st
     if scene.environment.type == "envmap":
         digest.update((Path(folder) / scene.environment.path).read_bytes())
     digest.update(settings.key().encode())
-    return digest.hexdigest()[:24]
+    return digest.hexdigest()[:KEY_DIGITS]
 
 
 def reference_folder(scene: Scene, settings: ReferenceSettings, folder: Path) -> Path:

@@ -6,7 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from shared_scene.errors import ClaybenchError
-from shared_scene.settings import Settings
+from shared_scene.settings import AO_DISTANCE, Settings
 
 LIMITS = {  # field → (smallest, largest) allowed value
     "spp": (1, 1 << 20),
@@ -24,7 +24,7 @@ class ReferenceSettings(Settings):
     spp: int = 64  # samples per pixel of each seed
     seeds: int = 4  # independent seeds: the mean and the variance of that mean
     max_depth: int = 8  # path-tracing depth of the full radiance
-    ao_distance: float = 0.5  # metres: ambient-occlusion ray length
+    ao_distance: float = AO_DISTANCE  # metres: ambient-occlusion ray length
     mesh_factor: float = 2.0  # mesh resolution as a multiple of each model's own
     scale: float = 1.0  # image size as a multiple of the camera's
     time: float = 0.0  # the instant rendered, seconds (Scene.at): the camera on its path, instances, animated edits

@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from shared_scene.errors import ClaybenchError
-from shared_scene.settings import Settings
+from shared_scene.settings import AO_DISTANCE, Settings
 
 
 @dataclass(frozen=True)
@@ -41,7 +41,7 @@ class FrameSettings(Settings):
     fog_sky_rays: int = 32  # rays per sky probe per frame
     ao: bool = True  # AO and the environment's light (realtime.frame.ao, .environment); off: neither
     ao_rays: int = 1  # cosine-distributed AO rays per pixel per frame
-    ao_distance: float = 0.5  # metres an AO ray reaches: the reference's ReferenceSettings.ao_distance
+    ao_distance: float = AO_DISTANCE  # metres an AO ray reaches: the reference's ReferenceSettings.ao_distance
     ao_trace: str = "both"  # what the AO rays march: "both" (z-buffer, then voxel cascades), "zbuffer" or "cascades"
     ao_screen_steps: int = 8  # z-buffer samples per AO ray
     ao_thickness: float = 0.25  # metres behind a z-buffer surface that still count as inside it

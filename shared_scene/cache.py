@@ -7,6 +7,7 @@ import os
 from pathlib import Path
 
 KINDS = ("meshes", "references")  # ground-truth meshes (PLY), reference sets (what `claybench gt` writes)
+KEY_DIGITS = 24  # hex digits of SHA-256 kept in every key (settings, cache entries, trials) and identity
 
 
 def cache_root() -> Path:

@@ -1,8 +1,9 @@
 """What a rendering is of: the identity ``frame.json`` and ``reference.json`` record, so that a comparison refuses
 to score two renderings of different things instead of reporting a plausible wrong number.
 
-- ``scene``: 24 hex digits of SHA-256 of the scene document without its camera (every model and edit, instance,
-  light, environment and fog); an environment map is named by its path (the reference cache also hashes its bytes);
+- ``scene``: SHA-256 of the scene document without its camera (every model and edit, instance, light, environment
+  and fog), its first :data:`~shared_scene.cache.KEY_DIGITS` hex digits; an environment map is named by its path (the
+  reference cache also hashes its bytes);
 - ``camera``: the same of the camera record as rendered, after any scaling (its resolution is part of it);
 - ``time``: the instant rendered, in seconds (realtime frame f is at ``f · frame_dt``; the ground truth at 0);
 - ``moving``: whether anything moves (a camera path, an instance's motion, an animated edit: :attr:`Scene.animated`),
@@ -13,11 +14,12 @@ from __future__ import annotations
 
 import hashlib
 
+from .cache import KEY_DIGITS
 from .scene import Scene
 
 
 def _digest(text: str) -> str:
-    return hashlib.sha256(text.encode()).hexdigest()[:24]
+    return hashlib.sha256(text.encode()).hexdigest()[:KEY_DIGITS]
 
 
 def identity(scene: Scene, time: float) -> dict:

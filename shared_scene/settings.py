@@ -13,10 +13,12 @@ import json
 import typing
 from typing import Self
 
+from .cache import KEY_DIGITS
 from .errors import ClaybenchError
 from .files import read_document, write_document
 
 TRUE, FALSE = ("true", "yes", "on", "1"), ("false", "no", "off", "0")
+AO_DISTANCE = 0.5  # metres an ambient-occlusion ray reaches by default, in the frame and in the reference alike
 
 
 @dataclasses.dataclass(frozen=True)
@@ -28,9 +30,10 @@ class Settings:
         return json.loads(json.dumps(dataclasses.asdict(self)))
 
     def key(self) -> str:
-        """24 hex digits of SHA-256 over the class name and :meth:`as_dict` (module docstring)."""
+        """SHA-256 over the class name and :meth:`as_dict` (module docstring), its first
+        :data:`~shared_scene.cache.KEY_DIGITS` hex digits."""
         text = json.dumps({"settings": type(self).__name__, **self.as_dict()}, sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:24]
+        return hashlib.sha256(text.encode()).hexdigest()[:KEY_DIGITS]
 
     def replace(self, **changes) -> Self:
         """A copy with ``changes`` applied (and validated again)."""

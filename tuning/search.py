@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from realtime import FrameSettings
+from shared_scene.cache import KEY_DIGITS
 from shared_scene.files import atomic_write
 
 from .objective import Problem, evaluate
@@ -75,7 +76,7 @@ def run_trial(job: tuple[Problem, FrameSettings]) -> dict:
 def trial_key(problem: Problem, settings: FrameSettings) -> str:
     """24 hex digits of SHA-256 over what decides a trial's errors: the problem (:attr:`Problem.digest`) and the
     settings."""
-    return hashlib.sha256(f"{problem.digest} {settings.key()}".encode()).hexdigest()[:24]
+    return hashlib.sha256(f"{problem.digest} {settings.key()}".encode()).hexdigest()[:KEY_DIGITS]
 
 
 def _sampler(kind: str, space: SearchSpace, seed: int, grid_points: int):
