@@ -28,7 +28,6 @@ from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
 from .settings import FrameSettings
 from .splat import SplatScene, splat
-from .splat.view import View
 from .stage_times import StageTimes
 
 Array3f = array_module().Array3f
@@ -110,7 +109,7 @@ def render_sequence(
             if settings.lighting:
                 raw, _ = light_layers(gb, points.packed, now, settings, sky, medium, seed + k, f, times)
             with times("taa"):
-                geometry = Geometry.of(gb, View.of(now, settings, seed + k, f), now, t)
+                geometry = Geometry.of_frame(gb, now, settings, seed + k, f, t)
                 resolved, reprojection = temporal_resolve(state, geometry, _accumulated(raw, settings), settings)
             out.motion.append(_motion_image(reprojection, gb.shape))
             out.history.append(_history_image(reprojection, gb.shape))

@@ -45,7 +45,7 @@ def _scene(camera: Camera, instances) -> Scene:
 
 def _geometry(points, scene: Scene, settings: FrameSettings, seed: int, frame: int):
     gb = splat(points, scene, settings, seed, frame)
-    return gb, taa.Geometry.of(gb, View.of(scene, settings, seed, frame), scene)
+    return gb, taa.Geometry.of_frame(gb, scene, settings, seed, frame, 0.0)
 
 
 def _vector(a: np.ndarray):

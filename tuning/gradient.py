@@ -24,7 +24,6 @@ import numpy as np
 from comparisons.metrics import REL_MSE_EPSILON
 from realtime import FrameSettings, render_sequence
 from realtime.frame.taa import CONTINUOUS, FrameState, Geometry, pack, temporal_resolve
-from realtime.splat.view import View
 from shared_scene.backend import array_module
 from shared_scene.field import device_array
 
@@ -50,8 +49,8 @@ def record(problem: Problem, settings: FrameSettings) -> Recording:
     runs = [[] for _ in range(problem.runs)]
     for frame in render_sequence(problem.scene, settings, problem.frames, problem.runs, problem.seed):
         for k, run in enumerate(runs):
-            view = View.of(frame.scene, settings, problem.seed + k, frame.index)
-            geometry = Geometry.of(frame.gbuffers[k], view, frame.scene, frame.time)
+            gbuffer, seed = frame.gbuffers[k], problem.seed + k
+            geometry = Geometry.of_frame(gbuffer, frame.scene, settings, seed, frame.index, frame.time)
             run.append((geometry, _rgba(frame.raw[k]["radiance"])))
     return Recording(runs)
 

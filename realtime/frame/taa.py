@@ -115,6 +115,12 @@ class Geometry:
         poses = np.array([_affine(instance_pose(inst, t)) for inst in scene.instances])
         return cls(view, poses, surface)
 
+    @classmethod
+    def of_frame(cls, gbuffer, scene: Scene, settings: FrameSettings, seed: int, frame: int, t: float) -> Geometry:
+        """:meth:`of` the gbuffer of frame ``frame`` of the run of ``seed`` at instant ``t``, through the view it was
+        splatted with (its jitter, :meth:`View.of`): the geometry a sequence hands TAA."""
+        return cls.of(gbuffer, View.of(scene, settings, seed, frame), scene, t)
+
     @property
     def size(self) -> tuple[int, int]:
         return self.view.frame.width, self.view.frame.height
