@@ -387,6 +387,7 @@ def sequence(
 ) -> None:
     """Render frames 0 .. N-1 with TAA (one folder per mode: an EXR per run and frame, preview.mp4, sequence.json);
     with --reference, score them over time against per-frame ground truth (sequence_report.html)."""
+    from comparisons.temporal_report import REPORT
     from offline import ReferenceSettings
 
     from . import pipeline
@@ -413,7 +414,7 @@ def sequence(
             f"ghosting {row['mean_ghosting']:.4g}"
         )
     if scores:
-        out.print(f"[bold]report:[/] {(out_dir / 'sequence_report.html').resolve()}")
+        out.print(f"[bold]report:[/] {(out_dir / REPORT).resolve()}")
 
 
 @app.command()
@@ -443,6 +444,7 @@ def tune(
     """Search the frame settings for the Pareto of error against ms per frame, and recommend the best within the
     budget (pareto.json, recommended.json for --settings, tune_report.html). Run again to resume."""
     from offline import ReferenceSettings
+    from tuning.report import RECOMMENDED, REPORT
     from tuning.search import SAMPLERS
     from tuning.space import DEFAULT_SPACE, read_space
 
@@ -469,8 +471,8 @@ def tune(
     else:
         m = result.recommended.metrics
         out.print(f"recommended (trial {result.recommended.number}): relMSE {m['relmse']:.4g}, {m['ms']:.1f} ms")
-        out.print(f"[bold]settings:[/] {(out_dir / 'recommended.json').resolve()}")
-    out.print(f"[bold]report:[/] {(out_dir / 'tune_report.html').resolve()}")
+        out.print(f"[bold]settings:[/] {(out_dir / RECOMMENDED).resolve()}")
+    out.print(f"[bold]report:[/] {(out_dir / REPORT).resolve()}")
 
 
 def frame_settings(path: Path | None, assignments: list[str] | None):

@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from comparisons.io import OUTPUTS as SCORE_OUTPUTS
+from comparisons.temporal_report import REPORT as SEQUENCE_REPORT
 from offline import ReferenceSettings
 from offline.io import OUTPUTS as REFERENCE_OUTPUTS
 from realtime import FrameSettings
@@ -18,6 +19,7 @@ from realtime.io import outputs as frame_outputs
 from shared_scene import builtin
 from shared_scene.files import check_targets
 from tuning.report import OUTPUTS as TUNE_OUTPUTS
+from tuning.report import REPORT as TUNE_REPORT
 from tuning.space import Parameter, SearchSpace
 
 from .events import EvaluatorRows, Listener, ModelsListed, Section, ignore
@@ -68,4 +70,4 @@ def demo(out_dir: Path = Path("out/demo"), overwrite: bool = False, listen: List
         scene, out_dir / "tune", DEMO_BUDGET_MS, space=DEMO_SPACE, frames=DEMO_TUNE_FRAMES, warmup=2,
         reference=DEMO_REFERENCE, sampler="grid", source="default", overwrite=overwrite, listen=listen,
     )  # fmt: skip
-    return [report, out_dir / "sequence" / "sequence_report.html", out_dir / "tune" / "tune_report.html"]
+    return [report, out_dir / "sequence" / SEQUENCE_REPORT, out_dir / "tune" / TUNE_REPORT]

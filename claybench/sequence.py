@@ -22,7 +22,7 @@ from comparisons.temporal_report import REPORT, plot_over_frames, write_sequence
 from offline import ReferenceSettings
 from realtime import FrameSettings
 from realtime.sequence import render_sequence
-from realtime.sequence_io import META, PREVIEW, frame_record, outputs, preview_image, sequence_meta, write_frame
+from realtime.sequence_io import FORMAT, META, PREVIEW, frame_record, outputs, preview_image, sequence_meta, write_frame
 from shared_scene import ClaybenchError, Scene
 from shared_scene.field.sizing import require_memory
 from shared_scene.files import atomic_write, check_targets, write_document
@@ -119,7 +119,7 @@ def _render_mode(scene, out_dir: Path, settings: FrameSettings, frames, runs, se
         records.append(frame_record(identity_at, frame))
         listen(Progressed(f"TAA {settings.taa}", frame.index + 1, frames))
     write_mp4(out_dir / PREVIEW, previews, 1.0 / settings.frame_dt)
-    write_document(out_dir / META, "claybench-sequence", sequence_meta(settings, frames, runs, seed, records))
+    write_document(out_dir / META, FORMAT, sequence_meta(settings, frames, runs, seed, records))
     listen(Wrote([out_dir / PREVIEW, out_dir / META]))
     if not keep:
         return None
