@@ -26,7 +26,7 @@ name (:mod:`comparisons.radiance`). The note says what the frame still lacks.
 - ``albedo_image``: ``mse``, ``rel_mse`` with ``rel_mse_epsilon``, ``smape`` with ``smape_epsilon``, ``psnr``,
   ``flip_ldr``, ``delta_e2000``, over ``pixels`` pixels (run 0, sRGB display values for PSNR, FLIP and ΔE);
 - ``crop``: ``[y0, y1, x0, x1]`` when the scores cover a crop, else null;
-- ``sweeps``: lists of rows (``setting``, ``value``, and the mean geometry scores flattened), when given.
+- then the sections a layer above adds (:class:`comparisons.io.Appendix`), each under its own key.
 
 Outputs (:mod:`comparisons.io`): ``scores.json``, ``report.html``, the heatmaps ``error_depth.png``,
 ``error_normal.png``, ``error_albedo.png`` and ``error_coverage.png``, and ``errors.exr`` (run 0: ``depth_voxels``,
@@ -41,9 +41,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from offline.io import FORMAT as REFERENCE_FORMAT
+from offline.io import META as REFERENCE_META
 from offline.reference import ReferenceSet
 from realtime.frames import Frames
 from realtime.io import FORMAT as FRAME_FORMAT
+from realtime.io import META as FRAME_META
 from shared_scene.errors import ClaybenchError
 from shared_scene.files import document
 from shared_scene.identity import differences
@@ -91,7 +93,6 @@ class Scores:
     albedo_image: dict
     crop: Crop | None
     images: dict = field(repr=False)
-    sweeps: dict = field(default_factory=dict)
     radiance: dict = field(default_factory=dict)  # comparisons.radiance, when the frame carries light layers
     ao: dict = field(default_factory=dict)  # comparisons.ao, when the frame carries an AO plane
     shadows: dict = field(default_factory=dict)  # comparisons.shadows, when the scene was given and maps were used
@@ -116,9 +117,8 @@ class Scores:
             "ao": self.ao,
             "shadows": self.shadows,
             "crop": list(self.crop) if self.crop is not None else None,
-            "sweeps": self.sweeps,
         }
-        return _finite(_plain(doc))
+        return json_values(doc)
 
 
 def albedo_image_scores(run: dict, reference: dict) -> dict:
@@ -132,12 +132,12 @@ def check_same_render(frames: Frames, reference: ReferenceSet) -> None:
     differs."""
     if list(frames.meta.get("resolution", [])) != list(reference.resolution):
         raise ClaybenchError(
-            f"{frames.source}/frame.json: resolution: {frames.meta.get('resolution')} differs from "
-            f"{reference.source}/reference.json's {list(reference.resolution)}; render both from the same camera"
+            f"{frames.source}/{FRAME_META}: resolution: {frames.meta.get('resolution')} differs from "
+            f"{reference.source}/{REFERENCE_META}'s {list(reference.resolution)}; render both from the same camera"
         )
     for what, found, name in (
-        (frames, frames.meta.get("identity"), "frame.json"),
-        (reference, reference.identity, "reference.json"),
+        (frames, frames.meta.get("identity"), FRAME_META),
+        (reference, reference.identity, REFERENCE_META),
     ):
         if not isinstance(found, dict) or set(found) != {"scene", "camera", "time", "moving"}:
             raise ClaybenchError(
@@ -190,6 +190,11 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         ao=ao,
         note=LIT_NOTE if radiance else NOTE,
     )
+
+
+def json_values(value):
+    """``value`` as plain JSON values, recursively: numpy scalars and tuples as Python's, inf and NaN as null."""
+    return _finite(_plain(value))
 
 
 def _plain(value):

@@ -8,6 +8,7 @@ import json
 import re
 import subprocess
 import sys
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -15,6 +16,7 @@ import pytest
 
 from claybench import events, pipeline
 from comparisons import ScoreSettings, score
+from comparisons.io import Appendix, write_scores
 from comparisons.shadows import shadow_scores
 from offline import ReferenceSettings
 from offline.io import read_reference
@@ -95,6 +97,17 @@ def test_importing_offline_neither_imports_realtime_nor_sets_a_variant():
     assert run.stdout.split() == ["[]", "None"]
 
 
+def test_a_scene_and_its_bounds_need_no_drjit():
+    """The records and the field's bounds are NumPy: loading a scene selects no Dr.Jit backend."""
+    code = (
+        "import sys; from shared_scene import builtin; builtin.get('head_1k').models[0].bounds(); "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] == 'drjit'))"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["[]"]
+
+
 def test_layers_import_forward_only():
     """No module imports a layer above its own (DESIGN.md: shared_scene → realtime | offline → comparisons →
     tuning → claybench)."""
@@ -105,6 +118,19 @@ def test_layers_import_forward_only():
             for imported in pattern.findall(path.read_text()):
                 if imported in rank and imported != package:
                     assert rank[imported] < level, f"{path.relative_to(ROOT)} imports {imported}"
+
+
+def test_the_executor_interface_lies_below_the_reference_that_uses_it():
+    """The reference types its executor with shared_scene's interface, which the local executor offers, and offline
+    neither imports nor names anything of tuning."""
+    from offline import render_reference
+    from shared_scene.executors import Executor, LocalExecutor
+
+    assert Executor in typing.get_args(typing.get_type_hints(render_reference)["executor"])
+    local = LocalExecutor()
+    assert isinstance(local, Executor) and list(local.map(abs, [-2, 3])) == [(0, 2), (1, 3)]
+    for path in (ROOT / "offline").rglob("*.py"):
+        assert "tuning" not in path.read_text(), path.relative_to(ROOT)
 
 
 class Log(list):
@@ -152,7 +178,9 @@ def test_scores_from_values_equal_scores_of_the_folders_read_back(pipeline_run):
     for name, plane in rendered.reference.channels().items():
         assert np.array_equal(plane, reference.channels()[name]), name
     from_folders = dataclasses.replace(score(frames, reference), shadows=shadow_scores(frames, TINY_VIEW)).to_json()
-    assert from_folders == json.loads((out / "first" / "scores.json").read_text())
+    written = json.loads((out / "first" / "scores.json").read_text())
+    assert written.pop("sweeps") == {}  # the pipeline's appendix (tuning.sweep_report), after the scores
+    assert from_folders == written
 
 
 def test_a_damaged_cached_reference_is_rendered_again(pipeline_run):
@@ -165,6 +193,23 @@ def test_a_damaged_cached_reference_is_rendered_again(pipeline_run):
         healed = pipeline.cached_reference(TINY, SMALL, listen=again)
     assert again.of(events.ReferenceRendered) and not again.of(events.ReferenceCached)
     assert np.array_equal(healed.channels()["R"], rendered.reference.channels()["R"])  # seeded: the same bits
+
+
+def test_an_appendix_follows_the_scores_that_know_nothing_of_it(pipeline_run, tmp_path):
+    """A layer above adds a section to a comparison's outputs: after the scores' keys in scores.json, as plain JSON,
+    and after the frame report's sections; a key the scores hold is refused before anything is written."""
+    out, _, log, _ = pipeline_run
+    (rendered,) = log.of(events.ReferenceRendered)
+    scores = score(read_frames(out / "first" / "realtime"), rendered.reference)
+    extra = Appendix("extra", {"x": np.float64(0.5), "y": (np.inf, 1)}, [("Extra", "<p id='extra'>x</p>")])
+    write_scores(scores, tmp_path / "a", appendices=[extra])
+    doc = json.loads((tmp_path / "a" / "scores.json").read_text())
+    assert list(doc)[-1] == "extra" and doc["extra"] == {"x": 0.5, "y": [None, 1]}
+    page = (tmp_path / "a" / "report.html").read_text()
+    assert page.index("<h2>Error maps") < page.index("<h2>Extra</h2><p id='extra'>x</p>") < page.index("id='scores'")
+    with pytest.raises(ValueError, match="geometry"):
+        write_scores(scores, tmp_path / "b", appendices=[Appendix("geometry", {})])
+    assert not (tmp_path / "b").exists()
 
 
 def test_compare_refuses_another_view(pipeline_run, tmp_path):

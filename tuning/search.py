@@ -4,7 +4,8 @@ and the settings it recommends within a frame budget.
 - Samplers: NSGA-II (``"nsga2"``, Optuna's multi-objective default), TPE (``"tpe"``), or every point of the space's
   grid (``"grid"``, :meth:`SearchSpace.grid`, each queued as a trial). The first trial is always the space's base
   settings (the defaults), which the report sets beside the recommendation.
-- Trials are asked in batches of the executor's width, run there (:mod:`tuning.executors`), and told back.
+- Trials are asked in batches of the executor's width, run there (:mod:`shared_scene.executors`), and told back;
+  a worker renders and times its own trial, so each result carries the host that measured it (:mod:`tuning.objective`).
 - Resuming: the study is stored in SQLite beside the output (:data:`STUDY`), and every trial's result is cached
   under ``trials/<key>.json`` by the hash of the problem (scene, ground truth, frames, runs, seed) and the settings.
   A tune stopped at any point and run again continues from the trials it completed, and reruns none whose result
@@ -25,6 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from realtime import FrameSettings
+from shared_scene.cache import KEY_DIGITS
 from shared_scene.files import atomic_write
 
 from .objective import Problem, evaluate
@@ -74,7 +76,7 @@ def run_trial(job: tuple[Problem, FrameSettings]) -> dict:
 def trial_key(problem: Problem, settings: FrameSettings) -> str:
     """24 hex digits of SHA-256 over what decides a trial's errors: the problem (:attr:`Problem.digest`) and the
     settings."""
-    return hashlib.sha256(f"{problem.digest} {settings.key()}".encode()).hexdigest()[:24]
+    return hashlib.sha256(f"{problem.digest} {settings.key()}".encode()).hexdigest()[:KEY_DIGITS]
 
 
 def _sampler(kind: str, space: SearchSpace, seed: int, grid_points: int):
