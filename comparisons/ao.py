@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from shared_scene.layers import AO
+
 from . import metrics
 from .decompose import decompose
 from .geometry import both_covered
@@ -28,11 +30,11 @@ def ao_mismatch(frame_meta: dict, reference_meta: dict) -> str | None:
 def score_ao(runs: list[dict], reference: dict, maps: dict | None = None) -> dict:
     """The AO scores (module docstring) of the runs that carry an ``AO`` plane, {} otherwise; with ≥ 2 runs and
     ``maps`` given, ``maps["AO"]`` gets the :class:`Decomposition`."""
-    if "AO" not in runs[0] or "var.AO" not in reference:
+    if AO not in runs[0] or f"var.{AO}" not in reference:
         return {}
     mask = both_covered(runs[0], reference)
-    images = np.stack([np.asarray(r["AO"], dtype=np.float64) for r in runs])
-    ref = np.asarray(reference["AO"], dtype=np.float64)
+    images = np.stack([np.asarray(r[AO], dtype=np.float64) for r in runs])
+    ref = np.asarray(reference[AO], dtype=np.float64)
     out = {
         "pixels": int(mask.sum()),
         "mse": metrics.mse(images[0], ref, mask),
@@ -44,5 +46,5 @@ def score_ao(runs: list[dict], reference: dict, maps: dict | None = None) -> dic
         parts = decompose(images, ref, reference["var.AO"], mask)
         out["decomposition"] = parts.as_dict()
         if maps is not None:
-            maps["AO"] = parts
+            maps[AO] = parts
     return out

@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from shared_scene.imageio import stage_image, stage_names
+from shared_scene.layers import RADIANCE
 
 from . import metrics
 from .decompose import decompose
@@ -35,7 +36,7 @@ def score_radiance(runs: list[dict], reference: dict, maps: dict | None = None) 
     and ``maps`` given, ``maps[stage]`` gets each stage's :class:`Decomposition`."""
     mask = both_covered(runs[0], reference)
     out = {}
-    for stage in sorted(stage_names(runs[0]), key=lambda name: (name != "radiance", name)):
+    for stage in sorted(stage_names(runs[0]), key=lambda name: (name != RADIANCE, name)):
         ref, ref_var = stage_image(reference, stage), stage_image(reference, stage, variance=True)
         if ref is None or ref_var is None:
             continue

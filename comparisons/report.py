@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from shared_scene.imageio import linear_to_srgb, stage_image, stage_names
+from shared_scene.layers import AO, RADIANCE
 
 from .geometry import vec
 from .html import image_png, linear_canvas, page, png_figure, table, viewer
@@ -137,9 +138,9 @@ def _stage_maps(images: dict) -> str:
     run, ref = images["run"], images["reference"]
     rows = []
     for stage, parts in images["stages"].items():
-        if stage == "AO":
+        if stage == AO:
             grey = [
-                np.repeat(np.clip(np.asarray(p["AO"], dtype=np.float64), 0, 1)[..., None], 3, -1) for p in (run, ref)
+                np.repeat(np.clip(np.asarray(p[AO], dtype=np.float64), 0, 1)[..., None], 3, -1) for p in (run, ref)
             ]
             shown = [
                 png_figure(image_png(g), f"{side} AO") for g, side in zip(grey, ("realtime", "reference"), strict=True)
@@ -198,5 +199,5 @@ def _viewer(images: dict) -> str:
         for side, planes in (("realtime", run), ("reference", ref))
     ]
     both = ((run["coverage"] > 0) & (ref["coverage"] > 0))[..., None]
-    error = np.where(both, np.abs(stage_image(run, "radiance") - stage_image(ref, "radiance")), 0.0)
+    error = np.where(both, np.abs(stage_image(run, RADIANCE) - stage_image(ref, RADIANCE)), 0.0)
     return viewer([*shown, ("|realtime − reference| radiance", error)])

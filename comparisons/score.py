@@ -49,6 +49,7 @@ from realtime.io import META as FRAME_META
 from shared_scene.errors import ClaybenchError
 from shared_scene.files import document
 from shared_scene.identity import differences
+from shared_scene.layers import AO
 from shared_scene.settings import Settings
 
 from . import metrics
@@ -177,7 +178,7 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
     maps: dict = {}
     radiance = score_radiance(runs, ref, maps)
     skipped = ao_mismatch(frames.meta, reference.meta())
-    ao = {"skipped": skipped} if skipped and "AO" in runs[0] else score_ao(runs, ref, maps)
+    ao = {"skipped": skipped} if skipped and AO in runs[0] else score_ao(runs, ref, maps)
     images["stages"] = maps
     return Scores(
         realtime=document(FRAME_FORMAT, {k: v for k, v in frames.meta.items() if k != "timing_ms"}),

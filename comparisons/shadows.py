@@ -19,6 +19,7 @@ import numpy as np
 from realtime import Frames
 from realtime.sampling import frame_jitter
 from shared_scene.camera import CameraFrame
+from shared_scene.layers import light_key
 from shared_scene.scene import Scene
 from shared_scene.trace import occluded
 
@@ -75,7 +76,7 @@ def shadow_scores(frames: Frames, scene: Scene, exact: list[dict[int, np.ndarray
     out = {}
     for k, (pixels, leak, over) in sorted(counts.items()):
         leak, over = leak / max(pixels, 1.0), over / max(pixels, 1.0)
-        out[f"light_{k}"] = {
+        out[light_key(k)] = {
             "pixels": int(pixels), "disagree": leak + over, "leak": leak, "over": over, "bias": leak - over,
         }  # fmt: skip
     return out

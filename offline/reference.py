@@ -26,7 +26,7 @@ from shared_scene.errors import ClaybenchError
 from shared_scene.executors import Executor
 from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, stage_image, stage_names, stage_prefix
-from shared_scene.layers import FOG, RADIANCE, direct
+from shared_scene.layers import AO, FOG, RADIANCE, direct
 from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
@@ -61,7 +61,7 @@ class ReferenceSet:
 
     @property
     def radiance(self) -> Reference:
-        return self.stages["radiance"]
+        return self.stages[RADIANCE]
 
     def meta(self) -> dict:
         """The fields of ``reference.json``."""
@@ -79,7 +79,7 @@ class ReferenceSet:
             prefix = stage_prefix(name)
             out.update({f"{prefix}{c}": stage.mean[..., i] for i, c in enumerate("RGB")})
             out.update({f"{prefix}var.{c}": stage.variance[..., i] for i, c in enumerate("RGB")})
-        out.update({"AO": ao.mean, "var.AO": ao.variance})
+        out.update({AO: ao.mean, f"var.{AO}": ao.variance})
         for prefix, a in (("", self.aovs), ("var.", self.aov_variance)):
             out.update({f"{prefix}Z": a.depth, f"{prefix}roughness": a.roughness, f"{prefix}coverage": a.coverage})
             out.update({f"{prefix}N.{c}": a.normal[..., i] for i, c in enumerate("XYZ")})
@@ -101,15 +101,15 @@ class ReferenceSet:
                 raise KeyError(f"{stage_prefix(stage)}R")
             return Reference(mean, variance, settings.spp, settings.seeds)
 
-        others = [name for name in stage_names(planes) if name != "radiance"]
-        stages = {"radiance": reference("radiance"), **{name: reference(name) for name in others}}
+        others = [name for name in stage_names(planes) if name != RADIANCE]
+        stages = {RADIANCE: reference(RADIANCE), **{name: reference(name) for name in others}}
 
         def aovs(prefix: str) -> AOVs:
             normal = np.stack([planes[f"{prefix}N.{c}"] for c in "XYZ"], -1)
             return AOVs(planes[f"{prefix}Z"], normal, rgb(f"{prefix}albedo."), planes[f"{prefix}roughness"],
                         planes[f"{prefix}coverage"])  # fmt: skip
 
-        ao = Reference(planes["AO"], planes["var.AO"], settings.spp, settings.seeds)
+        ao = Reference(planes[AO], planes[f"var.{AO}"], settings.spp, settings.seeds)
         resolution = tuple(meta["resolution"])
         identity = meta.get("identity")
         return cls(stages, ao, aovs(""), aovs("var."), settings, meta["scene"], resolution, identity, source=source)

@@ -10,6 +10,7 @@ import numpy as np
 from shared_scene.errors import ClaybenchError
 from shared_scene.files import check_targets, read_document, write_document
 from shared_scene.imageio import linear_to_srgb, read_exr, stage_image, stage_names, write_exr, write_png
+from shared_scene.layers import AO, RADIANCE
 
 from .frames import VISIBILITY, Frames
 from .gbuffer import GBuffer
@@ -36,7 +37,7 @@ def write_frames(frames: Frames, out_dir: Path, overwrite: bool = False) -> list
     write_png(out_dir / PREVIEWS[0], linear_to_srgb(first.albedo))
     write_png(out_dir / PREVIEWS[1], np.where(first.coverage[..., None], 0.5 + 0.5 * first.normal, 0.0))
     if frames.layers:
-        write_png(out_dir / PREVIEWS[2], linear_to_srgb(frames.layers[0]["radiance"]))
+        write_png(out_dir / PREVIEWS[2], linear_to_srgb(frames.layers[0][RADIANCE]))
     write_document(out_dir / META, FORMAT, frames.meta)
     return targets
 
@@ -67,6 +68,6 @@ def read_frames(folder: Path) -> Frames:
 def light_layers(planes: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The light layers among a run's planes (:func:`shared_scene.imageio.stage_names`), and ``AO`` where there."""
     out = {name: stage_image(planes, name) for name in stage_names(planes)}
-    if out and "AO" in planes:
-        out["AO"] = planes["AO"]
+    if out and AO in planes:
+        out[AO] = planes[AO]
     return out

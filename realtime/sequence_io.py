@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from shared_scene.imageio import exr_plane, linear_to_srgb, stage_prefix, write_exr
+from shared_scene.layers import RADIANCE
 
 from .sequence import SequenceFrame
 from .settings import FrameSettings
@@ -69,8 +70,8 @@ def write_frame(frame: SequenceFrame, out_dir: Path) -> list[Path]:
 def preview_image(frame: SequenceFrame) -> np.ndarray:
     """Run 0's frame alone beside its TAA output, sRGB uint8 (black without lighting)."""
     h, w = frame.gbuffers[0].shape
-    raw = frame.raw[0].get("radiance", np.zeros((h, w, 3)))
-    out = frame.resolved[0].get("radiance", np.zeros((h, w, 3)))
+    raw = frame.raw[0].get(RADIANCE, np.zeros((h, w, 3)))
+    out = frame.resolved[0].get(RADIANCE, np.zeros((h, w, 3)))
     both = np.concatenate([raw, out], axis=1)
     return np.round(linear_to_srgb(both) * 255.0).astype(np.uint8)
 

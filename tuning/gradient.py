@@ -26,6 +26,7 @@ from realtime import FrameSettings, render_sequence
 from realtime.frame.taa import CONTINUOUS, FrameState, Geometry, pack, temporal_resolve
 from shared_scene.backend import array_module
 from shared_scene.field import device_array
+from shared_scene.layers import RADIANCE
 
 from .objective import Problem
 
@@ -51,7 +52,7 @@ def record(problem: Problem, settings: FrameSettings) -> Recording:
         for k, run in enumerate(runs):
             gbuffer, seed = frame.gbuffers[k], problem.seed + k
             geometry = Geometry.of_frame(gbuffer, frame.scene, settings, seed, frame.index, frame.time)
-            run.append((geometry, _rgba(frame.raw[k]["radiance"])))
+            run.append((geometry, _rgba(frame.raw[k][RADIANCE])))
     return Recording(runs)
 
 
@@ -63,9 +64,9 @@ def replay_loss(recording: Recording, problem: Problem, settings: FrameSettings,
     for run in recording.runs:
         state = FrameState()
         for f, (geometry, layer) in enumerate(run):
-            out, _ = temporal_resolve(state, geometry, {"radiance": layer}, settings, knobs)
+            out, _ = temporal_resolve(state, geometry, {RADIANCE: layer}, settings, knobs)
             if f >= problem.warmup:
-                error = dr.square(out["radiance"] - references[f]) / (dr.square(references[f]) + REL_MSE_EPSILON)
+                error = dr.square(out[RADIANCE] - references[f]) / (dr.square(references[f]) + REL_MSE_EPSILON)
                 total += dr.sum(error) / (3 * pixels)  # the RGBA images' fourth channel is 0 in both
     return total / (len(recording.runs) * (problem.frames - problem.warmup))
 
