@@ -1,7 +1,8 @@
 """``FrameSettings``: every knob of the realtime frame, one frozen record whose ``key()`` names its output.
 
 Every sample count, threshold and on/off switch of the splatter and of each stage of the lit frame (shadows, AO and
-the sky's light, fog) is a field with its default; a new stage adds its own here.
+the sky's light, fog) is a field with its default; a new stage adds its own here. A field that takes one of a few
+values has them once, as a constant here (:data:`TAA_MODES`, …), which the command line and the searches import.
 """
 
 from __future__ import annotations
@@ -10,6 +11,14 @@ from dataclasses import dataclass
 
 from shared_scene.errors import ClaybenchError
 from shared_scene.settings import Settings
+
+CASCADE_HOLES = ("close", "enlarge")  # cascade_holes
+ISM_HOLES = ("pull_push", "enlarge")  # ism_holes
+AO_TRACES = ("both", "zbuffer", "cascades")  # ao_trace
+TAA_MODES = ("off", "clamp", "variance", "geometric")  # taa
+TAA_HISTORY_FILTERS = ("catmull_rom", "bilinear")  # taa_history_filter
+AO_RAYS = (1, 2, 4, 8, 16)  # ao_rays: each ray in its own of the 16 strata (4×4)
+AO_CASCADE_SIZES = (16, 32, 64, 128)  # ao_cascade_size
 
 
 @dataclass(frozen=True)
@@ -78,11 +87,11 @@ class FrameSettings(Settings):
         if not 0 <= self.ism_levels <= 10:
             raise ClaybenchError(f"FrameSettings.ism_levels: must be 0 to 10, not {self.ism_levels}")
         choices = (
-            ("cascade_holes", ("close", "enlarge")),
-            ("ism_holes", ("pull_push", "enlarge")),
-            ("ao_trace", ("both", "zbuffer", "cascades")),
-            ("taa", ("off", "clamp", "variance", "geometric")),
-            ("taa_history_filter", ("catmull_rom", "bilinear")),
+            ("cascade_holes", CASCADE_HOLES),
+            ("ism_holes", ISM_HOLES),
+            ("ao_trace", AO_TRACES),
+            ("taa", TAA_MODES),
+            ("taa_history_filter", TAA_HISTORY_FILTERS),
         )
         for name, kinds in choices:
             if getattr(self, name) not in kinds:
@@ -96,12 +105,14 @@ class FrameSettings(Settings):
         if not 1 <= self.fog_sky_rays <= 1024:
             raise ClaybenchError(f"FrameSettings.fog_sky_rays: must be 1 to 1024, not {self.fog_sky_rays}")
         c = self.ao_cascade_size
-        if c not in (16, 32, 64, 128):
-            raise ClaybenchError(f"FrameSettings.ao_cascade_size: must be 16, 32, 64 or 128, not {c}")
+        if c not in AO_CASCADE_SIZES:
+            raise ClaybenchError(f"FrameSettings.ao_cascade_size: must be {_either(AO_CASCADE_SIZES)}, not {c}")
         if not 1 <= self.ao_cascades <= 8:
             raise ClaybenchError(f"FrameSettings.ao_cascades: must be 1 to 8, not {self.ao_cascades}")
-        if self.ao_rays not in (1, 2, 4, 8, 16):
-            raise ClaybenchError(f"FrameSettings.ao_rays: must be 1, 2, 4, 8 or 16 (of 16 strata), not {self.ao_rays}")
+        if self.ao_rays not in AO_RAYS:
+            raise ClaybenchError(
+                f"FrameSettings.ao_rays: must be {_either(AO_RAYS)} (of {AO_RAYS[-1]} strata), not {self.ao_rays}"
+            )
         for name in ("fog_samples", "fog_sun_steps", "fog_sky_steps", "fog_sky_probes", "ao_screen_steps"):
             if not 1 <= getattr(self, name) <= 64:
                 raise ClaybenchError(f"FrameSettings.{name}: must be 1 to 64, not {getattr(self, name)}")
@@ -127,3 +138,8 @@ class FrameSettings(Settings):
         for name in ("keep", "spacing", "frame_dt", "ao_distance"):
             if not getattr(self, name) > 0:
                 raise ClaybenchError(f"FrameSettings.{name}: must be > 0, not {getattr(self, name)}")
+
+
+def _either(values: tuple) -> str:
+    """``1, 2, 4 or 8``."""
+    return ", ".join(map(str, values[:-1])) + f" or {values[-1]}"

@@ -30,7 +30,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from realtime.settings import FrameSettings
+from realtime.settings import AO_TRACES, FrameSettings
 from shared_scene.errors import ClaybenchError
 
 KINDS = ("float", "int", "choice")
@@ -130,7 +130,7 @@ DEFAULT_SPACE = SearchSpace(
         Parameter("taa_alpha", "float", 0.03, 0.3, log=True),
         Parameter("taa_gamma", "float", 0.5, 2.0),
         Parameter("ao_rays", "choice", choices=(1, 2, 4, 8)),
-        Parameter("ao_trace", "choice", choices=("both", "zbuffer", "cascades")),
+        Parameter("ao_trace", "choice", choices=AO_TRACES),
         Parameter("fog_samples", "int", 1, 4),
         Parameter("spacing", "float", 0.7, 1.5),
         Parameter("keep", "float", 0.5, 1.5),
