@@ -18,6 +18,7 @@ import numpy as np
 from comparisons.ao import score_ao
 from comparisons.geometry import score_geometry
 from comparisons.metrics import crop
+from comparisons.pairing import scored_against
 from comparisons.radiance import score_radiance
 from comparisons.score import ScoreSettings
 from offline.reference import ReferenceSet
@@ -74,7 +75,7 @@ def frame_sweeps(
     ``on_progress(task, done, total)`` after each value."""
     box = settings.crop
     planes = {k: crop(v, box) for k, v in reference.channels().items()}
-    base = FrameSettings(ao_distance=reference.settings.ao_distance)
+    base = scored_against(FrameSettings(), reference.settings)
     return {
         **splat_sweeps(scene, points, base, planes, box, on_progress),
         **light_sweeps(scene, points, base, planes, box, on_progress),
