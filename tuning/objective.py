@@ -27,9 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from comparisons.disocclusion import trail_masks
 from comparisons.metrics import flip, rel_mse
-from comparisons.temporal import temporal_scores
+from comparisons.recorded import SequenceRecorder
 from realtime import FrameSettings, render_sequence
 from shared_scene.scene import Scene
 
@@ -68,17 +67,13 @@ METRICS = ("relmse", "flip", "bias2", "noise", "ghosting", "flicker", "ms")
 
 def evaluate(problem: Problem, settings: FrameSettings) -> dict:
     """The trial's scores and time (module docstring) as plain floats, with ``host``."""
-    resolved, raw, ms, instance, motion = [], [], [], [], []
+    recorder, ms = SequenceRecorder(), []
     for frame in render_sequence(problem.scene, settings, problem.frames, problem.runs, problem.seed):
-        resolved.append([r["radiance"] for r in frame.resolved])
-        raw.append([r["radiance"] for r in frame.raw])
-        instance.append(frame.gbuffers[0].instance)
-        motion.append(frame.motion[0])
+        recorder.add(frame)
         if frame.index >= problem.warmup:
             ms.extend(sum(t.values()) for t in frame.timing_ms)
-    runs, raw = np.stack(resolved).swapaxes(0, 1), np.stack(raw).swapaxes(0, 1)  # (K, F, H, W, 3)
-    mask = trail_masks(np.stack(instance), np.stack(motion))
-    scores = temporal_scores(runs, problem.reference, mask, raw, problem.variance)
+    recorded = recorder.finish()
+    runs, scores = recorded.resolved, recorded.scores(problem.reference, problem.variance)
     scored = range(problem.warmup, problem.frames)
     pairs = [(runs[k, f], problem.reference[f]) for k in range(problem.runs) for f in scored]
     ghost = scores.ghosting

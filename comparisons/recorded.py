@@ -1,0 +1,52 @@
+"""A sequence kept for scoring as it is rendered (:func:`realtime.render_sequence`), then scored against per-frame
+ground truth (:func:`comparisons.temporal.temporal_scores`, ghosting in the trails of
+:func:`comparisons.disocclusion.trail_masks`): the one way every sequence is scored, by ``claybench sequence`` and by
+a tune's trials alike."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .disocclusion import trail_masks
+from .temporal import TemporalScores, temporal_scores
+
+if TYPE_CHECKING:
+    from realtime import SequenceFrame
+
+
+@dataclass(frozen=True)
+class RecordedSequence:
+    """The runs' TAA radiance and their frames alone (K, F, H, W, 3), and run 0's instance ids (F, H, W) and motion
+    vectors (F, H, W, 2)."""
+
+    resolved: np.ndarray
+    raw: np.ndarray
+    instance: np.ndarray
+    motion: np.ndarray
+
+    def scores(self, reference: np.ndarray, variance: np.ndarray, label: str = "") -> TemporalScores:
+        """Every score over time against ``reference`` (F, H, W, 3) with the ``variance`` of its mean, the
+        disoccluded trails scored apart."""
+        mask = trail_masks(self.instance, self.motion)
+        return temporal_scores(self.resolved, reference, mask, self.raw, variance, label=label)
+
+
+class SequenceRecorder:
+    """Keeps what :class:`RecordedSequence` holds of each frame given to :meth:`add`, in order."""
+
+    def __init__(self):
+        self.resolved, self.raw, self.instance, self.motion = [], [], [], []
+
+    def add(self, frame: SequenceFrame) -> None:
+        self.resolved.append([r["radiance"] for r in frame.resolved])
+        self.raw.append([r["radiance"] for r in frame.raw])
+        self.instance.append(frame.gbuffers[0].instance)
+        self.motion.append(frame.motion[0])
+
+    def finish(self) -> RecordedSequence:
+        """The frames added so far, runs first."""
+        runs_first = (np.stack(images).swapaxes(0, 1) for images in (self.resolved, self.raw))  # (K, F, H, W, 3)
+        return RecordedSequence(*runs_first, np.stack(self.instance), np.stack(self.motion))
