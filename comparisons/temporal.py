@@ -19,6 +19,7 @@ from .metrics import REL_MSE_EPSILON
 
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 / linear sRGB luminance weights
 TAIL = 8  # frames whose mean is a curve's floor
+NO_DISOCCLUSION = "no disoccluded pixels"  # what the report and the command line say for ghosting then
 
 
 def _as_runs(images) -> np.ndarray:
@@ -204,6 +205,11 @@ class TemporalScores:
         n = self.ghosting["pixels"]
         total = np.where(n > 0, self.ghosting["mse"], 0.0) @ n
         return float(total / n.sum()) if n.sum() > 0 else float("nan")
+
+    @property
+    def disoccluded(self) -> bool:
+        """Whether any frame has a disoccluded pixel (ghosting is NaN throughout when none has)."""
+        return self.ghosting is not None and bool(self.ghosting["pixels"].sum() > 0)
 
     def summary(self) -> dict:
         """The figures of the report's table: final noise, bias² and MSE (the last frame), the floor and the frames

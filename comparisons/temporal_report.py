@@ -20,7 +20,7 @@ from shared_scene.files import atomic_write, check_targets
 
 from .plots import figure, figure_png
 from .report import page, png_figure, table
-from .temporal import TemporalScores
+from .temporal import NO_DISOCCLUSION, TemporalScores
 
 REPORT = "sequence_report.html"
 VIDEO_EMBED_BYTES = 20 * 2**20
@@ -41,6 +41,13 @@ COLUMNS = [
 ]
 
 
+class Note(str):
+    """A table cell's words in a column of numbers: every number format leaves them as they are."""
+
+    def __format__(self, spec: str) -> str:
+        return str(self)
+
+
 def plot_over_frames(
     curves: dict[str, np.ndarray],
     ylabel: str,
@@ -49,10 +56,12 @@ def plot_over_frames(
     floors: dict[str, float] | None = None,
     start: int = 0,
     overwrite: bool = False,
+    empty: str | None = None,
 ) -> Path:
     """A PNG at ``path`` of each labelled curve against the frame index (its first value at frame ``start``: 1 for
     flicker), on a log axis by default (values ≤ 0 are then not drawn), with a dashed horizontal line per entry of
-    ``floors``, in the colour of the curve of the same label (grey for another label). Returns ``path``."""
+    ``floors``, in the colour of the curve of the same label (grey for another label); ``empty`` written across the
+    axes when no curve has a finite value. Returns ``path``."""
     path = Path(path)
     check_targets([path], overwrite)
     plt, fig = figure(720, 400)
@@ -64,8 +73,15 @@ def plot_over_frames(
         colours[label] = line.get_color()
     for label, value in (floors or {}).items():
         ax.axhline(value, linestyle="--", linewidth=1, color=colours.get(label, "grey"), label=f"{label} floor")
+    nothing = not any(np.isfinite(np.asarray(c, dtype=np.float64)).any() for c in curves.values())
     if log:
         ax.set_yscale("log")
+    if empty is not None and nothing:
+        ax.text(0.5, 0.5, empty, transform=ax.transAxes, ha="center", va="center", color="grey")
+        frames = max((len(c) for c in curves.values()), default=2)
+        ax.set_xlim(start, start + max(frames - 1, 1))
+        ax.set_yticks([])
+        ax.set_yticks([], minor=True)
     ax.set_xlabel("frame")
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
@@ -91,11 +107,14 @@ def _video_tag(src: str) -> str:
 
 
 def scores_table(scores: dict[str, TemporalScores]) -> str:
-    """One row per mode: :data:`COLUMNS` of :meth:`TemporalScores.summary`; a floor never reached says 'never'."""
+    """One row per mode: :data:`COLUMNS` of :meth:`TemporalScores.summary`; a floor never reached says 'never', and
+    the ghosting of a sequence without a disoccluded pixel :data:`~comparisons.temporal.NO_DISOCCLUSION`."""
     rows = []
     for mode, s in scores.items():
         row = {"mode": mode, "runs": s.runs, "frames": len(s.mse), **s.summary()}
         row["frames_to_floor"] = "never" if row["frames_to_floor"] is None else row["frames_to_floor"]
+        if s.ghosting is not None and not s.disoccluded:
+            row["mean_ghosting"] = Note(NO_DISOCCLUSION)
         rows.append(row)
     return table(rows, COLUMNS)
 
