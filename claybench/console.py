@@ -198,6 +198,36 @@ def reference_line(reference) -> str:
     )
 
 
+def sequence_line(mode: str, scores) -> str:
+    """One TAA mode's scores over time: final MSE and noise, the floor and when it is reached, flicker, ghosting."""
+    from comparisons.temporal import NO_DISOCCLUSION  # here: importing comparisons selects the backend
+
+    row = scores.summary()
+    reached = "never reached" if row["frames_to_floor"] is None else f"reached at frame {row['frames_to_floor']}"
+    ghosting = f"{row['mean_ghosting']:.4g}" if scores.disoccluded else NO_DISOCCLUSION
+    return (
+        f"{mode:>10}: final MSE {row['final_mse']:.4g} (noise {row['final_noise']:.3g}), floor {row['floor']:.4g} "
+        f"{reached}, flicker {row['mean_flicker']:.4g}, ghosting {ghosting}"
+    )
+
+
+def trial_line(label: str, record) -> str:
+    """A trial's error and cost."""
+    m = record.metrics
+    return f"{label} (trial {record.number}): relMSE {m['relmse']:.4g}, {m['ms']:.1f} ms"
+
+
+def tune_lines(result) -> list[str]:
+    """Each host's Pareto front, the defaults' trial (when it ran) and the recommendation within the budget."""
+    trials = len(result.trials)
+    lines = [f"Pareto front on {host}: {len(front)} of {trials} trials" for host, front in result.pareto.items()]
+    if result.baseline is not None:
+        lines.append(trial_line("defaults", result.baseline))
+    if result.recommended is None:
+        return [*lines, f"no trial fits {result.budget_ms:g} ms per frame: nothing recommended"]
+    return [*lines, trial_line("recommended", result.recommended)]
+
+
 class Listener:
     """Prints the pipeline's events on ``out`` and draws their progress on ``err`` (a bar per task, cleared when
     the next event prints)."""
@@ -246,6 +276,10 @@ class Listener:
             tables = [scores_table(event.scores)] + ([radiance_table(event.scores)] if event.scores.radiance else [])
             tables += [shadows_table(event.scores)] if event.scores.shadows else []
             return [*tables, f"[dim]{event.scores.note}[/]"]
+        if isinstance(event, events.SequenceScored):
+            return [sequence_line(mode, scores) for mode, scores in event.scores.items()]
+        if isinstance(event, events.Tuned):
+            return tune_lines(event.result)
         if isinstance(event, events.Wrote):
             return [f"wrote {path}" for path in event.paths]
         raise TypeError(f"no way to show {type(event).__name__}")

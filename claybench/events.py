@@ -12,12 +12,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from comparisons import Scores
+    from comparisons import Scores, TemporalScores
     from offline import ReferenceSet
     from offline.reference import RenderPlan
     from realtime import Frames
     from realtime.lod import ModelPoints
     from shared_scene import Scene
+    from tuning.search import TuneResult
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,16 @@ class ReferenceCached:
 @dataclass(frozen=True)
 class Scored:
     scores: Scores
+
+
+@dataclass(frozen=True)
+class SequenceScored:
+    scores: dict[str, TemporalScores]  # per TAA mode
+
+
+@dataclass(frozen=True)
+class Tuned:
+    result: TuneResult
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,10 @@
 """The pipeline: the stages composed into what a user runs, over values, with the reference cache.
 
-Each function takes a :class:`shared_scene.Scene` and the stage settings (:class:`realtime.FrameSettings`,
-:class:`offline.ReferenceSettings`, :class:`comparisons.ScoreSettings`), writes its outputs (never over existing
-files without ``overwrite``; every target is checked before any work starts) and returns what it made. It reports
-what it does through ``listen(event)``, one of the records of :mod:`claybench.events`, so that only the CLI knows how
-to show it (:mod:`claybench.console`); the default listener ignores everything.
+Each function takes a :class:`shared_scene.Scene`, the :class:`~claybench.jobs.Job` (where the scene came from, where
+its outputs go, its limits and listener) and the command's own record (:mod:`claybench.jobs`), writes its outputs
+(never over existing files without ``job.overwrite``; every target is checked before any work starts) and returns
+what it made. It reports what it does through ``job.listen(event)``, one of the records of :mod:`claybench.events`,
+so that only the CLI knows how to show it (:mod:`claybench.console`); the default listener ignores everything.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import time
 import warnings
-from dataclasses import dataclass
 from pathlib import Path
 
 import drjit as dr
@@ -20,13 +19,14 @@ import drjit as dr
 from comparisons import ScoreSettings, score
 from comparisons.io import OUTPUTS as SCORE_OUTPUTS
 from comparisons.io import write_scores
+from comparisons.pairing import scored_against
 from comparisons.shadows import shadow_scores
-from offline import ReferenceSet, ReferenceSettings, render_reference
+from offline import ReferenceSet, render_reference
 from offline.io import OUTPUTS as REFERENCE_OUTPUTS
 from offline.io import is_complete, read_reference, write_reference
 from offline.reference_cache import reference_folder
 from offline.support import require_supported
-from realtime import Frames, FrameSettings, build_points, render_frames
+from realtime import Frames, build_points, render_frames
 from realtime.io import outputs as frame_outputs
 from realtime.io import write_frames
 from realtime.points import build
@@ -54,15 +54,7 @@ from .events import (
     Wrote,
     ignore,
 )
-
-
-@dataclass(frozen=True)
-class Limits:
-    """What a job may cost before it is refused: hours of ground-truth rendering (estimated from a pilot pass) and
-    bytes of memory (None: the memory available now)."""
-
-    max_hours: float | None = 8.0
-    memory_bytes: int | None = None
+from .jobs import FrameJob, Job, ScoreJob, TruthJob
 
 
 def _progress(listen: Listener):
@@ -86,166 +78,130 @@ def scene_points(scene: Scene, listen: Listener = ignore, memory_limit: int | No
 
 
 def realtime_frames(
-    scene: Scene,
-    out_dir: Path,
-    settings: FrameSettings = FrameSettings(),
-    runs: int = 1,
-    seed: int = 0,
-    frame: int = 0,
-    points: SplatScene | None = None,
-    overwrite: bool = False,
-    limits: Limits = Limits(),
-    listen: Listener = ignore,
-    folder: Path = Path("."),
+    scene: Scene, job: Job, frame: FrameJob = FrameJob(), points: SplatScene | None = None
 ) -> tuple[Frames, SplatScene]:
-    """``runs`` runs of ``frame`` written to ``out_dir`` (:mod:`realtime.io`), timed: a first call (kernel
-    compilation included), then the runs. The points are built unless given; returns them for the next frame.
-    ``folder`` holds the scene's sidecars (an environment map)."""
-    check_targets([Path(out_dir) / name for name in frame_outputs(runs)], overwrite)
+    """``frame.runs`` runs of ``frame.frame`` written to ``job.out_dir`` (:mod:`realtime.io`), timed: a first call
+    (kernel compilation included), then the runs. The points are built unless given; returns them for the next
+    frame."""
+    check_targets(job.targets(frame_outputs(frame.runs)), job.overwrite)
+    settings = frame.settings
     if points is None:
-        points = scene_points(scene.at(frame * settings.frame_dt), listen, limits.memory_bytes)
+        points = scene_points(scene.at(frame.frame * settings.frame_dt), job.listen, job.limits.memory_bytes)
     start = time.perf_counter()
-    render_frames(scene, settings, 1, seed, frame, points, folder)
+    render_frames(scene, settings, 1, frame.seed, frame.frame, points, job.folder)
     first = time.perf_counter() - start
     start = time.perf_counter()
-    frames = render_frames(scene, settings, runs, seed, frame, points, folder)
-    again = (time.perf_counter() - start) / runs
-    listen(FramesRendered(frames, first * 1e3, again * 1e3))
-    listen(Wrote(write_frames(frames, out_dir, overwrite)))
+    frames = render_frames(scene, settings, frame.runs, frame.seed, frame.frame, points, job.folder)
+    again = (time.perf_counter() - start) / frame.runs
+    job.listen(FramesRendered(frames, first * 1e3, again * 1e3))
+    job.listen(Wrote(write_frames(frames, job.out_dir, job.overwrite)))
     return frames, points
 
 
-def ground_truth(
-    scene: Scene,
-    out_dir: Path,
-    settings: ReferenceSettings = ReferenceSettings(),
-    folder: Path = Path("."),
-    source: str = "scene",
-    overwrite: bool = False,
-    limits: Limits = Limits(),
-    listen: Listener = ignore,
-    executor=None,
-) -> ReferenceSet:
-    """The reference set of ``scene`` (``source`` names it in errors, ``folder`` holds its sidecars), written to
-    ``out_dir`` (:mod:`offline.io`), which becomes its ``source``; refused before its first pass beyond ``limits``;
-    its seeds spread over the ``executor``'s workers when given (:mod:`tuning.executors`)."""
-    check_targets([Path(out_dir) / name for name in REFERENCE_OUTPUTS], overwrite)
+def ground_truth(scene: Scene, job: Job, truth: TruthJob = TruthJob()) -> ReferenceSet:
+    """The reference set of ``scene`` written to ``job.out_dir`` (:mod:`offline.io`), which becomes its ``source``;
+    refused before its first pass beyond ``job.limits``."""
+    check_targets(job.targets(REFERENCE_OUTPUTS), job.overwrite)
+    listen, limits = job.listen, job.limits
     reference = render_reference(
-        scene, settings, folder, source, _progress(listen), lambda plan: listen(ReferencePlanned(plan)),
-        limits.max_hours, limits.memory_bytes, executor,
+        scene, truth.settings, job.folder, job.source, _progress(listen),
+        lambda plan: listen(ReferencePlanned(plan)), limits.max_hours, limits.memory_bytes, truth.executor,
     )  # fmt: skip
-    written = write_reference(reference, out_dir, overwrite)
-    reference = dataclasses.replace(reference, source=str(out_dir))
+    written = write_reference(reference, job.out_dir, job.overwrite)
+    reference = dataclasses.replace(reference, source=str(job.out_dir))
     listen(ReferenceRendered(reference))
     listen(Wrote(written))
     return reference
 
 
-def cached_reference(
-    scene: Scene,
-    settings: ReferenceSettings = ReferenceSettings(),
-    folder: Path = Path("."),
-    source: str = "scene",
-    limits: Limits = Limits(),
-    listen: Listener = ignore,
-    executor=None,
-) -> ReferenceSet:
-    """The reference set of ``scene`` under ``settings`` from the cache (:mod:`offline.reference_cache`), rendered
-    into it first when absent or damaged (a warning says so), its seeds on the ``executor``'s workers when given."""
-    require_supported(scene.at(settings.time), folder, source)
-    cached = reference_folder(scene, settings, folder)
+def cached_reference(scene: Scene, job: Job = Job(), truth: TruthJob = TruthJob()) -> ReferenceSet:
+    """The reference set of ``scene`` under ``truth`` from the cache (:mod:`offline.reference_cache`), rendered into
+    it first when absent or damaged (a warning says so); ``job.out_dir`` is not used."""
+    require_supported(scene.at(truth.settings.time), job.folder, job.source)
+    cached = reference_folder(scene, truth.settings, job.folder)
     if is_complete(cached):
         try:
             reference = read_reference(cached)
         except ClaybenchError as exc:
             warnings.warn(f"damaged cache entry: {exc}; rendering it again", ClaybenchWarning, stacklevel=2)
         else:
-            listen(ReferenceCached(cached))
+            job.listen(ReferenceCached(cached))
             return reference
-    return ground_truth(
-        scene, cached, settings, folder, source, overwrite=True, limits=limits, listen=listen, executor=executor
-    )
+    return ground_truth(scene, job.into(cached, overwrite=True), truth)
+
+
+def frame_references(scene: Scene, job: Job, truth: TruthJob, frames: int, frame_dt: float) -> list[ReferenceSet]:
+    """The cached ground truth (:func:`cached_reference`) of the instant of each of ``frames`` frames ``frame_dt``
+    apart (of instant 0 for every frame of a scene that does not move)."""
+    out, held = [], {}
+    for f in range(frames):
+        t = f * frame_dt if scene.animated else 0.0
+        if t not in held:
+            held[t] = cached_reference(scene, job, dataclasses.replace(truth, settings=truth.settings.replace(time=t)))
+        out.append(held[t])
+        job.listen(Progressed("ground truth per frame", f + 1, frames))
+    return out
 
 
 def compare(
     frames: Frames,
     reference: ReferenceSet,
-    out_dir: Path,
+    job: Job,
     settings: ScoreSettings = ScoreSettings(),
     sweep: tuple[Scene, SplatScene] | None = None,
-    overwrite: bool = False,
-    listen: Listener = ignore,
     scene: Scene | None = None,
 ) -> Path:
-    """Score ``frames`` against ``reference`` and write the outputs (:mod:`comparisons.io`), with the splatter
-    sweeps of ``sweep`` = (scene, points) and the shadow scores against the exact field of ``scene`` (the frames'
-    own, :mod:`comparisons.shadows`) when given; returns the report's path."""
-    check_targets([Path(out_dir) / name for name in SCORE_OUTPUTS], overwrite)
+    """Score ``frames`` against ``reference`` and write the outputs to ``job.out_dir`` (:mod:`comparisons.io`), with
+    the splatter sweeps of ``sweep`` = (scene, points) and the shadow scores against the exact field of ``scene``
+    (the frames' own, :mod:`comparisons.shadows`) when given; returns the report's path."""
+    check_targets(job.targets(SCORE_OUTPUTS), job.overwrite)
     scores = score(frames, reference, settings)
     if scene is not None:
         scores = dataclasses.replace(scores, shadows=shadow_scores(frames, scene))
     if sweep is not None:
-        scores = dataclasses.replace(scores, sweeps=frame_sweeps(*sweep, reference, settings, _progress(listen)))
-    listen(Scored(scores))
-    written = write_scores(scores, out_dir, overwrite)
-    listen(Wrote(written))
+        scores = dataclasses.replace(scores, sweeps=frame_sweeps(*sweep, reference, settings, _progress(job.listen)))
+    job.listen(Scored(scores))
+    written = write_scores(scores, job.out_dir, job.overwrite)
+    job.listen(Wrote(written))
     return written[1]
 
 
-def score_scene(
-    scene: Scene,
-    out_dir: Path,
-    runs: int = 4,
-    reference: ReferenceSettings = ReferenceSettings(),
-    frame: FrameSettings = FrameSettings(),
-    scoring: ScoreSettings = ScoreSettings(),
-    sweep: bool = True,
-    folder: Path = Path("."),
-    source: str = "scene",
-    overwrite: bool = False,
-    limits: Limits = Limits(),
-    listen: Listener = ignore,
-) -> Path:
-    """End to end: ``runs`` realtime runs at ``reference.scale`` × the camera's resolution (their AO rays reaching
-    the reference's AO distance), the cached ground truth, the comparison (with the sweeps when ``sweep``); returns
-    the report's path."""
-    out_dir = Path(out_dir)
-    targets = [out_dir / n for n in SCORE_OUTPUTS] + [out_dir / "realtime" / n for n in frame_outputs(runs)]
-    check_targets(targets, overwrite)
-    view = scene.scaled(reference.scale)
-    listen(Section("realtime"))
-    frame = frame.replace(ao_distance=reference.ao_distance)
-    frames, points = realtime_frames(
-        view, out_dir / "realtime", frame, runs, overwrite=overwrite, limits=limits, listen=listen, folder=folder
-    )
-    listen(Section("ground truth"))
-    ref = cached_reference(scene, reference, folder, source, limits, listen)
-    listen(Section("compare"))
-    return compare(frames, ref, out_dir, scoring, (view, points) if sweep else None, overwrite, listen, scene=view)
+def score_scene(scene: Scene, job: Job, own: ScoreJob = ScoreJob()) -> Path:
+    """End to end: refused first when the ground truth cannot render ``scene`` (:mod:`offline.support`); then
+    ``own.runs`` realtime runs at ``own.reference.scale`` × the camera's resolution, scored against the reference
+    (:func:`comparisons.pairing.scored_against`), the cached ground truth, the comparison (with the sweeps when
+    ``own.sweep``); returns the report's path."""
+    realtime = job.into(job.out_dir / "realtime")
+    check_targets(job.targets(SCORE_OUTPUTS) + realtime.targets(frame_outputs(own.runs)), job.overwrite)
+    require_supported(scene.at(own.reference.time), job.folder, job.source)
+    view = scene.scaled(own.reference.scale)
+    job.listen(Section("realtime"))
+    frame = FrameJob(scored_against(own.frame, own.reference), own.runs)
+    frames, points = realtime_frames(view, realtime, frame)
+    job.listen(Section("ground truth"))
+    reference = cached_reference(scene, job, TruthJob(own.reference))
+    job.listen(Section("compare"))
+    return compare(frames, reference, job, own.scoring, (view, points) if own.sweep else None, scene=view)
 
 
 def evaluator_rows(
-    scene: Scene,
-    names: list[str] | None = None,
-    resolution: int | None = None,
-    limits: Limits = Limits(),
-    listen: Listener = ignore,
+    scene: Scene, job: Job = Job(), names: list[str] | None = None, resolution: int | None = None
 ) -> list[dict]:
     """Evaluate the named models (all by default) and build their points: one row of the seed's stats per model;
-    each refused first when its estimated memory exceeds ``limits``."""
+    each refused first when its estimated memory exceeds ``job.limits``."""
     models = [m for m in scene.models if names is None or m.name in names]
     models = [m if resolution is None else m.at_resolution(resolution) for m in models]
     rows = []
     for i, m in enumerate(models):
         blocks = estimated_blocks(m, round(m.sampled_resolution()))
         what = f"evaluating model {m.name!r}"
-        require_memory(what, blocks * POINTS_BYTES_PER_BLOCK, limits.memory_bytes, "lower --resolution")
-        listen(Progressed("evaluating", i, len(models)))
+        require_memory(what, blocks * POINTS_BYTES_PER_BLOCK, job.limits.memory_bytes, "lower --resolution")
+        job.listen(Progressed("evaluating", i, len(models)))
         field, stats = evaluate(m)
         cloud, _ = build(field)
         stats.ClusterCount, stats.BrickCount = cloud.cluster_total, cloud.brick_count
         rows.append({"Model": m.name, **stats.row()})
-    listen(Progressed("evaluating", len(models), len(models)))
+    job.listen(Progressed("evaluating", len(models), len(models)))
     return rows
 
 
@@ -253,16 +209,17 @@ def slice_targets(scene: Scene, out_dir: Path) -> list[Path]:
     return [Path(out_dir) / f"slice_{m.name}_{plane}.png" for m in scene.models for plane in PLANES]
 
 
-def field_slices(scene: Scene, out_dir: Path, listen: Listener = ignore) -> None:
-    """PNG slices of every model's field through its centre, one per plane of :data:`shared_scene.slices.PLANES`."""
-    done = 0
+def field_slices(scene: Scene, job: Job) -> None:
+    """PNG slices of every model's field through its centre, one per plane of :data:`shared_scene.slices.PLANES`,
+    into ``job.out_dir``."""
+    done, total = 0, len(scene.models) * len(PLANES)
     for model in scene.models:
         start = time.perf_counter()
         table = EditTable.of(model.edits)
         for plane in PLANES:
-            listen(Progressed("field slices", done, len(scene.models) * len(PLANES)))
-            target = Path(out_dir) / f"slice_{model.name}_{plane}.png"
+            job.listen(Progressed("field slices", done, total))
+            target = job.out_dir / f"slice_{model.name}_{plane}.png"
             write_png(target, slice_image(field_slice(table, model, plane), model.voxel_pitch()))
             done += 1
-        listen(Progressed("field slices", done, len(scene.models) * len(PLANES)))
-        listen(SlicesWritten(model.name, len(PLANES), time.perf_counter() - start, Path(out_dir)))
+        job.listen(Progressed("field slices", done, total))
+        job.listen(SlicesWritten(model.name, len(PLANES), time.perf_counter() - start, job.out_dir))

@@ -11,16 +11,15 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from comparisons.disocclusion import trail_masks
-from comparisons.temporal import TemporalScores, temporal_scores
+from comparisons.pairing import scored_against
+from comparisons.recorded import RecordedSequence, SequenceRecorder
+from comparisons.temporal import NO_DISOCCLUSION, TemporalScores
 from comparisons.temporal_report import REPORT, plot_over_frames, write_sequence_report
-from offline import ReferenceSettings
-from realtime import FrameSettings
+from offline.support import require_supported
 from realtime.sequence import render_sequence
 from realtime.sequence_io import META, PREVIEW, frame_record, outputs, preview_image, sequence_meta, write_frame
 from shared_scene import ClaybenchError, Scene
@@ -29,118 +28,74 @@ from shared_scene.files import atomic_write, check_targets, write_document
 from shared_scene.identity import identity_over_time
 from shared_scene.video import write_mp4
 
-from .events import Listener, Progressed, Section, Wrote, ignore
-from .pipeline import Limits, cached_reference
+from .events import Progressed, Section, SequenceScored, Wrote
+from .jobs import Job, SequenceJob, TruthJob
+from .pipeline import frame_references
 
 SCORES = "sequence_scores.json"
 PLOTS = {"mse": "error_over_frames.png", "flicker": "flicker_over_frames.png", "ghosting": "ghosting_over_frames.png"}
 
 
-@dataclass(frozen=True)
-class ModeRun:
-    """What one mode's sequence keeps for scoring: the runs' TAA radiance and their frames alone (K, F, H, W, 3),
-    and run 0's instance ids (F, H, W) and motion vectors (F, H, W, 2)."""
-
-    resolved: np.ndarray
-    raw: np.ndarray
-    instance: np.ndarray
-    motion: np.ndarray
-
-
-def sequence_targets(out_dir: Path, modes: list[str], frames: int, runs: int, reference: bool) -> list[Path]:
+def sequence_targets(out_dir: Path, own: SequenceJob) -> list[Path]:
     """Every file :func:`sequence` writes."""
-    out = [out_dir / m / name for m in modes for name in outputs(frames, runs)]
-    if reference:
+    out = [out_dir / m / name for m in own.taa_modes for name in outputs(own.frames, own.runs)]
+    if own.reference is not None:
         out += [out_dir / SCORES, out_dir / REPORT] + [out_dir / name for name in PLOTS.values()]
     return out
 
 
-def sequence(
-    scene: Scene,
-    out_dir: Path,
-    settings: FrameSettings = FrameSettings(),
-    frames: int = 32,
-    runs: int = 1,
-    seed: int = 0,
-    modes: list[str] | None = None,
-    reference: ReferenceSettings | None = None,
-    folder: Path = Path("."),
-    source: str = "scene",
-    overwrite: bool = False,
-    limits: Limits = Limits(),
-    listen: Listener = ignore,
-) -> dict[str, TemporalScores]:
-    """Render ``frames`` frames × ``runs`` runs of ``scene`` in each TAA mode of ``modes`` (default: the settings'
-    own) into ``out_dir/<mode>``; with ``reference`` settings, score them against the per-frame ground truth at
-    ``reference.scale`` (which also scales the realtime frames) and write the report. Returns the scores per mode
-    (empty without a reference)."""
-    out_dir, modes = Path(out_dir), modes or [settings.taa]
-    check_targets(sequence_targets(out_dir, modes, frames, runs, reference is not None), overwrite)
-    view = scene.scaled(reference.scale) if reference is not None else scene
+def sequence(scene: Scene, job: Job, own: SequenceJob) -> dict[str, TemporalScores]:
+    """Render ``own.frames`` frames × ``own.runs`` runs of ``scene`` in each TAA mode of ``own`` into
+    ``job.out_dir/<mode>``; with ``own.reference``, refused first when the ground truth cannot render the scene, the
+    frames scored against the reference (:func:`comparisons.pairing.scored_against`) and against the per-frame
+    ground truth, and the report written. Returns the scores per mode (empty without a reference)."""
+    out_dir, modes, reference = job.out_dir, own.taa_modes, own.reference
+    check_targets(sequence_targets(out_dir, own), job.overwrite)
+    view = scene.scaled(own.view_scale)
+    settings = own.settings
     if reference is not None:
         if not settings.lighting:
             raise ClaybenchError("FrameSettings.lighting: the scores need the lit radiance; it is off")
         w, h = view.camera.resolution
-        held = len(modes) * (2 * runs + 1) * frames * w * h * 3 * 4  # TAA output and frames alone, float32, scored
-        require_memory("scoring the sequence", held, limits.memory_bytes, "fewer frames, runs or modes, or --scale")
+        held = len(modes) * (2 * own.runs + 1) * own.frames * w * h * 3 * 4  # TAA output and frames alone, float32
+        require_memory("scoring the sequence", held, job.limits.memory_bytes, "fewer frames, runs or modes, or --scale")
+        require_supported(scene.at(reference.time), job.folder, job.source)
+        settings = scored_against(settings, reference)
     kept = {}
     for mode in modes:
-        listen(Section(f"sequence: {frames} frames x {runs} runs, TAA {mode}"))
-        kept[mode] = _render_mode(
-            view, out_dir / mode, settings.replace(taa=mode), frames, runs, seed, folder, listen, reference is not None
-        )
+        job.listen(Section(f"sequence: {own.frames} frames x {own.runs} runs, TAA {mode}"))
+        mode_job = dataclasses.replace(own, settings=settings.replace(taa=mode))
+        kept[mode] = _render_mode(view, job.into(out_dir / mode), mode_job)
     if reference is None:
         return {}
-    listen(Section("ground truth per frame"))
-    truth = frame_references(scene, reference, frames, settings.frame_dt, folder, source, limits, listen)
+    job.listen(Section("ground truth per frame"))
+    truth = frame_references(scene, job, TruthJob(reference), own.frames, settings.frame_dt)
     mean = np.stack([r.radiance.mean for r in truth])
     variance = np.stack([r.radiance.variance for r in truth])
-    scores = {}
-    for mode, run in kept.items():
-        mask = trail_masks(run.instance, run.motion)
-        scores[mode] = temporal_scores(run.resolved, mean, mask, run.raw, variance, label=mode)
-    written = _write_scores(scores, out_dir, out_dir / modes[0] / PREVIEW, overwrite)
-    listen(Wrote(written))
+    scores = {mode: recorded.scores(mean, variance, label=mode) for mode, recorded in kept.items()}
+    job.listen(Wrote(_write_scores(scores, out_dir, out_dir / modes[0] / PREVIEW, job.overwrite)))
+    job.listen(SequenceScored(scores))
     return scores
 
 
-def _render_mode(scene, out_dir: Path, settings: FrameSettings, frames, runs, seed, folder, listen, keep) -> ModeRun:
-    """One mode's sequence written to ``out_dir``; with ``keep``, what its scores need (else None)."""
-    resolved, raw, instance, motion, previews, records = [], [], [], [], [], []
+def _render_mode(scene: Scene, job: Job, own: SequenceJob) -> RecordedSequence | None:
+    """One mode's sequence (``own.settings.taa``) written to ``job.out_dir``; with ``own.reference``, what its scores
+    need (else None)."""
+    settings, frames, out_dir = own.settings, own.frames, job.out_dir
+    recorder = SequenceRecorder() if own.reference is not None else None
+    previews, records = [], []
     identity_at = identity_over_time(scene)
-    for frame in render_sequence(scene, settings, frames, runs, seed, folder):
+    for frame in render_sequence(scene, settings, frames, own.runs, own.seed, job.folder):
         write_frame(frame, out_dir)
-        if keep:
-            resolved.append([r.get("radiance") for r in frame.resolved])
-            raw.append([r.get("radiance") for r in frame.raw])
-            instance.append(frame.gbuffers[0].instance)
-            motion.append(frame.motion[0])
+        if recorder is not None:
+            recorder.add(frame)
         previews.append(preview_image(frame))
         records.append(frame_record(identity_at, frame))
-        listen(Progressed(f"TAA {settings.taa}", frame.index + 1, frames))
+        job.listen(Progressed(f"TAA {settings.taa}", frame.index + 1, frames))
     write_mp4(out_dir / PREVIEW, previews, 1.0 / settings.frame_dt)
-    write_document(out_dir / META, "claybench-sequence", sequence_meta(settings, frames, runs, seed, records))
-    listen(Wrote([out_dir / PREVIEW, out_dir / META]))
-    if not keep:
-        return None
-    runs_first = (np.stack(images).swapaxes(0, 1) for images in (resolved, raw))  # (K, F, H, W, 3)
-    return ModeRun(*runs_first, np.stack(instance), np.stack(motion))
-
-
-def frame_references(
-    scene, reference: ReferenceSettings, frames, frame_dt, folder, source, limits, listen, executor=None
-) -> list:
-    """The cached ground truth of each frame's instant (of instant 0 for every frame of a scene that does not
-    move), each rendered with its seeds on the ``executor``'s workers when given."""
-    out, held = [], {}
-    for f in range(frames):
-        t = f * frame_dt if scene.animated else 0.0
-        if t not in held:
-            at = dataclasses.replace(reference, time=t)
-            held[t] = cached_reference(scene, at, folder, source, limits, listen, executor)
-        out.append(held[t])
-        listen(Progressed("ground truth per frame", f + 1, frames))
-    return out
+    write_document(out_dir / META, "claybench-sequence", sequence_meta(settings, frames, own.runs, own.seed, records))
+    job.listen(Wrote([out_dir / PREVIEW, out_dir / META]))
+    return None if recorder is None else recorder.finish()
 
 
 def _write_scores(scores: dict[str, TemporalScores], out_dir: Path, video: Path, overwrite: bool) -> list[Path]:
@@ -156,7 +111,7 @@ def _write_scores(scores: dict[str, TemporalScores], out_dir: Path, video: Path,
         ),
         "ghosting: MSE in the disoccluded trails": plot_over_frames(
             {m: s.ghosting["mse"] for m, s in scores.items()}, "MSE", out_dir / PLOTS["ghosting"],
-            overwrite=overwrite,
+            overwrite=overwrite, empty=NO_DISOCCLUSION,
         ),
     }  # fmt: skip
     text = json.dumps({m: s.to_json() for m, s in scores.items()}, indent=1) + "\n"

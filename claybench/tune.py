@@ -1,6 +1,6 @@
 """``claybench tune``: the Pareto of error against frame cost over a search space, and the settings it recommends.
 
-The ground truth of each frame's instant is rendered once and cached (:func:`claybench.sequence.frame_references`);
+The ground truth of each frame's instant is rendered once and cached (:func:`claybench.pipeline.frame_references`);
 every trial renders the sequence at that resolution and is scored against it (:mod:`tuning.objective`), where the
 executor runs it (:mod:`tuning.executors`); the study and each trial's result are kept in the output folder, so a tune
 stopped at any point continues when run again (:mod:`tuning.search`). The outputs are :mod:`tuning.report`'s.
@@ -8,64 +8,46 @@ stopped at any point continues when run again (:mod:`tuning.search`). The output
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from offline import ReferenceSettings
+from comparisons.pairing import scored_against
 from shared_scene import Scene
 from shared_scene.files import check_targets
 from tuning.executors import executor
 from tuning.objective import Problem
 from tuning.report import OUTPUTS, write_outputs
 from tuning.search import TuneResult, tune
-from tuning.space import DEFAULT_SPACE, SearchSpace
+from tuning.space import SearchSpace
 
-from .events import Listener, Progressed, Section, Wrote, ignore
-from .pipeline import Limits
-from .sequence import frame_references
+from .events import Progressed, Section, Tuned, Wrote
+from .jobs import Job, TruthJob, TuneJob
+from .pipeline import frame_references
 
 
-def tune_scene(
-    scene: Scene,
-    out_dir: Path,
-    budget_ms: float,
-    trials: int = 24,
-    space: SearchSpace = DEFAULT_SPACE,
-    frames: int = 12,
-    warmup: int = 4,
-    runs: int = 2,
-    reference: ReferenceSettings = ReferenceSettings(spp=16, seeds=2, mesh_factor=1.0, scale=0.25),
-    scheduler: str | None = None,
-    processes: int = 0,
-    sampler: str = "nsga2",
-    folder: Path = Path("."),
-    source: str = "scene",
-    overwrite: bool = False,
-    limits: Limits = Limits(),
-    listen: Listener = ignore,
-) -> TuneResult:
-    """Tune ``scene``'s frame settings over ``space`` for ``trials`` trials at ``reference.scale`` × its resolution
-    (the space's base settings take the reference's AO distance), writing the outputs to ``out_dir``."""
-    out_dir = Path(out_dir)
-    check_targets([out_dir / name for name in OUTPUTS], overwrite)
-    space = SearchSpace(space.parameters, space.base.replace(ao_distance=reference.ao_distance))
-    runner = executor(scheduler, processes)  # first: a scheduler that does not answer is refused before any work
+def tune_scene(scene: Scene, job: Job, own: TuneJob) -> TuneResult:
+    """Tune ``scene``'s frame settings over ``own.space`` for ``own.trials`` trials at ``own.reference.scale`` × its
+    resolution (the space's base settings scored against the reference: :func:`comparisons.pairing.scored_against`),
+    writing the outputs to ``job.out_dir``."""
+    check_targets(job.targets(OUTPUTS), job.overwrite)
+    reference = own.reference
+    space = SearchSpace(own.space.parameters, scored_against(own.space.base, reference))
+    runner = executor(own.scheduler, own.processes)  # first: a scheduler that does not answer is refused before work
     try:
-        listen(Section(f"ground truth of {frames} frames"))
-        cluster = runner if scheduler is not None else None  # the ground truth's seeds on the cluster too
-        truth = frame_references(scene, reference, frames, space.base.frame_dt, folder, source, limits, listen, cluster)
+        job.listen(Section(f"ground truth of {own.frames} frames"))
+        cluster = runner if own.scheduler is not None else None  # the ground truth's seeds on the cluster too
+        truth = frame_references(scene, job, TruthJob(reference, cluster), own.frames, space.base.frame_dt)
         problem = Problem(
             scene.scaled(reference.scale), np.stack([r.radiance.mean for r in truth]),
-            np.stack([r.radiance.variance for r in truth]), frames, warmup, runs,
+            np.stack([r.radiance.variance for r in truth]), own.frames, own.warmup, own.runs,
         )  # fmt: skip
-        count = "every grid point" if sampler == "grid" else f"{trials} trials"
-        listen(Section(f"tune: {count} of {len(space.parameters)} parameters on {runner.describe()}"))
+        count = "every grid point" if own.sampler == "grid" else f"{own.trials} trials"
+        job.listen(Section(f"tune: {count} of {len(space.parameters)} parameters on {runner.describe()}"))
         result = tune(
-            problem, space, trials, out_dir, runner, budget_ms, sampler,
-            on_trial=lambda record, total: listen(Progressed("trials", record.number + 1, total)),
+            problem, space, own.trials, job.out_dir, runner, own.budget_ms, own.sampler,
+            on_trial=lambda record, total: job.listen(Progressed("trials", record.number + 1, total)),
         )  # fmt: skip
     finally:
         runner.close()
-    listen(Wrote(write_outputs(result, out_dir)))
+    job.listen(Wrote(write_outputs(result, job.out_dir)))
+    job.listen(Tuned(result))
     return result

@@ -42,8 +42,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-    from claybench.pipeline import Limits
-    from claybench.sequence import frame_references
+    from claybench.jobs import Job, TruthJob
+    from claybench.pipeline import frame_references
     from offline import ReferenceSettings
     from realtime import FrameSettings
     from shared_scene import builtin
@@ -55,7 +55,7 @@ def main(argv=None) -> int:
 
     truth = ReferenceSettings(spp=16, seeds=2, mesh_factor=1.0, scale=0.125)
     scene, frames, warmup = builtin.get(args.scene), 12, 4
-    refs = frame_references(scene, truth, frames, FrameSettings().frame_dt, ".", args.scene, Limits(), lambda e: None)
+    refs = frame_references(scene, Job(source=args.scene), TruthJob(truth), frames, FrameSettings().frame_dt)
     mean, variance = np.stack([r.radiance.mean for r in refs]), np.stack([r.radiance.variance for r in refs])
     problem = Problem(scene.scaled(truth.scale), mean, variance, frames, warmup, runs=2)
     base = FrameSettings(taa="variance", ao_distance=truth.ao_distance)

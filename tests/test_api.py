@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 
 from claybench import events, pipeline
+from claybench.jobs import Job, ScoreJob, TruthJob
 from comparisons import ScoreSettings, score
+from comparisons.pairing import scored_against
 from comparisons.shadows import shadow_scores
 from offline import ReferenceSettings
 from offline.io import read_reference
@@ -119,11 +121,12 @@ class Log(list):
 def pipeline_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("pipeline")
     log = Log()
-    report = pipeline.score_scene(TINY, out / "first", runs=2, reference=SMALL, sweep=False, listen=log)
+    own = ScoreJob(reference=SMALL, runs=2, sweep=False)
+    report = pipeline.score_scene(TINY, Job(out / "first", listen=log), own)
     again = Log()
     with pytest.MonkeyPatch.context() as mp:  # a cache hit renders nothing: rendering now would fail
         mp.setattr(pipeline, "render_reference", lambda *a, **k: pytest.fail("rendered a cached reference"))
-        pipeline.score_scene(TINY, out / "again", runs=2, reference=SMALL, sweep=False, listen=again)
+        pipeline.score_scene(TINY, Job(out / "again", listen=again), own)
     return out, report, log, again
 
 
@@ -140,6 +143,29 @@ def test_score_scene_writes_the_report_and_caches_the_reference(pipeline_run):
     assert all(0.0 <= s["disagree"] < 0.5 and s["pixels"] > 0 for s in first["shadows"].values())
     (frames,) = log.of(events.FramesRendered)
     assert frames.first_ms > 0 and frames.run_ms > 0 and len(log.of(events.PointsBuilt)) == 1
+
+
+def test_the_realtime_frames_ao_rays_reach_the_references_ao_distance(pipeline_run):
+    out, *_ = pipeline_run
+    settings = json.loads((out / "first" / "realtime" / "frame.json").read_text())["settings"]
+    assert settings["ao_distance"] == SMALL.ao_distance
+    assert scored_against(FrameSettings(ao_distance=2.0), SMALL.replace(ao_distance=0.3)).ao_distance == 0.3
+
+
+def test_an_unsupported_scene_is_refused_before_any_realtime_work(tmp_path, monkeypatch):
+    """score and sequence --reference of a scene the ground truth cannot render fail on the field before a frame,
+    a point cloud or a sequence is rendered."""
+    from claybench import sequence
+    from claybench.jobs import SequenceJob
+    from shared_scene.scene import EnvironmentMap
+
+    for module, name in ((pipeline, "render_frames"), (pipeline, "build_points"), (sequence, "render_sequence")):
+        monkeypatch.setattr(module, name, lambda *a, **k: pytest.fail("rendered before the support check"))
+    scene = TINY.model_copy(update={"environment": EnvironmentMap(path="missing.exr")})
+    with pytest.raises(ClaybenchError, match="environment.path"):
+        pipeline.score_scene(scene, Job(tmp_path / "score"), ScoreJob(reference=SMALL, runs=2, sweep=False))
+    with pytest.raises(ClaybenchError, match="environment.path"):
+        sequence.sequence(scene, Job(tmp_path / "sequence"), SequenceJob(frames=2, runs=2, reference=SMALL))
 
 
 @pytest.mark.slow
@@ -162,7 +188,7 @@ def test_a_damaged_cached_reference_is_rendered_again(pipeline_run):
     exr.write_bytes(exr.read_bytes()[:-64])
     again = Log()
     with pytest.warns(ClaybenchWarning, match="reference.exr"):
-        healed = pipeline.cached_reference(TINY, SMALL, listen=again)
+        healed = pipeline.cached_reference(TINY, Job(listen=again), TruthJob(SMALL))
     assert again.of(events.ReferenceRendered) and not again.of(events.ReferenceCached)
     assert np.array_equal(healed.channels()["R"], rendered.reference.channels()["R"])  # seeded: the same bits
 
@@ -173,7 +199,7 @@ def test_compare_refuses_another_view(pipeline_run, tmp_path):
     frames = read_frames(out / "first" / "realtime")
     wider = dataclasses.replace(rendered.reference, resolution=(161, 90))
     with pytest.raises(ClaybenchError, match="resolution"):
-        pipeline.compare(frames, wider, tmp_path / "cmp")
+        pipeline.compare(frames, wider, Job(tmp_path / "cmp"))
     assert not (tmp_path / "cmp").exists()
 
 

@@ -124,6 +124,10 @@ def test_demo_writes_slices_and_a_ground_truth_preview(tmp_path):
     tuned = json.loads((tmp_path / "tune" / "pareto.json").read_text())  # the small tune: every grid point, once
     assert len(tuned["trials"]) == 5 and all(t["metrics"]["ms"] > 0 for t in tuned["trials"])
     assert str((tmp_path / "tune" / "tune_report.html").resolve()) in r.output.replace("\n", "")
+    printed = r.output.replace("\n", " ")  # the sequence's and the tune's results, as their commands print them
+    assert "clamp: final MSE" in printed and "geometric: final MSE" in printed and "no disoccluded pixels" in printed
+    assert "Pareto front on" in printed and "defaults (trial 0): relMSE" in printed
+    assert "recommended (trial" in printed or "nothing recommended" in printed
     before = {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()}
     assert cli("demo", "--out", tmp_path).exit_code == 2  # second run refuses without --overwrite
     assert {p: p.read_bytes() for p in tmp_path.rglob("*") if p.is_file()} == before
@@ -256,3 +260,23 @@ def test_frame_takes_any_frame_setting_and_refuses_unknown_ones(tmp_path):
         r = cli("frame", "tiny", "--out", tmp_path / "bad", "--set", bad)
         assert r.exit_code == 2 and words in r.output and "Traceback" not in r.output, r.output
     assert not (tmp_path / "bad").exists()
+
+
+def test_a_flag_typed_at_its_default_overrides_the_settings_file(tmp_path, monkeypatch):
+    """Precedence: the defaults, then the --settings file, then the flags typed (one typed at its default value too),
+    then each --set; a flag not typed leaves the file's value."""
+    from claybench import pipeline
+    from realtime import FrameSettings
+
+    ran = []
+    monkeypatch.setattr(pipeline, "realtime_frames", lambda scene, job, own: ran.append(own))
+    path = tmp_path / "settings.json"
+    FrameSettings(footprint=3, lod_bias=1.0, jitter=False, keep=0.5).write(path)
+    common = ("frame", "tiny", "--settings", path, "--out", tmp_path / "out")
+    assert cli(*common).exit_code == 0
+    assert cli(*common, "--footprint", 2, "--jitter", "--set", "keep=0.75").exit_code == 0
+    assert cli(*common, "--footprint", 2, "--set", "footprint=4").exit_code == 0
+    from_file, typed, assigned = (own.settings for own in ran)
+    assert (from_file.footprint, from_file.lod_bias, from_file.jitter, from_file.keep) == (3, 1.0, False, 0.5)
+    assert (typed.footprint, typed.lod_bias, typed.jitter, typed.keep) == (2, 1.0, True, 0.75)
+    assert assigned.footprint == 4

@@ -18,6 +18,7 @@ from typer.testing import CliRunner
 
 from claybench import pipeline
 from claybench.cli import app
+from claybench.jobs import Job, ScoreJob
 from comparisons.geometry import decompositions, score_geometry, score_run
 from offline import ReferenceSettings
 from shared_scene import builtin
@@ -85,7 +86,7 @@ def test_geometry_scores_measure_tilted_normals_and_shifted_albedo():
 def scored(tmp_path_factory):
     out = tmp_path_factory.mktemp("score")
     reference = ReferenceSettings(spp=4, seeds=2, mesh_factor=1.0, scale=0.25)
-    report = pipeline.score_scene(builtin.get("tiny"), out, runs=2, reference=reference)
+    report = pipeline.score_scene(builtin.get("tiny"), Job(out), ScoreJob(reference=reference, runs=2))
     return out, report
 
 

@@ -71,6 +71,8 @@ def test_sequence_command_writes_frames_video_and_scores_against_per_frame_truth
     curves = scores["geometric"]["curves"]
     assert np.allclose(np.add(curves["bias2"], curves["noise"]), curves["mse"], rtol=1e-6)
     assert "<video" in (out / "sequence_report.html").read_text()
+    for mode in ("clamp", "geometric"):  # each mode's line: its floor, flicker and ghosting
+        assert f"{mode}: final MSE" in r.output and "no disoccluded pixels" in r.output  # a static scene
     if CHROMIUM is not None:  # .ci/run installs it: the page's plots load and its script runs cleanly
         assert_healthy(out / "sequence_report.html", images=3)
     again = CliRunner().invoke(app, args)
@@ -98,3 +100,17 @@ def test_frame_and_gt_at_one_frame_of_a_moving_scene_compare_and_other_frames_ar
     assert ok.exit_code == 0, ok.output
     refused = cli("compare", tmp_path / "rt", tmp_path / "gt0", "--out", tmp_path / "cmp0")
     assert refused.exit_code == 2 and "different instants" in refused.output
+
+
+def test_sequence_modes_are_checked_before_any_frame(tmp_path):
+    """``--modes`` takes TAA modes (or ``all``); an unknown one is exit code 2 naming the field, nothing written."""
+    from typer.testing import CliRunner
+
+    from claybench.cli import app
+    from claybench.jobs import SequenceJob
+    from realtime.settings import TAA_MODES
+
+    r = CliRunner().invoke(app, ["sequence", "tiny", "--modes", "clamp,blurry", "--out", str(tmp_path / "s")])
+    assert r.exit_code == 2 and "SequenceJob.modes: blurry" in r.output and not (tmp_path / "s").exists()
+    assert CliRunner().invoke(app, ["sequence", "tiny", "--modes", ",", "--out", str(tmp_path / "s")]).exit_code == 2
+    assert SequenceJob(modes=TAA_MODES).taa_modes == list(TAA_MODES) and SequenceJob().taa_modes == ["geometric"]

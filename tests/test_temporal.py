@@ -212,3 +212,32 @@ def test_blur_takes_the_noise_out_of_both_energies():
     variance = np.full(exact.shape, 0.01)
     assert np.abs(blur(runs, reference, reference_variance=variance)).max() < 0.05
     assert (blur(runs, reference) > 0.05).all()
+
+
+def test_a_sequence_without_disoccluded_pixels_says_so_instead_of_nan(tmp_path):
+    """No pixel disoccluded: the report's table, the ghosting plot and the command's line say "no disoccluded
+    pixels" where the ghosting MSE (NaN, null in the JSON) would be; with disoccluded pixels they show the number."""
+    from claybench.console import sequence_line
+    from comparisons.temporal import NO_DISOCCLUSION
+
+    r = rng()
+    reference = texture(r, frames=6)
+    runs = reference + r.normal(0, 0.05, (2, *reference.shape))
+    still = temporal_scores(runs, reference, mask=np.zeros((6, H, W), dtype=bool), label="still")
+    moving = sequence_scores(r, "moving", 0.05)
+    assert not still.disoccluded and np.isnan(still.summary()["mean_ghosting"]) and moving.disoccluded
+    assert still.to_json()["summary"]["mean_ghosting"] is None
+    cells = re.findall(r"<td[^>]*>([^<]*)</td>", temporal_report.scores_table({"still": still, "moving": moving}))
+    assert NO_DISOCCLUSION in cells and not [c for c in cells if "nan" in c.lower()]
+    assert f"{moving.summary()['mean_ghosting']:.4g}" in cells
+    assert sequence_line("still", still).endswith(f"ghosting {NO_DISOCCLUSION}")
+    assert sequence_line("moving", moving).endswith(f"ghosting {moving.summary()['mean_ghosting']:.4g}")
+    curves = {"still": still.ghosting["mse"]}
+    empty = plot_over_frames(curves, "MSE", tmp_path / "empty.png", empty=NO_DISOCCLUSION)
+    blank = plot_over_frames(curves, "MSE", tmp_path / "blank.png")
+    assert empty.read_bytes() != blank.read_bytes()  # the note is drawn where nothing else is
+    drawn = {"moving": moving.ghosting["mse"]}
+    assert (
+        plot_over_frames(drawn, "MSE", tmp_path / "a.png", empty=NO_DISOCCLUSION).read_bytes()
+        == plot_over_frames(drawn, "MSE", tmp_path / "b.png").read_bytes()
+    )  # a curve with values: no note

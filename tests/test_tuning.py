@@ -25,11 +25,11 @@ FRAMES, WARMUP = 6, 2
 @pytest.fixture(scope="module")
 def problem() -> Problem:
     """tiny's static sequence at 64×36 against its ground truth (one render: it does not move)."""
-    from claybench.pipeline import Limits
-    from claybench.sequence import frame_references
+    from claybench.jobs import Job, TruthJob
+    from claybench.pipeline import frame_references
 
     scene = builtin.get("tiny")
-    truth = frame_references(scene, TRUTH, FRAMES, FrameSettings().frame_dt, ".", "tiny", Limits(), lambda e: None)
+    truth = frame_references(scene, Job(source="tiny"), TruthJob(TRUTH), FRAMES, FrameSettings().frame_dt)
     mean, variance = np.stack([r.radiance.mean for r in truth]), np.stack([r.radiance.variance for r in truth])
     return Problem(scene.scaled(TRUTH.scale), mean, variance, FRAMES, WARMUP, runs=2)
 
@@ -166,6 +166,9 @@ def test_tune_writes_its_outputs_and_the_recommendation_drives_frame(tmp_path):
     assert r.exit_code == 0, r.output
     pareto = json.loads((out / "pareto.json").read_text())
     assert len(pareto["trials"]) == 5 and pareto["recommended"] is not None
+    printed = r.output.replace("\n", " ")
+    assert "Pareto front on" in printed and "defaults (trial 0): relMSE" in printed
+    assert f"recommended (trial {pareto['recommended']}): relMSE" in printed
     recommended = FrameSettings.read(out / "recommended.json")
     assert recommended.taa == "geometric" and recommended.lod_bias == 0.0
     assert "Pareto" in (out / "tune_report.html").read_text()
@@ -221,3 +224,21 @@ def test_the_replayed_error_is_the_trials_and_its_gradient_is_the_finite_differe
         assert slope[name] == pytest.approx((ahead - behind) / (2 * h), rel=0.05), name
     steps = gradient.descend(problem, settings.replace(taa_alpha=0.5), {"taa_alpha": (0.03, 0.5)}, steps=4, rate=0.1)
     assert steps[-1].loss < steps[0].loss
+
+
+@pytest.mark.parametrize(
+    "args, field",
+    [(("--sampler", "random"), "TuneJob.sampler"), (("--frames", 4, "--warmup", 4), "TuneJob.warmup")],
+)
+def test_a_tune_that_cannot_run_is_refused_naming_the_field(tmp_path, args, field):
+    """The tune's own record checks the sampler and that the warm-up leaves frames to score: exit code 2 before any
+    ground truth is rendered (nothing written)."""
+    from typer.testing import CliRunner
+
+    from claybench.cli import app
+    from claybench.jobs import TuneJob
+
+    r = CliRunner().invoke(app, ["tune", "tiny", "--budget-ms", "10", *map(str, args), "--out", str(tmp_path / "t")])
+    assert r.exit_code == 2 and field in r.output and not (tmp_path / "t").exists()
+    with pytest.raises(ClaybenchError, match=field):
+        TuneJob(budget_ms=10.0, **{"sampler": "random"} if "sampler" in field else {"frames": 4, "warmup": 4})
