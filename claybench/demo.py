@@ -27,8 +27,8 @@ from .sequence import sequence, sequence_targets
 from .tune import tune_scene
 
 DEMO_REFERENCE = ReferenceSettings(spp=16, seeds=2, mesh_factor=0.5, scale=0.25)  # the preview of `claybench demo`
+DEMO_SCENE = "seq_static"  # the demo's converging sequence, 16 frames x 2 runs in two TAA modes, scored:
 DEMO_SEQUENCE = SequenceJob(frames=16, runs=2, modes=("clamp", "geometric"), reference=DEMO_REFERENCE)
-DEMO_SCENE = "seq_static"  # the demo's converging sequence
 DEMO_SPACE = SearchSpace(
     (Parameter("taa", "choice", choices=("clamp", "geometric")), Parameter("ao_rays", "choice", choices=(1, 4)))
 )
