@@ -183,7 +183,7 @@ def test_an_unsupported_scene_is_refused_before_any_realtime_work(tmp_path, monk
     a point cloud or a sequence is rendered."""
     from claybench import sequence
     from claybench.jobs import SequenceJob
-    from shared_scene.scene import EnvironmentMap
+    from shared_scene.lights import EnvironmentMap
 
     for module, name in ((pipeline, "render_frames"), (pipeline, "build_points"), (sequence, "render_sequence")):
         monkeypatch.setattr(module, name, lambda *a, **k: pytest.fail("rendered before the support check"))
