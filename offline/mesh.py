@@ -364,8 +364,11 @@ def surface_nets(field: SparseField, table: EditTable, features: bool = True) ->
 
 
 def unmatched_edges(faces: np.ndarray) -> int:
-    """Directed edges without an opposite partner (multiset difference): 0 for a closed, consistently wound mesh."""
+    """Directed edges without an opposite partner (multiset difference): 0 for a closed, consistently wound mesh,
+    the empty one included."""
     e = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
+    if not len(e):
+        return 0
     n = int(e.max()) + 1
     forward = np.sort(e[:, 0] * n + e[:, 1])
     backward = np.sort(e[:, 1] * n + e[:, 0])

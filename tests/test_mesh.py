@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import drjit as dr
 import mitsuba as mi
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from strategies import models
 
 from offline.mesh import mesh_error, surface_nets, unmatched_edges
 from offline.translate import ModelMesh, mitsuba_mesh
 from offline.variant import mitsuba_variant
 from shared_scene.field import EditTable, evaluate
+from shared_scene.field.dual_grid import active_cells
 from shared_scene.primitives import Ellipsoid, Torus
 from shared_scene.scene import Model
 
@@ -58,12 +60,23 @@ def test_torus_has_genus_one():
     assert euler_characteristic(mesh) == 0
 
 
+CARVED_AWAY = Model(  # found by hypothesis: the union subtracted whole leaves no surface at all
+    name="random", edits=(Ellipsoid(), Ellipsoid(), Ellipsoid(op="subtract")), resolution=32
+)
+
+
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(models(max_edits=6))
+@example(model=CARVED_AWAY)
 def test_random_models_give_closed_consistently_wound_meshes(model):
-    _, _, mesh = build(model, 32)
+    """Closed and consistently wound, enclosing a positive volume; empty only where no dual cell has a sign
+    change."""
+    field, _, mesh = build(model, 32)
     assert unmatched_edges(mesh.faces) == 0
-    assert volume_and_area(mesh)[0] > 0
+    if len(mesh.faces):
+        assert volume_and_area(mesh)[0] > 0
+    else:
+        assert dr.width(active_cells(field)[0]) == 0
 
 
 def test_finer_grid_shrinks_the_centroid_error():
