@@ -12,11 +12,6 @@ Any other name a stage writes is a layer too (EXR ``<name>.R …``), scored wher
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from .scene import Scene
-
 RADIANCE = "radiance"
 FOG = "fog"
 AO = "AO"
@@ -33,6 +28,7 @@ def direct(key: str) -> str:
     return f"direct.{key}"
 
 
-def emitter_keys(scene: Scene) -> list[str]:
-    """The emitter keys of ``scene``: each light's, then the environment's where it emits."""
+def emitter_keys(scene) -> list[str]:
+    """The emitter keys of a :class:`~shared_scene.scene.Scene`: each light's, then the environment's where it
+    emits."""
     return [light_key(i) for i in range(len(scene.lights))] + ([ENVIRONMENT] if scene.environment.emits else [])

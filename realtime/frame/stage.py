@@ -36,8 +36,6 @@ if TYPE_CHECKING:  # the stage modules import this one
     from ..settings import FrameSettings
     from ..splat import SplatScene
     from ..stage_times import StageTimes
-    from .fog import Medium
-    from .sky import Sky
     from .surface import Surface
 
 
@@ -56,8 +54,8 @@ class FrameContext:
     points: SplatScene
     gbuffer: GBuffer
     surface: Surface | None
-    medium: Medium | None
-    sky: Sky | None
+    medium: object | None  # a .fog.Medium (the stages' modules import this one: no import back)
+    sky: object | None  # a .sky.Sky
     times: StageTimes
     state: object | None = None
     products: Mapping[str, object] = field(default_factory=lambda: MappingProxyType({}))
