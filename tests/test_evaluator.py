@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from strategies import models
 
 from shared_scene import builtin
@@ -36,7 +36,9 @@ def brute(model, points):
 
 def assert_matches_brute_force(model, resolution):
     field, stats = evaluate(model, resolution)
-    assert stats.BlockCount > 0
+    if stats.BlockCount == 0:  # nothing stored is right only where the field has no surface at all
+        assert not dense_sign_changes(model, field)
+        return field, stats
     _, points = stored_samples(field)
     d, albedo, rough = brute(model, points)
     np.testing.assert_allclose(field.distance.numpy(), d, atol=1e-5 * field.voxel_size, rtol=1e-5)
@@ -48,8 +50,14 @@ def assert_matches_brute_force(model, resolution):
     return field, stats
 
 
+CARVED_AWAY = Model(  # found by hypothesis: an add, then a larger subtract, leaves no surface and no block
+    name="carved", edits=(Ellipsoid(radii=(0.25,) * 3), Ellipsoid(radii=(0.5,) * 3, op="subtract")), resolution=32
+)
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(models())
+@example(model=CARVED_AWAY)
 def test_culled_samples_equal_brute_force(model):
     """Every stored sample (distance, albedo, roughness) equals the whole edit list folded there."""
     assert_matches_brute_force(model, 32)
@@ -97,8 +105,7 @@ def test_no_surface_voxel_is_missed(model):
 
 
 def test_a_model_carved_away_whole_has_no_blocks():
-    carved = (Ellipsoid(radii=(0.25,) * 3), Ellipsoid(radii=(0.5,) * 3, op="subtract"))
-    field, stats = evaluate(Model(name="carved", edits=carved, resolution=32))
+    field, stats = evaluate(CARVED_AWAY)
     assert field.block_count == 0 and stats.BlockCount == 0 and stats.VoxelCount == 0
 
 
