@@ -105,6 +105,10 @@ class Model(Record):
         voxels = int(np.prod(np.ceil((hi - lo) / self.voxel_pitch()), dtype=np.int64))
         if voxels > MAX_MODEL_VOXELS:
             raise ValueError(f"voxel_size: {voxels} voxels, at most {MAX_MODEL_VOXELS}")
+        if not np.all(np.isfinite(np.subtract(*reversed(self.bounds())))):
+            raise ValueError(
+                "edits: the box that holds the surface overflows (a soft blend far larger than the shapes it joins)"
+            )
         if max(self.grid_dims()) > MAX_GRID_SIDE:
             raise ValueError(
                 f"edits: the box that holds the surface is {max(self.grid_dims())} voxels wide, at most "

@@ -12,7 +12,7 @@ import zipfile
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from shared_scene import ClaybenchError, builtin, load, save
@@ -197,6 +197,20 @@ VALUES = st.one_of(
 )
 
 
+def huge_blend() -> dict:
+    """The tiny scene with a blend whose box overflows float64 (found by fuzzing: it raised OverflowError)."""
+    doc = json.loads(save_text(builtin.get("tiny")))
+    doc["models"][0]["edits"][0]["blend"] = 1e308
+    return doc
+
+
+def test_a_blend_whose_box_overflows_is_named(tmp_path):
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(huge_blend()))
+    with pytest.raises(ClaybenchError, match=r"models\[0\]\.edits: the box that holds the surface overflows"):
+        load(path)
+
+
 def _paths(doc, prefix=()):
     yield prefix
     if isinstance(doc, dict):
@@ -234,6 +248,7 @@ def mutated_documents(draw):
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(mutated_documents())
+@example(doc=huge_blend())
 def test_every_mutated_scene_is_valid_or_a_named_error(tmp_path, doc):
     path = tmp_path / "fuzz.json"
     path.write_text(json.dumps(doc))
