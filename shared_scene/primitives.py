@@ -51,6 +51,8 @@ Power = Annotated[float, Field(ge=2, le=16)]
 
 def relative_path(value: str) -> str:
     """A path relative to the scene's folder that stays inside it (checked again against the real folder on load)."""
+    if "\0" in value:
+        raise ValueError("must not hold a NUL character")
     p = PurePosixPath(value.replace("\\", "/"))
     if p.is_absolute() or (len(value) > 1 and value[1] == ":"):
         raise ValueError("must be a path relative to the scene file's folder, not an absolute path")

@@ -197,6 +197,17 @@ VALUES = st.one_of(
 )
 
 
+def test_a_sidecar_path_holding_a_nul_is_named(tmp_path, baseline_mib):
+    """It raised 'embedded null byte' from the file system, an internal error."""
+    doc = json.loads(save_text(builtin.get("tiny")))
+    del doc["models"][0]["edits"]
+    doc["models"][0]["edits_file"] = "edits\u0000.npz"
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(doc))
+    err = refused(("validate", path), str(path), baseline_mib)
+    assert "models[0].edits_file: must not hold a NUL character" in err
+
+
 def huge_blend() -> dict:
     """The tiny scene with a blend whose box overflows float64 (found by fuzzing: it raised OverflowError)."""
     doc = json.loads(save_text(builtin.get("tiny")))
