@@ -106,6 +106,9 @@ def instance_voxels(scene: Scene, points: SplatScene) -> list[float]:
     return [points.voxel0[i.model] * i.scale for i in scene.instances]
 
 
+FRAME_META_KEYS = ("runs", "resolution", "frame", "seeds", "settings", "instance_voxel", "identity")  # frame_meta's
+
+
 def frame_meta(scene: Scene, points: SplatScene, settings: FrameSettings, seed: int, runs: int, frame: int) -> dict:
     """What ``frame.json`` records: the runs, the frame, its seeds and settings, :func:`instance_voxels`, and the
     identity of what was rendered (:mod:`shared_scene.identity`)."""

@@ -12,7 +12,7 @@ from shared_scene.files import check_targets, read_document, write_document
 from shared_scene.imageio import linear_to_srgb, read_exr, stage_image, stage_names, write_exr, write_png
 from shared_scene.layers import AO, RADIANCE
 
-from .frames import VISIBILITY, Frames
+from .frames import FRAME_META_KEYS, VISIBILITY, Frames
 from .gbuffer import GBuffer
 
 FORMAT = "claybench-frame"
@@ -47,8 +47,14 @@ def read_frames(folder: Path) -> Frames:
     folder = Path(folder)
     meta_path = folder / META
     meta = read_document(meta_path, FORMAT, "claybench frame")
-    if not isinstance(meta.get("runs"), int) or meta["runs"] < 1:
+    missing = [key for key in FRAME_META_KEYS if key not in meta]
+    if missing:
+        raise ClaybenchError(f"{meta_path}: {missing[0]}: missing (every frame.json `claybench frame` writes has it)")
+    if not isinstance(meta["runs"], int) or meta["runs"] < 1:
         raise ClaybenchError(f"{meta_path}: runs: must be an integer >= 1")
+    size = meta["resolution"]
+    if not (isinstance(size, list) and len(size) == 2 and all(isinstance(v, int) and v > 0 for v in size)):
+        raise ClaybenchError(f"{meta_path}: resolution: must be [width, height] in pixels, not {size!r}")
     runs, layers, seen = [], [], []
     for k in range(meta["runs"]):
         path = folder / f"gbuffer_{k}.exr"
@@ -59,6 +65,9 @@ def read_frames(folder: Path) -> Frames:
             runs.append(GBuffer.from_channels(planes))
         except KeyError as exc:
             raise ClaybenchError(f"{path}: channel {exc.args[0]} is missing") from None
+        if runs[-1].shape != (size[1], size[0]):
+            h, w = runs[-1].shape
+            raise ClaybenchError(f"{path}: {w}x{h} pixels, but {meta_path} says resolution {size[0]}x{size[1]}")
         layers.append(light_layers(planes))
         seen.append({int(k[len(VISIBILITY) :]): v for k, v in planes.items() if k.startswith(VISIBILITY)})
     meta = {k: v for k, v in meta.items() if k not in ("format", "version")}

@@ -15,6 +15,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
+from realtime.frames import FRAME_META_KEYS
 from shared_scene import ClaybenchError, builtin, load, save
 from shared_scene.scene import Scene
 
@@ -168,6 +169,23 @@ def test_a_damaged_gbuffer_is_named(tmp_path, baseline_mib):
     exr = tmp_path / "rt" / "gbuffer_0.exr"
     exr.write_bytes(exr.read_bytes()[:200])
     refused(("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "c"), "gbuffer_0.exr", baseline_mib, 400)
+
+
+def test_a_frame_folder_that_disagrees_with_its_frame_json_is_named(tmp_path, baseline_mib):
+    """compare of a frame.json missing a key (it raised KeyError) or of a gbuffer of another size than frame.json
+    says (a NumPy broadcast error): a named error, exit 2."""
+    code, err, _ = claybench("frame", "tiny", "--scale", 0.1, "--out", tmp_path / "rt")
+    assert code == 0, err
+    meta_path = tmp_path / "rt" / "frame.json"
+    meta = json.loads(meta_path.read_text())
+    assert set(meta) == {"format", "version", "timing_ms", *FRAME_META_KEYS}  # the keys read_frames requires
+    args = ("compare", tmp_path / "rt", tmp_path / "gt", "--out", tmp_path / "c")
+    meta_path.write_text(json.dumps({k: v for k, v in meta.items() if k != "instance_voxel"}))
+    assert "frame.json: instance_voxel: missing" in refused(args, "frame.json", baseline_mib, 400)
+    w, h = meta["resolution"]
+    meta_path.write_text(json.dumps({**meta, "resolution": [w + 1, h]}))
+    err = refused(args, "gbuffer_0.exr", baseline_mib, 400)
+    assert f"{w}x{h} pixels, but" in err and f"says resolution {w + 1}x{h}" in err
 
 
 def test_a_reference_folder_that_is_not_what_was_written_is_named(tmp_path):
