@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from realtime.frames import Frames
+from realtime.frames import Frames, frame_meta
 from realtime.gbuffer import NO_ID
 from realtime.io import read_frames, write_frames
 from realtime.lod import build_lods
@@ -143,7 +143,7 @@ def test_gbuffer_carries_ids_and_material(blob_points, tmp_path):
     assert np.all((gb.instance == 0) == gb.coverage) and np.all((gb.point == NO_ID) == ~gb.coverage)
     assert gb.point[gb.coverage].max() < blob_points.point_total
     other = splat(blob_points, scene, seed=1)
-    write_frames(Frames([gb, other], {"runs": 2, "frame": 0}), tmp_path)
+    write_frames(Frames([gb, other], frame_meta(scene, blob_points, FrameSettings(), 0, 2, 0)), tmp_path)
     frames = read_frames(tmp_path)
     (first, second), meta = frames.channels(), frames.meta
     assert meta["runs"] == 2 and meta["frame"] == 0 and frames.source == str(tmp_path)
