@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import os
 import zipfile
+import zlib
 from pathlib import Path
 
 from pydantic import TypeAdapter, ValidationError
@@ -38,7 +39,7 @@ def _read_sidecar(file: str, folder: Path, where: str, rel: str) -> list[dict]:
         raise SceneError(file, [Issue(f"{where}.edits_file", f"sidecar {rel!r} not found")])
     try:
         cols = EditColumns.load_npz(path, MAX_EDITS_PER_MODEL)
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
         raise SceneError(file, [Issue(f"{where}.edits_file", f"sidecar {rel!r} unreadable: {exc}")]) from None
     if len(cols) > MAX_EDITS_PER_MODEL:
         raise SceneError(

@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import json
 import os
+import struct
 import subprocess
 import sys
 import zipfile
@@ -78,6 +79,21 @@ def test_a_truncated_sidecar_is_named(head, tmp_path, baseline_mib):
     refused(("validate", folder / "scene.json"), "head_1k.npz", baseline_mib)
     (folder / "head_1k.npz").write_bytes(os.urandom(4096))
     refused(("validate", folder / "scene.json"), "head_1k.npz", baseline_mib)
+
+
+def test_a_corrupt_deflate_stream_is_named(head, tmp_path, baseline_mib):
+    """A sidecar whose first compressed block is of the reserved type (it raised zlib's 'Error -3 while
+    decompressing data', an internal error)."""
+    data = bytearray((head / "head_1k.npz").read_bytes())
+    start = data.index(b"PK\x03\x04")
+    name_length, extra_length = struct.unpack_from("<HH", data, start + 26)
+    data[start + 30 + name_length + extra_length] = 0xFF  # BFINAL 1, BTYPE 11: no such block
+    folder = tmp_path / "corrupt"
+    folder.mkdir()
+    (folder / "scene.json").write_text((head / "scene.json").read_text())
+    (folder / "head_1k.npz").write_bytes(bytes(data))
+    err = refused(("validate", folder / "scene.json"), "head_1k.npz", baseline_mib)
+    assert "edits_file" in err
 
 
 def test_a_compression_bomb_is_refused_from_its_headers(head, tmp_path, baseline_mib):
