@@ -89,25 +89,29 @@ def test_settings_errors_name_the_field():
         ScoreSettings(crop=(1, 2, 3))
 
 
+def fresh_python(code: str) -> list[str]:
+    """The words ``code`` prints in a fresh interpreter (nothing imported before it)."""
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert run.returncode == 0, run.stderr
+    return run.stdout.split()
+
+
 def test_importing_offline_neither_imports_realtime_nor_sets_a_variant():
     code = (
         "import sys, offline, offline.io, offline.reference_cache, mitsuba as mi; "
         "print(sorted(m for m in sys.modules if m.split('.')[0] == 'realtime'), mi.variant())"
     )
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
-    assert run.returncode == 0, run.stderr
-    assert run.stdout.split() == ["[]", "None"]
+    assert fresh_python(code) == ["[]", "None"]
 
 
-def test_a_scene_and_its_bounds_need_no_drjit():
-    """The records and the field's bounds are NumPy: loading a scene selects no Dr.Jit backend."""
+def test_a_scene_its_lights_and_its_bounds_need_no_drjit():
+    """The records (the lights' included) and the field's bounds are NumPy: loading a scene imports no Dr.Jit (a
+    light imports it when its realtime profile is first evaluated)."""
     code = (
-        "import sys; from shared_scene import builtin; builtin.get('head_1k').models[0].bounds(); "
+        "import sys, shared_scene.lights; from shared_scene import builtin; builtin.get('head_1k').models[0].bounds(); "
         "print(sorted(m for m in sys.modules if m.split('.')[0] == 'drjit'))"
     )
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=300)
-    assert run.returncode == 0, run.stderr
-    assert run.stdout.split() == ["[]"]
+    assert fresh_python(code) == ["[]"]
 
 
 def test_layers_import_forward_only():

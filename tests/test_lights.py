@@ -3,8 +3,6 @@ by both renderers, and one declaring what the frame does not implement is refuse
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from typing import ClassVar, Literal
 
 import numpy as np
@@ -81,14 +79,6 @@ def test_a_light_declaring_what_the_frame_does_not_implement_is_refused_by_name(
 def test_a_light_that_is_not_one_is_refused_by_name():
     with pytest.raises(ClaybenchError, match=r"lights\[0\]: Fog is not a light type"):
         render_frames(lit_by(Fog()), FrameSettings())
-
-
-def test_the_records_load_without_drjit():
-    """The scene records, the lights' included, import without Dr.Jit (shared_scene's contract): a light imports it
-    when its realtime profile is first evaluated."""
-    code = "import sys, shared_scene, shared_scene.lights; print('drjit' in sys.modules)"
-    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert run.returncode == 0 and run.stdout.split() == ["False"], run.stderr
 
 
 def test_declarations_must_fit_the_category():
