@@ -3,7 +3,7 @@ isolates it, and is scored against the reference stage of its name (:mod:`compar
 
 - :data:`RADIANCE`: the whole frame (EXR ``R G B``);
 - :func:`direct` of an emitter key: that emitter alone, one bounce, the fog attenuating but not scattering; the keys
-  are :func:`light_key` of ``Scene.lights[i]`` and :data:`ENVIRONMENT` (:func:`emitter_keys`);
+  are :func:`light_key` of ``Scene.lights[i]`` and :data:`ENVIRONMENT` where the environment emits;
 - :data:`FOG`: the fog's single scattering from every emitter;
 - :data:`AO`: ambient occlusion, a plane rather than a light.
 
@@ -26,9 +26,3 @@ def light_key(i: int) -> str:
 def direct(key: str) -> str:
     """The layer of one emitter's direct light."""
     return f"direct.{key}"
-
-
-def emitter_keys(scene) -> list[str]:
-    """The emitter keys of a :class:`~shared_scene.scene.Scene`: each light's, then the environment's where it
-    emits."""
-    return [light_key(i) for i in range(len(scene.lights))] + ([ENVIRONMENT] if scene.environment.emits else [])

@@ -43,7 +43,8 @@ STAGES: tuple[Stage, ...] = (
     VisibilityPlanes(),
     TemporalStage(),
 )
-BEFORE_STAGES = ("splat", "surface")  # the timers of what the driver does before the stages: the gbuffer, its pixels
+SPLAT, SURFACE = "splat", "surface"  # the timers of what the driver does before the stages: the gbuffer, its pixels
+BEFORE_STAGES = (SPLAT, SURFACE)
 
 
 def stage_named(name: str, stages: tuple[Stage, ...] = STAGES) -> Stage:

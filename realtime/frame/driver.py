@@ -19,7 +19,7 @@ from ..gbuffer import GBuffer
 from ..settings import FrameSettings
 from ..splat import SplatScene, splat
 from ..stage_times import StageTimes
-from . import STAGES
+from . import SPLAT, STAGES, SURFACE
 from .fog import Medium
 from .sky import Sky
 from .stage import FrameContext, Stage
@@ -57,11 +57,11 @@ def run_frame(
     for k, light in enumerate(scene.lights):
         require_implemented(light, k, "the realtime frame", "category", LIGHT_CATEGORIES)
     times = StageTimes()
-    with times("splat"):
+    with times(SPLAT):
         gbuffer = splat(points, scene, settings, seed, frame)
     surface = None
     if settings.lighting:
-        with times("surface"):
+        with times(SURFACE):
             surface = Surface.of(gbuffer)
     ctx = FrameContext(scene, settings, seed, frame, points, gbuffer, surface, medium, sky, times, state)
     for stage in stages:
