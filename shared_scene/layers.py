@@ -5,7 +5,11 @@ isolates it, and is scored against the reference stage of its name (:mod:`compar
 - :func:`direct` of an emitter key: that emitter alone, one bounce, the fog attenuating but not scattering; the keys
   are :func:`light_key` of ``Scene.lights[i]`` and :data:`ENVIRONMENT` where the environment emits;
 - :data:`FOG`: the fog's single scattering from every emitter;
-- :data:`AO`: ambient occlusion, a plane rather than a light.
+- :data:`INDIRECT`: the light of paths with exactly one interreflection (camera → x₁ → x₂ → emitter), every
+  emitter's, the fog attenuating;
+- :data:`AO`: ambient occlusion, a plane rather than a light;
+- :data:`RESIDUAL`: what the reference's radiance holds beyond the sum of its stages (higher bounces, light the
+  stages leave out), reported rather than matched.
 
 Any other name a stage writes is a layer too (EXR ``<name>.R …``), scored wherever a reference has a stage of it.
 """
@@ -15,6 +19,8 @@ from __future__ import annotations
 RADIANCE = "radiance"
 FOG = "fog"
 AO = "AO"
+INDIRECT = "indirect"
+RESIDUAL = "residual"
 ENVIRONMENT = "environment"  # the emitter key of the environment
 
 
