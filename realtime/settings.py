@@ -56,6 +56,7 @@ class FrameSettings(Settings):
     ao_thickness: float = 0.25  # metres behind a z-buffer surface that still count as inside it
     ao_depth_bias: float = 0.5  # z-buffer depth bias in pixels' footprint at the surface's depth
     ao_handoff: float = 4.0  # where the z-buffer hands the ray to the cascades, in voxels of the finest one
+    ao_lift: float = 1.7320508075688772  # cascades: the march starts this many voxels off the surface, along its normal
     ao_cascades: int = 4  # nested voxel cascades around the camera
     ao_cascade_size: int = 64  # voxels along a side of each cascade
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
@@ -129,6 +130,7 @@ class FrameSettings(Settings):
             "ao_thickness",
             "ao_depth_bias",
             "ao_handoff",
+            "ao_lift",
             "taa_gamma",
             "taa_temporal_gamma",
             "taa_depth_tolerance",

@@ -237,3 +237,63 @@ def test_a_frame_of_sky_alone_shows_the_sky():
     layers = frames.layers[0]
     assert not frames.runs[0].coverage.any() and np.all(layers["AO"] == 0.0)
     np.testing.assert_allclose(layers["radiance"], np.broadcast_to(SKY, layers["radiance"].shape), rtol=1e-5)
+
+
+BALL_R, BALL_H = 0.1, 0.2  # a ball of radius R, its centre h above the floor
+BALL_BANDS = ((0.0, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, 3.0))  # ρ / R: every band's ball lies within the reach
+
+
+def ball_over_floor() -> Scene:
+    """A ball of radius :data:`BALL_R` hovering with its centre :data:`BALL_H` above a 2 m floor (top y = 0), under a
+    constant sky, no lights, seen from 45° above."""
+    floor = Model(name="floor", edits=(Cuboid(half_extents=(1.0, 0.05, 1.0), translation=(0.0, -0.05, 0.0)),),
+                  resolution=128)  # fmt: skip
+    ball = Model(name="ball", edits=(Ellipsoid(radii=(BALL_R,) * 3),), resolution=32)
+    camera = Camera(position=(0.0, 0.9, 0.9), target=(0.0, 0.0, 0.0), fov_y=40, resolution=(96, 72))
+    instances = (Instance(model="floor"), Instance(model="ball", translation=(0.0, BALL_H, 0.0)))
+    return Scene(models=(floor, ball), instances=instances, camera=camera, environment=ConstantEnvironment(radiance=SKY))
+
+
+def ball_ao(rho, radius=BALL_R, lift=0.0):
+    """The unoccluded cosine fraction at a point ``lift`` above the floor, ρ from the foot of a ball of ``radius``
+    centred :data:`BALL_H` above the floor: 1 − F with F = R² h / d³ the ball's form factor (h the centre's height
+    above the point, d² = ρ² + h²; the ball above the point's horizon and within the reach)."""
+    h = BALL_H - lift
+    d = np.sqrt(np.asarray(rho) ** 2 + h**2)
+    return 1.0 - radius**2 * h / d**3
+
+
+@pytest.mark.parametrize("trace", ["both", "cascades", "zbuffer"])
+def test_the_ao_under_a_hovering_ball_is_its_closed_form_within_the_stated_bias(trace):
+    """Floor pixels by their distance ρ from the ball's foot, 8 runs of 16 rays: the AO lies within 4 standard
+    errors of the closed form's bracket, from :func:`ball_ao` of the ball itself (nothing more open) down to the
+    stated bias. Where the cascades march: the ball grown by one voxel v of the cascade that holds it (the 1-bit
+    shell of the voxels containing the surface stands up to a voxel outside it) seen from ``ao_lift`` voxels above
+    the floor (the march starts there). Where the z-buffer marches: the ball grown to √3 R (its test counts the
+    ball's instance box as solid behind its front, and that box lies inside the ball of radius √3 R). Measured with
+    128³ cascades, foot band (closed form 0.76): 0.649 with the cascades and with both (the bracket's floor 0.646),
+    0.58 with the z-buffer (floor 0.25; 0.38 before the instance-box test); with 64³, 0.51 (floor 0.50)."""
+    scene = ball_over_floor()
+    settings = FrameSettings(ao_trace=trace, ao_rays=16, ao_cascade_size=128)
+    frames = render_frames(scene, settings, runs=8)
+    gb = frames.runs[0]
+    floor = gb.coverage & (gb.normal[..., 1] > 0.95) & (gb.position[..., 1] < 0.01)
+    rho = np.hypot(gb.position[..., 0], gb.position[..., 2])
+    points = SplatScene.of(build_points(scene))
+    cascades = voxel_cascades(points, scene, settings.ao_cascades, settings.ao_cascade_size, REACH)
+    voxel = float(cascades.finest_voxel(device_points(np.array([[0.0, BALL_H, 0.0]]))).numpy()[0])
+    lift = settings.ao_lift * voxel
+    floor_of = {
+        "cascades": ((BALL_R + voxel, lift),),
+        "zbuffer": ((math.sqrt(3.0) * BALL_R, 0.0),),
+    }
+    floor_of["both"] = floor_of["cascades"] + floor_of["zbuffer"]
+    ao = np.stack([layers["AO"] for layers in frames.layers])
+    for lo, hi in BALL_BANDS:
+        mask = floor & (rho >= lo * BALL_R) & (rho < hi * BALL_R)
+        assert mask.sum() >= 10, (lo, hi)
+        runs = ao[:, mask].mean(1)
+        sem = runs.std(ddof=1) / math.sqrt(len(runs))
+        high = ball_ao(rho[mask]).mean()
+        low = 1.0 - sum(1.0 - ball_ao(rho[mask], r, lifted).mean() for r, lifted in floor_of[trace])
+        assert low - 4 * sem <= runs.mean() <= high + 4 * sem, (trace, (lo, hi), runs.mean(), low, high)

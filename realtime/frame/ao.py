@@ -20,12 +20,15 @@ Estimates, per pixel, with b_j = 1 when ray j is blocked:
 Near range (``ao_trace`` "zbuffer" or "both"). ``ao_screen_steps`` points ``q = x + ε n + t ω``, t stratified over
 [ε, t_h] with one jitter per ray, each projected to the pixel it falls in (the frame's jitter included); the ray is
 blocked where the z-buffer there holds a surface in front of q by more than the depth bias and by less than
-``ao_thickness``: ``z_b + β < z_q < z_b + ao_thickness``. ε is a pixel's footprint at x's depth and β
-``ao_depth_bias`` pixels' footprint at z_b (the splats' depth error). Points off screen or on empty pixels see
-nothing. ``t_h`` is ``ao_handoff`` voxels of the finest cascade that holds x with both parts, all of
-``ao_distance`` with the z-buffer only.
+``ao_thickness``, ``z_b + β < z_q < z_b + ao_thickness``, and q lies in the world box of the instance drawn there
+(a surface is solid behind its front only inside its own instance's box: without that test a small occluder
+shades everything up to ``ao_thickness`` behind its outline, the floor under a hovering ball included). ε is a
+pixel's footprint at x's depth and β ``ao_depth_bias`` pixels' footprint at z_b (the splats' depth error). Points
+off screen or on empty pixels see nothing. ``t_h`` is ``ao_handoff`` voxels of the finest cascade that holds x with
+both parts, all of ``ao_distance`` with the z-buffer only.
 
-Far range (``ao_trace`` "cascades" or "both"): the cascades from ``t_h`` (0 with cascades only) to ``ao_distance``.
+Far range (``ao_trace`` "cascades" or "both"): the cascades from ``t_h`` (0 with cascades only) to ``ao_distance``,
+lifted off x's own surface by ``ao_lift`` voxels (:meth:`.voxels.VoxelCascades.blocked`).
 """
 
 from __future__ import annotations
@@ -36,13 +39,15 @@ from dataclasses import dataclass
 import drjit as dr
 
 from shared_scene.backend import array_module
-from shared_scene.field import device_array
+from shared_scene.field import device_array, device_points
 from shared_scene.layers import AO
 from shared_scene.scene import Scene
 
 from ..sampling import mix, run_keys, uniform
+from ..gbuffer import NO_ID
 from ..settings import FrameSettings
 from ..splat.view import View
+from .cascades import instance_boxes
 from .fog import Medium
 from .shading import shading_frame
 from .sky import Sky
@@ -86,15 +91,24 @@ def ao_directions(surface: Surface, rays: int, seed: int, frame: int):
 
 @dataclass(frozen=True)
 class ScreenView:
-    """The z-buffer as the march sees it: the surface's depth per pixel (∞ where empty) and the splatter's view of
-    the camera that projects into it, jitter included."""
+    """The z-buffer as the march sees it: the surface's depth and instance per pixel (∞ and ``NO_ID`` where empty),
+    each instance's world box, and the splatter's view of the camera that projects into it, jitter included."""
 
     depth: object  # Float, H·W
+    instance: object  # UInt32, H·W
+    box_lo: object  # Array3f, one per instance
+    box_hi: object
     view: View
 
     @classmethod
     def of(cls, surface: Surface, scene: Scene, settings: FrameSettings, seed: int, frame: int) -> ScreenView:
-        return cls(surface.depth, View.of(scene, settings, seed, frame))
+        h, w = surface.shape
+        instance = dr.full(UInt32, NO_ID, h * w)
+        if surface.count:
+            dr.scatter(instance, surface.instance, surface.pixel)
+        boxes = instance_boxes(scene, frame * settings.frame_dt)
+        view = View.of(scene, settings, seed, frame)
+        return cls(surface.depth, instance, device_points(boxes[:, 0]), device_points(boxes[:, 1]), view)
 
     def footprint(self, z):
         """A pixel's size in metres at view depth z."""
@@ -114,9 +128,14 @@ class ScreenView:
             px, py, z = view.project(origin + t * d)
             px, py = px + view.jitter[0], py + view.jitter[1]
             on = (z > 0.0) & (px >= 0.0) & (py >= 0.0) & (px < w) & (py < h)
-            zb = dr.gather(Float, self.depth, UInt32(Int32(py)) * w + UInt32(Int32(px)), on)
-            front = (z > zb + depth_bias * self.footprint(zb)) & (z < zb + thickness)
-            return i + 1, hit | (on & front)
+            q = origin + t * d
+            pixel = UInt32(Int32(py)) * w + UInt32(Int32(px))
+            zb = dr.gather(Float, self.depth, pixel, on)
+            front = on & (z > zb + depth_bias * self.footprint(zb)) & (z < zb + thickness)
+            inst = dr.gather(UInt32, self.instance, pixel, front)
+            lo, hi = dr.gather(Array3f, self.box_lo, inst, front), dr.gather(Array3f, self.box_hi, inst, front)
+            inside = dr.all((q >= lo) & (q <= hi))
+            return i + 1, hit | (front & inside)
 
         start = (dr.zeros(UInt32, dr.width(x)), dr.zeros(Bool, dr.width(x)))
         _, hit = dr.while_loop(start, lambda i, hit: ~hit & (i < steps), body)
@@ -148,7 +167,7 @@ def ambient_occlusion(
         hit = view.blocked(x, n, d, handoff, settings.ao_screen_steps, jitter, settings.ao_thickness,
                            settings.ao_depth_bias)  # fmt: skip
     if far:
-        hit = cascades.blocked(x, n, d, handoff, reach_d, hit)
+        hit = cascades.blocked(x, n, d, handoff, reach_d, hit, lift=settings.ao_lift)
     open_ = dr.select(hit, 0.0, 1.0)
     ao = dr.block_sum(open_, rays) / rays
     light = dr.zeros(Array3f, dr.width(k))

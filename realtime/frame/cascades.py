@@ -50,12 +50,17 @@ def box_corners(lo, hi) -> np.ndarray:
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
+def instance_boxes(scene: Scene, t: float) -> np.ndarray:
+    """(N, 2, 3): each instance's world box at time ``t`` (low, high corner), the box of its model box's corners
+    posed."""
+    corners = [instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds())) for inst in scene.instances]
+    return np.stack([np.stack([c.min(0), c.max(0)]) for c in corners])
+
+
 def scene_box(scene: Scene, t: float) -> tuple[np.ndarray, np.ndarray]:
     """The world box of every instance's model box at time ``t``."""
-    corners = np.concatenate(
-        [instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds())) for inst in scene.instances]
-    )
-    return corners.min(0), corners.max(0)
+    boxes = instance_boxes(scene, t)
+    return boxes[:, 0].min(0), boxes[:, 1].max(0)
 
 
 def sun_cameras(scene: Scene, light: Sun, settings: FrameSettings, t: float = 0.0) -> tuple[np.ndarray, list[Camera]]:

@@ -19,8 +19,8 @@ Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
 
 @dataclass(frozen=True)
 class Surface:
-    """Per covered pixel, in row-major order: its index (UInt32), world position, unit normal, view depth, albedo
-    and roughness; ``shape`` (H, W) of the image they came from, and its z-buffer ``depth``."""
+    """Per covered pixel, in row-major order: its index (UInt32), world position, unit normal, view depth, albedo,
+    roughness and instance id; ``shape`` (H, W) of the image they came from, and its z-buffer ``depth``."""
 
     pixel: object
     p: object
@@ -28,6 +28,7 @@ class Surface:
     z: object
     albedo: object
     roughness: object
+    instance: object
     shape: tuple[int, int]
     depth: object  # Float over all H·W pixels: the view depth, ∞ where nothing is drawn (the z-buffer)
 
@@ -47,6 +48,7 @@ class Surface:
             covered["depth"],
             covered["albedo"],
             covered["roughness"],
+            covered["instance"],
             (h, w),
             depth,
         )
@@ -82,4 +84,5 @@ def covered_pixels(gbuffer: GBuffer) -> dict:
     out = {"pixel": device_array(pixel.astype(np.uint32), UInt32)}
     out.update({k: device_points(getattr(gbuffer, k).reshape(-1, 3)[pixel]) for k in ("position", "normal", "albedo")})
     out.update({k: device_array(getattr(gbuffer, k).reshape(-1)[pixel]) for k in ("depth", "roughness")})
+    out["instance"] = device_array(gbuffer.instance.reshape(-1)[pixel].astype(np.uint32), UInt32)
     return out

@@ -80,7 +80,7 @@ class VoxelCascades:
             pitch = dr.select(_inside(g, self.size), dr.opaque(Float, float(self.voxel[c])), pitch)
         return pitch
 
-    def blocked(self, x, n, d, t_start, t_end, hit=None, step: float = STEP):
+    def blocked(self, x, n, d, t_start, t_end, hit=None, step: float = STEP, lift: float = LIFT):
         """Whether each ray from x (normal n, direction d) meets a set voxel over [t_start, t_end] (module
         docstring), sampled every ``step`` voxels; ``n`` = 0 marches without the offset (a point in a medium); rays
         already ``hit`` stay so and are not marched."""
@@ -93,7 +93,7 @@ class VoxelCascades:
             cell = dr.zeros(_m.Array3i, dr.width(t))
             pitch = dr.zeros(Float, dr.width(t))
             for c in reversed(range(count)):
-                g = (x + n * (LIFT * voxel[c]) + d * t - lo[c]) / voxel[c]
+                g = (x + n * (lift * voxel[c]) + d * t - lo[c]) / voxel[c]
                 on = _inside(g, s)
                 chosen = dr.select(on, c, chosen)
                 cell = dr.select(on, _m.Array3i(dr.floor(g)), cell)
