@@ -139,9 +139,7 @@ def _stage_maps(images: dict) -> str:
     rows = []
     for stage, parts in images["stages"].items():
         if stage == AO:
-            grey = [
-                np.repeat(np.clip(np.asarray(p[AO], dtype=np.float64), 0, 1)[..., None], 3, -1) for p in (run, ref)
-            ]
+            grey = [np.repeat(np.clip(np.asarray(p[AO], dtype=np.float64), 0, 1)[..., None], 3, -1) for p in (run, ref)]
             shown = [
                 png_figure(image_png(g), f"{side} AO") for g, side in zip(grey, ("realtime", "reference"), strict=True)
             ]

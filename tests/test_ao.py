@@ -251,7 +251,8 @@ def ball_over_floor() -> Scene:
     ball = Model(name="ball", edits=(Ellipsoid(radii=(BALL_R,) * 3),), resolution=32)
     camera = Camera(position=(0.0, 0.9, 0.9), target=(0.0, 0.0, 0.0), fov_y=40, resolution=(96, 72))
     instances = (Instance(model="floor"), Instance(model="ball", translation=(0.0, BALL_H, 0.0)))
-    return Scene(models=(floor, ball), instances=instances, camera=camera, environment=ConstantEnvironment(radiance=SKY))
+    sky = ConstantEnvironment(radiance=SKY)
+    return Scene(models=(floor, ball), instances=instances, camera=camera, environment=sky)
 
 
 def ball_ao(rho, radius=BALL_R, lift=0.0):

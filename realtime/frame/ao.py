@@ -43,8 +43,8 @@ from shared_scene.field import device_array, device_points
 from shared_scene.layers import AO
 from shared_scene.scene import Scene
 
-from ..sampling import mix, run_keys, uniform
 from ..gbuffer import NO_ID
+from ..sampling import mix, run_keys, uniform
 from ..settings import FrameSettings
 from ..splat.view import View
 from .cascades import instance_boxes
