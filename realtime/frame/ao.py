@@ -3,11 +3,11 @@ gbuffer normal, each traced through the z-buffer (near range), then the voxel ca
 up to ``ao_distance``. A ray returns 0 when it is blocked, else the sky's radiance in its direction.
 
 Directions. Ray j of N at pixel (x, y) in frame f takes its square sample from stratum
-``s = (B[y mod 4][x mod 4] + o + j · 16 / N) mod 16`` of a 4×4 grid (B the 4×4 Bayer matrix, o = (f + h(seed))
-mod 16), jittered uniformly inside it, and maps it to the cosine-weighted hemisphere (Malley:
-``(√u₁ cos 2πu₂, √u₁ sin 2πu₂, √(1 − u₁))``). Neighbouring pixels take different strata, and over 16 frames a pixel
-takes each stratum once, so TAA integrates a stratified estimate; any one frame is unbiased, its stratum being
-uniform over the seeds.
+``s = (B[y mod b][x mod b] + o + j · b² / N) mod b²`` of a b×b grid (B the b×b Bayer matrix, o = (f + h(seed))
+mod b²; b = 4 for the AO rays, 8 for the bounce's own, :mod:`.bounce`), jittered uniformly inside it, and maps it
+to the cosine-weighted hemisphere (Malley: ``(√u₁ cos 2πu₂, √u₁ sin 2πu₂, √(1 − u₁))``). Neighbouring pixels take
+different strata, and over b² frames a pixel takes each stratum once, so TAA integrates a stratified estimate; any
+one frame is unbiased, its stratum being uniform over the seeds.
 
 Estimates, per pixel, with b_j = 1 when ray j is blocked:
 
@@ -37,6 +37,7 @@ import math
 from dataclasses import dataclass
 
 import drjit as dr
+import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.field import device_array, device_points
@@ -58,35 +59,58 @@ from .voxels import VoxelCascades
 _m = array_module()
 Float, UInt32, Int32, Bool, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Bool, _m.Array3f
 
-BAYER = (0, 8, 2, 10, 12, 4, 14, 6, 3, 11, 1, 9, 15, 7, 13, 5)  # 4×4 Bayer matrix, row-major
+
+def bayer(n: int) -> tuple[int, ...]:
+    """The n×n Bayer matrix, row-major (n a power of two): ``B_2n = [[4B, 4B + 2], [4B + 3, 4B + 1]]``."""
+    b = np.zeros((1, 1), dtype=np.int64)
+    while len(b) < n:
+        b = np.block([[4 * b, 4 * b + 2], [4 * b + 3, 4 * b + 1]])
+    return tuple(int(v) for v in b.ravel())
+
+
+@dataclass(frozen=True)
+class Rays:
+    """Rays from covered pixels, ``rays`` per pixel, pixel-major: each ray's pixel (its index in the
+    :class:`.surface.Surface`), world direction, whether it is blocked within the reach, and where (the z-buffer
+    surface or the cascades' sample that blocked it; undefined where open)."""
+
+    k: object
+    d: object
+    hit: object
+    at: object
+    rays: int
 
 
 @dataclass(frozen=True)
 class AmbientOcclusion:
-    """Per covered pixel (a :class:`.surface.Surface`'s order): ``ao`` (Float) and ``sky`` = L̄_d (Array3f)."""
+    """Per covered pixel (a :class:`.surface.Surface`'s order): ``ao`` (Float) and ``sky`` = L̄_d (Array3f), and the
+    rays they came from."""
 
     ao: object
     sky: object
+    rays: Rays
 
 
-def ao_directions(surface: Surface, rays: int, seed: int, frame: int):
+def stratified_directions(surface: Surface, rays: int, seed: int, frame: int, block: int = 4, salt: int = 0xA0):
     """(pixel of each ray, its world direction, its jitter along the march): ``rays`` per covered pixel,
-    pixel-major (module docstring, Directions)."""
+    pixel-major, stratified over ``block`` × ``block`` pixels (module docstring, Directions; ``salt`` keys the
+    random numbers of one use apart from another's)."""
+    strata = block * block
     w = surface.shape[1]
     lane = dr.arange(UInt32, surface.count * rays)
     k, j = lane // rays, lane % rays
     pixel = dr.gather(UInt32, surface.pixel, k)
     keys = run_keys(seed, frame)
-    bayer = dr.gather(UInt32, device_array(BAYER, UInt32), (pixel // w % 4) * 4 + pixel % w % 4)
-    stratum = (bayer + keys[1] + mix(keys[0], 0xA0) + j * (16 // rays)) % 16
-    u1 = (Float(stratum % 4) + uniform(*keys, 0xA0C1, pixel, j)) * 0.25
-    u2 = (Float(stratum // 4) + uniform(*keys, 0xA0C2, pixel, j)) * 0.25
+    dither = dr.gather(UInt32, device_array(bayer(block), UInt32), (pixel // w % block) * block + pixel % w % block)
+    stratum = (dither + keys[1] + mix(keys[0], salt) + j * (strata // rays)) % strata
+    u1 = (Float(stratum % block) + uniform(*keys, salt << 8 | 0xC1, pixel, j)) / block
+    u2 = (Float(stratum // block) + uniform(*keys, salt << 8 | 0xC2, pixel, j)) / block
     r = dr.sqrt(u1)
     sn, cs = dr.sincos(2.0 * math.pi * u2)
     local = Array3f(r * cs, r * sn, dr.safe_sqrt(1.0 - u1))
     n = dr.gather(Array3f, surface.n, k)
     s, t = shading_frame(n)
-    return k, s * local.x + t * local.y + n * local.z, uniform(*keys, 0xA0C3, pixel, j)
+    return k, s * local.x + t * local.y + n * local.z, uniform(*keys, salt << 8 | 0xC3, pixel, j)
 
 
 @dataclass(frozen=True)
@@ -95,6 +119,7 @@ class ScreenView:
     each instance's world box, and the splatter's view of the camera that projects into it, jitter included."""
 
     depth: object  # Float, H·W
+    position: object  # Array3f, H·W: the drawn surface's world position
     instance: object  # UInt32, H·W
     box_lo: object  # Array3f, one per instance
     box_hi: object
@@ -108,38 +133,61 @@ class ScreenView:
             dr.scatter(instance, surface.instance, surface.pixel)
         boxes = instance_boxes(scene, frame * settings.frame_dt)
         view = View.of(scene, settings, seed, frame)
-        return cls(surface.depth, instance, device_points(boxes[:, 0]), device_points(boxes[:, 1]), view)
+        lo, hi = device_points(boxes[:, 0]), device_points(boxes[:, 1])
+        return cls(surface.depth, surface.image(surface.p), instance, lo, hi, view)
 
     def footprint(self, z):
         """A pixel's size in metres at view depth z."""
         return z / self.view.f_px
 
-    def blocked(self, x, n, d, t_end, steps: int, jitter, thickness: float, depth_bias: float):
-        """Whether each ray from x (normal n, direction d) is blocked by the z-buffer over [ε, t_end] (module
-        docstring, Near range)."""
+    def march(self, x, n, d, t_end, steps: int, jitter, thickness: float, depth_bias: float):
+        """(blocked, where) of each ray from x (normal n, direction d) through the z-buffer over [ε, t_end] (module
+        docstring, Near range): ``where`` is the world position of the drawn surface that blocks it."""
         view = self.view
         w, h = view.frame.width, view.frame.height
         eps = self.footprint(dr.dot(x - view.vec("position"), view.vec("forward")))
         origin = x + eps * n
         span = dr.maximum(t_end - eps, 0.0)
 
-        def body(i, hit):
+        def body(i, hit, at):
             t = eps + (Float(i) + jitter) * span / steps
-            px, py, z = view.project(origin + t * d)
+            q = origin + t * d
+            px, py, z = view.project(q)
             px, py = px + view.jitter[0], py + view.jitter[1]
             on = (z > 0.0) & (px >= 0.0) & (py >= 0.0) & (px < w) & (py < h)
-            q = origin + t * d
             pixel = UInt32(Int32(py)) * w + UInt32(Int32(px))
             zb = dr.gather(Float, self.depth, pixel, on)
             front = on & (z > zb + depth_bias * self.footprint(zb)) & (z < zb + thickness)
             inst = dr.gather(UInt32, self.instance, pixel, front)
             lo, hi = dr.gather(Array3f, self.box_lo, inst, front), dr.gather(Array3f, self.box_hi, inst, front)
-            inside = dr.all((q >= lo) & (q <= hi))
-            return i + 1, hit | (front & inside)
+            blocked = front & dr.all((q >= lo) & (q <= hi))
+            at = dr.select(blocked, dr.gather(Array3f, self.position, pixel, blocked), at)
+            return i + 1, hit | blocked, at
 
-        start = (dr.zeros(UInt32, dr.width(x)), dr.zeros(Bool, dr.width(x)))
-        _, hit = dr.while_loop(start, lambda i, hit: ~hit & (i < steps), body)
-        return hit
+        width = dr.width(x)
+        start = (dr.zeros(UInt32, width), dr.zeros(Bool, width), dr.zeros(Array3f, width))
+        _, hit, at = dr.while_loop(start, lambda i, hit, at: ~hit & (i < steps), body)
+        return hit, at
+
+
+def trace(surface: Surface, view: ScreenView, settings: FrameSettings, cascades: VoxelCascades | None, k, d, jitter):
+    """(blocked, where) of rays from the covered pixels ``k`` in directions ``d`` (module docstring, Near and Far
+    range): the z-buffer ``view`` near, the ``cascades`` far (None: not traced), as ``settings.ao_trace`` says."""
+    reach = dr.opaque(Float, settings.ao_distance)
+    x, n = dr.gather(Array3f, surface.p, k), dr.gather(Array3f, surface.n, k)
+    screen, far = settings.ao_trace in ("zbuffer", "both"), settings.ao_trace in ("cascades", "both")
+    far = far and cascades is not None
+    handoff = dr.zeros(Float, dr.width(k))
+    hit, at = dr.zeros(Bool, dr.width(k)), dr.zeros(Array3f, dr.width(k))
+    if screen:
+        handoff = dr.minimum(reach, settings.ao_handoff * cascades.finest_voxel(x)) if far else reach
+        hit, at = view.march(x, n, d, handoff, settings.ao_screen_steps, jitter, settings.ao_thickness,
+                             settings.ao_depth_bias)  # fmt: skip
+    if far:
+        blocked, where = cascades.march(x, n, d, handoff, reach, hit, lift=settings.ao_lift)
+        at = dr.select(hit, at, where)
+        hit = blocked
+    return hit, at
 
 
 def ambient_occlusion(
@@ -154,29 +202,18 @@ def ambient_occlusion(
 ) -> AmbientOcclusion:
     """AO and L̄_d of every covered pixel of ``surface`` (module docstring): the z-buffer is ``view``, the far range
     ``cascades`` (None: not traced), the sky ``sky`` (None: L̄_d is 0), seen through ``medium`` where given."""
-    rays, reach = settings.ao_rays, settings.ao_distance
-    k, d, jitter = ao_directions(surface, rays, seed, frame)
-    x, n = dr.gather(Array3f, surface.p, k), dr.gather(Array3f, surface.n, k)
-    screen, far = settings.ao_trace in ("zbuffer", "both"), settings.ao_trace in ("cascades", "both")
-    far = far and cascades is not None
-    reach_d = dr.opaque(Float, reach)
-    handoff = dr.zeros(Float, dr.width(k))
-    hit = dr.zeros(Bool, dr.width(k))
-    if screen:
-        handoff = dr.minimum(reach_d, settings.ao_handoff * cascades.finest_voxel(x)) if far else reach_d
-        hit = view.blocked(x, n, d, handoff, settings.ao_screen_steps, jitter, settings.ao_thickness,
-                           settings.ao_depth_bias)  # fmt: skip
-    if far:
-        hit = cascades.blocked(x, n, d, handoff, reach_d, hit, lift=settings.ao_lift)
+    rays = settings.ao_rays
+    k, d, jitter = stratified_directions(surface, rays, seed, frame)
+    hit, at = trace(surface, view, settings, cascades, k, d, jitter)
     open_ = dr.select(hit, 0.0, 1.0)
     ao = dr.block_sum(open_, rays) / rays
     light = dr.zeros(Array3f, dr.width(k))
     if sky is not None and sky.emits:
         light = sky.radiance(d) * open_
         if medium is not None:
-            light *= medium.transmittance(x, d, dr.inf)
-    out = AmbientOcclusion(ao, dr.block_sum(light, rays) / rays)
-    dr.eval(out.ao, out.sky)
+            light *= medium.transmittance(dr.gather(Array3f, surface.p, k), d, dr.inf)
+    out = AmbientOcclusion(ao, dr.block_sum(light, rays) / rays, Rays(k, d, hit, at, rays))
+    dr.eval(out.ao, out.sky, hit, at)
     return out
 
 

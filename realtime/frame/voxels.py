@@ -80,35 +80,43 @@ class VoxelCascades:
             pitch = dr.select(_inside(g, self.size), dr.opaque(Float, float(self.voxel[c])), pitch)
         return pitch
 
-    def blocked(self, x, n, d, t_start, t_end, hit=None, step: float = STEP, lift: float = LIFT):
-        """Whether each ray from x (normal n, direction d) meets a set voxel over [t_start, t_end] (module
-        docstring), sampled every ``step`` voxels; ``n`` = 0 marches without the offset (a point in a medium); rays
-        already ``hit`` stay so and are not marched."""
+    def march(self, x, n, d, t_start, t_end, hit=None, step: float = STEP, lift: float = LIFT):
+        """(blocked, where) of each ray from x (normal n, direction d) over [t_start, t_end] (module docstring),
+        sampled every ``step`` voxels, lifted ``lift`` voxels along n; ``n`` = 0 marches without the lift (a point
+        in a medium); rays already ``hit`` stay so and are not marched. ``where`` is the sample in the first set
+        voxel (undefined where open)."""
         s, count = self.size, self.count
         lo = [opaque_vector(v) for v in self.lo]
         voxel = [dr.opaque(Float, float(v)) for v in self.voxel]
 
-        def march(t, hit, inside):
+        def march(t, hit, inside, at):
             chosen = dr.full(Int32, -1, dr.width(t))
             cell = dr.zeros(_m.Array3i, dr.width(t))
             pitch = dr.zeros(Float, dr.width(t))
+            q = dr.zeros(Array3f, dr.width(t))
             for c in reversed(range(count)):
-                g = (x + n * (lift * voxel[c]) + d * t - lo[c]) / voxel[c]
+                sample = x + n * (lift * voxel[c]) + d * t
+                g = (sample - lo[c]) / voxel[c]
                 on = _inside(g, s)
                 chosen = dr.select(on, c, chosen)
                 cell = dr.select(on, _m.Array3i(dr.floor(g)), cell)
                 pitch = dr.select(on, voxel[c], pitch)
+                q = dr.select(on, sample, q)
             inside = chosen >= 0
             index = ((UInt32(chosen) * s + UInt32(cell.z)) * s + UInt32(cell.y)) * s + UInt32(cell.x)
             word = dr.gather(UInt32, self.bits, index >> 5, inside)
             hit = inside & (((word >> (index & 31)) & 1) != 0)
-            return t + step * pitch, hit, inside
+            return t + step * pitch, hit, inside, q
 
         width = dr.width(x)
         hit = dr.zeros(Bool, width) if hit is None else Bool(hit)
-        start = (Float(t_start) + dr.zeros(Float, width), hit, dr.full(Bool, True, width))
-        _, hit, _ = dr.while_loop(start, lambda t, hit, inside: inside & ~hit & (t < t_end), march)
-        return hit
+        start = (Float(t_start) + dr.zeros(Float, width), hit, dr.full(Bool, True, width), dr.zeros(Array3f, width))
+        _, hit, _, at = dr.while_loop(start, lambda t, hit, inside, at: inside & ~hit & (t < t_end), march)
+        return hit, at
+
+    def blocked(self, x, n, d, t_start, t_end, hit=None, step: float = STEP, lift: float = LIFT):
+        """Whether each ray meets a set voxel (:meth:`march`)."""
+        return self.march(x, n, d, t_start, t_end, hit, step, lift)[0]
 
 
 def _inside(g, size: int):
