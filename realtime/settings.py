@@ -19,6 +19,7 @@ TAA_MODES = ("off", "clamp", "variance", "geometric")  # taa
 TAA_HISTORY_FILTERS = ("catmull_rom", "bilinear")  # taa_history_filter
 AO_RAYS = (1, 2, 4, 8, 16)  # ao_rays: each ray in its own of the 16 strata (4×4)
 AO_CASCADE_SIZES = (16, 32, 64, 128)  # ao_cascade_size
+BOUNCE_RAYS = (0, 1, 2, 4, 8, 16)  # bounce_rays: 0 reuses the AO rays
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,11 @@ class FrameSettings(Settings):
     ao_lift: float = 1.7320508075688772  # cascades: the march starts this many voxels off the surface, along its normal
     ao_cascades: int = 4  # nested voxel cascades around the camera
     ao_cascade_size: int = 64  # voxels along a side of each cascade
+    bounce: bool = True  # light between surfaces (realtime.frame.bounce), gathered along the AO rays; needs ao
+    bounce_cascade_size: int = 32  # cells along a side of each radiance cascade (at most ao_cascade_size)
+    bounce_rays: int = 0  # rays per pixel per frame gathering the bounce: 0 the AO rays, else its own (8×8 strata)
+    bounce_distance: float = 8.0  # metres the bounce's rays reach, marching the cascades beyond ao_distance
+    bounce_filter: int = 2  # the bounce's bilateral filter radius in pixels; 0: unfiltered
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
     taa: str = "geometric"  # history validation (realtime.frame.taa): "off", "clamp", "variance" or "geometric"
     taa_alpha: float = 0.1  # weight of the current frame (geometric: its floor, after 1/n)
@@ -108,6 +114,15 @@ class FrameSettings(Settings):
         c = self.ao_cascade_size
         if c not in AO_CASCADE_SIZES:
             raise ClaybenchError(f"FrameSettings.ao_cascade_size: must be {_either(AO_CASCADE_SIZES)}, not {c}")
+        if self.bounce_cascade_size not in AO_CASCADE_SIZES or self.bounce_cascade_size > c:
+            raise ClaybenchError(
+                f"FrameSettings.bounce_cascade_size: must be {_either(AO_CASCADE_SIZES)} and at most ao_cascade_size "
+                f"({c}), not {self.bounce_cascade_size}"
+            )
+        if self.bounce_rays not in BOUNCE_RAYS:
+            raise ClaybenchError(f"FrameSettings.bounce_rays: must be {_either(BOUNCE_RAYS)}, not {self.bounce_rays}")
+        if not 0 <= self.bounce_filter <= 8:
+            raise ClaybenchError(f"FrameSettings.bounce_filter: must be 0 to 8 pixels, not {self.bounce_filter}")
         if not 1 <= self.ao_cascades <= 8:
             raise ClaybenchError(f"FrameSettings.ao_cascades: must be 1 to 8, not {self.ao_cascades}")
         if self.ao_rays not in AO_RAYS:
@@ -137,7 +152,7 @@ class FrameSettings(Settings):
         ):
             if not getattr(self, name) >= 0:
                 raise ClaybenchError(f"FrameSettings.{name}: must be >= 0, not {getattr(self, name)}")
-        for name in ("keep", "spacing", "frame_dt", "ao_distance"):
+        for name in ("keep", "spacing", "frame_dt", "ao_distance", "bounce_distance"):
             if not getattr(self, name) > 0:
                 raise ClaybenchError(f"FrameSettings.{name}: must be > 0, not {getattr(self, name)}")
 

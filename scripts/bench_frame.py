@@ -9,7 +9,8 @@ synchronised before and after (:mod:`realtime.stage_times`, as ``frame.json`` re
 device), ``shadow.light_<i>`` (a sun's cascades, each splatted by the frame's splatter), ``shadow.ism`` (the atlas of
 every spot's and point light's imperfect shadow maps), ``shadow.lookup_<i>`` (each light's visibility from its
 maps, left on the device), ``shading`` (deferred direct light of every light), ``ao.voxels`` (the voxel cascades),
-``ao`` (the AO rays), ``environment`` (the sky's light by the split sum, and the sky behind empty pixels),
+``ao`` (the AO rays), ``bounce`` (:mod:`realtime.frame.bounce`: the radiance cascades, the gather along the AO
+rays and its filter), ``environment`` (the sky's light by the split sum, and the sky behind empty pixels),
 ``fog.sky_probes`` and ``fog`` (the fog's single scattering of every light and of the sky) and ``shadow.planes``
 (the visibility brought back as images for the EXR and the scores: an output a realtime frame would not make,
 counted all the same), ``taa`` (:mod:`realtime.frame.taa`: the layers uploaded, the frame's geometry, motion vectors
@@ -34,6 +35,7 @@ from rich.table import Table
 
 FRAME_TARGET_C = 12.0  # the whole lit frame, shadows included, on 2 CPU cores
 TAA_TARGET_C = 1.0  # TAA: motion vectors, reprojection, validation, clip and blend of the radiance
+BOUNCE_TARGET_C = 2.0  # the bounce: radiance cascades, gather and filter
 
 
 def bench_scene(name: str, scene, frames: int, settings=None) -> dict:
@@ -93,11 +95,21 @@ def main(argv=None) -> int:
                 "-" if first is None else f"{first:.0f}",
             )  # fmt: skip
     Console(width=160).print(table)
-    print(f"targets: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C; TAA <= {TAA_TARGET_C:g} C")
+    print(
+        f"targets: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C; TAA <= {TAA_TARGET_C:g} C; "
+        f"the bounce <= {BOUNCE_TARGET_C:g} C"
+    )
     if args.json:
         args.json.write_text(
             json.dumps(
-                {"c_ms": c_ms, "target_c": FRAME_TARGET_C, "taa_target_c": TAA_TARGET_C, "scenes": rows}, indent=1
+                {
+                    "c_ms": c_ms,
+                    "target_c": FRAME_TARGET_C,
+                    "taa_target_c": TAA_TARGET_C,
+                    "bounce_target_c": BOUNCE_TARGET_C,
+                    "scenes": rows,
+                },
+                indent=1,
             )
             + "\n"
         )

@@ -8,6 +8,7 @@ approximation is scored alone and in the final image:
 - :mod:`.shading`: deferred direct light with the ground truth's BSDF, ``direct.light_<i>``;
 - :mod:`.voxels`: the 1-bit voxel cascades the AO rays and the sky probes march;
 - :mod:`.ao`: stochastic AO and the sky's occlusion, ``AO``;
+- :mod:`.bounce`: light between surfaces, the seed's RGB emissive cascades gathered along the AO rays, ``indirect``;
 - :mod:`.environment`: the sky's light, ``direct.environment``;
 - :mod:`.sky_probes` and :mod:`.fog`: the fog's single scattering, ``fog``;
 - :mod:`.taa`: TAA over a sequence's run.
@@ -22,6 +23,7 @@ from shared_scene.layers import RADIANCE
 from shared_scene.scene import Scene
 
 from .ao import OcclusionStage
+from .bounce import BounceStage
 from .environment import EnvironmentStage
 from .fog import FogStage
 from .shading import DirectLight
@@ -37,6 +39,7 @@ STAGES: tuple[Stage, ...] = (
     DirectLight(),
     VoxelCascadeStage(),
     OcclusionStage(),
+    BounceStage(),
     EnvironmentStage(),
     SkyProbeStage(),
     FogStage(),

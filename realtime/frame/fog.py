@@ -243,14 +243,18 @@ def to_infinity(medium: Medium, x, towards):
     return medium.transmittance(x, towards, dr.inf)
 
 
+def light_transmittance(medium: Medium, light, p, towards):
+    """T_k: what the fog leaves of light k's light on its way to points p (``towards`` the light)."""
+    if light.category == Category.DIRECTIONAL:
+        return to_infinity(medium, p, towards)
+    return medium.transmittance(p, towards, dr.norm(Array3f(*(float(v) for v in light.position)) - p))
+
+
 def surface_transmittance(medium: Medium, light, eye, p, towards):
     """What the fog leaves of light k's light at surface points p seen from ``eye``: T along the camera ray times
     T_k along the light's way (module docstring)."""
     view = p - eye
-    camera = medium.transmittance(eye, dr.normalize(view), dr.norm(view))
-    if light.category == Category.DIRECTIONAL:
-        return camera * to_infinity(medium, p, towards)
-    return camera * medium.transmittance(p, towards, dr.norm(Array3f(*(float(v) for v in light.position)) - p))
+    return medium.transmittance(eye, dr.normalize(view), dr.norm(view)) * light_transmittance(medium, light, p, towards)
 
 
 def pixel_rays(scene: Scene, settings, seed: int, frame: int):

@@ -40,7 +40,7 @@ from shared_scene.scene import Scene
 
 from ..points import decode
 from ..splat import SplatScene
-from ..splat.scene import InstancePoses
+from ..splat.scene import InstancePoses, apply
 from .cascades import box_corners, scene_box
 from .stage import FrameContext, Output, Stage
 
@@ -103,7 +103,7 @@ class VoxelCascades:
                 pitch = dr.select(on, voxel[c], pitch)
                 q = dr.select(on, sample, q)
             inside = chosen >= 0
-            index = ((UInt32(chosen) * s + UInt32(cell.z)) * s + UInt32(cell.y)) * s + UInt32(cell.x)
+            index = cell_index(UInt32(chosen), cell, s)
             word = dr.gather(UInt32, self.bits, index >> 5, inside)
             hit = inside & (((word >> (index & 31)) & 1) != 0)
             return t + step * pitch, hit, inside, q
@@ -132,38 +132,50 @@ def cascade_extent(scene: Scene, t: float, reach: float) -> float:
     return float(np.abs(box_corners(lo, hi) - eye).max()) + reach
 
 
-def voxel_cascades(
-    points: SplatScene, scene: Scene, count: int, size: int, reach: float, t: float = 0.0
-) -> VoxelCascades:
-    """The ``count`` cascades of ``size``³ voxels of the scene at time ``t``, the outermost reaching ``reach``
-    beyond the scene's farthest corner (module docstring)."""
+def cascade_frame(scene: Scene, count: int, size: int, reach: float, t: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(lo (C, 3), voxel (C,)): each cascade's low corner and voxel (module docstring, Cascades)."""
     eye = CameraFrame.of(scene.camera)
-    outer = cascade_extent(scene, t, reach)
-    half = outer / 2.0 ** np.arange(count - 1, -1, -1)
+    half = cascade_extent(scene, t, reach) / 2.0 ** np.arange(count - 1, -1, -1)
     voxel = 2.0 * half / size
     centre = eye.position + np.where(np.arange(count)[:, None] < count - 1, half[:, None], 0.0) * eye.forward
     lo = np.round(centre / voxel[:, None]) * voxel[:, None] - half[:, None]
-    boxes = [instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds())) for inst in scene.instances]
+    return lo, voxel
+
+
+@dataclass(frozen=True)
+class CascadePoints:
+    """The points each cascade is built from (module docstring, Build), one lane per (cascade, point): its
+    cascade, world position and normal, albedo, and the side k of the block of voxels it sets."""
+
+    cascade: object  # UInt32
+    position: object  # Array3f
+    normal: object  # Array3f
+    albedo: object  # Array3f
+    k: object  # Int32
+    k_max: int
+
+    @property
+    def count(self) -> int:
+        return dr.width(self.cascade)
+
+
+def cascade_points(points: SplatScene, scene: Scene, lo: np.ndarray, voxel: np.ndarray, size: int, t: float):
+    """The :class:`CascadePoints` of cascades (``lo``, ``voxel``) of ``size``³ voxels at time ``t``: for each
+    cascade and each instance whose box meets it, its coarsest LOD cloud no coarser than half a voxel (module
+    docstring, Build); None when there are none."""
     segments = []  # (cascade, instance, first point, count, k)
-    for c in range(count):
-        for i, (inst, corners) in enumerate(zip(scene.instances, boxes, strict=True)):
-            if np.any(corners.max(0) < lo[c]) or np.any(corners.min(0) > lo[c] + 2.0 * half[c]):
+    for c in range(len(voxel)):
+        for i, inst in enumerate(scene.instances):
+            corners = instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds()))
+            if np.any(corners.max(0) < lo[c]) or np.any(corners.min(0) > lo[c] + size * voxel[c]):
                 continue
             clouds = points.clouds[inst.model]
             fine = [level for level, (_, _, v) in enumerate(clouds) if v * inst.scale <= 0.5 * voxel[c]]
             first, n, spacing = clouds[max(fine) if fine else 0]
             if n:
                 segments.append((c, i, first, n, int(np.ceil(spacing * inst.scale / voxel[c] - 1e-6))))
-    words = dr.zeros(UInt32, count * size**3 // 32)
-    total = sum(seg[3] for seg in segments)
-    if total:
-        _mark(points, scene, t, words, segments, lo, voxel, size)
-    dr.eval(words)
-    return VoxelCascades(words, lo, voxel, size, total)
-
-
-def _mark(points, scene, t, words, segments, lo, voxel, size):
-    """Set the bit of every segment point's voxel (module docstring, Build)."""
+    if not segments:
+        return None
     table = np.array(segments, dtype=np.int64)
     ends = np.cumsum(table[:, 3])
     ends_d = device_array(ends, UInt32)
@@ -172,32 +184,64 @@ def _mark(points, scene, t, words, segments, lo, voxel, size):
     if len(segments) > 1:
         seg = dr.binary_search(0, len(segments) - 1, lambda k: dr.gather(UInt32, ends_d, k) <= lane)
     begin = dr.select(seg > 0, dr.gather(UInt32, ends_d, seg - 1, seg > 0), 0)
-    cascade = dr.gather(UInt32, device_array(table[:, 0], UInt32), seg)
     inst = dr.gather(UInt32, device_array(table[:, 1], UInt32), seg)
     point = dr.gather(UInt32, device_array(table[:, 2], UInt32), seg) + lane - begin
-    position = decode(points, point, dr.gather(UInt32, points.point_cluster, point))[0]
-    world = InstancePoses.at(scene, t).to_world(inst, position)
-    corner = dr.gather(Array3f, device_points(lo), cascade)
-    g = (world - corner) / dr.gather(Float, device_array(voxel), cascade)
+    position, normal, albedo, _ = decode(points, point, dr.gather(UInt32, points.point_cluster, point))
+    poses = InstancePoses.at(scene, t)
     ks = np.maximum(table[:, 4], 1)
-    k = Int32(dr.gather(UInt32, device_array(ks, UInt32), seg))
+    return CascadePoints(
+        cascade=dr.gather(UInt32, device_array(table[:, 0], UInt32), seg),
+        position=poses.to_world(inst, position),
+        normal=dr.normalize(apply(poses.rotation_rows(inst), normal)),
+        albedo=albedo,
+        k=Int32(dr.gather(UInt32, device_array(ks, UInt32), seg)),
+        k_max=int(ks.max()),
+    )
+
+
+def voxel_cascades(
+    points: SplatScene, scene: Scene, count: int, size: int, reach: float, t: float = 0.0
+) -> VoxelCascades:
+    """The ``count`` cascades of ``size``³ voxels of the scene at time ``t``, the outermost reaching ``reach``
+    beyond the scene's farthest corner (module docstring)."""
+    lo, voxel = cascade_frame(scene, count, size, reach, t)
+    words = dr.zeros(UInt32, count * size**3 // 32)
+    marked = cascade_points(points, scene, lo, voxel, size, t)
+    if marked is not None:
+        _mark(marked, words, lo, voxel, size)
+    dr.eval(words)
+    return VoxelCascades(words, lo, voxel, size, 0 if marked is None else marked.count)
+
+
+def cell_index(cascade, cell, size: int):
+    """The index of voxel ``cell`` (Array3i) of ``cascade`` (UInt32) in cascade-major, x-fastest order."""
+    return ((cascade * size + UInt32(cell.z)) * size + UInt32(cell.y)) * size + UInt32(cell.x)
+
+
+def _mark(marked: CascadePoints, words, lo, voxel, size):
+    """Set the bit of every point's voxel, or its k³ block (module docstring, Build)."""
+    corner = dr.gather(Array3f, device_points(lo), marked.cascade)
+    g = (marked.position - corner) / dr.gather(Float, device_array(voxel), marked.cascade)
+    k = marked.k
     corner_cell = _m.Array3i(dr.floor(g + 0.5 - 0.5 * Float(k)))
-    for dz, dy, dx in itertools.product(range(int(ks.max())), repeat=3):
+    for dz, dy, dx in itertools.product(range(marked.k_max), repeat=3):
         cell = corner_cell + _m.Array3i(dx, dy, dz)
-        index = ((cascade * size + UInt32(cell.z)) * size + UInt32(cell.y)) * size + UInt32(cell.x)
+        index = cell_index(marked.cascade, cell, size)
         ours = _inside(cell, size) & (dx < k) & (dy < k) & (dz < k)
         dr.scatter_reduce(dr.ReduceOp.Or, words, UInt32(1) << (index & 31), index >> 5, ours)
 
 
 class VoxelCascadeStage(Stage):
-    """The 1-bit voxel cascades, built where the AO rays march them or the sky's light reaches the fog."""
+    """The 1-bit voxel cascades, built where the AO rays march them, the bounce is on (its radiance cascades share
+    their grid) or the sky's light reaches the fog."""
 
     name = timer = "ao.voxels"
 
     def enabled(self, ctx: FrameContext) -> bool:
         if not (ctx.settings.lighting and ctx.sky is not None):
             return False
-        return ctx.settings.ao_trace != "zbuffer" or (ctx.sky.emits and ctx.medium is not None)
+        s = ctx.settings
+        return s.ao_trace != "zbuffer" or s.bounce or (ctx.sky.emits and ctx.medium is not None)
 
     def run(self, ctx: FrameContext) -> Output:
         s = ctx.settings
