@@ -33,8 +33,8 @@ def test_the_bilateral_filter_keeps_a_constant_and_does_not_cross_a_depth_step()
     noise within a plane is averaged: its variance falls by more than 5× at radius 2 (25 taps)."""
     surface = Surface.of(two_planes())
     constant = bilateral(Array3f(0.3, 0.2, 0.1) + dr.zeros(Array3f, surface.count), surface, 2)
-    np.testing.assert_allclose(np.stack([c.numpy() for c in constant], -1), np.tile((0.3, 0.2, 0.1), (surface.count, 1)),
-                               rtol=1e-5)  # fmt: skip
+    expected = np.tile((0.3, 0.2, 0.1), (surface.count, 1))
+    np.testing.assert_allclose(np.stack([c.numpy() for c in constant], -1), expected, rtol=1e-5)
     left = (surface.pixel.numpy() % 16) < 8
     rng = np.random.default_rng(3)
     noisy = np.where(left, 1.0, 5.0) + rng.normal(0.0, 0.5, surface.count)
