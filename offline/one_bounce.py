@@ -136,13 +136,18 @@ def _band(
     if fog is not None:
         per_sample["fog"] = _single_scattering(mi_scene, fog, ray, si.t, rng.next_float32(), rng.next_float32, sample2)
     blocked = occluded(mi_scene, si.p, si.sh_frame.n, sample2(), ao_distance, hit)
-    means = {k: [dr.block_sum(c, spp) / spp for c in v] for k, v in per_sample.items()}
     depth, normal, albedo, rough = aov_fields(si, hit, CameraFrame.of(scene.camera))
-    hits = dr.block_sum(dr.select(hit, 1.0, 0.0), spp)
-    over_hits = [
-        [dr.block_sum(dr.select(hit, c, 0.0), spp) / dr.maximum(hits, 1.0) for c in f]
+    on_hits = [
+        [dr.select(hit, c, 0.0) for c in f]
         for f in ((dr.select(blocked, 0.0, 1.0),), (depth,), tuple(normal), tuple(albedo), (rough,))
     ]
+    counted = dr.select(hit, 1.0, 0.0)
+    # One kernel for every ray's values: a block sum evaluates its input alone, so summing lazy values one channel
+    # at a time would trace every ray again per channel.
+    dr.eval(per_sample, on_hits, counted)
+    means = {k: [dr.block_sum(c, spp) / spp for c in v] for k, v in per_sample.items()}
+    hits = dr.block_sum(counted, spp)
+    over_hits = [[dr.block_sum(c, spp) / dr.maximum(hits, 1.0) for c in f] for f in on_hits]
     dr.eval(means, over_hits, hits)
     rows = (y1 - y0, w)
 
