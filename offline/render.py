@@ -75,13 +75,21 @@ def render(
     max_depth: int = 8,
     isolate: Isolate = Isolate(),
     meshes: dict[str, ModelMesh] | None = None,
+    less_depth: int | None = None,
 ) -> Reference:
-    """Path-traced radiance of ``scene`` over ``seeds`` independent seeds of ``spp`` samples each."""
+    """Path-traced radiance of ``scene`` over ``seeds`` independent seeds of ``spp`` samples each; with
+    ``less_depth``, each seed's image less the same seed's at that depth: the light of the paths longer than
+    ``less_depth`` and at most ``max_depth`` (the same seed draws the same numbers along the shared part of each
+    path, so the difference is that light sample by sample, and its spread over the seeds is its variance)."""
     if seeds < 2:
         raise ValueError("seeds: at least 2 are needed to estimate the reference's own variance")
     meshes = meshes or {m.name: model_mesh(m) for m in scene.models}
     mi_scene = mitsuba_scene(scene, folder, meshes, spp, max_depth=max_depth, isolate=isolate)
-    return mean_and_variance([render_seed(mi_scene, spp, k) for k in range(seeds)], spp)
+    images = [render_seed(mi_scene, spp, k) for k in range(seeds)]
+    if less_depth is not None:
+        shorter = mitsuba_scene(scene, folder, meshes, spp, max_depth=less_depth, isolate=isolate)
+        images = [image - render_seed(shorter, spp, k) for k, image in enumerate(images)]
+    return mean_and_variance(images, spp)
 
 
 def spp_passes(pixels: int, spp: int) -> list[int]:
