@@ -1,5 +1,5 @@
-"""Every reference stage that ends one bounce after the camera, estimated from the same camera rays in one Dr.Jit
-kernel per band of image rows: each emitter's direct light, the fog's single scattering, AO and the AOVs.
+"""Every reference stage but the radiance, estimated from the same camera rays in one Dr.Jit kernel per band of image
+rows: each emitter's direct light, the fog's single scattering, the light of one interreflection, AO and the AOVs.
 
 Each pixel averages ``spp`` rays at uniformly jittered positions in its footprint (the box filter of the radiance
 references), traced through a scene without the fog box: the fog is homogeneous, so its transmittance along a ray
@@ -13,6 +13,13 @@ For a camera ray with first surface hit x_s at distance t_s (t_s = ∞ when it e
 - ``fog`` (single scattering, surfaces black and opaque, the environment hidden from camera rays): one distance t
   in the ray's fog span [t0, t1] with density ∝ σt e^{−σt (t − t0)}, so ``T σs / pdf = α (1 − e^{−σt (t1 − t0)})``
   (α = σs / σt), times ``Σ_e p_HG(ω_i, ω_e) L_e V T_e / p_e`` with one sample per emitter.
+- ``indirect`` (paths camera → x_s → x₂ → emitter with exactly one interreflection, every emitter, the fog
+  attenuating but not scattering): ``T(0, t_s) (f cos / p)(ω₁) T(x_s, x₂) Σ_e D_e(x₂)`` from one sample ω₁ of the
+  BSDF at x_s (Mitsuba's ``bsdf.sample``, whose weight is ``f cos / p``) reaching the surface x₂, and ``D_e(x₂)``
+  the ``direct.<e>`` estimator above at x₂ towards x_s (MIS for the environment against x₂'s BSDF). A sample that
+  escapes ends a path of one bounce, already ``direct.environment``'s (there its power heuristic weighs the same
+  ray): it adds nothing here. Mitsuba's radiance at ``max_depth`` 3 holds the paths of depth 2 and these; so this
+  is the expectation of the radiance at depth 3 minus that at depth 2.
 - AO and the AOVs: :mod:`offline.aov`'s definitions at x_s.
 
 As Mitsuba's ``volpath`` does, an emitter sample's transmittance ``T_e`` runs over the sample's distance
@@ -31,6 +38,7 @@ import numpy as np
 
 from shared_scene.camera import CameraFrame
 from shared_scene.fog import box_span
+from shared_scene.layers import FOG, INDIRECT, direct
 from shared_scene.scene import Scene
 
 from .aov import AOVs, aov_fields, occluded
@@ -46,8 +54,14 @@ class OneBounce:
 
     direct: dict[str, np.ndarray]  # emitter key -> (H, W, 3)
     fog: np.ndarray | None  # (H, W, 3); None without fog
+    indirect: np.ndarray  # (H, W, 3)
     ao: np.ndarray  # (H, W), averaged over the pixel's hits
     aovs: AOVs
+
+    def stages(self) -> dict[str, np.ndarray]:
+        """This seed's light stages by name (:mod:`shared_scene.layers`): ``direct.<e>``, ``fog``, ``indirect``."""
+        fog = {} if self.fog is None else {FOG: self.fog}
+        return {**{direct(key): image for key, image in self.direct.items()}, **fog, INDIRECT: self.indirect}
 
 
 class HomogeneousFog:
@@ -92,10 +106,11 @@ def render_one_bounce(mi_scene: mi.Scene, scene: Scene, spp: int, ao_distance: f
     bands = [_band(mi_scene, scene, fog, spp, ao_distance, seed, y, min(h, y + rows)) for y in range(0, h, rows)]
     keys = [e.id() for e in mi_scene.emitters()]
     direct = {k: np.concatenate([b[k] for b in bands]) for k in keys}
-    fog = np.concatenate([b["fog"] for b in bands]) if scene.fog is not None else None
+    fog = np.concatenate([b[FOG] for b in bands]) if scene.fog is not None else None
+    indirect = np.concatenate([b[INDIRECT] for b in bands])
     ao = np.concatenate([b["ao"] for b in bands])
     aovs = AOVs(*(np.concatenate([b["aovs"][i] for b in bands]) for i in range(len(AOVs.__dataclass_fields__))))
-    return OneBounce(direct, fog, ao, aovs)
+    return OneBounce(direct, fog, indirect, ao, aovs)
 
 
 def _band(
@@ -134,8 +149,9 @@ def _band(
             value += dr.select(hit, 0.0, camera_t * e.eval(si, ~hit))
         per_sample[e.id()] = value
     if fog is not None:
-        per_sample["fog"] = _single_scattering(mi_scene, fog, ray, si.t, rng.next_float32(), rng.next_float32, sample2)
+        per_sample[FOG] = _single_scattering(mi_scene, fog, ray, si.t, rng.next_float32(), rng.next_float32, sample2)
     blocked = occluded(mi_scene, si.p, si.sh_frame.n, sample2(), ao_distance, hit)
+    per_sample[INDIRECT] = camera_t * _interreflected(mi_scene, fog, si, surface, hit, rng.next_float32, sample2)
     depth, normal, albedo, rough = aov_fields(si, hit, CameraFrame.of(scene.camera))
     on_hits = [
         [dr.select(hit, c, 0.0) for c in f]
@@ -213,6 +229,19 @@ def _direct_light(mi_scene, emitter, it, lobe, fog, active, sample1, sample2):
     mis_lobe = _power_heuristic(pdf, emitter.pdf_direction(it, toward, escaped))
     gathered = lobe_weight * emitter.eval(sky, escaped) * mis_lobe * _transmittance(fog, it.p, wo, dr.inf)
     return light + dr.select(escaped, gathered, 0.0)
+
+
+def _interreflected(mi_scene, fog, si, surface, active, sample1, sample2):
+    """The light that reaches the surface hit ``si`` (x_s) from exactly one other surface (module docstring): one
+    sample of its BSDF ``surface`` traced to x₂, every emitter's direct light at x₂ (:func:`_direct_light`), the fog
+    attenuating over x_s x₂; a sample that escapes is direct light, not this."""
+    wo, weight, pdf = surface.sample(sample1(), sample2(), active)
+    ray = si.spawn_ray(wo)
+    x2 = mi_scene.ray_intersect(ray, active & (pdf > 0.0))
+    reached = active & (pdf > 0.0) & x2.is_valid()
+    lobe = _SurfaceLobe(x2, ray)
+    light = sum(_direct_light(mi_scene, e, x2, lobe, fog, reached, sample1, sample2) for e in mi_scene.emitters())
+    return dr.select(reached, weight * _transmittance(fog, ray.o, ray.d, x2.t) * light, 0.0)
 
 
 def _single_scattering(mi_scene, fog: HomogeneousFog, ray, t_hit, u, sample1, sample2):
