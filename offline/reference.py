@@ -3,12 +3,16 @@ seeds (see :mod:`offline.render`), written by :mod:`offline.io` as one EXR plus 
 
 Stages: ``radiance`` (full path tracing); ``direct.<light>`` for each light and the environment (that emitter
 alone, one bounce, fog attenuating but not scattering); ``fog`` (single scattering in the fog from every emitter,
-surfaces black and the environment hidden from camera rays); ``AO``; and the AOVs. Mitsuba path traces the
-radiance; the other stages come from one pass of :mod:`offline.one_bounce` over the same meshes.
+surfaces black and the environment hidden from camera rays); ``indirect`` (paths with exactly one interreflection,
+every emitter, fog attenuating but not scattering); ``AO``; and the AOVs. Mitsuba path traces the radiance; the
+other stages come from one pass of :mod:`offline.one_bounce` over the same meshes. Not a stage: the ``residual``
+(:meth:`ReferenceSet.residual`), the radiance less the sum of the stages, reported and never matched.
 EXR channels: ``R G B`` and ``var.R var.G var.B`` (radiance); ``<stage>.R …`` and ``<stage>.var.R …`` for the
-other stages; ``AO``, ``var.AO``, ``Z`` (view depth), ``N.X N.Y N.Z`` (shading normal), ``albedo.R albedo.G
-albedo.B``, ``roughness``, ``coverage``, and each AOV's variance of the mean over the seeds as ``var.Z``, ``var.N.X``
-… (the AOVs are averages of jittered rays per pixel, so they carry noise too).
+other stages; ``residual.var.R …`` (the residual's variance; its mean follows from the stages); ``AO``, ``var.AO``,
+``Z`` (view depth), ``N.X N.Y N.Z`` (shading normal), ``albedo.R albedo.G albedo.B``, ``roughness``, ``coverage``,
+and each AOV's variance of the mean over the seeds as ``var.Z``, ``var.N.X`` … (the AOVs are averages of jittered
+rays per pixel, so they carry noise too). A set written before ``indirect`` existed reads back without it and
+without a residual (:mod:`offline.reference_cache` does not serve it for a new one).
 """
 
 from __future__ import annotations
@@ -26,13 +30,14 @@ from shared_scene.errors import ClaybenchError
 from shared_scene.executors import Executor
 from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, stage_image, stage_names, stage_prefix
-from shared_scene.layers import AO, FOG, RADIANCE, direct
+from shared_scene.layers import AO, FOG, INDIRECT, RADIANCE, RESIDUAL, direct
 from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 
 from .aov import AOVs, aov_mean_and_variance
 from .one_bounce import OneBounce, render_one_bounce
 from .render import Reference, mean_and_variance, model_mesh, render_seed, spp_passes
+from .render import render as path_trace
 from .settings import ReferenceSettings
 from .support import require_supported
 from .translate import Isolate, ModelMesh, emitters, instance_shapes, mitsuba_scene
@@ -45,9 +50,10 @@ class ReferenceSet:
     """A scene's reference set (module docstring), rendered with ``settings``; ``meshes`` and ``timing`` are empty for
     a set read back from a folder (:mod:`offline.io`). ``timing`` (seconds): ``meshes_s``; ``render_s``, everything
     after meshing, and its parts ``scenes_s`` (Mitsuba scene and BVH builds), ``pilot_s``, ``radiance_s`` and
-    ``one_bounce_s`` (every other stage, AO and the AOVs), or ``workers_s`` where an executor rendered the seeds."""
+    ``one_bounce_s`` (every other stage, AO and the AOVs), or ``workers_s`` where an executor rendered the seeds.
+    ``residual_variance``: the variance of :meth:`residual`'s mean, None in a set from before it."""
 
-    stages: dict[str, Reference]  # "radiance", "direct.<light>", "fog"
+    stages: dict[str, Reference]  # "radiance", "direct.<light>", "fog", "indirect"
     ao: Reference
     aovs: AOVs  # mean over the seeds
     aov_variance: AOVs  # variance of that mean
@@ -58,10 +64,22 @@ class ReferenceSet:
     meshes: dict[str, ModelMesh] = field(default_factory=dict)
     timing: dict[str, float] = field(default_factory=dict)
     source: str = "the reference"  # where it is from, for messages (a folder once read back)
+    residual_variance: np.ndarray | None = None  # (H, W, 3)
 
     @property
     def radiance(self) -> Reference:
         return self.stages[RADIANCE]
+
+    def residual(self) -> Reference | None:
+        """The radiance less the sum of every other stage (each ``direct.<e>``, ``fog``, ``indirect``): the light
+        the stages leave out (more than one interreflection, the fog's light beyond single scattering), with the
+        variance of that mean over the seeds. None for a set from before the ``indirect`` stage, whose residual
+        would hold that light too. Reported, never matched: it is not one of :attr:`stages`."""
+        if self.residual_variance is None:
+            return None
+        staged = sum(stage.mean for name, stage in self.stages.items() if name != RADIANCE)
+        rad = self.radiance
+        return Reference(rad.mean - staged, self.residual_variance, rad.spp, rad.seeds)
 
     def meta(self) -> dict:
         """The fields of ``reference.json``."""
@@ -79,6 +97,8 @@ class ReferenceSet:
             prefix = stage_prefix(name)
             out.update({f"{prefix}{c}": stage.mean[..., i] for i, c in enumerate("RGB")})
             out.update({f"{prefix}var.{c}": stage.variance[..., i] for i, c in enumerate("RGB")})
+        if self.residual_variance is not None:
+            out.update({f"{RESIDUAL}.var.{c}": self.residual_variance[..., i] for i, c in enumerate("RGB")})
         out.update({AO: ao.mean, f"var.{AO}": ao.variance})
         for prefix, a in (("", self.aovs), ("var.", self.aov_variance)):
             out.update({f"{prefix}Z": a.depth, f"{prefix}roughness": a.roughness, f"{prefix}coverage": a.coverage})
@@ -112,15 +132,18 @@ class ReferenceSet:
         ao = Reference(planes[AO], planes[f"var.{AO}"], settings.spp, settings.seeds)
         resolution = tuple(meta["resolution"])
         identity = meta.get("identity")
-        return cls(stages, ao, aovs(""), aovs("var."), settings, meta["scene"], resolution, identity, source=source)
+        residual = stage_image(planes, RESIDUAL, variance=True)  # None before the indirect stage
+        return cls(stages, ao, aovs(""), aovs("var."), settings, meta["scene"], resolution, identity, source=source,
+                   residual_variance=residual)  # fmt: skip
 
 
 @dataclass(frozen=True)
 class RenderPlan:
     """What a reference set will cost: ``paths`` camera paths (each seed's spp × pixels for the radiance, and as many
-    again for the one-bounce pass, which costs less than a radiance path, so the estimate errs long) in ``passes``
-    calls of ``mi.render``, at the rate of a 1-spp pilot of the radiance (rendered twice: the second, after kernel
-    compilation, is timed)."""
+    again for the one-bounce pass, whose path costs about as much as a radiance path: 1.1× at max_depth 8 on a
+    128×128 × 64 spp wall and floor under a sun and a constant sky, LLVM on 2 cores, where it was 0.65× before the
+    ``indirect`` stage) in ``passes`` calls of ``mi.render``, at the rate of a 1-spp pilot of the radiance (rendered
+    twice: the second, after kernel compilation, is timed)."""
 
     seeds: int
     spp: int
@@ -157,16 +180,34 @@ PILOT_SEED = 0x7FFFFFFF  # the pilot's image is thrown away: its seed is one no 
 ONE_BOUNCE_SEED = 1 << 16  # seed k of the one-bounce pass draws from PCG32 seed ONE_BOUNCE_SEED + k
 
 
-def stages(scene: Scene, folder: Path, max_depth: int) -> dict[str, tuple[Isolate, int]]:
-    """Each reference stage as the Mitsuba render that defines it: its isolation and path depth (module docstring).
-    The reference renders the radiance so; the others are their expectations, estimated in one pass by
-    :mod:`offline.one_bounce` (tests/test_offline.py renders each so and compares)."""
+@dataclass(frozen=True)
+class StageRender:
+    """The Mitsuba render that defines a reference stage: the expectation of the radiance of the scene under
+    ``isolate`` at ``max_depth``, less, with ``less_depth``, that of the same isolation at ``less_depth`` (the light
+    of the paths whose depth lies in between)."""
+
+    isolate: Isolate
+    max_depth: int
+    less_depth: int | None = None
+
+    def render(self, scene: Scene, folder: Path, spp: int, seeds: int, meshes=None) -> Reference:
+        """That render (or difference) over ``seeds`` seeds of ``spp`` samples (:func:`offline.render.render`)."""
+        return path_trace(scene, folder, spp, seeds, self.max_depth, self.isolate, meshes, self.less_depth)
+
+
+def stages(scene: Scene, folder: Path, max_depth: int) -> dict[str, StageRender]:
+    """Each reference stage as the Mitsuba render that defines it (module docstring). The reference renders the
+    radiance so; the others are their expectations, estimated in one pass by :mod:`offline.one_bounce`
+    (tests/test_offline.py renders each so and compares): ``indirect`` is the difference of the renders at depth 3
+    and 2, the paths with one more vertex than direct light."""
     fog = scene.fog is not None
-    out = {RADIANCE: (Isolate(), max_depth)}
+    attenuating = 0.0 if fog else None  # the fog's albedo when it attenuates but does not scatter
+    out = {RADIANCE: StageRender(Isolate(), max_depth)}
     for key in emitters(scene, folder):
-        out[direct(key)] = (Isolate(lights=(key,), fog_albedo=0.0 if fog else None), 2)
+        out[direct(key)] = StageRender(Isolate(lights=(key,), fog_albedo=attenuating), 2)
     if fog:
-        out[FOG] = (Isolate(bsdf=BLACK, hide_emitters=True), 2)
+        out[FOG] = StageRender(Isolate(bsdf=BLACK, hide_emitters=True), 2)
+    out[INDIRECT] = StageRender(Isolate(fog_albedo=attenuating), 3, less_depth=2)
     return out
 
 
@@ -285,14 +326,17 @@ def render_seeds(job) -> list[SeedPass]:
 
 def merge_passes(passes: list[SeedPass], prepared: Prepared, settings, source, what: dict, timing) -> ReferenceSet:
     """The reference set of the passes of every seed, in seed order: each stage's mean and the variance of that mean
-    (:func:`offline.render.mean_and_variance`)."""
+    (:func:`offline.render.mean_and_variance`), and the variance of the residual's mean from each seed's residual
+    (its radiance less its one-bounce stages: independent seeds, so the spread over the seeds holds both noises)."""
     spp, runs = settings.spp, [p.one_bounce for p in passes]
+    per_seed = [r.stages() for r in runs]
     refs = {RADIANCE: mean_and_variance([p.radiance for p in passes], spp)}
-    refs.update({direct(key): mean_and_variance([r.direct[key] for r in runs], spp) for key in runs[0].direct})
-    if prepared.scene.fog is not None:
-        refs[FOG] = mean_and_variance([r.fog for r in runs], spp)
+    refs.update({name: mean_and_variance([seed[name] for seed in per_seed], spp) for name in per_seed[0]})
+    residuals = [p.radiance - sum(seed.values()) for p, seed in zip(passes, per_seed, strict=True)]
+    residual = mean_and_variance(residuals, spp)
     ao = mean_and_variance([r.ao for r in runs], spp)
     aovs, aov_variance = aov_mean_and_variance([r.aovs for r in runs], spp)
     return ReferenceSet(
         refs, ao, aovs, aov_variance, settings, source, prepared.scene.camera.resolution, what, prepared.meshes, timing,
+        residual_variance=residual.variance,
     )  # fmt: skip

@@ -1,7 +1,9 @@
 """Cached reference sets: ``claybench score`` renders the ground truth of a scene once per :class:`ReferenceSettings`.
 
 Key: SHA-256 of the scene document (every field, edits included), the bytes of an environment map if it has one,
-and ``settings.key()``: the object that steers the render names its result, so the two cannot disagree. Folders live
+and ``settings.key()``: the object that steers the render names its result, so the two cannot disagree. The key
+also holds :data:`REFERENCE_CACHE_FORMAT`, raised whenever a set's content changes (its stages), so that an entry
+written before is never taken for a complete set now. Folders live
 in :func:`shared_scene.cache.cache_folder` ``("references")/<key>`` and hold what ``claybench gt`` writes; a folder
 counts as cached once its ``reference.json`` exists (it is written last, :func:`offline.io.is_complete`).
 """
@@ -16,7 +18,9 @@ from shared_scene.scene import Scene
 
 from .settings import ReferenceSettings
 
-REFERENCE_CACHE_FORMAT = 2  # 2: the unscaled scene and the settings record (with its scale) make the key
+# 2: the unscaled scene and the settings record (with its scale) make the key; 3: a set holds the indirect stage and
+# the residual's variance, so an entry from before (a set lacking them) is never served for a new one.
+REFERENCE_CACHE_FORMAT = 3
 
 
 def reference_key(scene: Scene, settings: ReferenceSettings, folder: Path) -> str:
