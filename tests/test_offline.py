@@ -8,17 +8,20 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 import pytest
+from scenes import FLOOR_VIEW, floor_points, floor_radiance, strip_form_factor, wall_and_floor
 
 from offline import one_bounce, render
 from offline.aov import ambient_occlusion
 from offline.one_bounce import render_one_bounce
-from offline.reference import render_reference, stages
+from offline.reference import ReferenceSet, render_reference, stages
 from offline.render import model_mesh, spp_passes
 from offline.settings import ReferenceSettings
 from offline.support import unsupported
 from offline.translate import Isolate, emitters, mitsuba_scene, sensor
 from offline.variant import mitsuba_variant
 from shared_scene.errors import ClaybenchError, SceneError
+from shared_scene.imageio import stage_names
+from shared_scene.layers import INDIRECT, RESIDUAL
 from shared_scene.lights import ConstantEnvironment, EnvironmentMap, GradientSky, Point, Spot, Sun, spot_falloff
 from shared_scene.primitives import Cuboid, Ellipsoid
 from shared_scene.scene import Box, Camera, Fog, Instance, Model, Scene
@@ -436,19 +439,24 @@ def test_ao_and_aovs_ignore_the_fog_box():
     assert np.all(ref.ao.mean[6:10, 6:10] == 1.0)  # nothing above the slab within 20 m but the box's faces
 
 
-def _each_stage_is_mitsubas(scene: Scene, spp: int = 16) -> None:
+def _each_stage_is_mitsubas(scene: Scene, spp: int = 32) -> None:
     """Each stage of the reference (all but the radiance from offline.one_bounce) equals the Mitsuba render that
-    defines it (offline.reference.stages) at 4× its spp, within the noise."""
+    defines it (offline.reference.stages) at 4× its spp, within the noise: per pixel (T3_TAIL), and each channel's
+    image mean within 5 standard errors of that mean. (Not the mean of the per-pixel t: with 4 seeds its spread is
+    about √3, the three channels carry the same noise, and skewed estimators, sparse interreflections or volpath's
+    transmittance by tracking, shift it by 3–12 standard errors with no bias in the image.)"""
     settings = ReferenceSettings(spp=spp, seeds=4, max_depth=3)
     ref = render_reference(scene, settings, HERE)
     plan = stages(scene, HERE, settings.max_depth)
     assert set(plan) == set(ref.stages)
-    for name, (isolate, depth) in plan.items():
-        own = render.render(scene, HERE, 4 * spp, settings.seeds, max_depth=depth, isolate=isolate)
+    for name, defined in plan.items():
+        own = defined.render(scene, HERE, 4 * spp, settings.seeds)
         stage = ref.stages[name]
         z = (stage.mean - own.mean) / np.sqrt(stage.variance + own.variance + 1e-12)
         assert np.mean(np.abs(z) > T3_TAIL) < 0.02, name
-        assert abs(z.mean()) * np.sqrt(z.size) < 5, name
+        pixels = z[..., 0].size
+        error = np.sqrt((stage.variance + own.variance).reshape(-1, 3).sum(0)) / pixels
+        assert np.all(np.abs((stage.mean - own.mean).reshape(-1, 3).mean(0)) <= 5 * error), name
 
 
 def test_one_bounce_stages_are_mitsubas_stage_renders():
@@ -475,3 +483,96 @@ def test_one_bounce_stages_in_fog_everywhere_are_mitsubas(light):
     if light != "sky":
         scene = scene.model_copy(update={"environment": ConstantEnvironment(radiance=(0, 0, 0))})
     _each_stage_is_mitsubas(scene)
+
+
+WALL_VIEW = Camera(position=(1.2, 1.4, 2.4), target=(0.0, 0.35, 0.2), fov_y=50, resolution=(24, 16))
+
+
+@pytest.mark.parametrize("fog", [None, Fog(sigma_s=0.1, sigma_a=0.02, g=0.3)], ids=["clear", "fog everywhere"])
+def test_one_bounce_stages_of_a_sunlit_wall_and_floor_are_mitsubas(fog):
+    """The wall and the floor (tests/scenes.py) under an oblique sun, seen from the side: ``indirect`` is a sixth of
+    the light. Clear, with a constant sky too, so that x₂ samples a delta light and the environment (MIS); in fog
+    everywhere, the sun alone (offline.support refuses a light and the sky together there)."""
+    sky = (0.3, 0.3, 0.3) if fog is None else (0.0, 0.0, 0.0)
+    scene = wall_and_floor(sun_direction=(-0.3, -0.8, -0.6), sky=sky, camera=WALL_VIEW, resolution=32, fog=fog)
+    _each_stage_is_mitsubas(scene)
+
+
+SETS = ReferenceSettings(spp=32, seeds=4, max_depth=3)
+BANDS = ((0.04, 0.15), (0.15, 0.3), (0.3, 0.5), (0.5, 0.8))  # metres from the wall's foot
+
+
+@pytest.fixture(scope="module")
+def wall_reference():
+    """The reference set of the wall and the floor seen from above (tests/scenes.py), paths up to depth 3."""
+    return render_reference(wall_and_floor(), SETS, HERE)
+
+
+def _floor_bands(mean: np.ndarray, variance: np.ndarray, expected: np.ndarray):
+    """Per band of distance x from the wall's foot (:data:`BANDS`): the mean of the red channel over its pixels, the
+    standard error of that mean, and the mean of ``expected`` (per pixel) there."""
+    x = floor_points()[..., 2]
+    for lo, hi in BANDS:
+        band = (x >= lo) & (x < hi)
+        yield mean[band, 0].mean(), np.sqrt(variance[band, 0].sum()) / band.sum(), expected[band].mean()
+
+
+def test_indirect_light_on_a_lambertian_floor_is_the_strip_form_factor():
+    """Lambertian wall and floor (albedo ρ = 0.8, the one-bounce pass through Mitsuba's ``diffuse``): the floor's
+    ``indirect`` is ``ρ_f ρ_w (E/π) F(x)`` within 4 standard errors and 2 % for the wall's finite width (6 m:
+    quadrature over it puts the floor 0.03 % below the closed form at 0.04 m, 1.7 % below at 0.8 m)."""
+    scene = wall_and_floor()
+    diffuse = {"type": "diffuse", "reflectance": {"type": "mesh_attribute", "name": "vertex_albedo"}}
+    mi_scene = mitsuba_scene(scene, HERE, {"corner": model_mesh(scene.models[0])}, 32, isolate=Isolate(bsdf=diffuse))
+    passes = [render_one_bounce(mi_scene, scene, 32, 0.5, seed).indirect for seed in range(4)]
+    ref = render.mean_and_variance(passes, 32)
+    expected = 0.8 * 0.8 * 3.0 / np.pi * strip_form_factor(floor_points()[..., 2])
+    for mean, error, closed in _floor_bands(ref.mean, ref.variance, expected):
+        assert abs(mean - closed) < 4 * error + 0.02 * closed, (mean, closed, error)
+
+
+def test_indirect_light_with_the_projects_bsdf_is_the_integral_over_the_wall(wall_reference):
+    """The project's BSDF (principled, roughness 1): the reference's ``indirect`` on the floor is the integral of
+    Mitsuba's own BSDF over the wall (tests/scenes.py: floor_radiance, per image row, at its middle column) within 4
+    standard errors and 1 % (the columns' offsets from the middle change it by under 0.3 %), 10–20 % above the
+    Lambertian closed form (the retro-reflection at grazing angles)."""
+    points = floor_points()
+    rows = [floor_radiance(p, FLOOR_VIEW.position) for p in points[:, points.shape[1] // 2]]
+    expected = np.repeat(np.array(rows)[:, None], points.shape[1], 1)
+    stage = wall_reference.stages[INDIRECT]
+    for mean, error, integral in _floor_bands(stage.mean, stage.variance, expected):
+        assert abs(mean - integral) < 4 * error + 0.01 * integral, (mean, integral, error)
+    lambertian = 0.8 * 0.8 * 3.0 / np.pi * strip_form_factor(points[..., 2])
+    assert np.all((expected > 1.1 * lambertian) & (expected < 1.2 * lambertian))
+
+
+def _within_noise(r) -> bool:
+    """Whether a reference is zero within its noise: per pixel (T3_TAIL) and each channel's image mean."""
+    z = r.mean / np.sqrt(r.variance + 1e-12)
+    error = np.sqrt(r.variance.reshape(-1, 3).sum(0)) / z[..., 0].size
+    return np.mean(np.abs(z) > T3_TAIL) < 0.02 and bool(np.all(np.abs(r.mean.reshape(-1, 3).mean(0)) <= 5 * error))
+
+
+def test_the_residual_is_the_light_beyond_one_interreflection(wall_reference):
+    """The wall and the floor traced to depth 3 hold nothing but direct light and one interreflection: the residual
+    is zero within its noise. Traced to depth 8 (the default), it holds the light that went floor → wall → floor →
+    wall (about a tenth of the floor's), many standard errors above zero."""
+    assert RESIDUAL not in wall_reference.stages
+    assert _within_noise(wall_reference.residual())
+    deeper = render_reference(wall_and_floor(), SETS.replace(max_depth=8), HERE).residual()
+    error = np.sqrt(deeper.variance[..., 0].sum()) / deeper.mean[..., 0].size
+    assert deeper.mean[..., 0].mean() > 8 * error and not _within_noise(deeper)
+
+
+def test_the_channels_round_trip_keeps_indirect_and_the_residual(wall_reference):
+    """``indirect`` and the residual's variance survive channels/from_channels; a set from before them (no such
+    planes) reads back without them, and has no residual."""
+    ref, planes = wall_reference, wall_reference.channels()
+    back = ReferenceSet.from_channels(planes, ref.meta(), "a folder")
+    assert set(back.stages) == set(ref.stages) and INDIRECT in back.stages and RESIDUAL not in stage_names(planes)
+    np.testing.assert_array_equal(back.stages[INDIRECT].mean, ref.stages[INDIRECT].mean.astype(np.float32))
+    np.testing.assert_array_equal(back.residual().variance, ref.residual().variance.astype(np.float32))
+    np.testing.assert_allclose(back.residual().mean, ref.residual().mean, atol=1e-6)
+    older = {k: v for k, v in planes.items() if not k.startswith((f"{INDIRECT}.", f"{RESIDUAL}."))}
+    before = ReferenceSet.from_channels(older, ref.meta(), "an older folder")
+    assert INDIRECT not in before.stages and before.residual() is None
