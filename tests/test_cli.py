@@ -205,7 +205,9 @@ def test_gt_writes_the_reference_exr_with_its_variance(tmp_path):
     scene = builtin.get("tiny")
     stages = [f"direct.light_{i}" for i in range(len(scene.lights))] + ["direct.environment"]
     stages += ["fog"] if scene.fog is not None else []
+    stages += ["indirect"]
     expected |= {f"{stage}.{v}{c}" for stage in stages for v in ("", "var.") for c in "RGB"}
+    expected |= {f"residual.var.{c}" for c in "RGB"}  # the residual's variance; its mean follows from the stages
     assert set(planes) == expected
     w, h = builtin.get("tiny").camera.resolution
     assert planes["R"].shape == (h, w)
