@@ -232,9 +232,9 @@ def _direct_light(mi_scene, emitter, it, lobe, fog, active, sample1, sample2):
 
 
 def _interreflected(mi_scene, fog, si, surface, active, sample1, sample2):
-    """The light that reaches the surface hit ``si`` (x_s) from exactly one other surface (module docstring): one
-    sample of its BSDF ``surface`` traced to x₂, every emitter's direct light at x₂ (:func:`_direct_light`), the fog
-    attenuating over x_s x₂; a sample that escapes is direct light, not this."""
+    """The light that leaves the surface hit ``si`` (x_s) along ``si.wi`` after exactly one interreflection (module
+    docstring): one sample of its BSDF ``surface`` traced to x₂, every emitter's direct light at x₂
+    (:func:`_direct_light`), the fog attenuating over x_s x₂; a sample that escapes is direct light, not this."""
     wo, weight, pdf = surface.sample(sample1(), sample2(), active)
     ray = si.spawn_ray(wo)
     x2 = mi_scene.ray_intersect(ray, active & (pdf > 0.0))

@@ -140,10 +140,11 @@ class ReferenceSet:
 @dataclass(frozen=True)
 class RenderPlan:
     """What a reference set will cost: ``paths`` camera paths (each seed's spp × pixels for the radiance, and as many
-    again for the one-bounce pass, whose path costs about as much as a radiance path: 1.1× at max_depth 8 on a
-    128×128 × 64 spp wall and floor under a sun and a constant sky, LLVM on 2 cores, where it was 0.65× before the
-    ``indirect`` stage) in ``passes`` calls of ``mi.render``, at the rate of a 1-spp pilot of the radiance (rendered
-    twice: the second, after kernel compilation, is timed)."""
+    again for the one-bounce pass, whose path costs about as much as a radiance path at max_depth 8: measured on LLVM
+    with 2 cores, 0.75× on the default scene at 160×90 × 64 spp and 1.1× on tests/scenes.py's wall and floor under a
+    sun and a constant sky at 128×128 × 64 spp, against 0.58× and 0.65× before the ``indirect`` stage) in ``passes``
+    calls of ``mi.render``, at the rate of a 1-spp pilot of the radiance (rendered twice: the second, after kernel
+    compilation, is timed)."""
 
     seeds: int
     spp: int
