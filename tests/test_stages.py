@@ -126,8 +126,7 @@ def test_the_frames_layers_are_the_references_stages():
         }
     )
     reference = set(stages(scene, ".", max_depth=2)) | {"AO"}
-    layers = set(frame_layers(scene))
-    assert layers <= reference and reference - layers <= {INDIRECT}  # indirect: once the frame's bounce writes it
+    assert set(frame_layers(scene)) == reference and INDIRECT in reference
     assert {name for name in frame_layers(scene) if name.startswith("direct.")} == {
         "direct.light_0", "direct.light_1", "direct.light_2", "direct.environment"
     }  # fmt: skip
