@@ -3,7 +3,8 @@
 Radiance cascades. Beside the 1-bit occupancy cascades (:mod:`.voxels`), the same nested cubes at
 ``bounce_cascade_size``³ cells (a cell is ``ao_cascade_size / bounce_cascade_size`` occupancy voxels a side, on
 the same grid), built every frame from the LOD-adapted points, each cascade from its own LOD (:func:`.voxels.
-cascade_points`). A cell holds the mean over its points of their diffuse outgoing radiance
+cascade_points`), a point coarser than a cell adding to the k³ block of cells about it as it sets the occupancy's
+(:func:`.voxels.block_cells`). A cell holds the mean over its points of their diffuse outgoing radiance
 
 ``L_p = (ρ/π) Σ_k E_k (n·l_k)⁺ V_k T_k + ρ L̄(n) O_p``,
 
@@ -48,7 +49,7 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
-from shared_scene.field import device_array, device_points, opaque_vector
+from shared_scene.field import opaque_vector
 from shared_scene.layers import AO, INDIRECT
 from shared_scene.scene import Scene
 
@@ -60,7 +61,7 @@ from .shading import shading_frame
 from .sky import Sky, directional_albedo
 from .stage import FrameContext, Output, Stage
 from .surface import Surface
-from .voxels import CascadePoints, VoxelCascades, _inside, cascade_points, cell_index
+from .voxels import CascadePoints, VoxelCascades, _inside, block_cells, cascade_points, cell_index
 
 _m = array_module()
 Float, UInt32, Int32, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Array3f
@@ -140,12 +141,10 @@ def radiance_cascades(ctx: FrameContext, occupancy: VoxelCascades) -> RadianceCa
     marked = cascade_points(ctx.points, ctx.scene, occupancy.lo, cell, size, ctx.time)
     if marked is not None:
         radiance = point_radiance(marked, ctx, occupancy)
-        corner = dr.gather(Array3f, device_points(occupancy.lo), marked.cascade)
-        g = (marked.position - corner) / dr.gather(Float, device_array(cell), marked.cascade)
-        on = _inside(g, size)
-        index = cell_index(marked.cascade, _m.Array3i(dr.floor(g)), size)
-        dr.scatter_reduce(dr.ReduceOp.Add, total, radiance, index, on)
-        dr.scatter_reduce(dr.ReduceOp.Add, count, 1.0, index, on)
+        dr.eval(radiance)
+        for index, on in block_cells(marked, occupancy.lo, cell, size):
+            dr.scatter_reduce(dr.ReduceOp.Add, total, radiance, index, on)
+            dr.scatter_reduce(dr.ReduceOp.Add, count, 1.0, index, on)
     out = RadianceCascades(total / dr.maximum(count, 1.0), count, occupancy.lo, cell, size)
     dr.eval(out.radiance, out.count)
     return out

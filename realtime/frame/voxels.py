@@ -218,16 +218,21 @@ def cell_index(cascade, cell, size: int):
     return ((cascade * size + UInt32(cell.z)) * size + UInt32(cell.y)) * size + UInt32(cell.x)
 
 
-def _mark(marked: CascadePoints, words, lo, voxel, size):
-    """Set the bit of every point's voxel, or its k³ block (module docstring, Build)."""
+def block_cells(marked: CascadePoints, lo, voxel, size):
+    """For each offset of the k³ block about every point (module docstring, Build): the cells' indices and which
+    lanes set them (in the cascade, and within the point's own k)."""
     corner = dr.gather(Array3f, device_points(lo), marked.cascade)
     g = (marked.position - corner) / dr.gather(Float, device_array(voxel), marked.cascade)
     k = marked.k
     corner_cell = _m.Array3i(dr.floor(g + 0.5 - 0.5 * Float(k)))
     for dz, dy, dx in itertools.product(range(marked.k_max), repeat=3):
         cell = corner_cell + _m.Array3i(dx, dy, dz)
-        index = cell_index(marked.cascade, cell, size)
-        ours = _inside(cell, size) & (dx < k) & (dy < k) & (dz < k)
+        yield cell_index(marked.cascade, cell, size), _inside(cell, size) & (dx < k) & (dy < k) & (dz < k)
+
+
+def _mark(marked: CascadePoints, words, lo, voxel, size):
+    """Set the bit of every point's voxel, or its k³ block (module docstring, Build)."""
+    for index, ours in block_cells(marked, lo, voxel, size):
         dr.scatter_reduce(dr.ReduceOp.Or, words, UInt32(1) << (index & 31), index >> 5, ours)
 
 
