@@ -4,7 +4,8 @@ Radiance cascades. Beside the 1-bit occupancy cascades (:mod:`.voxels`), the sam
 ``bounce_cascade_size``³ cells (a cell is ``ao_cascade_size / bounce_cascade_size`` occupancy voxels a side, on
 the same grid), built every frame from the LOD-adapted points, each cascade from its own LOD (:func:`.voxels.
 cascade_points`), a point coarser than a cell adding to the k³ block of cells about it as it sets the occupancy's
-(:func:`.voxels.block_cells`). A cell holds the mean over its points of their diffuse outgoing radiance
+(:func:`.voxels.block_cells`). A cell holds the mean over its points (summed in fixed point, so that the sum does
+not depend on the order of the atomics) of their diffuse outgoing radiance
 
 ``L_p = (ρ/π) Σ_k E_k (n·l_k)⁺ V_k T_k + ρ L̄(n) O_p``,
 
@@ -64,11 +65,15 @@ from .surface import Surface
 from .voxels import CascadePoints, VoxelCascades, _inside, block_cells, cascade_points, cell_index
 
 _m = array_module()
-Float, UInt32, Int32, Array3f = _m.Float, _m.UInt32, _m.Int32, _m.Array3f
+Float, UInt32, UInt64, Int32, Array3f = _m.Float, _m.UInt32, _m.UInt64, _m.Int32, _m.Array3f
 
 PLANE_SIGMA = 0.02  # the bilateral filter's plane-distance scale, as a fraction of the view depth
 NORMAL_POWER = 8  # the bilateral filter's normal weight, (n·n')⁺ to this power
 BLOCK = 8  # the bounce's own rays are stratified over BLOCK × BLOCK pixels
+# A cell sums its points' radiance in 64-bit integers, FIXED_POINT per unit, each point's clipped to MAX_RADIANCE:
+# an integer sum is the same in any order of the atomics, so one seed gives the same bits.
+FIXED_POINT = float(1 << 20)
+MAX_RADIANCE = 1e6
 BEYOND_STEP = 1.0  # beyond ao_distance, the march's step in voxels of the cascade that holds the sample
 
 
@@ -137,15 +142,18 @@ def radiance_cascades(ctx: FrameContext, occupancy: VoxelCascades) -> RadianceCa
     size = ctx.settings.bounce_cascade_size
     cell = occupancy.voxel * (occupancy.size / size)
     cells = len(cell) * size**3
-    total, count = dr.zeros(Array3f, cells), dr.zeros(Float, cells)
+    total, count = [dr.zeros(UInt64, cells) for _ in range(3)], dr.zeros(UInt32, cells)
     marked = cascade_points(ctx.points, ctx.scene, occupancy.lo, cell, size, ctx.time)
     if marked is not None:
         radiance = point_radiance(marked, ctx, occupancy)
-        dr.eval(radiance)
+        fixed = [UInt64(dr.clip(c, 0.0, MAX_RADIANCE) * FIXED_POINT + 0.5) for c in radiance]
+        dr.eval(fixed)
         for index, on in block_cells(marked, occupancy.lo, cell, size):
-            dr.scatter_reduce(dr.ReduceOp.Add, total, radiance, index, on)
-            dr.scatter_reduce(dr.ReduceOp.Add, count, 1.0, index, on)
-    out = RadianceCascades(total / dr.maximum(count, 1.0), count, occupancy.lo, cell, size)
+            for channel, value in zip(total, fixed, strict=True):
+                dr.scatter_reduce(dr.ReduceOp.Add, channel, value, index, on)
+            dr.scatter_reduce(dr.ReduceOp.Add, count, 1, index, on)
+    mean = Array3f(*(Float(channel) for channel in total)) / (FIXED_POINT * dr.maximum(Float(count), 1.0))
+    out = RadianceCascades(mean, Float(count), occupancy.lo, cell, size)
     dr.eval(out.radiance, out.count)
     return out
 
