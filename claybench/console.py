@@ -158,15 +158,34 @@ def duration(seconds: float) -> str:
 
 
 def radiance_table(scores) -> Table:
-    """Each light layer against its reference stage (run 0; bias² and noise over the runs)."""
+    """Each light layer against its reference stage, the radiance against the full and the modelled reference
+    (run 0; bias² and noise over the runs), and each one's verdict (comparisons.verdict)."""
+    from comparisons.report import radiance_rows  # here: importing comparisons selects the backend
+    from comparisons.verdict import verdict_words
+
     table = Table(title="radiance against the reference stages (pixels both cover)")
-    for col in ("stage", "relMSE", "SMAPE", "PSNR dB", "FLIP HDR", "dE2000", "bias²", "noise"):
-        table.add_column(col, justify="left" if col == "stage" else "right")
-    for stage, s in scores.radiance.items():
-        d = s.get("decomposition", {})
+    columns = ("stage", "relMSE", "SMAPE", "PSNR dB", "FLIP HDR", "dE2000", "bias²", "noise", "pass %", "verdict")
+    for col in columns:
+        table.add_column(col, justify="left" if col in ("stage", "verdict") else "right")
+    for stage, s in radiance_rows(scores.radiance, scores.modelled).items():
+        d, v = s.get("decomposition", {}), s["verdict"]
         values = (s["rel_mse"], s["smape"], s["psnr"], s["flip_hdr"], s["delta_e2000"], d.get("bias2"), d.get("noise"))
-        table.add_row(stage, *("-" if v is None else f"{v:.3g}" for v in values))
+        passing = "-" if v["passing_fraction"] is None else f"{100 * v['passing_fraction']:.2f}"
+        verdict = verdict_words(v) or v["reason"]
+        table.add_row(stage, *("-" if x is None else f"{x:.3g}" for x in values), passing, verdict)
     return table
+
+
+def modelled_line(scores) -> str:
+    """What the modelled reference sums and what it leaves out."""
+    m = scores.modelled
+    line = (
+        f"modelled reference: {' + '.join(m['stages'])}; it leaves out {m['unmodelled_share']:.1f} % of the "
+        "reference's radiance (light the frame does not model)"
+    )
+    if m["unmatched"]:
+        line += f"; the frame's {', '.join(m['unmatched'])} has no reference stage and is not summed"
+    return line
 
 
 def frame_line(event: events.FramesRendered) -> str:
@@ -274,6 +293,7 @@ class Listener:
             return [f"cached reference: {event.folder}"]
         if isinstance(event, events.Scored):
             tables = [scores_table(event.scores)] + ([radiance_table(event.scores)] if event.scores.radiance else [])
+            tables += [modelled_line(event.scores)] if event.scores.modelled else []
             tables += [shadows_table(event.scores)] if event.scores.shadows else []
             return [*tables, f"[dim]{event.scores.note}[/]"]
         if isinstance(event, events.SequenceScored):

@@ -1,8 +1,9 @@
 """AO scores: the realtime frame's ``AO`` plane against the reference's ``AO`` (the unoccluded fraction of
 cosine-distributed rays within the same distance, :mod:`offline.aov`), over the pixels both cover.
 
-For run 0: MSE, the mean absolute error and both images' means; over ≥ 2 runs the bias/noise split with the
-reference's own variance subtracted (:func:`comparisons.decompose.decompose`). AO is scored only when both sides
+For run 0: MSE, the mean absolute error and both images' means; the verdict, within its noise or not
+(:mod:`comparisons.verdict`, one channel); over ≥ 2 runs the bias/noise split with the reference's own variance
+subtracted (:func:`comparisons.decompose.decompose`). AO is scored only when both sides
 used the same AO distance (``frame.json`` ``settings.ao_distance``, ``reference.json`` ``ao_distance``); otherwise
 :func:`score_ao` says why it did not.
 """
@@ -16,6 +17,7 @@ from shared_scene.layers import AO
 from . import metrics
 from .decompose import decompose
 from .geometry import both_covered
+from .verdict import verdict
 
 
 def ao_mismatch(frame_meta: dict, reference_meta: dict) -> str | None:
@@ -27,9 +29,9 @@ def ao_mismatch(frame_meta: dict, reference_meta: dict) -> str | None:
     return None
 
 
-def score_ao(runs: list[dict], reference: dict, maps: dict | None = None) -> dict:
-    """The AO scores (module docstring) of the runs that carry an ``AO`` plane, {} otherwise; with ≥ 2 runs and
-    ``maps`` given, ``maps["AO"]`` gets the :class:`Decomposition`."""
+def score_ao(runs: list[dict], reference: dict, seeds: int, maps: dict | None = None) -> dict:
+    """The AO scores (module docstring) of the runs that carry an ``AO`` plane against the reference's planes over
+    ``seeds`` seeds, {} otherwise; with ≥ 2 runs and ``maps`` given, ``maps["AO"]`` gets the :class:`Decomposition`."""
     if AO not in runs[0] or f"var.{AO}" not in reference:
         return {}
     mask = both_covered(runs[0], reference)
@@ -41,9 +43,10 @@ def score_ao(runs: list[dict], reference: dict, maps: dict | None = None) -> dic
         "mean_abs": float(np.abs(images[0] - ref)[mask].mean()) if mask.any() else float("nan"),
         "mean": float(images[0][mask].mean()) if mask.any() else None,
         "reference_mean": float(ref[mask].mean()) if mask.any() else None,
+        "verdict": verdict(images, ref, reference[f"var.{AO}"], seeds, mask),
     }
     if len(runs) >= 2:
-        parts = decompose(images, ref, reference["var.AO"], mask)
+        parts = decompose(images, ref, reference[f"var.{AO}"], mask)
         out["decomposition"] = parts.as_dict()
         if maps is not None:
             maps[AO] = parts

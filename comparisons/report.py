@@ -1,10 +1,11 @@
 """``report.html``: a comparison's page (:mod:`comparisons.html`), of the scores.json document of
 :mod:`comparisons.score`.
 
-Sections: what was compared; the score tables; with radiance, a viewer (:func:`comparisons.html.viewer`) over
-realtime and reference; realtime and reference side by side: radiance drawn on canvases under the exposure slider,
-display images (albedo, normals) as PNG; the error heatmaps; then the sections of the appendices a layer above adds
-(:class:`comparisons.io.Appendix`).
+Sections: what was compared; the score tables (with radiance: each stage's, the radiance against the modelled
+reference beside it and what that leaves out, each with its verdict); with radiance, a viewer
+(:func:`comparisons.html.viewer`) over realtime and reference; realtime and reference side by side: radiance drawn on
+canvases under the exposure slider, display images (albedo, normals) as PNG; the error heatmaps; then the sections of
+the appendices a layer above adds (:class:`comparisons.io.Appendix`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from shared_scene.layers import AO, RADIANCE
 from .geometry import vec
 from .html import image_png, linear_canvas, page, png_figure, table, viewer
 from .plots import heatmap
+from .verdict import verdict_words
 
 VIEWER_PAIRS = 4  # realtime/reference pairs in the viewer, with the error image nine: one key each
 
@@ -105,8 +107,42 @@ def _albedo(a: dict) -> str:
     return table([row], cols)
 
 
+MODELLED_ROW = "radiance (modelled)"  # the radiance against the modelled reference, in the tables
+
+
+def radiance_rows(radiance: dict, modelled: dict) -> dict[str, dict]:
+    """The radiance tables' rows (the report's and the command line's): each stage against its reference, and the
+    radiance against the modelled reference (:data:`MODELLED_ROW`) right after the radiance against the full one."""
+    rows = {}
+    for stage, s in radiance.items():
+        rows[stage] = s
+        if stage == RADIANCE and modelled:
+            rows[MODELLED_ROW] = modelled["radiance"]
+    return rows
+
+
+def verdict_cells(v: dict) -> dict:
+    """A verdict's table cells: its words (or why there is none), the passing % and the per-test level α'."""
+    passing = v["passing_fraction"]
+    return {
+        "verdict": verdict_words(v) or v["reason"],
+        "passing": None if passing is None else 100 * passing,
+        "threshold": v.get("threshold"),
+    }
+
+
+VERDICT_COLUMNS = [
+    ("passing", "pass %", "{:.2f}"),
+    ("threshold", "α′ (per test)", "{:.2g}"),
+    ("verdict", "verdict", ""),
+]
+
+
 def _radiance(scores: dict) -> str:
-    rows = [{"stage": stage, **s, **s.get("decomposition", {})} for stage, s in scores["radiance"].items()]
+    rows = [
+        {"stage": stage, **s, **s.get("decomposition", {}), **verdict_cells(s["verdict"])}
+        for stage, s in radiance_rows(scores["radiance"], scores.get("modelled", {})).items()
+    ]
     cols = [("stage", "stage", ""), ("rel_mse", "relMSE", "{:.4g}"), ("smape", "SMAPE", "{:.4g}")]
     cols += [
         ("psnr", "PSNR (dB)", "{:.2f}"),
@@ -114,7 +150,34 @@ def _radiance(scores: dict) -> str:
         ("flip_ldr", "FLIP (LDR)", "{:.4f}"),
     ]
     cols += [("delta_e2000", "ΔE2000", "{:.3f}"), ("bias2", "bias²", "{:.4g}"), ("noise", "noise", "{:.4g}")]
-    return table(rows, cols)
+    return _modelled(scores.get("modelled", {})) + table(rows, cols + VERDICT_COLUMNS) + VERDICT_NOTE
+
+
+VERDICT_NOTE = (
+    "<p>Verdict, as Mitsuba's render tests give one: per covered pixel and channel, t = (mean over the runs − "
+    "reference) / √(noise of that mean + the reference's), two-sided p from Student's t with the Welch–Satterthwaite "
+    "degrees of freedom; a value passes when p &gt; α′ = 1 − (1 − 0.01)^(1/M) over the M values tested (Šidák), "
+    "and the stage is within noise when at least 99.75 % pass. With few runs its power is low: within noise means "
+    "no evidence of bias at that power.</p>"
+)
+
+
+def _modelled(m: dict) -> str:
+    """What the modelled reference sums and what it leaves out, above the table."""
+    if not m:
+        return ""
+    stages = " + ".join(f"<code>{html.escape(s)}</code>" for s in m["stages"])
+    share = "-" if m["unmodelled_share"] is None else f"{m['unmodelled_share']:.1f}"
+    text = (
+        f"<p>The radiance is scored twice: against the full reference and against the modelled one, {stages}, the "
+        f"reference stages the frame carries. The modelled reference leaves out <b>{share} %</b> of the full "
+        "reference's radiance over the pixels both cover (light the frame does not model), which the full score "
+        "counts as bias and the modelled score does not."
+    )
+    if m["unmatched"]:
+        missing = ", ".join(f"<code>{html.escape(s)}</code>" for s in m["unmatched"])
+        text += f" The frame's {missing} has no reference stage: it is not summed."
+    return text + "</p>"
 
 
 def _ao(ao: dict) -> str:
@@ -128,7 +191,7 @@ def _ao(ao: dict) -> str:
     ]
     cols += [("mse", "MSE (run 0)", "{:.4g}"), ("mean_abs", "mean |Δ| (run 0)", "{:.4g}")]
     cols += [("bias2", "bias²", "{:.4g}"), ("bias2_stderr", "± s.e.", "{:.2g}"), ("noise", "noise", "{:.4g}")]
-    return table([row], cols)
+    return table([{**row, **verdict_cells(ao["verdict"])}], cols + VERDICT_COLUMNS)
 
 
 def _stage_maps(images: dict) -> str:
@@ -139,9 +202,7 @@ def _stage_maps(images: dict) -> str:
     rows = []
     for stage, parts in images["stages"].items():
         if stage == AO:
-            grey = [
-                np.repeat(np.clip(np.asarray(p[AO], dtype=np.float64), 0, 1)[..., None], 3, -1) for p in (run, ref)
-            ]
+            grey = [np.repeat(np.clip(np.asarray(p[AO], dtype=np.float64), 0, 1)[..., None], 3, -1) for p in (run, ref)]
             shown = [
                 png_figure(image_png(g), f"{side} AO") for g, side in zip(grey, ("realtime", "reference"), strict=True)
             ]

@@ -5,18 +5,31 @@ here or read back from the folders ``claybench frame`` and ``claybench gt`` writ
 :mod:`offline.io`); both are scored through the planes their EXR files hold, so a score from memory equals the score of
 the same frames read back. Scored: the gbuffer against the reference AOVs (:mod:`comparisons.geometry`), the albedo
 image with the image metrics (:mod:`comparisons.metrics`) over the pixels both cover, and, when the frame carries
-light (``FrameSettings.lighting``), its radiance and each ``direct.light_<i>`` against the reference stage of that
-name (:mod:`comparisons.radiance`). The note says what the frame still lacks.
+light (``FrameSettings.lighting``), its radiance and each light layer against the reference stage of that name
+(:mod:`comparisons.radiance`), the radiance against the modelled reference too (:mod:`comparisons.modelled`), each
+with its verdict (:mod:`comparisons.verdict`). The note says what the frame still lacks.
 
 ``scores.json`` (format ``claybench-scores``, version 1), a stable schema:
 
 - ``realtime``: the frame.json document without its wall times (``timing_ms``: no seed fixes them); ``reference``:
   the reference.json document;
 - ``lighting``: whether the realtime frame carries radiance, with ``note`` saying what is and is not in it;
-- ``radiance``: with lighting, {stage: scores} of :mod:`comparisons.radiance` (``radiance``, ``direct.light_<i>``,
-  ``direct.environment``, ``fog``);
-- ``ao``: with lighting, the scores of :mod:`comparisons.ao` (the AO plane against the reference's), or
-  ``{"skipped": why}`` when the AO distances differ;
+- ``radiance``: with lighting, {stage: scores} of :mod:`comparisons.radiance` (``radiance`` against the full
+  reference, ``direct.light_<i>``, ``direct.environment``, ``fog``, ``indirect``, each against its stage): ``pixels``,
+  ``mse``, ``rel_mse`` with ``rel_mse_epsilon``, ``smape`` with ``smape_epsilon``, ``psnr``, ``flip_ldr``,
+  ``delta_e2000``, ``flip_hdr``, ``mean`` and ``reference_mean`` (per channel) of run 0; with ≥ 2 runs
+  ``decomposition`` (:class:`Decomposition`.as_dict); and ``verdict``;
+- ``modelled``: with lighting, the radiance against the modelled reference (:mod:`comparisons.modelled`): ``stages``
+  (the reference stages it sums: the frame's light layers the reference has), ``unmatched`` (the frame's light
+  layers the reference has no stage of, not summed), ``unmodelled_share`` (the full reference less the modelled one,
+  over the pixels both cover and the channels, in % of the full one's mean) and ``radiance`` (the scores of a stage,
+  as above, against it); {} when the frame has no light layer the reference has;
+- ``verdict`` of every stage (:mod:`comparisons.verdict`): ``within_noise`` (bool) and ``passing_fraction`` (of the
+  ``tests`` per-pixel, per-channel t-tests that pass), ``alpha`` (the family-wise level, 0.01), ``threshold`` (the
+  Šidák per-test level α'), ``required`` (0.9975), ``runs``, ``reference_seeds`` and ``distribution``; with fewer
+  than 2 runs ``within_noise`` and ``passing_fraction`` are null and ``reason`` says why;
+- ``ao``: with lighting, the scores of :mod:`comparisons.ao` (the AO plane against the reference's, with its
+  ``verdict``), or ``{"skipped": why}`` when the AO distances differ;
 - ``shadows``: {``light_<i>``: scores} of :mod:`comparisons.shadows`, the maps against exact visibility, when the
   comparison was given the scene (``score_scene`` and ``demo``; not ``compare`` of two folders); else empty;
 - ``geometry``: ``runs``; ``per_run`` and ``mean``, each with ``holes`` and ``extra`` (fractions), ``depth_voxels``,
@@ -55,7 +68,7 @@ from shared_scene.settings import Settings
 from . import metrics
 from .ao import ao_mismatch, score_ao
 from .geometry import both_covered, decompositions, error_maps, score_geometry, vec
-from .radiance import score_radiance
+from .radiance import score_modelled, score_radiance
 
 FORMAT = "claybench-scores"
 NOTE = (
@@ -67,8 +80,10 @@ LIT_NOTE = (
     "imperfect shadow maps for spots and point lights); the environment's light (stochastic AO rays through the "
     "z-buffer and voxel cascades for the diffuse sky, a prefiltered split sum for the specular); and the fog's single "
     "scattering of every light and of the sky. It has no light reflected between surfaces, which the reference's "
-    "radiance path-traces: the radiance score counts that as bias, the per-stage scores isolate each approximation. "
-    "Scored over the pixels both images cover; the gbuffer against the AOVs too."
+    "radiance path-traces: the radiance score against the full reference counts that as bias; against the modelled "
+    "reference (the sum of the reference stages the frame carries) it does not, and the unmodelled share names it. "
+    "The per-stage scores isolate each approximation. Scored over the pixels both images cover; the gbuffer against "
+    "the AOVs too."
 )
 
 Crop = tuple[int, int, int, int]  # y0, y1, x0, x1
@@ -97,6 +112,7 @@ class Scores:
     radiance: dict = field(default_factory=dict)  # comparisons.radiance, when the frame carries light layers
     ao: dict = field(default_factory=dict)  # comparisons.ao, when the frame carries an AO plane
     shadows: dict = field(default_factory=dict)  # comparisons.shadows, when the scene was given and maps were used
+    modelled: dict = field(default_factory=dict)  # comparisons.radiance.score_modelled, when the frame carries light
     note: str = NOTE
 
     @property
@@ -115,6 +131,7 @@ class Scores:
             "geometry": self.geometry,
             "albedo_image": self.albedo_image,
             "radiance": self.radiance,
+            "modelled": self.modelled,
             "ao": self.ao,
             "shadows": self.shadows,
             "crop": list(self.crop) if self.crop is not None else None,
@@ -176,9 +193,10 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         geometry["decomposition"] = {k: d.as_dict() for k, d in parts.items()}
         images["decomposition"] = parts
     maps: dict = {}
-    radiance = score_radiance(runs, ref, maps)
+    seeds = reference.settings.seeds
+    radiance = score_radiance(runs, ref, seeds, maps)
     skipped = ao_mismatch(frames.meta, reference.meta())
-    ao = {"skipped": skipped} if skipped and AO in runs[0] else score_ao(runs, ref, maps)
+    ao = {"skipped": skipped} if skipped and AO in runs[0] else score_ao(runs, ref, seeds, maps)
     images["stages"] = maps
     return Scores(
         realtime=document(FRAME_FORMAT, {k: v for k, v in frames.meta.items() if k != "timing_ms"}),
@@ -188,6 +206,7 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         crop=box,
         images=images,
         radiance=radiance,
+        modelled=score_modelled(runs, ref, seeds) if radiance else {},
         ao=ao,
         note=LIT_NOTE if radiance else NOTE,
     )

@@ -317,3 +317,160 @@ def test_report_viewer_zooms_flips_and_exposes_in_chromium(scored):
         assert state()["viewerImage"] == names[-1]
         browser.close()
     assert not problems, problems
+
+
+# The modelled reference and the verdicts on synthetic frames: planes built here, nothing rendered.
+LIGHTS = ("direct.light_0", "direct.light_1", "direct.environment", "fog")  # the reference's one-bounce stages
+SEEDS = 8
+
+
+def rgb(image: np.ndarray, prefix: str = "") -> dict:
+    return {f"{prefix}{c}": np.ascontiguousarray(image[..., i], dtype=np.float32) for i, c in enumerate("RGB")}
+
+
+def synthetic_reference(seed: int = 0) -> tuple[dict, dict]:
+    """Reference planes over a covered 20 × 30 square of a 24 × 32 image: each stage of :data:`LIGHTS` a random
+    image with its variance, and the radiance their sum plus 0.1 of light no stage holds (the higher bounces)."""
+    from shared_scene.imageio import stage_prefix
+
+    r = np.random.default_rng(seed)
+    cover = np.zeros((24, 32))
+    cover[2:22, 1:31] = 1.0
+    planes = plane_channels(2.0, cover)
+    stages = {name: r.uniform(0.05, 0.3, (24, 32, 3)) for name in LIGHTS}
+    variances = {name: r.uniform(1e-6, 1e-4, (24, 32, 3)) for name in LIGHTS}
+    for name in LIGHTS:
+        planes.update(rgb(stages[name], stage_prefix(name)) | rgb(variances[name], f"{stage_prefix(name)}var."))
+    planes.update(rgb(sum(stages.values()) + 0.1) | rgb(np.full((24, 32, 3), 2e-4), "var."))
+    planes.update({"AO": np.full((24, 32), 0.7), "var.AO": np.full((24, 32), 1e-4)})
+    return planes, {"coverage": cover}
+
+
+def synthetic_runs(reference: dict, layers: tuple[str, ...], runs: int, seed: int = 1, extra: str | None = None):
+    """``runs`` runs' planes carrying ``layers`` (each the reference stage + noise 0.01; ``extra``, a layer the
+    reference lacks, 0.05 everywhere), their radiance the sum of them."""
+    from shared_scene.imageio import stage_image, stage_prefix
+
+    r = np.random.default_rng(seed)
+    out = []
+    for _ in range(runs):
+        planes = plane_channels(2.0, reference["coverage"] >= 1)
+        images = {name: stage_image(reference, name) + r.normal(0, 0.01, (24, 32, 3)) for name in layers}
+        if extra is not None:
+            images[extra] = np.full((24, 32, 3), 0.05)
+        for name, image in images.items():
+            planes.update(rgb(image, stage_prefix(name)))
+        planes.update(rgb(sum(images.values())))
+        planes["AO"] = np.full((24, 32), 0.7, dtype=np.float32) + r.normal(0, 0.01, (24, 32)).astype(np.float32)
+        out.append({k: v for k, v in planes.items() if not k.startswith("var.")})
+    return out
+
+
+def test_the_modelled_reference_is_the_sum_of_the_stages_the_frame_carries():
+    """A frame carrying ``direct.light_0``, ``direct.environment`` and an ``indirect`` layer the reference has no stage
+    of: the modelled reference sums those two stages, plane by plane (summed here from the planes), names
+    ``indirect`` as unmatched, bounds its variance by (σ₀ + σ_env)², and leaves out the rest of the full radiance,
+    whose share is Σ (R − M) / Σ R over the covered pixels, channel by channel here."""
+    from comparisons.modelled import light_layers, modelled_reference, unmodelled_share
+
+    reference, _ = synthetic_reference()
+    (run,) = synthetic_runs(reference, ("direct.light_0", "direct.environment"), 1, extra="indirect")
+    assert light_layers(run) == ["direct.light_0", "direct.environment", "indirect"]
+    m = modelled_reference(light_layers(run), reference)
+    assert m.stages == ("direct.light_0", "direct.environment") and m.unmatched == ("indirect",)
+    for i, c in enumerate("RGB"):
+        summed = reference[f"direct.light_0.{c}"].astype(np.float64) + reference[f"direct.environment.{c}"]
+        np.testing.assert_allclose(m.mean[..., i], summed, rtol=1e-15)
+        sd = np.sqrt(reference[f"direct.light_0.var.{c}"].astype(np.float64))
+        sd = sd + np.sqrt(reference[f"direct.environment.var.{c}"].astype(np.float64))
+        np.testing.assert_allclose(m.variance[..., i], sd**2, rtol=1e-12)
+    alone = modelled_reference(["direct.light_1"], reference)
+    assert np.array_equal(alone.variance[..., 0], reference["direct.light_1.var.R"])  # one stage: its own, exactly
+    covered = reference["coverage"] >= 1
+    full = sum(reference[c].astype(np.float64)[covered].sum() for c in "RGB")
+    kept = sum(m.mean[..., i][covered].sum() for i in range(3))
+    assert unmodelled_share(np.stack([reference[c] for c in "RGB"], -1), m.mean, covered) == pytest.approx(
+        100 * (full - kept) / full, rel=1e-12
+    )
+
+
+def test_a_frame_carrying_one_light_layer_scores_its_radiance_against_the_modelled_reference_as_that_stage():
+    """Every stage off but one: the frame's radiance is its ``direct.light_1``, and its scores against the modelled
+    reference (the metrics of run 0, the decomposition over the runs, the verdict) are that stage's own, while
+    against the full reference (three more stages and the bounces) they are not."""
+    from comparisons.radiance import score_modelled, score_radiance
+
+    reference, _ = synthetic_reference()
+    runs = synthetic_runs(reference, ("direct.light_1",), 3)
+    stages = score_radiance(runs, reference, SEEDS)
+    modelled = score_modelled(runs, reference, SEEDS)
+    assert modelled["stages"] == ["direct.light_1"] and modelled["unmatched"] == []
+    assert modelled["radiance"] == stages["direct.light_1"]
+    assert stages["direct.light_1"]["verdict"]["within_noise"] is True  # reference + noise, both stated
+    assert stages["radiance"]["verdict"]["within_noise"] is False  # the full radiance holds what the frame lacks
+    assert stages["radiance"]["rel_mse"] > 50 * modelled["radiance"]["rel_mse"]
+
+
+def synthetic_frames(reference: dict, layers: tuple[str, ...], runs: int, extra: str | None = None):
+    """:class:`Frames` and a :class:`ReferenceSet` of the synthetic planes, as ``compare`` reads them from folders."""
+    from offline.reference import ReferenceSet
+    from realtime.frames import Frames
+    from realtime.gbuffer import GBuffer
+    from realtime.io import light_layers
+
+    identity = {"scene": "synthetic", "camera": "synthetic", "time": 0.0, "moving": False}
+    settings = ReferenceSettings(spp=4, seeds=SEEDS)
+    meta = {**settings.as_dict(), "scene": "synthetic", "resolution": [32, 24], "identity": identity}
+    ref = ReferenceSet.from_channels(reference, meta, "the synthetic reference")
+    planes = synthetic_runs(reference, layers, runs, extra=extra)
+    for p in planes:
+        p.update(point=p["instance"])
+    frame_meta = {
+        "runs": runs, "resolution": [32, 24], "frame": 0, "seeds": list(range(runs)), "instance_voxel": [0.01],
+        "settings": {"ao_distance": settings.ao_distance}, "identity": identity,
+    }  # fmt: skip
+    frames = Frames([GBuffer.from_channels(p) for p in planes], frame_meta, layers=[light_layers(p) for p in planes])
+    return frames, ref
+
+
+def test_scores_json_the_table_and_the_report_carry_the_modelled_radiance_and_every_verdict(tmp_path):
+    """Through ``score`` and its writers: scores.json's ``modelled`` section (its stages, what is unmatched, the
+    unmodelled share) and a verdict under every stage and the AO; the command line's table and the report's hold the
+    modelled row beside the radiance with the same figures, and say what the modelled reference leaves out."""
+    from rich.console import Console
+
+    from claybench.console import modelled_line, radiance_table
+    from comparisons import score
+    from comparisons.io import write_scores
+
+    reference, _ = synthetic_reference()
+    frames, ref = synthetic_frames(reference, ("direct.light_0", "fog"), 3, extra="indirect")
+    scores = score(frames, ref)
+    write_scores(scores, tmp_path)
+    doc = json.loads((tmp_path / "scores.json").read_text())
+    m = doc["modelled"]
+    assert m["stages"] == ["direct.light_0", "fog"] and m["unmatched"] == ["indirect"]
+    assert 0 < m["unmodelled_share"] < 100 and m["radiance"]["verdict"]["runs"] == 3
+    for stage in ("radiance", "direct.light_0", "fog"):
+        v = doc["radiance"][stage]["verdict"]
+        assert isinstance(v["within_noise"], bool) and 0 <= v["passing_fraction"] <= 1 and v["alpha"] == 0.01
+        assert v["threshold"] == pytest.approx(1 - 0.99 ** (1 / v["tests"]))
+    assert doc["radiance"]["fog"]["verdict"]["within_noise"] is True and doc["ao"]["verdict"]["tests"] == 20 * 30
+    printed = Console(width=250, record=True)
+    printed.print(radiance_table(scores))
+    text = printed.export_text()
+    row = next(line for line in text.splitlines() if "radiance (modelled)" in line)
+    passing = 100 * m["radiance"]["verdict"]["passing_fraction"]
+    assert f"{m['radiance']['rel_mse']:.3g}" in row and f"{passing:.2f}" in row
+    assert f"{m['unmodelled_share']:.1f} %" in modelled_line(scores) and "indirect" in modelled_line(scores)
+    page = Tables()
+    page.feed((tmp_path / "report.html").read_text())
+    rows = {row[0]: row for t in page.tables for row in t if row}
+    assert rows["radiance (modelled)"][1] == f"{m['radiance']['rel_mse']:.4g}"
+    fog = doc["radiance"]["fog"]["verdict"]
+    assert rows["fog"][-1] == "within noise" and rows["fog"][-3] == f"{100 * fog['passing_fraction']:.2f}"
+    assert f"{m['unmodelled_share']:.1f} %" in (tmp_path / "report.html").read_text()
+    one, _ = synthetic_frames(reference, ("direct.light_0",), 1)
+    single = score(one, ref).to_json()
+    assert single["radiance"]["radiance"]["verdict"]["within_noise"] is None
+    assert "2 realtime runs" in single["modelled"]["radiance"]["verdict"]["reason"]

@@ -80,7 +80,7 @@ def frame_sweeps(
     base = scored_against(FrameSettings(), reference.settings)
     return {
         **splat_sweeps(scene, points, base, planes, box, on_progress),
-        **light_sweeps(scene, points, base, planes, box, on_progress),
+        **light_sweeps(scene, points, base, planes, reference.settings.seeds, box, on_progress),
     }
 
 
@@ -99,11 +99,11 @@ def splat_sweeps(scene: Scene, points: SplatScene, base, planes: dict, box, on_p
     return out
 
 
-def light_sweeps(scene: Scene, points: SplatScene, base, planes: dict, box, on_progress: Progress) -> dict:
-    """{setting: rows} of the :data:`LIGHT_SWEEPS` whose stage ``planes`` hold, each row the value, the stage's
-    bias² and noise (:func:`comparisons.decompose.decompose` over the runs), for the AO sweeps the sky light's too
-    (``sky_bias2``, ``sky_noise``: ``direct.environment``), and the median ms of the stages it costs over the runs
-    after the first (which compiles)."""
+def light_sweeps(scene: Scene, points: SplatScene, base, planes: dict, seeds: int, box, on_progress: Progress) -> dict:
+    """{setting: rows} of the :data:`LIGHT_SWEEPS` whose stage ``planes`` (a reference over ``seeds`` seeds) hold,
+    each row the value, the stage's bias² and noise (:func:`comparisons.decompose.decompose` over the runs), for the
+    AO sweeps the sky light's too (``sky_bias2``, ``sky_noise``: ``direct.environment``), and the median ms of the
+    stages it costs over the runs after the first (which compiles)."""
     out = {}
     for setting, (stage, timed, values) in LIGHT_SWEEPS.items():
         if stage not in planes and f"{stage}.R" not in planes:
@@ -111,7 +111,7 @@ def light_sweeps(scene: Scene, points: SplatScene, base, planes: dict, box, on_p
         rows = []
         for i, value in enumerate(values):
             frames, runs = sweep_runs(scene, points, base, setting, value, box, LIGHT_SWEEP_RUNS)
-            scores = {**score_radiance(runs, planes), AO: score_ao(runs, planes)}
+            scores = {**score_radiance(runs, planes, seeds), AO: score_ao(runs, planes, seeds)}
             parts = scores[stage]["decomposition"]
             ms = float(np.median([stage_ms(t, timed, scene) for t in frames.meta["timing_ms"][1:]]))
             row = {"value": value, "bias2": parts["bias2"], "noise": parts["noise"], "ms": ms}
