@@ -224,9 +224,16 @@ def sequence_line(mode: str, scores) -> str:
     row = scores.summary()
     reached = "never reached" if row["frames_to_floor"] is None else f"reached at frame {row['frames_to_floor']}"
     ghosting = f"{row['mean_ghosting']:.4g}" if scores.disoccluded else NO_DISOCCLUSION
-    return (
+    line = (
         f"{mode:>10}: final MSE {row['final_mse']:.4g} (noise {row['final_noise']:.3g}), floor {row['floor']:.4g} "
         f"{reached}, flicker {row['mean_flicker']:.4g}, ghosting {ghosting}"
+    )
+    if scores.modelled is None:
+        return line
+    return (
+        f"{line}; against the modelled reference ({' + '.join(scores.modelled_stages)}): floor "
+        f"{row['modelled_floor']:.4g}, final bias² {row['modelled_final_bias2']:.4g}; it leaves out "
+        f"{row['unmodelled_share']:.1f} % of the reference"
     )
 
 

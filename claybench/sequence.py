@@ -1,10 +1,12 @@
 """``claybench sequence``: a moving scene rendered frame by frame with TAA, in one or several TAA modes, written to
-disk (:mod:`realtime.sequence_io`), and with ground truth per frame scored over time (:mod:`comparisons.temporal`).
+disk (:mod:`realtime.sequence_io`), and with ground truth per frame scored over time (:mod:`comparisons.temporal`),
+against the full reference and the modelled one (:mod:`comparisons.modelled`).
 
 Each mode renders the same runs (seeds) of the same frames into ``<out>/<mode>/``; with a reference, every frame is
 scored against the ground truth of its instant (cached per instant: a scene that does not move needs one), the
 disoccluded trails (:mod:`comparisons.disocclusion`) scored apart, and ``<out>/sequence_report.html`` compares the
-modes: error against frame index, flicker and ghosting, the MP4 of the first mode embedded.
+modes: error against frame index (against the full and the modelled reference), flicker and ghosting, the MP4 of the
+first mode embedded.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from comparisons.modelled import over_frames
 from comparisons.pairing import scored_against
 from comparisons.recorded import RecordedSequence, SequenceRecorder
 from comparisons.temporal import NO_DISOCCLUSION, TemporalScores
@@ -72,7 +75,11 @@ def sequence(scene: Scene, job: Job, own: SequenceJob) -> dict[str, TemporalScor
     truth = frame_references(scene, job, TruthJob(reference), own.frames, settings.frame_dt)
     mean = np.stack([r.radiance.mean for r in truth])
     variance = np.stack([r.radiance.variance for r in truth])
-    scores = {mode: recorded.scores(mean, variance, label=mode) for mode, recorded in kept.items()}
+    planes = [r.channels() for r in truth]
+    scores = {
+        mode: recorded.scores(mean, variance, mode, over_frames(recorded.layers, planes))
+        for mode, recorded in kept.items()
+    }
     job.listen(Wrote(_write_scores(scores, out_dir, out_dir / modes[0] / PREVIEW, job.overwrite)))
     job.listen(SequenceScored(scores))
     return scores
@@ -101,9 +108,10 @@ def _render_mode(scene: Scene, job: Job, own: SequenceJob) -> RecordedSequence |
 def _write_scores(scores: dict[str, TemporalScores], out_dir: Path, video: Path, overwrite: bool) -> list[Path]:
     """The scores as JSON, the plots against frame index, and the report."""
     plots = {
-        "MSE against the ground truth": plot_over_frames(
-            {m: s.mse for m, s in scores.items()}, "MSE", out_dir / PLOTS["mse"], floors={m: s.floor for m, s in
-            scores.items()}, overwrite=overwrite,
+        "MSE against the ground truth (full, and modelled: the stages the frame carries)": plot_over_frames(
+            {**{m: s.mse for m, s in scores.items()}, **{f"{m} modelled": s.modelled["mse"] for m, s in
+            scores.items()}}, "MSE", out_dir / PLOTS["mse"], floors={m: s.floor for m, s in scores.items()},
+            overwrite=overwrite,
         ),
         "flicker |ΔI − ΔR|": plot_over_frames(
             {m: s.flicker for m, s in scores.items()}, "flicker", out_dir / PLOTS["flicker"], start=1,

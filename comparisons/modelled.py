@@ -2,8 +2,8 @@
 the light the frame leaves out (higher bounces, whatever no stage of it models) is named apart from, and never
 compensated by, the bias of an approximation.
 
-A run's light layers are the stages among its planes (:func:`shared_scene.imageio.stage_names`) but the radiance:
-each ``direct.<emitter>``, ``fog``, ``indirect`` (:mod:`shared_scene.layers`); the AO plane and the AOVs are not light.
+A run's light layers are its layers (or the stages among its planes, :func:`shared_scene.imageio.stage_names`) but
+the radiance and the AO plane: each ``direct.<emitter>``, ``fog``, ``indirect`` (:mod:`shared_scene.layers`).
 The modelled stages are those light layers of which the reference has a stage, in the run's order; the others are
 ``unmatched`` (named, not summed: the frame models light that the modelled reference then lacks). Per pixel and
 channel:
@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shared_scene.imageio import stage_image, stage_names
-from shared_scene.layers import RADIANCE
+from shared_scene.imageio import stage_image
+from shared_scene.layers import AO, RADIANCE
 
 
 @dataclass(frozen=True)
@@ -47,9 +47,10 @@ class ModelledReference:
         return {"stages": list(self.stages), "unmatched": list(self.unmatched)}
 
 
-def light_layers(planes: dict[str, np.ndarray]) -> list[str]:
-    """A run's light layers: the stages among its planes but the radiance."""
-    return [name for name in stage_names(planes) if name != RADIANCE]
+def light_layers(names: Iterable[str]) -> list[str]:
+    """The light layers among a run's layer names (a frame's layers, or :func:`shared_scene.imageio.stage_names` of
+    its planes): all but the radiance and the AO plane."""
+    return [name for name in names if name not in (RADIANCE, AO)]
 
 
 def modelled_reference(layers: Iterable[str], reference: dict[str, np.ndarray]) -> ModelledReference:
@@ -68,13 +69,13 @@ def modelled_reference(layers: Iterable[str], reference: dict[str, np.ndarray]) 
     return ModelledReference(stages, unmatched, mean, variance)
 
 
-def over_frames(frames: Sequence[ModelledReference]) -> ModelledReference:
-    """The modelled references of a sequence's frames, stacked (F, H, W, 3); every frame sums the same stages."""
-    first = frames[0]
-    if any(f.stages != first.stages for f in frames):
-        raise ValueError(f"stages: the frames' modelled references sum different stages: {[f.stages for f in frames]}")
+def over_frames(layers: Iterable[str], references: Sequence[dict[str, np.ndarray]]) -> ModelledReference:
+    """The modelled reference of a sequence, (F, H, W, 3): that of ``layers`` in each frame's reference (its
+    planes); every frame's sums the same stages (one scene)."""
+    layers = list(layers)
+    frames = [modelled_reference(layers, planes) for planes in references]
     mean, variance = np.stack([f.mean for f in frames]), np.stack([f.variance for f in frames])
-    return ModelledReference(first.stages, first.unmatched, mean, variance)
+    return ModelledReference(frames[0].stages, frames[0].unmatched, mean, variance)
 
 
 def unmodelled_share(full, modelled, counted=None):

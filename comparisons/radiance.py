@@ -69,7 +69,7 @@ def score_modelled(runs: list[dict], reference: dict, seeds: int) -> dict:
     """The radiance of the runs against the modelled reference of their light layers (:mod:`comparisons.modelled`),
     over the pixels both cover: ``stages`` and ``unmatched``, ``unmodelled_share`` (%) and ``radiance``, the
     :func:`stage_scores` against it; {} when the runs carry no light layer the reference has."""
-    modelled = modelled_reference(light_layers(runs[0]), reference)
+    modelled = modelled_reference(light_layers(stage_names(runs[0])), reference)
     if not modelled.stages:
         return {}
     mask = both_covered(runs[0], reference)

@@ -10,7 +10,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from shared_scene.layers import RADIANCE
+
 from .disocclusion import trail_masks
+from .modelled import ModelledReference, light_layers
 from .temporal import TemporalScores, temporal_scores
 
 if TYPE_CHECKING:
@@ -19,19 +22,22 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class RecordedSequence:
-    """The runs' TAA radiance and their frames alone (K, F, H, W, 3), and run 0's instance ids (F, H, W) and motion
-    vectors (F, H, W, 2)."""
+    """The runs' TAA radiance and their frames alone (K, F, H, W, 3), run 0's instance ids (F, H, W) and motion
+    vectors (F, H, W, 2), and the light layers the frames carry (:func:`comparisons.modelled.light_layers`)."""
 
     resolved: np.ndarray
     raw: np.ndarray
     instance: np.ndarray
     motion: np.ndarray
+    layers: tuple[str, ...] = ()
 
-    def scores(self, reference: np.ndarray, variance: np.ndarray, label: str = "") -> TemporalScores:
+    def scores(
+        self, reference: np.ndarray, variance: np.ndarray, label: str = "", modelled: ModelledReference | None = None
+    ) -> TemporalScores:
         """Every score over time against ``reference`` (F, H, W, 3) with the ``variance`` of its mean, the
-        disoccluded trails scored apart."""
+        disoccluded trails scored apart; against the ``modelled`` reference of every frame too, when given."""
         mask = trail_masks(self.instance, self.motion)
-        return temporal_scores(self.resolved, reference, mask, self.raw, variance, label=label)
+        return temporal_scores(self.resolved, reference, mask, self.raw, variance, label=label, modelled=modelled)
 
 
 class SequenceRecorder:
@@ -39,14 +45,16 @@ class SequenceRecorder:
 
     def __init__(self):
         self.resolved, self.raw, self.instance, self.motion = [], [], [], []
+        self.layers: tuple[str, ...] = ()
 
     def add(self, frame: SequenceFrame) -> None:
-        self.resolved.append([r["radiance"] for r in frame.resolved])
-        self.raw.append([r["radiance"] for r in frame.raw])
+        self.resolved.append([r[RADIANCE] for r in frame.resolved])
+        self.raw.append([r[RADIANCE] for r in frame.raw])
         self.instance.append(frame.gbuffers[0].instance)
         self.motion.append(frame.motion[0])
+        self.layers = tuple(light_layers(frame.raw[0]))
 
     def finish(self) -> RecordedSequence:
         """The frames added so far, runs first."""
         runs_first = (np.stack(images).swapaxes(0, 1) for images in (self.resolved, self.raw))  # (K, F, H, W, 3)
-        return RecordedSequence(*runs_first, np.stack(self.instance), np.stack(self.motion))
+        return RecordedSequence(*runs_first, np.stack(self.instance), np.stack(self.motion), self.layers)

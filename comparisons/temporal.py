@@ -6,7 +6,9 @@ mean, σ_R² (F, H, W, 3), as :mod:`comparisons.decompose` takes it. Functions t
 one run (F, H, W, 3). ``coverage`` (K, F, H, W) or (F, H, W), where given, selects the counted pixels: those every run
 covers in that frame (and, for flicker, in the frame before too). "Mean over pixels" is over the counted pixels and
 the three channels; a frame with no counted pixel scores NaN. Every curve is an array over the frames (F,), flicker's
-over the F - 1 frame pairs.
+over the F - 1 frame pairs. Given the modelled reference of every frame (:mod:`comparisons.modelled`: the sum of the
+reference stages the frames carry), the convergence curves are measured against it too, with the share of each
+frame's reference it leaves out.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .metrics import REL_MSE_EPSILON
+from .modelled import ModelledReference, unmodelled_share
 
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 / linear sRGB luminance weights
 TAIL = 8  # frames whose mean is a curve's floor
@@ -173,7 +176,9 @@ class TemporalScores:
     """The scores over time of one sequence (module docstring) under the settings named ``label``. Curves are (F,)
     (flicker (F - 1,)); ``ghosting`` (:func:`ghosting`) is None without a disocclusion mask, ``trail`` None without
     the raw frames. The floor is the MSE's (:func:`floor_of` over ``tail`` frames), reached when the MSE stays within
-    ``(1 + within)`` of it."""
+    ``(1 + within)`` of it. Against the modelled reference, when given: ``modelled``, the :func:`convergence` curves
+    against it, ``modelled_stages``, the stages it sums, and ``unmodelled`` (F,), the % of each frame's reference it
+    leaves out (:func:`comparisons.modelled.unmodelled_share` over the counted pixels)."""
 
     label: str
     runs: int
@@ -187,6 +192,9 @@ class TemporalScores:
     blur: np.ndarray
     ghosting: dict[str, np.ndarray] | None = None
     trail: np.ndarray | None = None
+    modelled: dict[str, np.ndarray] | None = None
+    modelled_stages: tuple[str, ...] = ()
+    unmodelled: np.ndarray | None = None
 
     @property
     def floor(self) -> float:
@@ -214,7 +222,9 @@ class TemporalScores:
     def summary(self) -> dict:
         """The figures of the report's table: final noise, bias² and MSE (the last frame), the floor and the frames
         to reach it, the mean flicker, ghosting (and the disoccluded pixels per frame it is over) and trail error, and
-        the blur of the converged frames (its floor)."""
+        the blur of the converged frames (its floor); against the modelled reference (None without it) the final
+        bias² and MSE, the MSE floor, and the unmodelled share (mean over the frames, %)."""
+        m = self.modelled
         return {
             "final_noise": float(self.noise[-1]),
             "final_bias2": float(self.bias2[-1]),
@@ -226,6 +236,10 @@ class TemporalScores:
             "disoccluded_pixels": None if self.ghosting is None else float(np.mean(self.ghosting["pixels"])),
             "mean_trail": None if self.trail is None else float(np.mean(self.trail)),
             "blur": floor_of(self.blur, self.tail),
+            "modelled_final_bias2": None if m is None else float(m["bias2"][-1]),
+            "modelled_final_mse": None if m is None else float(m["mse"][-1]),
+            "modelled_floor": None if m is None else floor_of(m["mse"], self.tail),
+            "unmodelled_share": None if m is None else float(np.mean(self.unmodelled)),
         }
 
     def to_json(self) -> dict:
@@ -233,6 +247,13 @@ class TemporalScores:
         ghost = None if self.ghosting is None else {k: _json(v) for k, v in self.ghosting.items()}
         curves = {name: _json(getattr(self, name)) for name in ("mse", "bias2", "noise", "relmse", "flicker", "blur")}
         summary = {k: _finite(v) if isinstance(v, float) else v for k, v in self.summary().items()}
+        modelled = None
+        if self.modelled is not None:
+            modelled = {
+                "stages": list(self.modelled_stages),
+                "curves": {name: _json(curve) for name, curve in self.modelled.items()},
+                "unmodelled_share": _json(self.unmodelled),
+            }
         return {
             "label": self.label,
             "runs": self.runs,
@@ -242,6 +263,7 @@ class TemporalScores:
             "rel_mse_epsilon": REL_MSE_EPSILON,
             "summary": summary,
             "curves": {**curves, "ghosting": ghost, "trail": _json(self.trail)},
+            "modelled": modelled,
         }
 
 
@@ -256,10 +278,20 @@ def temporal_scores(
     label: str = "",
     coverage=None,
     tail: int = TAIL,
+    modelled: ModelledReference | None = None,
 ) -> TemporalScores:
     """Every score of a sequence: :func:`convergence`, :func:`flicker`, :func:`blur`, with ``mask`` (the disoccluded
-    pixels) :func:`ghosting`, with ``raw`` (the runs' un-accumulated frames) :func:`trail_error`."""
+    pixels) :func:`ghosting`, with ``raw`` (the runs' un-accumulated frames) :func:`trail_error`, with the
+    ``modelled`` reference of every frame (F, H, W, 3) the convergence against it and the share it leaves out."""
     curves = convergence(runs, reference, reference_variance, coverage)
+    against = {}
+    if modelled is not None:
+        counted = _counted(coverage, np.shape(reference)[:3])
+        against = {
+            "modelled": convergence(runs, modelled.mean, modelled.variance, coverage),
+            "modelled_stages": modelled.stages,
+            "unmodelled": unmodelled_share(reference, modelled.mean, counted),
+        }
     return TemporalScores(
         label=label,
         runs=len(runs),
@@ -270,4 +302,5 @@ def temporal_scores(
         blur=blur(runs, reference, coverage, reference_variance),
         ghosting=None if mask is None else ghosting(runs, reference, mask, coverage),
         trail=None if raw is None else trail_error(runs, raw, reference, coverage),
+        **against,
     )

@@ -1,9 +1,10 @@
 """Figures and ``sequence_report.html`` for the scores over time of :mod:`comparisons.temporal`.
 
-The report is one self-contained page of :mod:`comparisons.html`: the scores per mode (one
-:class:`TemporalScores` per TAA mode or settings), the plots over the frames inlined as PNG, and the sequence's MP4
-inlined when it is under :data:`VIDEO_EMBED_BYTES`, else linked by its path relative to the page. Files are written
-under a temporary name and renamed (:mod:`shared_scene.files`); existing ones are replaced only when asked.
+The report is one self-contained page of :mod:`comparisons.html`: the scores per mode (one :class:`TemporalScores` per
+TAA mode or settings; against the full reference and, where given, the modelled one), the plots over the frames
+inlined as PNG, and the sequence's MP4 inlined when it is under :data:`VIDEO_EMBED_BYTES`, else linked by its path
+relative to the page. Files are written under a temporary name and renamed (:mod:`shared_scene.files`); existing ones
+are replaced only when asked.
 """
 
 from __future__ import annotations
@@ -33,6 +34,9 @@ COLUMNS = [
     ("final_bias2", "final bias²", "{:.4g}"),
     ("floor", "MSE floor", "{:.4g}"),
     ("frames_to_floor", "frames to floor", "{}"),
+    ("modelled_final_bias2", "final bias² (modelled)", "{:.4g}"),
+    ("modelled_floor", "MSE floor (modelled)", "{:.4g}"),
+    ("unmodelled_share", "unmodelled %", "{:.1f}"),
     ("mean_ghosting", "mean ghosting (MSE)", "{:.4g}"),
     ("disoccluded_pixels", "disoccluded px / frame", "{:.1f}"),
     ("mean_flicker", "mean flicker", "{:.4g}"),
@@ -130,7 +134,20 @@ def definitions(scores: dict[str, TemporalScores]) -> str:
         "|ΔI − ΔR| between consecutive frames. Ghosting: the MSE over the disoccluded pixels, weighted by their count. "
         "Trail error: mean max(0, |I − R| − |raw − R|), the error the history adds over the raw frame. Blur: "
         "1 − E_hf(mean of runs) / E_hf(reference), E_hf the energy of luminance less its 3 × 3 box blur, over the last "
-        "frames (0 as sharp, &gt; 0 blurrier, &lt; 0 noisier). The exposure slider has no effect on this page.</p>"
+        f"frames (0 as sharp, &gt; 0 blurrier, &lt; 0 noisier).{_modelled(first)} The exposure slider has no effect "
+        "on this page.</p>"
+    )
+
+
+def _modelled(first: TemporalScores) -> str:
+    """What the (modelled) columns mean, where the scores have them."""
+    if first.modelled is None:
+        return ""
+    return (
+        " (modelled): the same against the modelled reference, the sum of the reference stages the frames carry "
+        f"({html.escape(' + '.join(first.modelled_stages))}), so that the light the frame does not model is not "
+        "counted as its error; unmodelled %: what the modelled reference leaves out of the full one, in % of its "
+        "mean, averaged over the frames."
     )
 
 

@@ -372,11 +372,12 @@ def test_the_modelled_reference_is_the_sum_of_the_stages_the_frame_carries():
     ``indirect`` as unmatched, bounds its variance by (σ₀ + σ_env)², and leaves out the rest of the full radiance,
     whose share is Σ (R − M) / Σ R over the covered pixels, channel by channel here."""
     from comparisons.modelled import light_layers, modelled_reference, unmodelled_share
+    from shared_scene.imageio import stage_names
 
     reference, _ = synthetic_reference()
     (run,) = synthetic_runs(reference, ("direct.light_0", "direct.environment"), 1, extra="indirect")
-    assert light_layers(run) == ["direct.light_0", "direct.environment", "indirect"]
-    m = modelled_reference(light_layers(run), reference)
+    assert light_layers(stage_names(run)) == ["direct.light_0", "direct.environment", "indirect"]
+    m = modelled_reference(light_layers(stage_names(run)), reference)
     assert m.stages == ("direct.light_0", "direct.environment") and m.unmatched == ("indirect",)
     for i, c in enumerate("RGB"):
         summed = reference[f"direct.light_0.{c}"].astype(np.float64) + reference[f"direct.environment.{c}"]

@@ -241,3 +241,33 @@ def test_a_sequence_without_disoccluded_pixels_says_so_instead_of_nan(tmp_path):
         plot_over_frames(drawn, "MSE", tmp_path / "a.png", empty=NO_DISOCCLUSION).read_bytes()
         == plot_over_frames(drawn, "MSE", tmp_path / "b.png").read_bytes()
     )  # a curve with values: no note
+
+
+def test_a_sequence_is_scored_against_the_modelled_reference_too():
+    """Runs = the modelled reference (the sum of the stages the frames carry) + N(0, σ²), the full reference that
+    plus 0.1 of light no stage holds: against the modelled reference bias² ≈ 0 (within 4 standard errors of its
+    estimate) and the MSE is the noise, against the full one bias² ≈ 0.1²; the unmodelled share is 100 · 0.1 / the
+    full reference's mean in every frame; the JSON, the report's table and the command line's line carry them."""
+    from claybench.console import sequence_line
+    from comparisons.modelled import ModelledReference
+
+    r = rng()
+    modelled = texture(r)
+    full = modelled + 0.1
+    runs = modelled + r.normal(0, 0.05, (K, *modelled.shape))
+    zeros = np.zeros_like(modelled)
+    s = temporal_scores(runs, full, modelled=ModelledReference(("direct.light_0",), (), modelled, zeros))
+    np.testing.assert_allclose(s.bias2, 0.1**2, rtol=0.06)
+    stderr = 0.05**2 / K * np.sqrt(2 * K / (K - 1)) / np.sqrt(H * W * 3)  # of the mean of b̂² − s²/K, b = 0
+    assert np.all(np.abs(s.modelled["bias2"]) < 4 * stderr)
+    np.testing.assert_allclose(s.modelled["mse"], s.modelled["noise"] + s.modelled["bias2"], rtol=1e-12)
+    np.testing.assert_allclose(s.unmodelled, 100 * 0.1 / full.mean((1, 2, 3)), rtol=1e-12)
+    doc = json.loads(json.dumps(s.to_json(), allow_nan=False))
+    assert doc["modelled"]["stages"] == ["direct.light_0"] and len(doc["modelled"]["curves"]["mse"]) == F
+    assert doc["summary"]["unmodelled_share"] == pytest.approx(float(np.mean(s.unmodelled)))
+    cells = re.findall(r"<td[^>]*>([^<]*)</td>", temporal_report.scores_table({"taa": s}))
+    assert f"{s.summary()['modelled_floor']:.4g}" in cells and f"{s.summary()['unmodelled_share']:.1f}" in cells
+    assert "direct.light_0" in temporal_report.definitions({"taa": s})
+    assert f"it leaves out {s.summary()['unmodelled_share']:.1f} %" in sequence_line("taa", s)
+    plain = temporal_scores(runs, full)
+    assert plain.to_json()["modelled"] is None and plain.summary()["modelled_floor"] is None
