@@ -75,6 +75,11 @@ BUDGET_MS = option(float, ..., min=0.0, help="Frame budget: the recommendation's
 SPACE_FILE = option(Path | None, None, "--space", help="A search space, TOML or JSON.")
 PROCESSES = option(int, 0, min=0, max=64, help="Local worker processes (0: this process).")
 SAMPLER = option(str, "nsga2", help="nsga2, tpe or grid.")
+OBJECTIVE = option(
+    str, "modelled",
+    help="What a tune minimises: the relMSE against the modelled reference (the sum of the reference stages the frame "
+    "carries; 'modelled') or against the full one ('radiance').",
+)  # fmt: skip
 TUNE_FRAMES = option(int, 12, min=2, max=1024, help="Frames of each trial's sequence.")
 WARMUP = option(int, 4, min=0, help="Frames before scoring starts.")
 SEQUENCE_FRAMES = option(int, 32, min=1, max=4096, help="Frames to render, from frame 0.")

@@ -269,7 +269,8 @@ def sequence(o: a.Options) -> None:
 
 @command(
     file=a.FILE, budget_ms=a.BUDGET_MS, out_dir=a.out("out/tune"), trials=a.TRIALS, space_file=a.SPACE_FILE,
-    scheduler=a.SCHEDULER, processes=a.PROCESSES, sampler=a.SAMPLER, frames=a.TUNE_FRAMES, warmup=a.WARMUP,
+    scheduler=a.SCHEDULER, processes=a.PROCESSES, sampler=a.SAMPLER, objective=a.OBJECTIVE, frames=a.TUNE_FRAMES,
+    warmup=a.WARMUP,
     runs=a.runs(2, 2, "Runs (seeds) of each trial: bias and noise apart."), spp=a.SPP.at(16), seeds=a.SEEDS.at(2),
     mesh_factor=a.MESH_FACTOR.at(1.0), scale=a.SCALE.at(0.25), **a.LIMITS, overwrite=a.OVERWRITE,
 )  # fmt: skip
@@ -285,7 +286,7 @@ def tune(o: a.Options) -> None:
     own = TuneJob(
         budget_ms=o.budget_ms, trials=o.trials, frames=o.frames, warmup=o.warmup, runs=o.runs,
         reference=a.reference_settings(o), scheduler=o.scheduler, processes=o.processes, sampler=o.sampler,
-        space=DEFAULT_SPACE if o.space_file is None else read_space(o.space_file),
+        objective=o.objective, space=DEFAULT_SPACE if o.space_file is None else read_space(o.space_file),
     )  # fmt: skip
     scene, folder = a.open_scene(o.file)
     result = tune_scene(scene, a.job(o, listen, folder), own)

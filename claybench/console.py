@@ -237,10 +237,13 @@ def sequence_line(mode: str, scores) -> str:
     )
 
 
-def trial_line(label: str, record) -> str:
-    """A trial's error and cost."""
+def trial_line(label: str, record, objective: str) -> str:
+    """A trial's errors, the one ``objective`` minimises first, and its cost."""
     m = record.metrics
-    return f"{label} (trial {record.number}): relMSE {m['relmse']:.4g}, {m['ms']:.1f} ms"
+    both = {"modelled": m["relmse_modelled"], "full": m["relmse"]}
+    first, second = ("modelled", "full") if objective == "modelled" else ("full", "modelled")
+    errors = f"{both[first]:.4g} against the {first} reference (minimised), {both[second]:.4g} against the {second}"
+    return f"{label} (trial {record.number}): relMSE {errors}; {m['ms']:.1f} ms"
 
 
 def tune_lines(result) -> list[str]:
@@ -248,10 +251,10 @@ def tune_lines(result) -> list[str]:
     trials = len(result.trials)
     lines = [f"Pareto front on {host}: {len(front)} of {trials} trials" for host, front in result.pareto.items()]
     if result.baseline is not None:
-        lines.append(trial_line("defaults", result.baseline))
+        lines.append(trial_line("defaults", result.baseline, result.objective))
     if result.recommended is None:
         return [*lines, f"no trial fits {result.budget_ms:g} ms per frame: nothing recommended"]
-    return [*lines, trial_line("recommended", result.recommended)]
+    return [*lines, trial_line("recommended", result.recommended, result.objective)]
 
 
 class Listener:

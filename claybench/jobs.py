@@ -17,6 +17,7 @@ from offline import ReferenceSettings
 from realtime import FrameSettings
 from realtime.settings import TAA_MODES
 from shared_scene.errors import ClaybenchError
+from tuning.objective import OBJECTIVES
 from tuning.search import SAMPLERS
 from tuning.space import DEFAULT_SPACE, SearchSpace
 
@@ -130,7 +131,8 @@ class TuneJob:
     """``trials`` trials over ``space`` with ``sampler`` (:data:`tuning.search.SAMPLERS`), each a sequence of
     ``frames`` frames × ``runs`` runs scored after ``warmup`` frames against the ground truth under ``reference``,
     run on ``scheduler`` (a Dask scheduler, 'local', or None) or in ``processes`` local processes; the
-    recommendation within ``budget_ms`` per frame."""
+    recommendation within ``budget_ms`` per frame, the lowest error of ``objective``
+    (:data:`tuning.objective.OBJECTIVES`: the relMSE against the modelled reference, or against the full one)."""
 
     budget_ms: float
     trials: int = 24
@@ -142,10 +144,15 @@ class TuneJob:
     scheduler: str | None = None
     processes: int = 0
     sampler: str = "nsga2"
+    objective: str = "modelled"
 
     def __post_init__(self):
         if self.sampler not in SAMPLERS:
             raise ClaybenchError(f"TuneJob.sampler: must be one of {', '.join(SAMPLERS)}, not {self.sampler!r}")
+        if self.objective not in OBJECTIVES:
+            raise ClaybenchError(
+                f"TuneJob.objective (--objective): must be one of {', '.join(OBJECTIVES)}, not {self.objective!r}"
+            )
         if not 0 <= self.warmup < self.frames:
             raise ClaybenchError(f"TuneJob.warmup: {self.warmup} leaves none of the {self.frames} frames to score")
 

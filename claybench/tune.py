@@ -1,15 +1,13 @@
 """``claybench tune``: the Pareto of error against frame cost over a search space, and the settings it recommends.
 
 The ground truth of each frame's instant is rendered once and cached (:func:`claybench.pipeline.frame_references`);
-every trial renders the sequence at that resolution and is scored against it (:mod:`tuning.objective`), where the
-executor runs it (:mod:`shared_scene.executors`); the study and each trial's result are kept in the output folder,
-so a tune stopped at any point continues when run again (:mod:`tuning.search`). The outputs are
-:mod:`tuning.report`'s.
+every trial renders the sequence at that resolution and is scored against it and against its modelled reference
+(:mod:`tuning.objective`; ``own.objective`` says which error the tune minimises), where the executor runs it
+(:mod:`shared_scene.executors`); the study and each trial's result are kept in the output folder, so a tune stopped
+at any point continues when run again (:mod:`tuning.search`). The outputs are :mod:`tuning.report`'s.
 """
 
 from __future__ import annotations
-
-import numpy as np
 
 from comparisons.pairing import scored_against
 from shared_scene import Scene
@@ -37,15 +35,14 @@ def tune_scene(scene: Scene, job: Job, own: TuneJob) -> TuneResult:
         job.listen(Section(f"ground truth of {own.frames} frames"))
         cluster = runner if own.scheduler is not None else None  # the ground truth's seeds on the cluster too
         truth = frame_references(scene, job, TruthJob(reference, cluster), own.frames, space.base.frame_dt)
-        problem = Problem(
-            scene.scaled(reference.scale), np.stack([r.radiance.mean for r in truth]),
-            np.stack([r.radiance.variance for r in truth]), own.frames, own.warmup, own.runs,
-        )  # fmt: skip
+        problem = Problem.of(scene.scaled(reference.scale), truth, own.warmup, own.runs)
         count = "every grid point" if own.sampler == "grid" else f"{own.trials} trials"
-        job.listen(Section(f"tune: {count} of {len(space.parameters)} parameters on {runner.describe()}"))
+        what = f"{count} of {len(space.parameters)} parameters, objective {own.objective}, on {runner.describe()}"
+        job.listen(Section(f"tune: {what}"))
         result = tune(
             problem, space, own.trials, job.out_dir, runner, own.budget_ms, own.sampler,
             on_trial=lambda record, total: job.listen(Progressed("trials", record.number + 1, total)),
+            objective=own.objective,
         )  # fmt: skip
     finally:
         runner.close()

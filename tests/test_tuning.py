@@ -30,8 +30,7 @@ def problem() -> Problem:
 
     scene = builtin.get("tiny")
     truth = frame_references(scene, Job(source="tiny"), TruthJob(TRUTH), FRAMES, FrameSettings().frame_dt)
-    mean, variance = np.stack([r.radiance.mean for r in truth]), np.stack([r.radiance.variance for r in truth])
-    return Problem(scene.scaled(TRUTH.scale), mean, variance, FRAMES, WARMUP, runs=2)
+    return Problem.of(scene.scaled(TRUTH.scale), truth, WARMUP, runs=2)
 
 
 # The optimum by construction: TAA lowers the noise, and the finest LOD the bias; the base settings are the worst.
@@ -86,11 +85,25 @@ def test_a_grid_finds_the_known_optimum_and_nsga2_reaches_it(problem, tmp_path):
 
 
 def _fake(job) -> dict:
-    """A trial's metrics in closed form, for the search machinery alone: relMSE (α − 0.2)² + 0.01 / rays."""
+    """A trial's metrics in closed form, for the search machinery alone: relMSE against the modelled reference
+    (α − 0.2)² + 0.01 / rays, against the full one (α − 0.3)² + 0.01 / rays (an α too high compensating for the
+    light the frame leaves out)."""
     _, settings = job
-    relmse = (settings.taa_alpha - 0.2) ** 2 + 0.01 / settings.ao_rays
-    metrics = dict.fromkeys(("flip", "bias2", "noise", "ghosting", "flicker"), 0.0)
-    return {**metrics, "relmse": relmse, "ms": 1.0 + settings.ao_rays, "host": "test"}
+    rays = 0.01 / settings.ao_rays
+    metrics = dict.fromkeys(("flip", "bias2", "bias2_modelled", "noise", "ghosting", "flicker"), 0.0)
+    alpha = settings.taa_alpha
+    errors = {"relmse_modelled": (alpha - 0.2) ** 2 + rays, "relmse": (alpha - 0.3) ** 2 + rays}
+    return {**metrics, **errors, "ms": 1.0 + settings.ao_rays, "host": "test"}
+
+
+def fake_problem() -> Problem:
+    """A problem whose trials are :func:`_fake`'s: nothing is rendered."""
+    from comparisons.modelled import ModelledReference
+
+    scene = builtin.get("tiny").scaled(0.05)
+    w, h = scene.camera.resolution
+    zeros = np.zeros((2, h, w, 3))
+    return Problem(scene, zeros, zeros, ModelledReference((), (), zeros, zeros), 2, 1)
 
 
 FAKE_SPACE = SearchSpace(
@@ -109,9 +122,7 @@ def test_an_interrupted_tune_resumes_without_rerunning_its_trials(tmp_path):
         calls.append(job[1])
         return _fake(job)
 
-    scene = builtin.get("tiny").scaled(0.05)
-    w, h = scene.camera.resolution
-    problem = Problem(scene, np.zeros((2, h, w, 3)), np.zeros((2, h, w, 3)), 2, 1)
+    problem = fake_problem()
     with pytest.raises(KeyboardInterrupt):
         tune(problem, FAKE_SPACE, 6, tmp_path, LocalExecutor(), 10.0, run=stops_at_the_fourth)
     resumed = []
@@ -124,6 +135,45 @@ def test_an_interrupted_tune_resumes_without_rerunning_its_trials(tmp_path):
     )
     assert len(more.trials) == 8 and len(resumed) <= 5
     assert [r.number for r in more.trials][:6] == [r.number for r in result.trials]
+
+
+def test_each_objective_recommends_its_own_optimum_from_the_same_trials(tmp_path):
+    """Every grid point of α ∈ {0.1, 0.2, 0.3} × rays ∈ {1, 4}: the modelled objective recommends α = 0.2, the
+    radiance objective α = 0.3 (each :func:`_fake`'s optimum), ranking the front by its own error; the second tune in
+    the same folder renders nothing (every trial keeps both errors) and keeps a study of its own. ``pareto.json`` and
+    ``recommended.json`` say which objective; a cached result without the modelled error is measured again."""
+    from tuning.report import write_outputs
+
+    space = SearchSpace(
+        (Parameter("taa_alpha", "choice", choices=(0.1, 0.2, 0.3)), Parameter("ao_rays", "choice", choices=(1, 4)))
+    )
+    calls = []
+
+    def counted(job):
+        calls.append(job[1])
+        return _fake(job)
+
+    problem = fake_problem()
+    modelled = tune(problem, space, 0, tmp_path, LocalExecutor(), 10.0, sampler="grid", run=counted)
+    assert modelled.objective == "modelled" and modelled.recommended.values == {"taa_alpha": 0.2, "ao_rays": 4}
+    rendered = len(calls)
+    full = tune(problem, space, 0, tmp_path, LocalExecutor(), 10.0, sampler="grid", run=counted, objective="radiance")
+    assert full.recommended.values == {"taa_alpha": 0.3, "ao_rays": 4} and len(calls) == rendered
+    assert len(full.trials) == len(modelled.trials) == 7  # six points and the base settings, each study its own
+    (front,) = full.pareto.values()
+    assert [r.metrics["relmse"] for r in front] == sorted(r.metrics["relmse"] for r in front)
+    write_outputs(full, tmp_path / "out")
+    recorded = json.loads((tmp_path / "out" / "recommended.json").read_text())
+    assert recorded["objective"] == "radiance" and recorded["trial"]["metrics"]["relmse_modelled"] > 0
+    assert FrameSettings.read(tmp_path / "out" / "recommended.json").taa_alpha == 0.3
+    assert json.loads((tmp_path / "out" / "pareto.json").read_text())["objective"] == "radiance"
+    again = tmp_path / "again"
+    tune(problem, space, 0, again, LocalExecutor(), 10.0, sampler="grid", run=counted)
+    entry = next((again / "trials").iterdir())
+    entry.write_text(json.dumps({k: v for k, v in json.loads(entry.read_text()).items() if k != "relmse_modelled"}))
+    before = len(calls)
+    tune(problem, space, 0, again, LocalExecutor(), 10.0, sampler="grid", run=counted, objective="radiance")
+    assert len(calls) == before + 1  # the entry without the modelled error, and only it
 
 
 @pytest.mark.slow
@@ -228,7 +278,11 @@ def test_the_replayed_error_is_the_trials_and_its_gradient_is_the_finite_differe
 
 @pytest.mark.parametrize(
     "args, field",
-    [(("--sampler", "random"), "TuneJob.sampler"), (("--frames", 4, "--warmup", 4), "TuneJob.warmup")],
+    [
+        (("--sampler", "random"), "TuneJob.sampler"),
+        (("--frames", 4, "--warmup", 4), "TuneJob.warmup"),
+        (("--objective", "radiant"), "--objective"),
+    ],
 )
 def test_a_tune_that_cannot_run_is_refused_naming_the_field(tmp_path, args, field):
     """The tune's own record checks the sampler and that the warm-up leaves frames to score: exit code 2 before any
@@ -240,5 +294,8 @@ def test_a_tune_that_cannot_run_is_refused_naming_the_field(tmp_path, args, fiel
 
     r = CliRunner().invoke(app, ["tune", "tiny", "--budget-ms", "10", *map(str, args), "--out", str(tmp_path / "t")])
     assert r.exit_code == 2 and field in r.output and not (tmp_path / "t").exists()
+    own = {"--sampler": {"sampler": "random"}, "--frames": {"frames": 4, "warmup": 4}}
     with pytest.raises(ClaybenchError, match=field):
-        TuneJob(budget_ms=10.0, **{"sampler": "random"} if "sampler" in field else {"frames": 4, "warmup": 4})
+        TuneJob(budget_ms=10.0, **own.get(args[0], {"objective": "radiant"}))
+    if args[0] == "--objective":
+        assert "modelled, radiance" in r.output  # the values it takes

@@ -1,14 +1,19 @@
 """One trial of a tune: a sequence rendered with a trial's settings, scored against per-frame ground truth, timed.
 
 A :class:`Problem` is what every trial shares: the scene (at the resolution the ground truth was rendered at), the
-ground truth of each frame's instant (radiance mean and the variance of that mean), the frames, the warm-up, the
-runs and the first seed. :func:`evaluate` renders ``runs`` runs of the sequence with :func:`realtime.render_sequence`
-and scores the TAA output of every frame after the warm-up:
+ground truth of each frame's instant (radiance mean and the variance of that mean), its modelled reference, the frames,
+the warm-up, the runs and the first seed. The modelled reference (:mod:`comparisons.modelled`) sums the reference stages
+of every light layer the frame's stages may write for the scene (:func:`realtime.frame.frame_layers`), whatever a
+trial's settings switch on: one target for every trial, so that a trial that switches a stage off pays for the light it
+drops instead of being scored against less. :func:`evaluate` renders ``runs`` runs of the sequence with
+:func:`realtime.render_sequence` and scores the TAA output of every frame after the warm-up:
 
-- ``relmse``: the relMSE (ε = :data:`comparisons.metrics.REL_MSE_EPSILON`) of each run's frame, averaged over runs
-  and frames; the error a tune minimises;
-- ``flip``: HDR-FLIP of each run's frame, averaged;
+- ``relmse``: the relMSE (ε = :data:`comparisons.metrics.REL_MSE_EPSILON`) of each run's frame against the full
+  reference, averaged over runs and frames; ``relmse_modelled``: the same against the modelled reference; a tune
+  minimises one of them (:data:`OBJECTIVES`), and every trial keeps both, so a tune of either objective reuses it;
+- ``flip``: HDR-FLIP of each run's frame against the full reference, averaged;
 - ``bias2`` and ``noise``: the MSE's parts over the runs (:func:`comparisons.temporal.convergence`), averaged;
+  ``bias2_modelled``: the squared bias against the modelled reference;
 - ``ghosting`` (in the disocclusion trails) and ``flicker``, from :func:`comparisons.temporal.temporal_scores`;
 - ``ms``: the median over the frames after the warm-up (every run) of the frame's stage milliseconds summed,
   measured in the process that rendered it, whose ``host`` is recorded with it.
@@ -24,22 +29,30 @@ import hashlib
 import json
 import platform
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from comparisons.metrics import flip, rel_mse
+from comparisons.modelled import ModelledReference, light_layers, over_frames, unmodelled_share
 from comparisons.recorded import SequenceRecorder
 from realtime import FrameSettings, render_sequence
+from realtime.frame import frame_layers
 from shared_scene.scene import Scene
+
+if TYPE_CHECKING:
+    from offline import ReferenceSet
 
 
 @dataclass(frozen=True)
 class Problem:
-    """What the trials of one tune share (module docstring): ``reference`` and ``variance`` are (F, H, W, 3)."""
+    """What the trials of one tune share (module docstring): ``reference`` and ``variance`` are (F, H, W, 3), and so
+    is the ``modelled`` reference."""
 
     scene: Scene
     reference: np.ndarray
     variance: np.ndarray
+    modelled: ModelledReference
     frames: int
     warmup: int
     runs: int = 2
@@ -49,20 +62,41 @@ class Problem:
         if not 0 <= self.warmup < self.frames:
             raise ValueError(f"warm-up: {self.warmup} frames of {self.frames}: must leave at least one scored")
         w, h = self.scene.camera.resolution
-        if self.reference.shape != (self.frames, h, w, 3):
-            raise ValueError(f"reference: {self.reference.shape}, not ({self.frames}, {h}, {w}, 3)")
+        for name, image in (("reference", self.reference), ("modelled", self.modelled.mean)):
+            if image.shape != (self.frames, h, w, 3):
+                raise ValueError(f"{name}: {image.shape}, not ({self.frames}, {h}, {w}, 3)")
+
+    @classmethod
+    def of(cls, scene: Scene, truth: list[ReferenceSet], warmup: int, runs: int = 2, seed: int = 0) -> Problem:
+        """The problem of ``scene`` (at the ground truth's scale) against the ground truth of each frame, ``truth``:
+        their radiance and its variance, and their modelled reference (module docstring)."""
+        layers = light_layers(frame_layers(scene))
+        mean, variance = np.stack([r.radiance.mean for r in truth]), np.stack([r.radiance.variance for r in truth])
+        modelled = over_frames(layers, [r.channels() for r in truth])
+        return cls(scene, mean, variance, modelled, len(truth), warmup, runs, seed)
 
     @functools.cached_property
     def digest(self) -> str:
-        """SHA-256 of what decides every trial's errors but the settings: the scene, the ground truth, the frames,
-        warm-up, runs and seed (computed once: a large scene takes a while to hash)."""
+        """SHA-256 of what decides every trial's errors but the settings: the scene, the ground truth and its
+        modelled reference, the frames, warm-up, runs and seed (computed once: a large scene takes a while to
+        hash)."""
         digest = hashlib.sha256(self.scene.model_dump_json().encode())
-        digest.update(np.ascontiguousarray(self.reference, dtype=np.float32).tobytes())
-        digest.update(json.dumps([self.frames, self.warmup, self.runs, self.seed]).encode())
+        for image in (self.reference, self.modelled.mean):
+            digest.update(np.ascontiguousarray(image, dtype=np.float32).tobytes())
+        digest.update(json.dumps([self.frames, self.warmup, self.runs, self.seed, self.modelled.stages]).encode())
         return digest.hexdigest()
 
+    @property
+    def unmodelled_share(self) -> float | None:
+        """What the modelled reference leaves out of the full one, in % of its mean, averaged over the frames
+        scored; None where the full reference is black."""
+        scored = slice(self.warmup, None)
+        share = float(np.mean(unmodelled_share(self.reference[scored], self.modelled.mean[scored])))
+        return share if np.isfinite(share) else None
 
-METRICS = ("relmse", "flip", "bias2", "noise", "ghosting", "flicker", "ms")
+
+METRICS = ("relmse", "relmse_modelled", "flip", "bias2", "bias2_modelled", "noise", "ghosting", "flicker", "ms")
+OBJECTIVES = {"modelled": "relmse_modelled", "radiance": "relmse"}  # a tune's objective → the metric it minimises
 
 
 def evaluate(problem: Problem, settings: FrameSettings) -> dict:
@@ -73,15 +107,21 @@ def evaluate(problem: Problem, settings: FrameSettings) -> dict:
         if frame.index >= problem.warmup:
             ms.extend(sum(t.values()) for t in frame.timing_ms)
     recorded = recorder.finish()
-    runs, scores = recorded.resolved, recorded.scores(problem.reference, problem.variance)
-    scored = range(problem.warmup, problem.frames)
-    pairs = [(runs[k, f], problem.reference[f]) for k in range(problem.runs) for f in scored]
+    runs = recorded.resolved
+    scores = recorded.scores(problem.reference, problem.variance, modelled=problem.modelled)
+    scored = [(k, f) for k in range(problem.runs) for f in range(problem.warmup, problem.frames)]
+
+    def mean_over_scored(metric, reference: np.ndarray) -> float:
+        return float(np.mean([metric(runs[k, f], reference[f]) for k, f in scored]))
+
     ghost = scores.ghosting
     counted = ghost["pixels"][problem.warmup :] > 0
     return {
-        "relmse": float(np.mean([rel_mse(test, ref) for test, ref in pairs])),
-        "flip": float(np.mean([flip(test, ref, hdr=True) for test, ref in pairs])),
+        "relmse": mean_over_scored(rel_mse, problem.reference),
+        "relmse_modelled": mean_over_scored(rel_mse, problem.modelled.mean),
+        "flip": mean_over_scored(lambda test, ref: flip(test, ref, hdr=True), problem.reference),
         "bias2": float(np.mean(scores.bias2[problem.warmup :])),
+        "bias2_modelled": float(np.mean(scores.modelled["bias2"][problem.warmup :])),
         "noise": float(np.mean(scores.noise[problem.warmup :])),
         "ghosting": float(np.mean(ghost["mse"][problem.warmup :][counted])) if counted.any() else 0.0,
         "flicker": float(np.mean(scores.flicker[max(problem.warmup - 1, 0) :])),
