@@ -56,8 +56,7 @@ def main(argv=None) -> int:
     truth = ReferenceSettings(spp=16, seeds=2, mesh_factor=1.0, scale=0.125)
     scene, frames, warmup = builtin.get(args.scene), 12, 4
     refs = frame_references(scene, Job(source=args.scene), TruthJob(truth), frames, FrameSettings().frame_dt)
-    mean, variance = np.stack([r.radiance.mean for r in refs]), np.stack([r.radiance.variance for r in refs])
-    problem = Problem(scene.scaled(truth.scale), mean, variance, frames, warmup, runs=2)
+    problem = Problem.of(scene.scaled(truth.scale), refs, warmup, runs=2)
     base = FrameSettings(taa="variance", ao_distance=truth.ao_distance)
     bounds = {"taa_alpha": (0.03, 0.5), "taa_gamma": (0.25, 3.0)}
     alpha = Parameter("taa_alpha", "float", *bounds["taa_alpha"], log=True)
@@ -66,7 +65,10 @@ def main(argv=None) -> int:
     for sampler in ("nsga2", "tpe"):
         with tempfile.TemporaryDirectory() as folder:
             start = time.perf_counter()
-            result = tune(problem, space, args.trials, Path(folder), LocalExecutor(), 1e9, sampler=sampler, seed=0)
+            result = tune(
+                problem, space, args.trials, Path(folder), LocalExecutor(), 1e9, sampler=sampler, seed=0,
+                objective="radiance",  # the replayed error is the relMSE against the full reference
+            )  # fmt: skip
             seconds = time.perf_counter() - start
         curve = [r.metrics["relmse"] for r in sorted(result.trials, key=lambda r: r.number)]
         best = min(result.trials, key=lambda r: r.metrics["relmse"])
