@@ -158,15 +158,34 @@ def duration(seconds: float) -> str:
 
 
 def radiance_table(scores) -> Table:
-    """Each light layer against its reference stage (run 0; bias² and noise over the runs)."""
+    """Each light layer against its reference stage, the radiance against the full and the modelled reference
+    (run 0; bias² and noise over the runs), and each one's verdict (comparisons.verdict)."""
+    from comparisons.report import radiance_rows  # here: importing comparisons selects the backend
+    from comparisons.verdict import verdict_words
+
     table = Table(title="radiance against the reference stages (pixels both cover)")
-    for col in ("stage", "relMSE", "SMAPE", "PSNR dB", "FLIP HDR", "dE2000", "bias²", "noise"):
-        table.add_column(col, justify="left" if col == "stage" else "right")
-    for stage, s in scores.radiance.items():
-        d = s.get("decomposition", {})
+    columns = ("stage", "relMSE", "SMAPE", "PSNR dB", "FLIP HDR", "dE2000", "bias²", "noise", "pass %", "verdict")
+    for col in columns:
+        table.add_column(col, justify="left" if col in ("stage", "verdict") else "right")
+    for stage, s in radiance_rows(scores.radiance, scores.modelled).items():
+        d, v = s.get("decomposition", {}), s["verdict"]
         values = (s["rel_mse"], s["smape"], s["psnr"], s["flip_hdr"], s["delta_e2000"], d.get("bias2"), d.get("noise"))
-        table.add_row(stage, *("-" if v is None else f"{v:.3g}" for v in values))
+        passing = "-" if v["passing_fraction"] is None else f"{100 * v['passing_fraction']:.2f}"
+        verdict = verdict_words(v) or v["reason"]
+        table.add_row(stage, *("-" if x is None else f"{x:.3g}" for x in values), passing, verdict)
     return table
+
+
+def modelled_line(scores) -> str:
+    """What the modelled reference sums and what it leaves out."""
+    m = scores.modelled
+    line = (
+        f"modelled reference: {' + '.join(m['stages'])}; it leaves out {m['unmodelled_share']:.1f} % of the "
+        "reference's radiance (light the frame does not model)"
+    )
+    if m["unmatched"]:
+        line += f"; the frame's {', '.join(m['unmatched'])} has no reference stage and is not summed"
+    return line
 
 
 def frame_line(event: events.FramesRendered) -> str:
@@ -205,16 +224,26 @@ def sequence_line(mode: str, scores) -> str:
     row = scores.summary()
     reached = "never reached" if row["frames_to_floor"] is None else f"reached at frame {row['frames_to_floor']}"
     ghosting = f"{row['mean_ghosting']:.4g}" if scores.disoccluded else NO_DISOCCLUSION
-    return (
+    line = (
         f"{mode:>10}: final MSE {row['final_mse']:.4g} (noise {row['final_noise']:.3g}), floor {row['floor']:.4g} "
         f"{reached}, flicker {row['mean_flicker']:.4g}, ghosting {ghosting}"
     )
+    if scores.modelled is None:
+        return line
+    return (
+        f"{line}; against the modelled reference ({' + '.join(scores.modelled_stages)}): floor "
+        f"{row['modelled_floor']:.4g}, final bias² {row['modelled_final_bias2']:.4g}; it leaves out "
+        f"{row['unmodelled_share']:.1f} % of the reference"
+    )
 
 
-def trial_line(label: str, record) -> str:
-    """A trial's error and cost."""
+def trial_line(label: str, record, objective: str) -> str:
+    """A trial's errors, the one ``objective`` minimises first, and its cost."""
     m = record.metrics
-    return f"{label} (trial {record.number}): relMSE {m['relmse']:.4g}, {m['ms']:.1f} ms"
+    both = {"modelled": m["relmse_modelled"], "full": m["relmse"]}
+    first, second = ("modelled", "full") if objective == "modelled" else ("full", "modelled")
+    errors = f"{both[first]:.4g} against the {first} reference (minimised), {both[second]:.4g} against the {second}"
+    return f"{label} (trial {record.number}): relMSE {errors}; {m['ms']:.1f} ms"
 
 
 def tune_lines(result) -> list[str]:
@@ -222,10 +251,10 @@ def tune_lines(result) -> list[str]:
     trials = len(result.trials)
     lines = [f"Pareto front on {host}: {len(front)} of {trials} trials" for host, front in result.pareto.items()]
     if result.baseline is not None:
-        lines.append(trial_line("defaults", result.baseline))
+        lines.append(trial_line("defaults", result.baseline, result.objective))
     if result.recommended is None:
         return [*lines, f"no trial fits {result.budget_ms:g} ms per frame: nothing recommended"]
-    return [*lines, trial_line("recommended", result.recommended)]
+    return [*lines, trial_line("recommended", result.recommended, result.objective)]
 
 
 class Listener:
@@ -274,6 +303,7 @@ class Listener:
             return [f"cached reference: {event.folder}"]
         if isinstance(event, events.Scored):
             tables = [scores_table(event.scores)] + ([radiance_table(event.scores)] if event.scores.radiance else [])
+            tables += [modelled_line(event.scores)] if event.scores.modelled else []
             tables += [shadows_table(event.scores)] if event.scores.shadows else []
             return [*tables, f"[dim]{event.scores.note}[/]"]
         if isinstance(event, events.SequenceScored):
