@@ -96,7 +96,8 @@ def test_score_scene_scores_geometry_and_sweeps_the_splatter(scored):
     scores = json.loads((out / "scores.json").read_text())
     assert scores["format"] == "claybench-scores" and scores["version"] == 1 and scores["lighting"] is True
     lights = len(builtin.get("tiny").lights)
-    assert set(scores["radiance"]) == {"radiance", "direct.environment"} | {f"direct.light_{i}" for i in range(lights)}
+    stages = {"radiance", "direct.environment", "indirect"} | {f"direct.light_{i}" for i in range(lights)}
+    assert set(scores["radiance"]) == stages
     direct = scores["radiance"]["direct.light_0"]
     assert direct["pixels"] > 0 and direct["rel_mse"] >= 0 and {"bias2", "noise"} <= set(direct["decomposition"])
     g = scores["geometry"]
