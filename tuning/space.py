@@ -135,6 +135,8 @@ DEFAULT_SPACE = SearchSpace(
         Parameter("ao_handoff", "float", 1.0, 8.0),
         Parameter("ao_lift", "float", 1.0, 2.5),
         Parameter("ao_cascade_size", "choice", choices=(64, 128)),
+        Parameter("bounce_cascade_size", "choice", choices=(16, 32)),
+        Parameter("bounce_filter", "int", 0, 4),
         Parameter("fog_samples", "int", 1, 4),
         Parameter("spacing", "float", 0.7, 1.5),
         Parameter("keep", "float", 0.5, 1.5),
