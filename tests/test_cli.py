@@ -155,7 +155,18 @@ def test_frame_writes_the_gbuffer_and_refuses_to_overwrite(tmp_path):
     lights = builtin.get("tiny").lights
     passes = {f"shadow.light_{k}" if light.type == "sun" else "shadow.ism" for k, light in enumerate(lights)}
     lookups = {f"shadow.lookup_{k}" for k in range(len(lights))}
-    expected = {"splat", "surface", "shading", "shadow.planes", "ao.voxels", "ao", "environment", *passes, *lookups}
+    expected = {
+        "splat",
+        "surface",
+        "shading",
+        "shadow.planes",
+        "ao.voxels",
+        "ao",
+        "bounce",
+        "environment",
+        *passes,
+        *lookups,
+    }
     assert [set(run) for run in meta["timing_ms"]] == [expected] * 2
     assert all(v > 0 for run in meta["timing_ms"] for v in run.values())
     assert meta["seeds"] == [3, 4] and meta["frame"] == 2 and meta["settings"]["footprint"] == 3
