@@ -4,19 +4,20 @@ compensated by, the bias of an approximation.
 
 A run's light layers are its layers (or the stages among its planes, :func:`shared_scene.imageio.stage_names`) but
 the radiance and the AO plane: each ``direct.<emitter>``, ``fog``, ``indirect`` (:mod:`shared_scene.layers`).
-The modelled stages are those light layers of which the reference has a stage, in the run's order; the others are
+The modelled stages are those light layers of which the reference has a stage, by name (so that a frame and the
+same frame read back from its EXR, whose channels are in another order, sum alike); the others are
 ``unmatched`` (named, not summed: the frame models light that the modelled reference then lacks). Per pixel and
 channel:
 
     M = Σ_s R_s,   σ_M² = (Σ_s σ_s)²,
 
-the variance an upper bound of the variance of M's mean (Cauchy–Schwarz, Var(Σ_s X_s) ≤ (Σ_s sd(X_s))²), exact for one
-stage and for stages perfectly correlated. The stages come from one pass over the same camera rays (:mod:`offline.
-one_bounce`), so within a seed they are correlated, and the variance of the sum's mean is the variance over the seeds of
-each seed's sum, which the reference set does not store; the sum of the variances would be exact only for independent
-stages, and understates the noise of positively correlated ones. The bound never does: a verdict against M
-(:mod:`comparisons.verdict`) errs towards "within noise", and the squared bias (:mod:`comparisons.decompose`) has at
-most ``(Σ_s σ_s)² − Σ_s σ_s²`` more subtracted than it should.
+the variance an upper bound of the variance of M's mean (Cauchy–Schwarz, Var(Σ_s X_s) ≤ (Σ_s sd(X_s))²), exact for
+one stage and for stages perfectly correlated. The stages come from one pass over the same camera rays
+(:mod:`offline.one_bounce`), so within a seed they are correlated, and the variance of the sum's mean is the variance
+over the seeds of each seed's sum, which the reference set does not store; the sum of the variances would be exact
+only for independent stages, and understates the noise of positively correlated ones. The bound never does: a
+verdict against M (:mod:`comparisons.verdict`) errs towards "within noise", and the squared bias
+(:mod:`comparisons.decompose`) has at most ``(Σ_s σ_s)² − Σ_s σ_s²`` more subtracted than it should.
 
 The unmodelled share is what M leaves out of the full reference R, over the counted pixels and the channels, in % of
 R's mean: ``100 · Σ (R − M) / Σ R``.
@@ -57,7 +58,7 @@ def modelled_reference(layers: Iterable[str], reference: dict[str, np.ndarray]) 
     """The sum of the stages of ``reference`` (its planes) named among ``layers`` (module docstring); an image of
     zeros when none is."""
     layers = list(layers)
-    stages = tuple(name for name in layers if stage_image(reference, name) is not None)
+    stages = tuple(sorted(name for name in layers if stage_image(reference, name) is not None))
     shape = stage_image(reference, RADIANCE).shape
     mean, variance, sd = np.zeros(shape), np.zeros(shape), np.zeros(shape)
     for name in stages:  # (Σ_s σ_s)², each stage adding σ_s² + 2 σ_s Σ_{t before s} σ_t: one stage's own exactly

@@ -378,7 +378,7 @@ def test_the_modelled_reference_is_the_sum_of_the_stages_the_frame_carries():
     (run,) = synthetic_runs(reference, ("direct.light_0", "direct.environment"), 1, extra="indirect")
     assert light_layers(stage_names(run)) == ["direct.light_0", "direct.environment", "indirect"]
     m = modelled_reference(light_layers(stage_names(run)), reference)
-    assert m.stages == ("direct.light_0", "direct.environment") and m.unmatched == ("indirect",)
+    assert m.stages == ("direct.environment", "direct.light_0") and m.unmatched == ("indirect",)
     for i, c in enumerate("RGB"):
         summed = reference[f"direct.light_0.{c}"].astype(np.float64) + reference[f"direct.environment.{c}"]
         np.testing.assert_allclose(m.mean[..., i], summed, rtol=1e-15)
@@ -450,7 +450,7 @@ def test_scores_json_the_table_and_the_report_carry_the_modelled_radiance_and_ev
     write_scores(scores, tmp_path)
     doc = json.loads((tmp_path / "scores.json").read_text())
     m = doc["modelled"]
-    assert m["stages"] == ["direct.light_0", "fog"] and m["unmatched"] == ["indirect"]
+    assert m["stages"] == ["direct.light_0", "fog"] and m["unmatched"] == ["indirect"]  # by name
     assert 0 < m["unmodelled_share"] < 100 and m["radiance"]["verdict"]["runs"] == 3
     for stage in ("radiance", "direct.light_0", "fog"):
         v = doc["radiance"][stage]["verdict"]
