@@ -8,12 +8,14 @@ sub-pixel offsets of consecutive frames are stratified (what TAA needs) and diff
 
 from __future__ import annotations
 
+import math
+
 import drjit as dr
 
 from shared_scene.backend import array_module
 
 _m = array_module()
-UInt32, Float = _m.UInt32, _m.Float
+UInt32, Float, Array3f = _m.UInt32, _m.Float, _m.Array3f
 
 
 def hash32(x):
@@ -50,6 +52,14 @@ def run_keys(seed: int, frame: int):
 def uniform(*keys):
     """A uniform Float in [0, 1) per lane from the keys (24 bits of :func:`mix`)."""
     return Float(mix(*keys) >> 8) * (1.0 / (1 << 24))
+
+
+def cosine_hemisphere(u1, u2):
+    """A direction about +z with density cos θ / π from a square sample (Malley: a uniform point of the unit disk
+    lifted to the hemisphere): ``(√u₁ cos 2πu₂, √u₁ sin 2πu₂, √(1 − u₁))``."""
+    r = dr.sqrt(u1)
+    sn, cs = dr.sincos(2.0 * math.pi * u2)
+    return Array3f(r * cs, r * sn, dr.safe_sqrt(1.0 - u1))
 
 
 def radical_inverse(i: int, base: int) -> float:

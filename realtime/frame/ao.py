@@ -33,7 +33,6 @@ lifted off x's own surface by ``ao_lift`` voxels (:meth:`.voxels.VoxelCascades.b
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import drjit as dr
@@ -45,12 +44,12 @@ from shared_scene.layers import AO
 from shared_scene.scene import Scene
 
 from ..gbuffer import NO_ID
-from ..sampling import mix, run_keys, uniform
+from ..sampling import cosine_hemisphere, mix, run_keys, uniform
 from ..settings import FrameSettings
 from ..splat.view import View
 from .cascades import instance_boxes
 from .fog import Medium
-from .shading import shading_frame
+from .shading import from_local, shading_frame
 from .sky import Sky
 from .stage import FrameContext, Output, Stage
 from .surface import Surface
@@ -105,12 +104,9 @@ def stratified_directions(surface: Surface, rays: int, seed: int, frame: int, bl
     stratum = (dither + keys[1] + mix(keys[0], salt) + j * (strata // rays)) % strata
     u1 = (Float(stratum % block) + uniform(*keys, salt << 8 | 0xC1, pixel, j)) / block
     u2 = (Float(stratum // block) + uniform(*keys, salt << 8 | 0xC2, pixel, j)) / block
-    r = dr.sqrt(u1)
-    sn, cs = dr.sincos(2.0 * math.pi * u2)
-    local = Array3f(r * cs, r * sn, dr.safe_sqrt(1.0 - u1))
     n = dr.gather(Array3f, surface.n, k)
-    s, t = shading_frame(n)
-    return k, s * local.x + t * local.y + n * local.z, uniform(*keys, salt << 8 | 0xC3, pixel, j)
+    d = from_local(cosine_hemisphere(u1, u2), *shading_frame(n), n)
+    return k, d, uniform(*keys, salt << 8 | 0xC3, pixel, j)
 
 
 @dataclass(frozen=True)

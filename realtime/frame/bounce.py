@@ -54,11 +54,11 @@ from shared_scene.field import opaque_vector
 from shared_scene.layers import AO, INDIRECT
 from shared_scene.scene import Scene
 
-from ..sampling import run_keys, uniform
+from ..sampling import cosine_hemisphere, run_keys, uniform
 from ..settings import FrameSettings
 from .ao import ScreenView, stratified_directions, trace
 from .fog import Medium, light_transmittance
-from .shading import shading_frame
+from .shading import from_local, shading_frame
 from .sky import Sky, directional_albedo
 from .stage import FrameContext, Output, Stage
 from .surface import Surface
@@ -128,11 +128,8 @@ def _sky_blocked(marked: CascadePoints, occupancy: VoxelCascades, s: FrameSettin
     """O_p's ray: one cosine-distributed direction per point, marched through the occupancy cascades."""
     lane = dr.arange(UInt32, marked.count)
     keys = run_keys(seed, frame)
-    u1, u2 = uniform(*keys, 0xB0D1, lane), uniform(*keys, 0xB0D2, lane)
-    r = dr.sqrt(u1)
-    sn, cs = dr.sincos(2.0 * math.pi * u2)
-    st, tt = shading_frame(marked.normal)
-    d = st * (r * cs) + tt * (r * sn) + marked.normal * dr.safe_sqrt(1.0 - u1)
+    local = cosine_hemisphere(uniform(*keys, 0xB0D1, lane), uniform(*keys, 0xB0D2, lane))
+    d = from_local(local, *shading_frame(marked.normal), marked.normal)
     reach = dr.opaque(Float, s.ao_distance)
     return occupancy.blocked(marked.position, marked.normal, d, 0.0, reach, lift=s.ao_lift)
 

@@ -42,6 +42,11 @@ def to_local(v, s, t, n):
     return Array3f(dr.dot(v, s), dr.dot(v, t), dr.dot(v, n))
 
 
+def from_local(v, s, t, n):
+    """The world vector of ``v``'s coordinates in the frame (s, t, n): the inverse of :func:`to_local`."""
+    return s * v.x + t * v.y + n * v.z
+
+
 def direct_light(
     surface: Surface, scene: Scene, visibility: dict | None = None, medium: Medium | None = None
 ) -> tuple[dict, object]:

@@ -39,6 +39,7 @@ from shared_scene.field import device_points
 from shared_scene.lights import latlong_directions
 from shared_scene.scene import Scene
 
+from ..sampling import cosine_hemisphere
 from .shading import shading_frame
 
 _m = array_module()
@@ -173,8 +174,7 @@ def albedo_table():
 
     def body(i, diffuse, specular):
         u1, u2 = (Float(i % k) + 0.5) / k, (Float(i // k) + 0.5) / k
-        r, (sn, cs) = dr.sqrt(u1), dr.sincos(2.0 * math.pi * u2)
-        wo = Array3f(r * cs, r * sn, dr.safe_sqrt(1.0 - u1))
+        wo = cosine_hemisphere(u1, u2)
         f_d, _ = principled_lobes(wi, wo, roughness)
         diffuse = diffuse + dr.select(wo.z > 0.0, f_d * math.pi / wo.z, 0.0)
         m = ggx_half_vector(u1, u2, alpha)
