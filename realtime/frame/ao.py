@@ -83,11 +83,12 @@ class Rays:
 @dataclass(frozen=True)
 class AmbientOcclusion:
     """Per covered pixel (a :class:`.surface.Surface`'s order): ``ao`` (Float) and ``sky`` = L̄_d (Array3f), and the
-    rays they came from."""
+    rays they came from through the z-buffer ``view``."""
 
     ao: object
     sky: object
     rays: Rays
+    view: ScreenView
 
 
 def stratified_directions(surface: Surface, rays: int, seed: int, frame: int, block: int = 4, salt: int = 0xA0):
@@ -168,7 +169,7 @@ class ScreenView:
 
 def trace(surface: Surface, view: ScreenView, settings: FrameSettings, cascades: VoxelCascades | None, k, d, jitter):
     """(blocked, where) of rays from the covered pixels ``k`` in directions ``d`` (module docstring, Near and Far
-    range): the z-buffer ``view`` near, the ``cascades`` far (None: not traced), as ``settings.ao_trace`` says."""
+    range): the z-buffer ``view`` near, the ``cascades`` far (None: not built), as ``settings.ao_trace`` says."""
     reach = dr.opaque(Float, settings.ao_distance)
     x, n = dr.gather(Array3f, surface.p, k), dr.gather(Array3f, surface.n, k)
     screen, far = settings.ao_trace in ("zbuffer", "both"), settings.ao_trace in ("cascades", "both")
@@ -180,9 +181,7 @@ def trace(surface: Surface, view: ScreenView, settings: FrameSettings, cascades:
         hit, at = view.march(x, n, d, handoff, settings.ao_screen_steps, jitter, settings.ao_thickness,
                              settings.ao_depth_bias)  # fmt: skip
     if far:
-        blocked, where = cascades.march(x, n, d, handoff, reach, hit, lift=settings.ao_lift)
-        at = dr.select(hit, at, where)
-        hit = blocked
+        hit, at = cascades.march(x, n, d, handoff, reach, hit, at, lift=settings.ao_lift)
     return hit, at
 
 
@@ -208,7 +207,7 @@ def ambient_occlusion(
         light = sky.radiance(d) * open_
         if medium is not None:
             light *= medium.transmittance(dr.gather(Array3f, surface.p, k), d, dr.inf)
-    out = AmbientOcclusion(ao, dr.block_sum(light, rays) / rays, Rays(k, d, hit, at, rays))
+    out = AmbientOcclusion(ao, dr.block_sum(light, rays) / rays, Rays(k, d, hit, at, rays), view)
     dr.eval(out.ao, out.sky, hit, at)
     return out
 
@@ -231,6 +230,6 @@ class OcclusionStage(Stage):
         if not ctx.drawn:
             return Output({AO: image})
         view = ScreenView.of(surface, ctx.scene, s, ctx.seed, ctx.frame)
-        far = ctx.products.get("ao.voxels") if s.ao_trace != "zbuffer" else None
+        far = ctx.products.get("ao.voxels")
         occlusion = ambient_occlusion(surface, view, s, far, ctx.sky, ctx.medium, ctx.seed, ctx.frame)
         return Output({AO: surface.image(occlusion.ao)}, products=occlusion)

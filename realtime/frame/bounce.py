@@ -56,7 +56,7 @@ from shared_scene.scene import Scene
 
 from ..sampling import cosine_hemisphere, run_keys, uniform
 from ..settings import FrameSettings
-from .ao import ScreenView, stratified_directions, trace
+from .ao import stratified_directions, trace
 from .fog import Medium, light_transmittance
 from .shading import from_local, shading_frame
 from .sky import Sky, directional_albedo
@@ -157,22 +157,18 @@ def radiance_cascades(ctx: FrameContext, occupancy: VoxelCascades) -> RadianceCa
 
 def gathered(ctx: FrameContext, cells: RadianceCascades, occupancy: VoxelCascades):
     """L̄_b per covered pixel (module docstring, Gather)."""
-    s, surface = ctx.settings, ctx.surface
+    s, surface, occlusion = ctx.settings, ctx.surface, ctx.products[AO]
     if s.bounce_rays == 0:
-        rays = ctx.products[AO].rays
+        rays = occlusion.rays
         k, d, hit, at, n = rays.k, rays.d, rays.hit, rays.at, rays.rays
     else:
         n = s.bounce_rays
         k, d, jitter = stratified_directions(surface, n, ctx.seed, ctx.frame, block=BLOCK, salt=0xB0)
-        view = ScreenView.of(surface, ctx.scene, s, ctx.seed, ctx.frame)
-        far = occupancy if s.ao_trace != "zbuffer" else None
-        hit, at = trace(surface, view, s, far, k, d, jitter)
+        hit, at = trace(surface, occlusion.view, s, occupancy, k, d, jitter)
     if s.bounce_distance > s.ao_distance:
         x, normal = dr.gather(Array3f, surface.p, k), dr.gather(Array3f, surface.n, k)
         reach, beyond = (dr.opaque(Float, v) for v in (s.ao_distance, s.bounce_distance))
-        far, where = occupancy.march(x, normal, d, reach, beyond, hit, step=BEYOND_STEP, lift=s.ao_lift)
-        at = dr.select(hit, at, where)
-        hit = far
+        hit, at = occupancy.march(x, normal, d, reach, beyond, hit, at, step=BEYOND_STEP, lift=s.ao_lift)
     light = dr.select(hit, cells.at(at), 0.0)
     return dr.block_sum(light, n) / n
 

@@ -80,11 +80,11 @@ class VoxelCascades:
             pitch = dr.select(_inside(g, self.size), dr.opaque(Float, float(self.voxel[c])), pitch)
         return pitch
 
-    def march(self, x, n, d, t_start, t_end, hit=None, step: float = STEP, lift: float = LIFT):
+    def march(self, x, n, d, t_start, t_end, hit=None, at=None, step: float = STEP, lift: float = LIFT):
         """(blocked, where) of each ray from x (normal n, direction d) over [t_start, t_end] (module docstring),
         sampled every ``step`` voxels, lifted ``lift`` voxels along n; ``n`` = 0 marches without the lift (a point
-        in a medium); rays already ``hit`` stay so and are not marched. ``where`` is the sample in the first set
-        voxel (undefined where open)."""
+        in a medium); rays already ``hit`` (at ``at``) stay so, where they were, and are not marched. ``where`` is
+        the sample in the first set voxel (undefined where open)."""
         s, count = self.size, self.count
         lo = [opaque_vector(v) for v in self.lo]
         voxel = [dr.opaque(Float, float(v)) for v in self.voxel]
@@ -106,17 +106,18 @@ class VoxelCascades:
             index = cell_index(UInt32(chosen), cell, s)
             word = dr.gather(UInt32, self.bits, index >> 5, inside)
             hit = inside & (((word >> (index & 31)) & 1) != 0)
-            return t + step * pitch, hit, inside, q
+            return t + step * pitch, hit, inside, dr.select(hit, q, at)
 
         width = dr.width(x)
         hit = dr.zeros(Bool, width) if hit is None else Bool(hit)
-        start = (Float(t_start) + dr.zeros(Float, width), hit, dr.full(Bool, True, width), dr.zeros(Array3f, width))
+        at = dr.zeros(Array3f, width) if at is None else Array3f(at)
+        start = (Float(t_start) + dr.zeros(Float, width), hit, dr.full(Bool, True, width), at)
         _, hit, _, at = dr.while_loop(start, lambda t, hit, inside, at: inside & ~hit & (t < t_end), march)
         return hit, at
 
     def blocked(self, x, n, d, t_start, t_end, hit=None, step: float = STEP, lift: float = LIFT):
         """Whether each ray meets a set voxel (:meth:`march`)."""
-        return self.march(x, n, d, t_start, t_end, hit, step, lift)[0]
+        return self.march(x, n, d, t_start, t_end, hit, step=step, lift=lift)[0]
 
 
 def _inside(g, size: int):
