@@ -35,13 +35,12 @@ import numpy as np
 from shared_scene.backend import array_module
 from shared_scene.camera import CameraFrame
 from shared_scene.field import device_array, device_points, opaque_vector
-from shared_scene.motion import instance_pose
 from shared_scene.scene import Scene
 
 from ..points import decode
 from ..splat import SplatScene
 from ..splat.scene import InstancePoses, apply
-from .cascades import box_corners, scene_box
+from .cascades import box_corners, instance_boxes, scene_box
 from .stage import FrameContext, Output, Stage
 
 _m = array_module()
@@ -165,10 +164,10 @@ def cascade_points(points: SplatScene, scene: Scene, lo: np.ndarray, voxel: np.n
     cascade and each instance whose box meets it, its coarsest LOD cloud no coarser than half a voxel (module
     docstring, Build); None when there are none."""
     segments = []  # (cascade, instance, first point, count, k)
+    boxes = instance_boxes(scene, t)
     for c in range(len(voxel)):
-        for i, inst in enumerate(scene.instances):
-            corners = instance_pose(inst, t).apply(box_corners(*scene.model(inst.model).bounds()))
-            if np.any(corners.max(0) < lo[c]) or np.any(corners.min(0) > lo[c] + size * voxel[c]):
+        for i, (inst, (box_lo, box_hi)) in enumerate(zip(scene.instances, boxes, strict=True)):
+            if np.any(box_hi < lo[c]) or np.any(box_lo > lo[c] + size * voxel[c]):
                 continue
             clouds = points.clouds[inst.model]
             fine = [level for level, (_, _, v) in enumerate(clouds) if v * inst.scale <= 0.5 * voxel[c]]
