@@ -37,6 +37,7 @@ evidence of its absence.
 from __future__ import annotations
 
 import math
+from statistics import NormalDist
 
 import numpy as np
 
@@ -54,12 +55,8 @@ def sidak(alpha: float, tests: int) -> float:
 
 
 def normal_quantile(level: float) -> float:
-    """The z with ``P(|Z| ≥ z) = level`` for a standard normal Z, by bisection on ``erfc(z / √2)``."""
-    low, high = 0.0, 40.0
-    for _ in range(200):
-        mid = 0.5 * (low + high)
-        low, high = (mid, high) if math.erfc(mid / math.sqrt(2.0)) > level else (low, mid)
-    return 0.5 * (low + high)
+    """The z with ``P(|Z| ≥ z) = level`` for a standard normal Z: ``−Φ⁻¹(level / 2)``."""
+    return -NormalDist().inv_cdf(0.5 * level)
 
 
 def verdict(runs, reference, reference_variance, reference_seeds: int, mask=None) -> dict:
