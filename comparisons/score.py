@@ -62,7 +62,7 @@ from realtime.io import META as FRAME_META
 from shared_scene.errors import ClaybenchError
 from shared_scene.files import document
 from shared_scene.identity import differences
-from shared_scene.layers import AO
+from shared_scene.layers import AO, INDIRECT
 from shared_scene.settings import Settings
 
 from . import metrics
@@ -78,13 +78,17 @@ NOTE = (
 LIT_NOTE = (
     "The realtime frame carries direct light from every light, each shadowed by its shadow maps (sun cascades, "
     "imperfect shadow maps for spots and point lights); the environment's light (stochastic AO rays through the "
-    "z-buffer and voxel cascades for the diffuse sky, a prefiltered split sum for the specular); and the fog's single "
-    "scattering of every light and of the sky. It has no light reflected between surfaces, which the reference's "
-    "radiance path-traces: the radiance score against the full reference counts that as bias; against the modelled "
+    "z-buffer and voxel cascades for the diffuse sky, a prefiltered split sum for the specular); the fog's single "
+    "scattering of every light and of the sky; and {bounce} The radiance score against the full reference counts "
+    "what the frame leaves out (the reference path-traces every bounce, in the fog too) as bias; against the modelled "
     "reference (the sum of the reference stages the frame carries) it does not, and the unmodelled share names it. "
     "The per-stage scores isolate each approximation. Scored over the pixels both images cover; the gbuffer against "
     "the AOVs too."
 )
+BOUNCE_NOTE = {
+    True: "one interreflection, gathered from radiance cascades along the AO rays (the indirect stage).",
+    False: "no light reflected between surfaces (the bounce is off).",
+}
 
 Crop = tuple[int, int, int, int]  # y0, y1, x0, x1
 
@@ -208,7 +212,7 @@ def score(frames: Frames, reference: ReferenceSet, settings: ScoreSettings = Sco
         radiance=radiance,
         modelled=score_modelled(runs, ref, seeds) if radiance else {},
         ao=ao,
-        note=LIT_NOTE if radiance else NOTE,
+        note=LIT_NOTE.format(bounce=BOUNCE_NOTE[INDIRECT in runs[0]]) if radiance else NOTE,
     )
 
 

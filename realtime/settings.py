@@ -63,7 +63,7 @@ class FrameSettings(Settings):
     bounce: bool = True  # light between surfaces (realtime.frame.bounce), gathered along the AO rays; needs ao
     bounce_cascade_size: int = 32  # cells along a side of each radiance cascade (at most ao_cascade_size)
     bounce_rays: int = 0  # rays per pixel per frame gathering the bounce: 0 the AO rays, else its own (8×8 strata)
-    bounce_distance: float = 8.0  # metres the bounce's rays reach, marching the cascades beyond ao_distance
+    bounce_distance: float = 4.0  # metres the bounce's rays reach, marching its cascades beyond ao_distance
     bounce_filter: int = 2  # the bounce's bilateral filter radius in pixels; 0: unfiltered
     frame_dt: float = 1.0 / 30.0  # seconds per frame, for moving instances
     taa: str = "geometric"  # history validation (realtime.frame.taa): "off", "clamp", "variance" or "geometric"

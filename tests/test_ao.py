@@ -14,7 +14,7 @@ import pytest
 from offline.variant import mitsuba_variant
 from realtime import FrameSettings, build_points, render_frames
 from realtime.frame.ao import ScreenView, ambient_occlusion
-from realtime.frame.sky import directional_albedo, latlong_lookup, sky_of
+from realtime.frame.sky import directional_albedo, hemispherical_albedo, latlong_lookup, sky_of
 from realtime.frame.surface import Surface
 from realtime.frame.voxels import voxel_cascades
 from realtime.splat import SplatScene
@@ -103,28 +103,46 @@ def test_the_sky_light_is_the_split_sum_of_a_constant_sky():
     np.testing.assert_allclose(env[~covered], np.broadcast_to(SKY, env[~covered].shape), rtol=1e-5)
 
 
-@pytest.mark.parametrize("mu, roughness", [(0.9, 0.3), (0.3, 0.7), (0.05, 0.1), (0.6, 0.0), (0.15, 1.0)])
-def test_the_directional_albedo_tables_are_mitsubas(mu, roughness):
-    """R_d and R_s at (μ, roughness) against Mitsuba's ``principled`` (metallic 0, specular 0.5): the mean weight of
-    2²⁰ of its own BSDF samples is R_s at base colour 0 and R_s + R_d at base colour 1 (the diffuse lobe is linear in
-    it); within 1.5 % of each (measured ≤ 0.4 %)."""
+def mitsuba_albedos(mu, roughness: float) -> tuple[float, float]:
+    """(R_d, R_s) of Mitsuba's ``principled`` (metallic 0, specular 0.5) averaged over incidences at cos θi = ``mu``
+    (a NumPy array of 2²⁰): the mean weight of one of its own BSDF samples per incidence is R_s at base colour 0 and
+    R_s + R_d at base colour 1 (the diffuse lobe is linear in it)."""
     mitsuba_variant()
     means = []
     for base in (0.0, 1.0):
         bsdf = mi.load_dict({"type": "principled", "base_color": {"type": "rgb", "value": [base] * 3},
                              "roughness": roughness, "metallic": 0.0, "specular": 0.5})  # fmt: skip
-        n = 1 << 20
-        si = dr.zeros(mi.SurfaceInteraction3f, n)
-        si.wi = mi.Vector3f(math.sqrt(1.0 - mu * mu), 0.0, mu)
+        si = dr.zeros(mi.SurfaceInteraction3f, len(mu))
+        si.wi = mi.Vector3f(mi.Float(np.sqrt(1.0 - mu * mu).astype(np.float32)), 0.0, mi.Float(mu.astype(np.float32)))
         si.sh_frame = mi.Frame3f(mi.Vector3f(0.0, 0.0, 1.0))
-        rng = mi.PCG32(n)
+        rng = mi.PCG32(len(mu))
         _, weight = bsdf.sample(
             mi.BSDFContext(), si, rng.next_float32(), mi.Point2f(rng.next_float32(), rng.next_float32())
         )
         means.append(float(np.mean(np.asarray(weight[0]))))
+    return means[1] - means[0], means[0]
+
+
+@pytest.mark.parametrize("mu, roughness", [(0.9, 0.3), (0.3, 0.7), (0.05, 0.1), (0.6, 0.0), (0.15, 1.0)])
+def test_the_directional_albedo_tables_are_mitsubas(mu, roughness):
+    """R_d and R_s at (μ, roughness) against :func:`mitsuba_albedos` at that one incidence: within 1.5 % of each
+    (measured ≤ 0.4 %)."""
+    expected = mitsuba_albedos(np.full(1 << 20, mu), roughness)
     r_d, r_s = (float(t.numpy()[0]) for t in directional_albedo(Float(mu), Float(roughness)))
-    assert r_s == pytest.approx(means[0], rel=0.015)
-    assert r_d == pytest.approx(means[1] - means[0], rel=0.015)
+    assert r_d == pytest.approx(expected[0], rel=0.015)
+    assert r_s == pytest.approx(expected[1], rel=0.015)
+
+
+@pytest.mark.parametrize("roughness", [0.0, 0.35, 1.0])
+def test_the_hemispherical_albedos_are_mitsubas_over_cosine_distributed_incidence(roughness):
+    """R̄_d and R̄_s at ``roughness`` against :func:`mitsuba_albedos` over 2²⁰ incidences drawn with density 2μ (μ =
+    √u, u uniform): the mean outgoing radiance over cosine-distributed directions under a uniform white sky, which
+    the bounce's cells hold. Within 2 % of each (measured ≤ 0.2 %)."""
+    mu = np.sqrt(np.random.default_rng(5).random(1 << 20))
+    expected = mitsuba_albedos(mu, roughness)
+    mean_d, mean_s = (float(t.numpy()[0]) for t in hemispherical_albedo(Float(roughness)))
+    assert mean_d == pytest.approx(expected[0], rel=0.02)
+    assert mean_s == pytest.approx(expected[1], rel=0.02)
 
 
 def test_the_sky_lookup_is_mitsubas_envmap():

@@ -35,7 +35,7 @@ def two_planes(h: int = 16, w: int = 16) -> GBuffer:
 def test_the_bilateral_filter_keeps_a_constant_and_does_not_cross_a_depth_step():
     """A constant over the covered pixels is kept (the weights are normalised); a value that differs between two
     planes 1 m apart in depth stays apart (the plane-distance weight is e^{-(1 / 0.04)²} across the step), while
-    noise within a plane is averaged: its variance falls by more than 5× at radius 2 (25 taps)."""
+    noise within a plane is averaged: its variance falls by more than 5× at radius 2 (a 5×5 window, in two passes)."""
     surface = Surface.of(two_planes())
     constant = bilateral(Array3f(0.3, 0.2, 0.1) + dr.zeros(Array3f, surface.count), surface, 2)
     expected = np.tile((0.3, 0.2, 0.1), (surface.count, 1))
@@ -51,13 +51,14 @@ def test_the_bilateral_filter_keeps_a_constant_and_does_not_cross_a_depth_step()
 
 def test_a_sunlit_wall_lights_the_floor_as_the_strip_form_factor_says():
     """The wall and the floor of tests/scenes.py (a sun head-on at a 1 m wall, grazing the floor): the floor's
-    ``indirect`` (4 runs of 16 rays) against what the frame models, ``ρ_f R_d(μ, r) · ρ_w (E/π) F(x)`` (the wall's
-    Lambertian radiance over the strip's form factor, the floor's diffuse lobe as the sky light's), per band of
-    distance x from the wall. From 0.15 m on, within [0.75, 1.1] of it plus 4 standard errors (measured 0.83–0.93):
-    the stated voxel term, the cells at the wall's foot averaging the unlit floor's points with the wall's, and the
-    shell and the lift moving the wall by up to a voxel. Nearer, where the wall fills the floor's view through those
-    cells, at least 0.6 (measured 0.72). The real BSDF is 11–19 % above this model here (tests/scenes.py); the
-    reference's own ``indirect`` is held to it in tests/test_offline.py."""
+    ``indirect`` (4 runs of 16 rays) against what the frame models, ``ρ_f R_d(μ, r) · (ρ_w R_d(1, r) + R_s(1, r))
+    (E/π) F(x)`` (the wall's mean outgoing radiance under the head-on sun over the strip's form factor, the floor's
+    diffuse lobe as the sky light's), per band of distance x from the wall. From 0.15 m on, within [0.75, 1.1] of it
+    plus 4 standard errors (measured 0.88–0.93): the stated voxel term, the cells at the wall's foot averaging the
+    unlit floor's points with the wall's, and the shell and the lift moving the wall by up to a voxel. Nearer, where
+    the wall fills the floor's view through those cells, at least 0.6 (measured 0.72). The real BSDF is 11–19 % above
+    the Lambertian wall here (tests/scenes.py); the reference's own ``indirect`` is held to it in
+    tests/test_offline.py."""
     scene = wall_and_floor(resolution=192)
     frames = render_frames(scene, FrameSettings(ao_rays=16), runs=4)
     gb = frames.runs[0]
@@ -67,7 +68,8 @@ def test_a_sunlit_wall_lights_the_floor_as_the_strip_form_factor_says():
     v /= np.linalg.norm(v, axis=-1, keepdims=True)
     mu = np.clip((gb.normal * v).sum(-1), 0.0, 1.0).astype(np.float32).ravel()
     r_d = directional_albedo(Float(mu), Float(gb.roughness.astype(np.float32).ravel()))[0].numpy()
-    model = 0.8 * r_d.reshape(x.shape) * 0.8 * 3.0 / math.pi * strip_form_factor(x)
+    wall_d, wall_s = (float(t.numpy()[0]) for t in directional_albedo(Float([1.0]), Float([1.0])))
+    model = 0.8 * r_d.reshape(x.shape) * (0.8 * wall_d + wall_s) * 3.0 / math.pi * strip_form_factor(x)
     for (lo, hi), floor in (((0.05, 0.15), 0.6), ((0.15, 0.3), 0.75), ((0.3, 0.5), 0.75), ((0.5, 0.8), 0.75)):
         mask = gb.coverage & (x >= lo) & (x < hi)
         assert mask.sum() >= 50, (lo, hi)

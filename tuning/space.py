@@ -2,9 +2,11 @@
 
 A :class:`Parameter` is ``float`` (``low``, ``high``, optionally ``log``), ``int`` (``low``, ``high``, optionally
 ``step``; ``log`` too) or ``choice`` (``choices``, any JSON values the field takes). :data:`DEFAULT_SPACE` covers TAA
-(mode, α, γ), the AO rays and what they march, the fog samples, the splatter's spacing, keep rate and LOD bias, and
-the imperfect shadow maps' resolution and points. A space can also be read from a TOML or JSON file
-(:func:`read_space`) of the form ``[parameters.<field>]`` with those keys, e.g.::
+(mode, α, γ), the AO rays and what they march, the bounce's cascades, rays, reach and filter (not its switch: with
+the bounce off the modelled objective drops its stage, so the two would not score the same light), the fog samples,
+the splatter's spacing, keep rate and LOD bias, and the imperfect shadow maps' resolution and points. A space can
+also be read from a TOML or JSON file (:func:`read_space`) of the form ``[parameters.<field>]`` with those keys,
+e.g.::
 
     [parameters.taa_alpha]
     kind = "float"
@@ -137,6 +139,8 @@ DEFAULT_SPACE = SearchSpace(
         Parameter("ao_cascade_size", "choice", choices=(64, 128)),
         Parameter("bounce_cascade_size", "choice", choices=(16, 32)),
         Parameter("bounce_filter", "int", 0, 4),
+        Parameter("bounce_rays", "choice", choices=(0, 1, 2, 4)),
+        Parameter("bounce_distance", "float", 1.0, 8.0, log=True),
         Parameter("fog_samples", "int", 1, 4),
         Parameter("spacing", "float", 0.7, 1.5),
         Parameter("keep", "float", 0.5, 1.5),

@@ -191,6 +191,31 @@ def albedo_table():
     return out
 
 
+@lru_cache(maxsize=1)
+def hemispherical_albedo_table():
+    """(R̄_d, R̄_s) as Floats over the ``TABLE_SIZE`` roughness nodes of :func:`albedo_table`: each lobe's albedo
+    averaged over cosine-distributed incidence, ``R̄ = 2 ∫₀¹ R(μ) μ dμ``, by the midpoint rule on the table's μ
+    nodes."""
+    n = TABLE_SIZE
+    mu = (np.arange(n) + 0.5) / n
+    out = tuple(Float(((2.0 / n) * (mu @ np.asarray(t).reshape(n, n))).astype(np.float32)) for t in albedo_table())
+    dr.eval(out)
+    return out
+
+
+def hemispherical_albedo(roughness):
+    """(R̄_d, R̄_s) at ``roughness`` (Float), linear in :func:`hemispherical_albedo_table`: the mean outgoing
+    radiance over cosine-distributed directions of a surface under a uniform white sky (R̄_d per unit albedo)."""
+    n = TABLE_SIZE
+    y = dr.clip(roughness, 0.0, 1.0) * (n - 1)
+    j0 = dr.minimum(dr.floor(y), n - 2.0)
+    b, j = y - j0, UInt32(j0)
+    return tuple(
+        dr.gather(Float, table, j) * (1 - b) + dr.gather(Float, table, j + 1) * b
+        for table in hemispherical_albedo_table()
+    )
+
+
 def directional_albedo(mu, roughness):
     """(R_d, R_s) at μ = cos θi and ``roughness`` (Floats), bilinear in :func:`albedo_table`, clamped to its nodes."""
     n = TABLE_SIZE

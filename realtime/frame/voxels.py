@@ -84,39 +84,51 @@ class VoxelCascades:
         sampled every ``step`` voxels, lifted ``lift`` voxels along n; ``n`` = 0 marches without the lift (a point
         in a medium); rays already ``hit`` (at ``at``) stay so, where they were, and are not marched. ``where`` is
         the sample in the first set voxel (undefined where open)."""
-        s, count = self.size, self.count
-        lo = [opaque_vector(v) for v in self.lo]
-        voxel = [dr.opaque(Float, float(v)) for v in self.voxel]
 
-        def march(t, hit, inside, at):
-            chosen = dr.full(Int32, -1, dr.width(t))
-            cell = dr.zeros(_m.Array3i, dr.width(t))
-            pitch = dr.zeros(Float, dr.width(t))
-            q = dr.zeros(Array3f, dr.width(t))
-            for c in reversed(range(count)):
-                sample = x + n * (lift * voxel[c]) + d * t
-                g = (sample - lo[c]) / voxel[c]
-                on = _inside(g, s)
-                chosen = dr.select(on, c, chosen)
-                cell = dr.select(on, _m.Array3i(dr.floor(g)), cell)
-                pitch = dr.select(on, voxel[c], pitch)
-                q = dr.select(on, sample, q)
-            inside = chosen >= 0
-            index = cell_index(UInt32(chosen), cell, s)
+        def occupied(index, inside):
             word = dr.gather(UInt32, self.bits, index >> 5, inside)
-            hit = inside & (((word >> (index & 31)) & 1) != 0)
-            return t + step * pitch, hit, inside, dr.select(hit, q, at)
+            return ((word >> (index & 31)) & 1) != 0
 
-        width = dr.width(x)
-        hit = dr.zeros(Bool, width) if hit is None else Bool(hit)
-        at = dr.zeros(Array3f, width) if at is None else Array3f(at)
-        start = (Float(t_start) + dr.zeros(Float, width), hit, dr.full(Bool, True, width), at)
-        _, hit, _, at = dr.while_loop(start, lambda t, hit, inside, at: inside & ~hit & (t < t_end), march)
-        return hit, at
+        return march_cascades(self.lo, self.voxel, self.size, occupied, x, n, d, t_start, t_end, hit, at, step, lift)
 
     def blocked(self, x, n, d, t_start, t_end, hit=None, step: float = STEP, lift: float = LIFT):
         """Whether each ray meets a set voxel (:meth:`march`)."""
         return self.march(x, n, d, t_start, t_end, hit, step=step, lift=lift)[0]
+
+
+def march_cascades(
+    lo, voxel, size: int, occupied, x, n, d, t_start, t_end, hit=None, at=None, step=STEP, lift=LIFT, first: int = 0
+):
+    """The march of :meth:`VoxelCascades.march` over any nested cascades of ``size``³ cells (low corners ``lo``,
+    cells ``voxel``, cascade-major, x fastest), from cascade ``first`` outwards (a sample only finer ones hold is
+    taken in ``first``): ``occupied(index, inside)`` says which cells block a ray."""
+    count = len(voxel)
+    lo = [opaque_vector(v) for v in lo]
+    voxel = [dr.opaque(Float, float(v)) for v in voxel]
+
+    def body(t, hit, inside, at):
+        chosen = dr.full(Int32, -1, dr.width(t))
+        cell = dr.zeros(_m.Array3i, dr.width(t))
+        pitch = dr.zeros(Float, dr.width(t))
+        q = dr.zeros(Array3f, dr.width(t))
+        for c in reversed(range(first, count)):
+            sample = x + n * (lift * voxel[c]) + d * t
+            g = (sample - lo[c]) / voxel[c]
+            on = _inside(g, size)
+            chosen = dr.select(on, c, chosen)
+            cell = dr.select(on, _m.Array3i(dr.floor(g)), cell)
+            pitch = dr.select(on, voxel[c], pitch)
+            q = dr.select(on, sample, q)
+        inside = chosen >= 0
+        hit = inside & occupied(cell_index(UInt32(chosen), cell, size), inside)
+        return t + step * pitch, hit, inside, dr.select(hit, q, at)
+
+    width = dr.width(x)
+    hit = dr.zeros(Bool, width) if hit is None else Bool(hit)
+    at = dr.zeros(Array3f, width) if at is None else Array3f(at)
+    start = (Float(t_start) + dr.zeros(Float, width), hit, dr.full(Bool, True, width), at)
+    _, hit, _, at = dr.while_loop(start, lambda t, hit, inside, at: inside & ~hit & (t < t_end), body)
+    return hit, at
 
 
 def _inside(g, size: int):
@@ -145,12 +157,13 @@ def cascade_frame(scene: Scene, count: int, size: int, reach: float, t: float = 
 @dataclass(frozen=True)
 class CascadePoints:
     """The points each cascade is built from (module docstring, Build), one lane per (cascade, point): its
-    cascade, world position and normal, albedo, and the side k of the block of voxels it sets."""
+    cascade, world position and normal, albedo and roughness, and the side k of the block of voxels it sets."""
 
     cascade: object  # UInt32
     position: object  # Array3f
     normal: object  # Array3f
     albedo: object  # Array3f
+    roughness: object  # Float
     k: object  # Int32
     k_max: int
 
@@ -186,7 +199,7 @@ def cascade_points(points: SplatScene, scene: Scene, lo: np.ndarray, voxel: np.n
     begin = dr.select(seg > 0, dr.gather(UInt32, ends_d, seg - 1, seg > 0), 0)
     inst = dr.gather(UInt32, device_array(table[:, 1], UInt32), seg)
     point = dr.gather(UInt32, device_array(table[:, 2], UInt32), seg) + lane - begin
-    position, normal, albedo, _ = decode(points, point, dr.gather(UInt32, points.point_cluster, point))
+    position, normal, albedo, roughness = decode(points, point, dr.gather(UInt32, points.point_cluster, point))
     poses = InstancePoses.at(scene, t)
     ks = np.maximum(table[:, 4], 1)
     return CascadePoints(
@@ -194,6 +207,7 @@ def cascade_points(points: SplatScene, scene: Scene, lo: np.ndarray, voxel: np.n
         position=poses.to_world(inst, position),
         normal=dr.normalize(apply(poses.rotation_rows(inst), normal)),
         albedo=albedo,
+        roughness=roughness,
         k=Int32(dr.gather(UInt32, device_array(ks, UInt32), seg)),
         k_max=int(ks.max()),
     )
