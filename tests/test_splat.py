@@ -231,7 +231,9 @@ def test_camera_frame_projection_is_the_splatters(blob_points):
 
 
 def test_nothing_to_draw_gives_an_empty_gbuffer(blob_points):
-    """A view away from every model, and a model carved away whole, draw nothing and say so."""
+    """A view away from every model, a model carved away whole, and a view of 10⁻⁶° (its clusters pass the
+    culling, and no splat lands in a pixel: once a Dr.Jit size error in the gap fill and the resolve) draw nothing
+    and say so."""
     away = view((1, 0.3, 0.2), 3.0).model_copy(
         update={"camera": Camera(position=(0, 0, 3), target=(0, 0, 6), resolution=(32, 24))}
     )
@@ -243,6 +245,11 @@ def test_nothing_to_draw_gives_an_empty_gbuffer(blob_points):
     scene = Scene(models=(carved,), instances=(Instance(model="carved"),), camera=Camera(resolution=(32, 24)))
     gb = splat(SplatScene.of({"carved": build_lods(carved)}), scene)
     assert not gb.coverage.any() and gb.stats["group_pairs"] == 0
+    narrow = view((1, 0.3, 0.2), 3.0, resolution=(32, 24)).model_copy(update={"camera": Camera(
+        position=(3.0, 0.9, 0.6), target=(0.0, 0.0, 0.0), fov_y=1e-6, resolution=(32, 24))})  # fmt: skip
+    for settings in (FrameSettings(), FrameSettings(fill_gaps=False)):
+        gb = splat(blob_points, narrow, settings)
+        assert gb.stats["visible_clusters"] > 0 and not gb.coverage.any() and np.all(gb.point == NO_ID)
 
 
 def test_gap_fill_is_its_rule_stated_per_empty_pixel():

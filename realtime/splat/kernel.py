@@ -166,6 +166,9 @@ def fill_gaps(buffer, view: View, size):
     so the work is per covered pixel, not per pixel of the frame."""
     w, h = size
     p = dr.compress(buffer != UInt64(EMPTY))
+    if dr.width(p) == 0:  # nothing drawn: no gap to close
+        dr.eval(buffer)
+        return buffer
     x, y = _m.Int32(p % w), _m.Int32(p // w)
     a = dr.gather(UInt64, buffer, p)
     za = dr.reinterpret_array(Float, UInt32(a >> 32))

@@ -23,11 +23,15 @@ Float, UInt32, UInt64, Array3f = _m.Float, _m.UInt32, _m.UInt64, _m.Array3f
 GRAZING_SLOPE = 8.0  # the resolve trusts a splat's tangent plane up to this depth change per pixel width
 
 
-def winners(points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer):
+def winners(
+    points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer
+) -> Winners | None:
     """Per covered pixel of the buffer (``pixel``, their indices), lazily: the winning (instance, point), its world
     normal, albedo and roughness, the pixel's ray (depth 1 along the view's axis), and the depth where the ray meets
-    the point's tangent plane (module docstring). Only the covered pixels are resolved."""
+    the point's tangent plane (module docstring). Only the covered pixels are resolved; None when none is."""
     pixel = dr.compress(buffer != UInt64(EMPTY))
+    if dr.width(pixel) == 0:
+        return None
     key = dr.gather(UInt64, buffer, pixel)
     slot = UInt32(key & UInt64(NO_ID))
     point_depth = dr.reinterpret_array(Float, UInt32(key >> 32))
@@ -69,7 +73,7 @@ def resolve(
     (:meth:`GBuffer.on_device`)."""
     w, h = size
     win = winners(points, settings, view, poses, visible, buffer)
-    if not dr.width(win.pixel):
+    if win is None:
         return empty_gbuffer(w, h)
     device = {
         "pixel": win.pixel,
@@ -89,7 +93,7 @@ def resolve_depth(points: SplatScene, settings: FrameSettings, view: View, poses
     """The winning keys' depths alone, ∞ where nothing is drawn: a shadow map's texels, left on the device."""
     win = winners(points, settings, view, poses, visible, buffer)
     out = dr.full(Float, dr.inf, dr.width(buffer))
-    if dr.width(win.pixel):
+    if win is not None:
         dr.scatter(out, win.depth, win.pixel)
     return out
 
