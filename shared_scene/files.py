@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import tempfile
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -89,12 +90,30 @@ def _unique_pairs(pairs: list) -> dict:
     return out
 
 
-def parse_json(text: str, file: str):
+class OversizedInteger:
+    """A JSON integer beyond Python's digit limit, kept as its digit count so that the validation that meets it
+    names its field (no field of the format takes an object)."""
+
+    def __init__(self, digits: str):
+        self.digits = len(digits.lstrip("-"))
+
+    def __repr__(self) -> str:
+        return f"<an integer of {self.digits} digits>"
+
+
+def _bounded_int(digits: str):
+    """``int(digits)``, or an :class:`OversizedInteger` beyond Python's digit limit."""
+    limit = sys.get_int_max_str_digits()
+    return OversizedInteger(digits) if limit and len(digits.lstrip("-")) > limit else int(digits)
+
+
+def parse_json(text: str, file: str, oversized: bool = False):
     """The JSON value of ``text``; a :class:`SceneError` naming ``file`` for malformed JSON, a duplicate key in any
     object (which plain ``json.loads`` would silently resolve to the last one), nesting deeper than Python's
-    recursion limit, or a number beyond its digit limit."""
+    recursion limit, or a number beyond its digit limit; with ``oversized``, such an integer is read as an
+    :class:`OversizedInteger` instead, for the validation to refuse at its field."""
     try:
-        return json.loads(text, object_pairs_hook=_unique_pairs)
+        return json.loads(text, object_pairs_hook=_unique_pairs, parse_int=_bounded_int if oversized else None)
     except _DuplicateKey as exc:
         raise SceneError(file, [Issue("", f"duplicate key {exc.args[0]!r} in one JSON object")]) from None
     except json.JSONDecodeError as exc:

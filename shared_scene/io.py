@@ -32,10 +32,14 @@ def _inside(folder: Path, relative: str) -> Path | None:
 
 
 def _read_sidecar(file: str, folder: Path, where: str, rel: str) -> list[dict]:
-    path = _inside(folder, rel)
+    try:
+        path = _inside(folder, rel)
+        found = path is not None and path.is_file()
+    except OSError as exc:  # a name the file system refuses (too long, a component not a folder …)
+        raise SceneError(file, [Issue(f"{where}.edits_file", f"cannot be looked up: {exc.strerror}")]) from None
     if path is None:
         raise SceneError(file, [Issue(f"{where}.edits_file", "must stay inside the scene file's folder")])
-    if not path.is_file():
+    if not found:
         raise SceneError(file, [Issue(f"{where}.edits_file", f"sidecar {rel!r} not found")])
     try:
         cols = EditColumns.load_npz(path, MAX_EDITS_PER_MODEL)
@@ -67,7 +71,7 @@ def _document(path: Path) -> dict:
         text = data.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise SceneError(file, [Issue("", f"cannot read: {exc}")]) from None
-    doc = parse_json(text, file)
+    doc = parse_json(text, file, oversized=True)
     if not isinstance(doc, dict):
         raise SceneError(file, [Issue("", "must be a JSON object")])
     return doc

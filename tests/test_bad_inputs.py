@@ -117,7 +117,7 @@ def test_a_compression_bomb_is_refused_from_its_headers(head, tmp_path, baseline
     [
         ('{"format": "claybench-scene", "format": "claybench-scene"}', "duplicate key 'format'"),
         ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
-        ('{"version": ' + "9" * 5000 + "}", "unreadable JSON value"),
+        ('{"version": ' + "9" * 5000 + "}", "version: must be 1"),
         ('{"models": [}', "malformed JSON"),
     ],
 )
@@ -240,6 +240,20 @@ def test_a_sidecar_path_holding_a_nul_is_named(tmp_path, baseline_mib):
     path.write_text(json.dumps(doc))
     err = refused(("validate", path), str(path), baseline_mib)
     assert "models[0].edits_file: must not hold a NUL character" in err
+
+
+def test_an_integer_beyond_the_digit_limit_and_a_sidecar_name_too_long_name_their_fields(tmp_path, baseline_mib):
+    """They named the file alone: Python's digit limit stopped the JSON reader before any field was known, and the
+    file system refused the name ('File name too long') outside the field's check."""
+    doc = json.loads(save_text(builtin.get("tiny")))
+    text = json.dumps(doc).replace(f'"resolution": {doc["models"][0]["resolution"]}', '"resolution": ' + "9" * 5000)
+    path = tmp_path / "scene.json"
+    path.write_text(text)
+    assert "models[0].resolution: must be an integer" in refused(("validate", path), str(path), baseline_mib)
+    del doc["models"][0]["edits"]
+    doc["models"][0]["edits_file"] = "x" * 5000 + ".npz"
+    path.write_text(json.dumps(doc))
+    assert "models[0].edits_file: cannot be looked up" in refused(("validate", path), str(path), baseline_mib)
 
 
 def huge_blend() -> dict:
