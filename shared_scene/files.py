@@ -94,8 +94,8 @@ class OversizedInteger:
     """A JSON integer beyond Python's digit limit, kept as its digit count so that the validation that meets it
     names its field (no field of the format takes an object)."""
 
-    def __init__(self, digits: str):
-        self.digits = len(digits.lstrip("-"))
+    def __init__(self, digits: int):
+        self.digits = digits
 
     def __repr__(self) -> str:
         return f"<an integer of {self.digits} digits>"
@@ -103,8 +103,8 @@ class OversizedInteger:
 
 def _bounded_int(digits: str):
     """``int(digits)``, or an :class:`OversizedInteger` beyond Python's digit limit."""
-    limit = sys.get_int_max_str_digits()
-    return OversizedInteger(digits) if limit and len(digits.lstrip("-")) > limit else int(digits)
+    limit, count = sys.get_int_max_str_digits(), len(digits.lstrip("-"))
+    return OversizedInteger(count) if limit and count > limit else int(digits)
 
 
 def parse_json(text: str, file: str, oversized: bool = False):

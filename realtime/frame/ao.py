@@ -131,7 +131,7 @@ class ScreenView:
         boxes = instance_boxes(scene, frame * settings.frame_dt)
         view = View.of(scene, settings, seed, frame)
         lo, hi = device_points(boxes[:, 0]), device_points(boxes[:, 1])
-        return cls(surface.depth, surface.image(surface.p), instance, lo, hi, view)
+        return cls(surface.depth, surface.position_image, instance, lo, hi, view)
 
     def footprint(self, z):
         """A pixel's size in metres at view depth z."""

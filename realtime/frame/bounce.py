@@ -200,7 +200,7 @@ def bilateral(values, surface: Surface, radius: int):
     """``values`` (Array3f per covered pixel) averaged over each pixel's (2r + 1)² window of covered pixels with
     the plane-distance and normal weights of the module docstring, separably: along the rows, then along the
     columns of the first pass's result (2 (2r + 1) taps instead of (2r + 1)²; Pham and van Vliet 2005)."""
-    normal, position = surface.image(surface.n), surface.image(surface.p)
+    normal, position = surface.image(surface.n), surface.position_image
     rows = _bilateral_pass(values, surface, normal, position, radius, (1, 0))
     dr.eval(rows)
     return _bilateral_pass(rows, surface, normal, position, radius, (0, 1))

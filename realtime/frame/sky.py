@@ -206,24 +206,28 @@ def hemispherical_albedo_table():
 def hemispherical_albedo(roughness):
     """(R̄_d, R̄_s) at ``roughness`` (Float), linear in :func:`hemispherical_albedo_table`: the mean outgoing
     radiance over cosine-distributed directions of a surface under a uniform white sky (R̄_d per unit albedo)."""
-    n = TABLE_SIZE
-    y = dr.clip(roughness, 0.0, 1.0) * (n - 1)
-    j0 = dr.minimum(dr.floor(y), n - 2.0)
-    b, j = y - j0, UInt32(j0)
+    j, b = _roughness_node(roughness)
     return tuple(
         dr.gather(Float, table, j) * (1 - b) + dr.gather(Float, table, j + 1) * b
         for table in hemispherical_albedo_table()
     )
 
 
+def _roughness_node(roughness):
+    """(j, b): the tables' roughness node below ``roughness`` (UInt32, clamped to the last interval) and the
+    fraction of the way to the next."""
+    y = dr.clip(roughness, 0.0, 1.0) * (TABLE_SIZE - 1)
+    j0 = dr.minimum(dr.floor(y), TABLE_SIZE - 2.0)
+    return UInt32(j0), y - j0
+
+
 def directional_albedo(mu, roughness):
     """(R_d, R_s) at μ = cos θi and ``roughness`` (Floats), bilinear in :func:`albedo_table`, clamped to its nodes."""
     n = TABLE_SIZE
     x = dr.clip(mu * n - 0.5, 0.0, n - 1.0)
-    y = dr.clip(roughness, 0.0, 1.0) * (n - 1)
-    i0, j0 = dr.minimum(dr.floor(x), n - 2.0), dr.minimum(dr.floor(y), n - 2.0)
-    a, b = x - i0, y - j0
-    i, j = UInt32(i0), UInt32(j0)
+    i0 = dr.minimum(dr.floor(x), n - 2.0)
+    a, i = x - i0, UInt32(i0)
+    j, b = _roughness_node(roughness)
     out = []
     for table in albedo_table():
 

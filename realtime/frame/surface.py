@@ -4,6 +4,7 @@ lookups, direct light, AO and sky light), and the way back to images."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import drjit as dr
 import numpy as np
@@ -58,6 +59,12 @@ class Surface:
     @property
     def count(self) -> int:
         return dr.width(self.pixel)
+
+    @cached_property
+    def position_image(self):
+        """The world positions as a device image (0 where nothing is drawn), made once for every stage that
+        gathers its neighbours' (the AO's z-buffer march, the bounce's filter)."""
+        return self.image(self.p)
 
     def image(self, values, background: float = 0.0):
         """Per-pixel ``values`` (Array3f or Float) scattered into a device image of the full frame, ``background``
