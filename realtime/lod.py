@@ -5,6 +5,10 @@ decimated), for as long as that stays ≥ :data:`MIN_RESOLUTION`, and at most :d
 that keeps fewer than 1/8 of the previous level's points (a quarter is expected: points cover a surface) has lost
 features thinner than its voxel, and it and every coarser level are dropped: the splatter then draws the last good
 level, with more points than it needs, rather than nothing.
+
+A model whose edits change (an animated one, from frame to frame) is built again from its previous build
+(``previous``): each level's field is re-evaluated where the changed edits reach
+(:func:`shared_scene.field.incremental.reevaluate`, equal to evaluating it anew) and its points built from it.
 """
 
 from __future__ import annotations
@@ -12,7 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from shared_scene.field import EditTable, evaluate
-from shared_scene.field.sparse import EvalStats
+from shared_scene.field.incremental import reevaluate
+from shared_scene.field.sparse import EvalStats, SparseField
 from shared_scene.scene import Model
 
 from .points import PointCloud, build
@@ -28,6 +33,9 @@ class ModelPoints:
     resolutions: tuple[int, ...]  # level 0 first
     levels: tuple[PointCloud, ...]
     stats: tuple[EvalStats, ...]  # the evaluator's, with ClusterCount and BrickCount filled in
+    # Kept for a rebuild after an edit (build_lods' ``keep``): the model built, its edit table and each level's
+    # field with its descent's levels; None otherwise.
+    source: tuple[Model, EditTable, tuple[SparseField, ...]] | None = None
 
     @property
     def point_count(self) -> int:
@@ -44,16 +52,30 @@ def level_resolutions(model: Model, resolution: int | None = None, levels: int |
     return out
 
 
-def build_lods(model: Model, resolution: int | None = None, levels: int | None = None) -> ModelPoints:
-    """Evaluate ``model`` at every level's resolution and build each level's point cloud."""
+def build_lods(
+    model: Model,
+    resolution: int | None = None,
+    levels: int | None = None,
+    keep: bool = False,
+    previous: ModelPoints | None = None,
+) -> ModelPoints:
+    """Evaluate ``model`` at every level's resolution and build each level's point cloud; ``keep`` holds what a
+    rebuild after an edit starts from (:attr:`ModelPoints.source`), and ``previous`` (built with ``keep``) is
+    re-evaluated rather than evaluated anew (module docstring)."""
     table = EditTable.of(model.edits)
-    resolutions, clouds, stats = level_resolutions(model, resolution, levels), [], []
-    for r in resolutions:
-        field, s = evaluate(model, r, table=table)
+    held = previous.source if previous is not None else None
+    resolutions, clouds, stats, fields = level_resolutions(model, resolution, levels), [], [], []
+    for level, r in enumerate(resolutions):
+        if held is not None and level < len(held[2]):
+            field, s = reevaluate(held[2][level], held[0], model, r, (held[1], table))
+        else:
+            field, s = evaluate(model, r, table=table, keep_levels=keep)
         cloud, _ = build(field)
         if clouds and cloud.point_count * LOST_SURFACE < clouds[-1].point_count:
             break
         s.ClusterCount, s.BrickCount = cloud.cluster_total, cloud.brick_count
         clouds.append(cloud)
         stats.append(s)
-    return ModelPoints(model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats))
+        fields.append(field)
+    source = (model, table, tuple(fields)) if keep or previous is not None else None
+    return ModelPoints(model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats), source)

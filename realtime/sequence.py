@@ -1,8 +1,9 @@
 """Sequences: the frames of a moving scene rendered in order, each run carrying its TAA history.
 
 Frame f shows the scene at ``t = f · frame_dt`` (:meth:`Scene.at`: the camera on its path, the instances at their
-poses, the animated edits at their keys). A model whose edits changed since the previous frame is evaluated and its
-points rebuilt for that frame (``rebuild_ms``); the others keep theirs. Run k uses seed ``seed + k`` for every
+poses, the animated edits at their keys). A model whose edits changed since the previous frame is evaluated again
+where they reach and its points rebuilt for that frame (``rebuild_ms``; :func:`.lod.build_lods` from the previous
+build); the others keep theirs. Run k uses seed ``seed + k`` for every
 frame and carries its own :class:`~realtime.frame.taa.FrameState`, so the runs are independent sequences and their
 spread at frame f is the noise left after f frames of accumulation.
 """
@@ -55,9 +56,11 @@ class SequenceFrame:
 
 
 class ScenePoints:
-    """Every model's LOD clouds for the frame being drawn, rebuilt for the models whose edits changed."""
+    """Every model's LOD clouds for the frame being drawn, rebuilt for the models whose edits changed; those of the
+    ``animated`` models (names) from their previous build."""
 
-    def __init__(self):
+    def __init__(self, animated=frozenset()):
+        self.animated = frozenset(animated)
         self.models: dict[str, tuple] = {}  # name → (the model drawn, its ModelPoints)
         self.packed: SplatScene | None = None
 
@@ -70,7 +73,8 @@ class ScenePoints:
             if held is not None and (held[0] is model or held[0] == model):
                 continue
             start = time.perf_counter()
-            points: ModelPoints = build_lods(model)
+            previous = held[1] if held is not None and model.name in self.animated else None
+            points: ModelPoints = build_lods(model, keep=model.name in self.animated, previous=previous)
             dr.sync_thread()
             rebuilt[model.name] = 1e3 * (time.perf_counter() - start)
             self.models[model.name] = (model, points)
@@ -91,7 +95,7 @@ def render_sequence(
     """Frames 0 … ``frames − 1`` of ``scene``, ``runs`` independent runs each (module docstring) through ``stages``
     (:func:`.frame.driver.run_frame`, TAA the last), one :class:`SequenceFrame` at a time; an environment map is
     read from ``folder``."""
-    points = ScenePoints()
+    points = ScenePoints(m.name for m in scene.models if m.animated)
     states = [FrameState() for _ in range(runs)]
     sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
     for f in range(frames):

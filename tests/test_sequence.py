@@ -19,12 +19,12 @@ def _clouds(points) -> list[tuple]:
 
 
 def test_an_animated_model_is_evaluated_again_and_matches_its_edits_built_from_scratch():
-    """At a key's instant, the lion's points (rebuilt by the sequence because its jaw moved) equal the points of a
-    model built anew from the key's values; the models that do not move are not rebuilt."""
+    """At a key's instant, the lion's points (rebuilt by the sequence from its previous build because its jaw moved)
+    equal the points of a model built anew from the key's values; the models that do not move are not rebuilt."""
     scene = builtin.get("seq_lion_mouth")
     lion = next(m for m in scene.models if m.animated)
     t = lion.animation[0].keys[2].time
-    held = ScenePoints()
+    held = ScenePoints({lion.name})
     first = held.update(scene.at(0.0))
     before = held.models[lion.name][1]
     rebuilt = held.update(scene.at(t))
@@ -40,6 +40,7 @@ def test_an_animated_model_is_evaluated_again_and_matches_its_edits_built_from_s
     for a, b in zip(got, expected, strict=True):
         assert a[0] == b[0] and all(np.array_equal(x, y) for x, y in zip(a[1:], b[1:], strict=True))
     assert not np.array_equal(_clouds(before)[0][1], got[0][1])  # the mouth did move
+    assert all(0 < s.ReusedBlocks < s.BlockCount for s in held.models[lion.name][1].stats)  # re-evaluated in part
 
 
 def test_sequence_command_writes_frames_video_and_scores_against_per_frame_truth(tmp_path):

@@ -50,10 +50,13 @@ from .sparse import (
     BLOCK,
     SAMPLES,
     SAMPLES_PER_BLOCK,
+    CellLevel,
     EvalStats,
+    Grid,
     SparseField,
     node_position,
     pack_material,
+    root_size,
 )
 
 _m = array_module()
@@ -65,10 +68,9 @@ SAFETY_RELATIVE = 4e-6  # ... plus this times the largest coordinate (float32 sp
 EMPTY, SURFACE, FULL = 0, 1, 2
 
 
-def grid_for(model: Model, resolution: int | None) -> tuple[np.ndarray, float, tuple[int, int, int], int]:
-    """(origin, voxel size, node dims, root size in voxels) covering the model's bounds (which hold its surface)
-    with a 2-voxel margin, at the model's voxel pitch or ``resolution`` voxels along the longest side of its extent
-    (:meth:`Model.extent`)."""
+def grid_for(model: Model, resolution: int | None) -> Grid:
+    """The grid covering the model's bounds (which hold its surface) with a 2-voxel margin, at the model's voxel
+    pitch or ``resolution`` voxels along the longest side of its extent (:meth:`Model.extent`)."""
     lo, hi = model.bounds()
     if resolution is None:
         h = model.voxel_pitch()
@@ -77,10 +79,13 @@ def grid_for(model: Model, resolution: int | None) -> tuple[np.ndarray, float, t
         h = float(np.max(extent_hi - extent_lo)) / resolution
     origin = lo - 2.0 * h
     dims = tuple(int(math.ceil(float(x) / h)) + 5 for x in hi - lo)
-    root = BLOCK
-    while root < max(dims):
-        root *= 4
-    return origin, h, dims, root
+    return Grid(tuple(float(x) for x in origin), h, dims, root_size(dims))
+
+
+def grid_slack(grid: Grid) -> float:
+    """What every bound on the grid adds for float rounding in the centre evaluations (world units)."""
+    origin, h = np.array(grid.origin), grid.voxel_size
+    return SAFETY_VOXELS * h + SAFETY_RELATIVE * float(np.max(np.abs([origin, origin + np.array(grid.dims) * h])))
 
 
 ROW = 4  # children evaluated per lane: a row along x shares the gathered edit data
@@ -253,8 +258,7 @@ MISSING = 1 << 31  # a row source with this bit is a folded row's index, not a n
 
 
 def _leaf_samples(table, index, blocks, begin, end, origin, h):
-    """Every block's 5³ samples in the x-major layout of sparse_field: (distance, material, apron rows folded,
-    owned nodes within the band: the seed's VoxelCount).
+    """Every block's 5³ samples in the x-major layout of sparse_field: (distance, material, apron rows folded).
 
     A block folds only the 4³ nodes it owns, over its own list. Its apron comes in rows of 4 nodes owned by one
     neighbour each (:data:`APRON_ROWS`): a row whose neighbour block exists is read from it; only the others are
@@ -266,7 +270,7 @@ def _leaf_samples(table, index, blocks, begin, end, origin, h):
     head_1k's owned nodes at 512 in 1.46 s against 1.63 s for 8, but head_50k at 1024 took 90.6 s against 57.8 s.)"""
     n_blocks = dr.width(blocks)
     if not n_blocks:  # a model with no surface at this resolution
-        return dr.zeros(Float, 0), dr.zeros(UInt32, 0), 0, 0
+        return dr.zeros(Float, 0), dr.zeros(UInt32, 0), 0
 
     def fold_into(d_out, m_out, b, nodes, places):
         """Fold the nodes (Array3u in the block, one per point of the lane) of blocks ``b`` into ``places``."""
@@ -312,15 +316,24 @@ def _leaf_samples(table, index, blocks, begin, end, origin, h):
     dr.eval(source)
     del slot, b, r, missing
     distance, material = dr.zeros(Float, n_blocks * SAMPLES_PER_BLOCK), dr.zeros(UInt32, n_blocks * SAMPLES_PER_BLOCK)
-    voxels, slab = 0, own_slab(0)
+    slab = own_slab(0)
     for x in (0, BLOCK, 1, 2, 3):  # plane 4 reads slab 0 too
         if x not in (0, BLOCK):
             slab = None  # freed before the next is folded
             slab = own_slab(x)
         _lay_out_plane(distance, material, x, slab, miss, source, offset, n_blocks)
-        if x < BLOCK:
-            voxels += int(dr.count(dr.abs(slab[0]) <= BAND_VOXELS * h)[0])
-    return distance, material, folded, voxels
+    return distance, material, folded
+
+
+def band_voxels(distance, block_count: int, h: float) -> int:
+    """Owned nodes of the blocks within ±1.5 voxels of the surface (the seed's VoxelCount)."""
+    if not block_count:
+        return 0
+    lane = dr.arange(UInt32, BLOCK * SAMPLES * SAMPLES * block_count)
+    rows = SAMPLES * SAMPLES
+    row = lane % rows
+    owned = (row % SAMPLES < BLOCK) & (row // SAMPLES < BLOCK)  # planes x < 4 come first
+    return int(dr.count(owned & (dr.abs(dr.gather(Float, distance, lane)) <= BAND_VOXELS * h))[0])
 
 
 def _lay_out_plane(distance, material, x, slab, miss, source, offset, n_blocks):
@@ -377,16 +390,29 @@ def _block_lookup(blocks):
     return owner
 
 
-def evaluate(model: Model, resolution: int | None = None, table: EditTable | None = None):
+def evaluate(
+    model: Model,
+    resolution: int | None = None,
+    table: EditTable | None = None,
+    keep_levels: bool = False,
+    reuse=None,
+    grid: Grid | None = None,
+):
     """The model's field near its surface → (:class:`SparseField`, :class:`EvalStats`).
 
-    ``resolution`` is voxels along the longest side of the bounds (default: the model's own sampling).
+    ``resolution`` is voxels along the longest side of the bounds (default: the model's own sampling), or ``grid``
+    (one that holds the model's bounds: :meth:`Grid.holds`) the grid itself. ``keep_levels`` keeps every level's
+    cells and lists in the field (:attr:`SparseField.levels`). ``reuse``
+    (:class:`shared_scene.field.incremental.Reuse`, for a previous field on the same grid) takes each level's new
+    cells, hands back the level with the previous one's unchanged cells merged in and the cells still to split,
+    and gives the leaves' samples from both.
     """
     table = table or EditTable.of(model.edits)
-    origin, h, dims, root = grid_for(model, resolution)
-    origin_v = Array3f(*(float(x) for x in origin))
+    grid = grid or grid_for(model, resolution)
+    origin, h, dims = np.array(grid.origin), grid.voxel_size, grid.dims
+    origin_v = Array3f(*grid.origin)
     dims_v = Array3u(*(dr.opaque(UInt32, n) for n in dims))
-    slack = SAFETY_VOXELS * h + SAFETY_RELATIVE * float(np.max(np.abs([origin, origin + np.array(dims) * h])))
+    slack = grid_slack(grid)
     band = dr.opaque(Float, BAND_VOXELS * h + slack)
     dr.sync_thread()
     start_time = time.perf_counter()
@@ -394,31 +420,53 @@ def evaluate(model: Model, resolution: int | None = None, table: EditTable | Non
     cells = Array3u(UInt32(0), UInt32(0), UInt32(0))
     begin, end = dr.opaque(UInt32, 0), dr.opaque(UInt32, table.count)
     index = edit_ref(dr.arange(UInt32, table.count))
-    size, cell_evals, levels = root, 0, []
-    while size > BLOCK and dr.width(cells):
-        cells, begin, end, index, work, entries = _split(
-            table, index, cells, begin, end, size, origin_v, h, dims_v, band, slack
-        )
+    size, cell_evals, levels, kept = grid.root, 0, [], []
+    while size > BLOCK:
+        if dr.width(cells):
+            cells, begin, end, index, work, entries = _split(
+                table, index, cells, begin, end, size, origin_v, h, dims_v, band, slack
+            )
+        else:
+            cells, begin, end, index, work, entries = dr.zeros(Array3u, 0), UInt32(), UInt32(), UInt32(), 0, 0
         size //= 4
         cell_evals += work
-        levels.append({"size": size, "live": dr.width(cells), "list_entries": entries})
-    if size != BLOCK:
-        cells, begin, end = dr.zeros(Array3u, 0), dr.zeros(UInt32, 0), dr.zeros(UInt32, 0)
-    n_blocks = dr.width(cells)
-    distance, material, apron_folds, voxels = _leaf_samples(table, index, cells, begin, end, origin, h)
+        level = CellLevel(size, cells, begin, end, index)
+        if reuse is not None:
+            level, (cells, begin, end, index) = reuse.merge(level)
+        levels.append({"size": size, "live": level.count, "list_entries": entries, "split": dr.width(cells)})
+        kept.append(level)
+    leaves = kept[-1] if kept else CellLevel(BLOCK, cells, begin, end, index)
+    distance, material, apron_folds = _leaf_samples(table, index, cells, begin, end, origin, h)
+    if reuse is not None:
+        distance, material = reuse.samples(distance, material)
+    n_blocks = leaves.count
+    voxels = band_voxels(distance, n_blocks, h)
     dr.sync_thread()
     elapsed = time.perf_counter() - start_time
     lo, hi = model.extent()
     stats = EvalStats(
         ElementCount=table.count,
         BlockCount=n_blocks,
-        BlockEvalCount=int(dr.sum(end - begin)[0]) if n_blocks else 0,
+        BlockEvalCount=int(dr.sum(leaves.end - leaves.begin)[0]) if n_blocks else 0,
         VoxelCount=voxels,
         EvaluatorTime=elapsed,
         Resolution=int(round(float(np.max(hi - lo)) / h)),
         CellEvalCount=cell_evals,
         ApronRowFolds=apron_folds,
+        ReusedBlocks=n_blocks - dr.width(cells),
         levels=levels,
     )
-    field = SparseField(origin, h, dims, n_blocks, cells, distance, material, begin, end, index)
+    field = SparseField(
+        origin,
+        h,
+        dims,
+        n_blocks,
+        leaves.cells,
+        distance,
+        material,
+        leaves.begin,
+        leaves.end,
+        leaves.index,
+        tuple(kept) if keep_levels else None,
+    )
     return field, stats

@@ -27,6 +27,42 @@ SAMPLES_PER_BLOCK = SAMPLES**3
 
 
 @dataclass(frozen=True)
+class Grid:
+    """The lattice a model is sampled on: node ``n`` at ``origin + n · voxel_size``, ``dims`` nodes per axis, inside
+    one root cell of ``root`` voxels (a power of 4). Two evaluations on equal grids sample the same points."""
+
+    origin: tuple[float, float, float]
+    voxel_size: float
+    dims: tuple[int, int, int]
+    root: int
+
+    def holds(self, lo: np.ndarray, hi: np.ndarray) -> bool:
+        """Whether the box [lo, hi] (a model's bounds) lies inside the grid with the 2-voxel margin that
+        :func:`shared_scene.field.evaluator.grid_for` gives it on every side (3 nodes on the upper one), to the
+        rounding of that function's own arithmetic."""
+        origin, h = np.array(self.origin), self.voxel_size
+        low, high = origin + 2.0 * h, origin + (np.array(self.dims) - 3) * h
+        rounding = 1e-12 * (1.0 + np.abs(origin).max() + h * max(self.dims))
+        return bool(np.all(lo >= low - rounding) and np.all(hi <= high + rounding))
+
+
+@dataclass(frozen=True)
+class CellLevel:
+    """One level of the evaluator's descent: its live cells of ``size`` voxels (Array3u cell coordinates, in the
+    descent's order) and their culled edit lists (cell i's is ``index[begin[i]:end[i]]``)."""
+
+    size: int
+    cells: object  # Array3u
+    begin: object  # UInt32 per cell
+    end: object
+    index: object  # UInt32 edit references (shared_scene.field.fold.edit_ref)
+
+    @property
+    def count(self) -> int:
+        return dr.width(self.begin)
+
+
+@dataclass(frozen=True)
 class SparseField:
     origin: np.ndarray  # (3,) world position of node (0, 0, 0)
     voxel_size: float
@@ -38,6 +74,13 @@ class SparseField:
     edit_begin: object  # UInt32 per block: the block's culled edit list is edit_index[edit_begin:edit_end]
     edit_end: object
     edit_index: object  # UInt32
+    # Every level of the descent below the root, the leaves last (kept on request, for re-evaluation after an
+    # edit: shared_scene.field.incremental); None when not kept.
+    levels: tuple[CellLevel, ...] | None = None
+
+    @property
+    def grid(self) -> Grid:
+        return Grid(tuple(float(x) for x in self.origin), self.voxel_size, tuple(self.dims), root_size(self.dims))
 
     def node_position(self, node):
         """World position (Array3f) of grid nodes (Array3u): the one formula every sampler of this grid uses."""
@@ -53,6 +96,14 @@ class SparseField:
         """Stored per-sample values (numpy, storage order) rearranged as [block, z, y, x]."""
         planes = np.asarray(values).reshape(SAMPLES, self.block_count, SAMPLES, SAMPLES, *np.shape(values)[1:])
         return np.moveaxis(planes, 0, 3)
+
+
+def root_size(dims) -> int:
+    """Voxels along the side of the smallest root cell (4^L voxels, at least a block) that holds ``dims``."""
+    root = BLOCK
+    while root < max(dims):
+        root *= 4
+    return root
 
 
 def pack_material(albedo, roughness):
@@ -109,6 +160,7 @@ class EvalStats:
     ApronRowFolds: int = (
         0  # apron rows of 4 nodes folded because no block owns them (the rest are read from their owners)
     )
+    ReusedBlocks: int = 0  # leaf blocks copied from the previous field by a re-evaluation (incremental)
     ClusterCount: int | None = None  # point clusters built from this field (realtime.points; None until built)
     BrickCount: int | None = None  # 4³ bricks holding at least one point (None until built)
     levels: list[dict] = field(default_factory=list)
@@ -133,6 +185,7 @@ class EvalStats:
             "CullingEfficiency": self.CullingEfficiency,
             "CellEvalCount": self.CellEvalCount,
             "ApronRowFolds": self.ApronRowFolds,
+            "ReusedBlocks": self.ReusedBlocks,
             "ClusterCount": self.ClusterCount,
             "BrickCount": self.BrickCount,
             "Resolution": self.Resolution,
