@@ -57,12 +57,22 @@ class SequenceFrame:
 
 class ScenePoints:
     """Every model's LOD clouds for the frame being drawn, rebuilt for the models whose edits changed; those of the
-    ``animated`` models (names) from their previous build."""
+    ``animated`` models (names) from their previous build. It remembers the clouds of every instant it drew
+    (:meth:`at`), so the sequences of a tune's trials, which share the scene, build each instant once."""
 
     def __init__(self, animated=frozenset()):
         self.animated = frozenset(animated)
         self.models: dict[str, tuple] = {}  # name → (the model drawn, its ModelPoints)
         self.packed: SplatScene | None = None
+        self.instants: dict[float, tuple[SplatScene, dict[str, float]]] = {}  # t → (packed clouds, rebuild ms)
+
+    def at(self, t: float, scene: Scene) -> tuple[SplatScene, dict[str, float]]:
+        """The packed clouds of ``scene`` (the sequence's scene at ``t``) and the milliseconds each model's rebuild
+        took for that instant: measured when it was first drawn, and given again with the clouds kept since."""
+        if t not in self.instants:
+            rebuilt = self.update(scene)
+            self.instants[t] = (self.packed, rebuilt)
+        return self.instants[t]
 
     def update(self, scene: Scene) -> dict[str, float]:
         """The clouds of ``scene``'s models, rebuilt where a model differs from the one last built (an animated
@@ -91,23 +101,23 @@ def render_sequence(
     seed: int = 0,
     folder: Path = Path("."),
     stages: tuple[Stage, ...] = STAGES,
+    points: ScenePoints | None = None,
 ) -> Iterator[SequenceFrame]:
     """Frames 0 … ``frames − 1`` of ``scene``, ``runs`` independent runs each (module docstring) through ``stages``
     (:func:`.frame.driver.run_frame`, TAA the last), one :class:`SequenceFrame` at a time; an environment map is
-    read from ``folder``."""
-    points = ScenePoints(m.name for m in scene.models if m.animated)
+    read from ``folder``. ``points``: the clouds of an earlier sequence of the same scene, whose instants are not
+    built again (:meth:`ScenePoints.at`)."""
+    points = points or ScenePoints(m.name for m in scene.models if m.animated)
     states = [FrameState() for _ in range(runs)]
     sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
     for f in range(frames):
         t = f * settings.frame_dt
         now = scene.at(t)
-        rebuild = points.update(now)
+        packed, rebuild = points.at(t, now)
         medium = Medium.of(now, t) if settings.lighting and settings.fog else None
-        out = SequenceFrame(f, t, now, [], [], [], [], [], [], rebuild, points.packed.point_total)
+        out = SequenceFrame(f, t, now, [], [], [], [], [], [], rebuild, packed.point_total)
         for k, state in enumerate(states):
-            run = run_frame(
-                points.packed, now, settings, seed + k, f, medium=medium, sky=sky, state=state, stages=stages
-            )
+            run = run_frame(packed, now, settings, seed + k, f, medium=medium, sky=sky, state=state, stages=stages)
             resolved, reprojection = run.products["taa"]
             shape = run.gbuffer.shape
             out.motion.append(_motion_image(reprojection, shape))

@@ -15,7 +15,9 @@ rays and its filter), ``environment`` (the sky's light by the split sum, and the
 (the visibility brought back as images for the EXR and the scores: an output a realtime frame would not make,
 counted all the same), ``taa`` (:mod:`realtime.frame.taa`: the layers uploaded, the frame's geometry, motion vectors
 and history validation, clip and blend, the output read back) and, for a scene with animated edits, ``rebuild``
-(the changed models evaluated and their points built again, every frame). The frames run as a sequence
+(the changed models re-evaluated from their previous fields and their points built again, every frame:
+:mod:`shared_scene.field.incremental`), with ``rebuild.scratch`` beside it: the same models built from scratch at
+the same instants, in the same run. The frames run as a sequence
 (:mod:`realtime.sequence`): frame 0 (compilation) and frame 1 (TAA's first use of a history) are reported apart.
 The default scene runs in each TAA mode (geometric, clamp, variance); ``seq_lion_mouth`` opens its mouth.
 
@@ -36,6 +38,7 @@ from rich.table import Table
 FRAME_TARGET_C = 12.0  # the whole lit frame, shadows included, on 2 CPU cores
 TAA_TARGET_C = 1.0  # TAA: motion vectors, reprojection, validation, clip and blend of the radiance
 BOUNCE_TARGET_C = 2.0  # the bounce: radiance cascades, gather and filter
+REBUILD_TARGET_C = 5.0  # an animated model's rebuild a frame (seq_lion_mouth)
 
 
 def bench_scene(name: str, scene, frames: int, settings=None) -> dict:
@@ -46,12 +49,15 @@ def bench_scene(name: str, scene, frames: int, settings=None) -> dict:
 
     scene = scene.scaled(1280 / scene.camera.resolution[0])
     settings = settings or FrameSettings()
-    records = [(f.timing_ms[0], f.rebuild_ms, f.point_total) for f in render_sequence(scene, settings, frames + 2)]
-    runs = [timing for timing, _, _ in records[2:]]
+    records = [
+        (f.timing_ms[0], f.rebuild_ms, f.point_total, f.scene) for f in render_sequence(scene, settings, frames + 2)
+    ]
+    runs = [r[0] for r in records[2:]]
     medians = {k: float(np.median([r[k] for r in runs])) for k in runs[0]}
-    rebuilds = [sum(rebuild.values()) for _, rebuild, _ in records[2:]]
+    rebuilds = [sum(r[1].values()) for r in records[2:]]
     if any(rebuilds):
         medians["rebuild"] = float(np.median(rebuilds))
+        medians["rebuild.scratch"] = float(np.median([_scratch_ms(r[3], r[1]) for r in records[2:]]))
     return {
         "scene": name,
         "taa": settings.taa,
@@ -61,8 +67,25 @@ def bench_scene(name: str, scene, frames: int, settings=None) -> dict:
         "build_ms": sum(records[0][1].values()),
         "first_frame_ms": {**records[0][0], "taa": records[1][0]["taa"]},
         "median_ms": medians,
-        "frame_ms": sum(medians.values()),
+        "frame_ms": sum(v for k, v in medians.items() if k != "rebuild.scratch"),
     }
+
+
+def _scratch_ms(scene, rebuilt: dict) -> float:
+    """Milliseconds to build the models ``rebuilt`` of ``scene`` from scratch (:func:`realtime.lod.build_lods`)."""
+    import time
+
+    import drjit as dr
+
+    from realtime.lod import build_lods
+
+    dr.sync_thread()
+    start = time.perf_counter()
+    for model in scene.models:
+        if model.name in rebuilt:
+            build_lods(model)
+    dr.sync_thread()
+    return 1e3 * (time.perf_counter() - start)
 
 
 def main(argv=None) -> int:
@@ -88,7 +111,7 @@ def main(argv=None) -> int:
     for col in ("scene", "TAA", "lights", "points", "stage", "median ms", "in C", "first call ms"):
         table.add_column(col, justify="left" if col in ("scene", "stage", "TAA") else "right")
     for r in rows:
-        for stage, ms in [*r["median_ms"].items(), ("frame", r["frame_ms"])]:
+        for stage, ms in [*r["median_ms"].items(), ("frame", r["frame_ms"])]:  # the frame leaves out rebuild.scratch
             first = r["first_frame_ms"].get(stage)
             table.add_row(
                 r["scene"], r["taa"], str(len(r["lights"])), f"{r['points']:,}", stage, f"{ms:.1f}", f"{ms / c_ms:.2f}",
@@ -97,7 +120,7 @@ def main(argv=None) -> int:
     Console(width=160).print(table)
     print(
         f"targets: the whole lit frame, shadows included, <= {FRAME_TARGET_C:g} C; TAA <= {TAA_TARGET_C:g} C; "
-        f"the bounce <= {BOUNCE_TARGET_C:g} C"
+        f"the bounce <= {BOUNCE_TARGET_C:g} C; seq_lion_mouth's rebuild <= {REBUILD_TARGET_C:g} C"
     )
     if args.json:
         args.json.write_text(
@@ -107,6 +130,7 @@ def main(argv=None) -> int:
                     "target_c": FRAME_TARGET_C,
                     "taa_target_c": TAA_TARGET_C,
                     "bounce_target_c": BOUNCE_TARGET_C,
+                    "rebuild_target_c": REBUILD_TARGET_C,
                     "scenes": rows,
                 },
                 indent=1,

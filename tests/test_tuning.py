@@ -299,3 +299,36 @@ def test_a_tune_that_cannot_run_is_refused_naming_the_field(tmp_path, args, fiel
         TuneJob(budget_ms=10.0, **own.get(args[0], {"objective": "radiant"}))
     if args[0] == "--objective":
         assert "modelled, radiance" in r.output  # the values it takes
+
+
+def test_trials_of_one_problem_share_its_points_and_score_as_if_built_anew(monkeypatch):
+    """The second trial of a problem builds no points (its instants were drawn by the first) and scores bit for bit
+    as a trial whose points are built anew; the rebuild a frame costs is in its ``ms`` (frame 0's, the scene's
+    loading, is not)."""
+    import realtime.lod
+    from comparisons.modelled import ModelledReference
+    from tuning import objective
+
+    scene = builtin.get("tiny").scaled(0.05)
+    w, h = scene.camera.resolution
+    grey = np.full((2, h, w, 3), 0.2)  # HDR-FLIP needs a reference with a range of exposures: not black
+    problem = Problem(scene, grey, grey * 1e-3, ModelledReference((), (), grey, grey * 1e-3), 2, 1)
+    settings = FrameSettings(ao_rays=1)
+    builds = []
+    build_lods = realtime.lod.build_lods
+    monkeypatch.setattr("realtime.sequence.build_lods", lambda *a, **k: builds.append(1) or build_lods(*a, **k))
+    objective._POINTS.clear()
+    first = objective.evaluate(problem, settings)
+    built = len(builds)
+    second = objective.evaluate(problem, settings)
+    assert built == len(problem.scene.models) and len(builds) == built
+    objective._POINTS.clear()
+    fresh = objective.evaluate(problem, settings)
+    assert {k: v for k, v in second.items() if k != "ms"} == {k: v for k, v in fresh.items() if k != "ms"}
+    assert first["relmse"] == second["relmse"]
+
+    update = objective.ScenePoints.update
+    monkeypatch.setattr(objective.ScenePoints, "update", lambda self, scene: {**update(self, scene), "moved": 5e3})
+    objective._POINTS.clear()
+    slow = objective.evaluate(problem, settings)  # each frame's clouds "rebuilt" in 5 s
+    assert slow["ms"] >= 5e3 > fresh["ms"]

@@ -15,11 +15,15 @@ drops instead of being scored against less. :func:`evaluate` renders ``runs`` ru
 - ``bias2`` and ``noise``: the MSE's parts over the runs (:func:`comparisons.temporal.convergence`), averaged;
   ``bias2_modelled``: the squared bias against the modelled reference;
 - ``ghosting`` (in the disocclusion trails) and ``flicker``, from :func:`comparisons.temporal.temporal_scores`;
-- ``ms``: the median over the frames after the warm-up (every run) of the frame's stage milliseconds summed,
-  measured in the process that rendered it, whose ``host`` is recorded with it.
+- ``ms``: the median over the frames after the warm-up (every run) of the frame's stage milliseconds summed, and
+  of the rebuild of the models that moved since the frame before (an animated model re-evaluated and its points
+  built again: a frame's cost), measured in the process that rendered it, whose ``host`` is recorded with it.
 
 The same problem and settings give the same errors bit for bit (every random choice is seeded); ``ms`` is a
-measurement.
+measurement. No setting changes the points (:func:`realtime.lod.build_lods` takes none), so the trials of one
+problem in one process share them: each instant's clouds are built by the first trial that draws it, with the
+rebuild milliseconds it measured, and the later trials draw them again (:class:`realtime.sequence.ScenePoints`,
+:data:`HELD_PROBLEMS` problems held at once), as they reuse the compiled kernels.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import functools
 import hashlib
 import json
 import platform
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -38,6 +43,7 @@ from comparisons.modelled import ModelledReference, light_layers, over_frames, u
 from comparisons.recorded import SequenceRecorder
 from realtime import FrameSettings, render_sequence
 from realtime.frame import frame_layers
+from realtime.sequence import ScenePoints
 from shared_scene.scene import Scene
 
 if TYPE_CHECKING:
@@ -99,13 +105,30 @@ METRICS = ("relmse", "relmse_modelled", "flip", "bias2", "bias2_modelled", "nois
 OBJECTIVES = {"modelled": "relmse_modelled", "radiance": "relmse"}  # a tune's objective → the metric it minimises
 
 
+HELD_PROBLEMS = 2  # problems whose points a process keeps for its next trials
+_POINTS: OrderedDict[str, ScenePoints] = OrderedDict()  # Problem.digest → the clouds its trials drew
+
+
+def problem_points(problem: Problem) -> ScenePoints:
+    """The clouds this process's trials of ``problem`` drew (module docstring); the least recently used problem's
+    are let go beyond :data:`HELD_PROBLEMS`."""
+    if problem.digest not in _POINTS:
+        _POINTS[problem.digest] = ScenePoints(m.name for m in problem.scene.models if m.animated)
+        while len(_POINTS) > HELD_PROBLEMS:
+            _POINTS.popitem(last=False)
+    _POINTS.move_to_end(problem.digest)
+    return _POINTS[problem.digest]
+
+
 def evaluate(problem: Problem, settings: FrameSettings) -> dict:
     """The trial's scores and time (module docstring) as plain floats, with ``host``."""
     recorder, ms = SequenceRecorder(), []
-    for frame in render_sequence(problem.scene, settings, problem.frames, problem.runs, problem.seed):
+    points = problem_points(problem)
+    for frame in render_sequence(problem.scene, settings, problem.frames, problem.runs, problem.seed, points=points):
         recorder.add(frame)
         if frame.index >= problem.warmup:
-            ms.extend(sum(t.values()) for t in frame.timing_ms)
+            rebuild = sum(frame.rebuild_ms.values()) if frame.index else 0.0  # frame 0's is the scene's loading
+            ms.extend(sum(t.values()) + rebuild for t in frame.timing_ms)
     recorded = recorder.finish()
     runs = recorded.resolved
     scores = recorded.scores(problem.reference, problem.variance, modelled=problem.modelled)
