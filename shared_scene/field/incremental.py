@@ -97,11 +97,13 @@ class Reuse:
         same = dr.zeros(Bool, level.count)
         if level.count and old.count:
             at = _block_lookup(old.cells)(level.cells)
-            same, names_changed = _same_lists(level, old, at, at != NO_BLOCK, self.changed)
+            same, last = _same_lists(level, old, at, at != NO_BLOCK, self.changed)
+            names_changed = last != 0
             if level.size == BLOCK:
-                same &= ~names_changed | self._inert_changes(level, same & names_changed)
+                same &= ~names_changed | self._inert_changes(level, same & names_changed, last)
             else:
                 same &= ~names_changed
+            dr.eval(same)  # read twice below: its loops run once
             dr.scatter(copied, True, at, same)
         kept = dr.compress(copied)
         self.copied_above = dr.gather(Array3u, old.cells, kept)
@@ -109,11 +111,11 @@ class Reuse:
         merged, self.sources = _union(self.root, old, kept, new)
         return merged, (new.cells, new.begin, new.end, new.index)
 
-    def _inert_changes(self, level: CellLevel, active):
-        """Per leaf of ``level`` (where ``active``): every changed edit its list names is inert, in both versions,
-        on each octant of the leaf's sample box (the culling's test, :func:`.evaluator._cull_step`, at the octants'
-        centres and half-diagonal ``√3 h``). Inert steps leave the fold's value and material unchanged at every
-        sample, so the leaf's samples are the previous ones."""
+    def _inert_changes(self, level: CellLevel, active, last):
+        """Per leaf of ``level`` (where ``active``): every changed edit its list names (the last one ends at entry
+        ``last``) is inert, in both versions, on each octant of the leaf's sample box (the culling's test,
+        :func:`.evaluator._cull_step`, at the octants' centres and half-diagonal ``√3 h``). Inert steps leave the
+        fold's value and material unchanged at every sample, so the leaf's samples are the previous ones."""
         h = self.field.voxel_size
         origin = Array3f(*(dr.opaque(Float, float(x)) for x in self.field.origin))
         corner = Array3f(level.cells * BLOCK)
@@ -131,7 +133,7 @@ class Reuse:
 
         n = level.count
         state = (UInt32(level.begin), tuple(dr.full(Float, dr.inf, n) for _ in OCTANTS), Bool(active))
-        _, _, inert = dr.while_loop(state, lambda i, acc, inert: inert & (i < level.end), body)
+        _, _, inert = dr.while_loop(state, lambda i, acc, inert: inert & (i < last), body)
         return inert
 
     def samples(self, distance, material) -> tuple:
@@ -146,21 +148,21 @@ class Reuse:
 
 def _same_lists(level: CellLevel, old: CellLevel, at, active, changed):
     """Per cell of ``level`` (where ``active``): (its list equals, entry for entry, that of cell ``at`` of ``old``;
-    it names a changed edit)."""
+    the end of its last entry that names a changed edit, 0 for none)."""
     begin, end = level.begin, level.end
     old_begin, old_end = dr.gather(UInt32, old.begin, at, active), dr.gather(UInt32, old.end, at, active)
     n = end - begin
     same = active & (n == old_end - old_begin)
 
-    def body(i, same, names):
+    def body(i, same, last):
         ref = dr.gather(UInt32, level.index, begin + i, same)
         same &= ref == dr.gather(UInt32, old.index, old_begin + i, same)
-        names |= same & (dr.gather(UInt32, changed, ref & ((1 << EDIT_BITS) - 1), same) != 0)
-        return i + 1, same, names
+        names = same & (dr.gather(UInt32, changed, ref & ((1 << EDIT_BITS) - 1), same) != 0)
+        return i + 1, same, dr.select(names, begin + i + 1, last)
 
-    state = (dr.zeros(UInt32, dr.width(n)), same, dr.zeros(Bool, dr.width(n)))
-    _, same, names = dr.while_loop(state, lambda i, same, names: same & (i < n), body)
-    return same, names
+    state = (dr.zeros(UInt32, dr.width(n)), same, dr.zeros(UInt32, dr.width(n)))
+    _, same, last = dr.while_loop(state, lambda i, same, last: same & (i < n), body)
+    return same, last
 
 
 def _assemble(size: int, parts) -> CellLevel:
