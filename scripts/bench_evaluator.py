@@ -5,6 +5,14 @@ compilation, the second does not, and ``CompileTime`` is their difference. ``Pea
 peak resident set. Brute force folds the whole edit list at ``--brute-samples`` random grid nodes; its time for
 the dense grid is extrapolated from those (``BruteForceTime``, flagged ``BruteForceExtrapolated``).
 
+The fold's roofline: a dense fold of the whole list, batched as the leaves batch theirs (8 nodes of a 1×4×2 slab
+per lane: :func:`shared_scene.field.fold.fold_points`), at ``--brute-samples`` random slabs gives its seconds per
+(sample, edit) on this machine, in the same process (``DenseFoldPairTime``). ``FoldWork`` counts the (sample,
+edit) pairs the leaves fold (each block's list over its 64 owned nodes and over the 4 nodes of each apron row no
+neighbour owns), so ``RooflineTime`` = FoldWork × that rate is what the evaluator would take were its leaves
+folded at the dense rate and its descent free, and ``RooflineRatio`` = EvaluatorTime / RooflineTime its distance
+to that floor (the descent, the layout and the launches are the rest).
+
     python scripts/bench_evaluator.py [--resolution 900] [--json PATH]
 """
 
@@ -60,8 +68,46 @@ def load_model(name: str):
     raise KeyError(name)
 
 
+def fold_work(field) -> int:
+    """(sample, edit) pairs the leaves fold: each block's list length × (64 owned nodes + 4 per apron row whose
+    neighbour block is absent)."""
+    from shared_scene.field.evaluator import APRON_ROWS
+
+    blocks = np.stack([c.numpy() for c in field.block], -1).astype(np.int64).reshape(-1, 3)
+    lengths = (field.edit_end.numpy() - field.edit_begin.numpy()).astype(np.int64)
+    present = {tuple(b) for b in blocks}
+    offsets = APRON_ROWS[:, 2].astype(np.int64)
+    missing = np.array([sum(tuple(b + o) not in present for o in offsets) for b in blocks], dtype=np.int64)
+    return int(np.sum(lengths * (64 + 4 * missing)))
+
+
+def dense_pair_time(model, field, samples: int) -> float:
+    """Seconds per (sample, edit) of the whole list folded at ``samples`` nodes, 8 per lane in 1×4×2 slabs at random
+    places (the best of two)."""
+    import drjit as dr
+
+    from shared_scene.backend import array_module
+    from shared_scene.field import EditTable, fold_points
+
+    table = EditTable.of(model.edits)
+    rng = np.random.default_rng(1)
+    lanes = samples // 8
+    corner = np.stack([rng.integers(0, max(n - 4, 1), lanes) for n in field.dims], -1).astype(np.uint32)
+    _m = array_module()
+    base = _m.Array3u(*(_m.UInt32(np.ascontiguousarray(corner[:, i])) for i in range(3)))
+    points = tuple(field.node_position(base + _m.Array3u(0, y, z)) for z in range(2) for y in range(4))
+    best = float("inf")
+    for _ in range(2):
+        dr.sync_thread()
+        start = time.perf_counter()
+        dr.eval([s.distance for s in fold_points(table, points)])
+        dr.sync_thread()
+        best = min(best, time.perf_counter() - start)
+    return best / (8 * lanes * max(table.count, 1))
+
+
 def brute_force_time(model, field, samples: int) -> float:
-    """Seconds to fold the whole list at every node of the dense grid, extrapolated from ``samples`` nodes."""
+    """Seconds to fold the whole list at ``samples`` random nodes of the dense grid (the best of two)."""
     import drjit as dr
 
     from shared_scene.backend import array_module
@@ -79,7 +125,7 @@ def brute_force_time(model, field, samples: int) -> float:
         dr.eval(fold(table, p).distance)
         dr.sync_thread()
         best = min(best, time.perf_counter() - start)
-    return best * float(np.prod(field.dims, dtype=np.float64)) / samples
+    return best
 
 
 def run_one(name: str, resolution: int, brute_samples: int, queue) -> None:
@@ -92,7 +138,10 @@ def run_one(name: str, resolution: int, brute_samples: int, queue) -> None:
     first, cold = evaluate(model, resolution)
     del first  # the warm run reuses its memory, so the peak is that of one evaluation
     field, warm = evaluate(model, resolution)
-    brute = brute_force_time(model, field, brute_samples)
+    sampled = brute_force_time(model, field, brute_samples)
+    brute = sampled * float(np.prod(field.dims, dtype=np.float64)) / brute_samples
+    per_pair = dense_pair_time(model, field, brute_samples)
+    work = fold_work(field)
     dr.sync_thread()
     row = {"Model": name, **warm.row()}
     row.update(
@@ -102,6 +151,10 @@ def run_one(name: str, resolution: int, brute_samples: int, queue) -> None:
         BruteForceExtrapolated=True,
         BruteForceSamples=brute_samples,
         BruteForceSpeedup=brute / warm.EvaluatorTime,
+        DenseFoldPairTime=per_pair,
+        FoldWork=work,
+        RooflineTime=work * per_pair,
+        RooflineRatio=warm.EvaluatorTime / max(work * per_pair, 1e-12),
         PeakMemoryBytes=resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
         Backend=dr.backend_v(field.distance).name,
     )
@@ -180,6 +233,9 @@ def main(argv=None) -> int:
         ("CompileTime", "{:.2f} s"),
         ("BruteForceTime", "{:.3g} s*"),
         ("BruteForceSpeedup", "{:.0f}x"),
+        ("DenseFoldPairTime", "{:.3g} s"),
+        ("RooflineTime", "{:.3g} s"),
+        ("RooflineRatio", "{:.2f}x"),
         ("PeakMemoryBytes", "{:,}"),
         ("FidgetTime512", "{:.3g} s"),
     )
