@@ -2,7 +2,8 @@
 
 - The camera must not sit on a face of the fog box: the medium its rays start in would be ambiguous, and rays
   leaving the face would never cross it.
-- An environment map must exist and be a readable EXR.
+- An environment map must exist and be a readable EXR with R, G and B (:func:`shared_scene.io.environment_map_problem`,
+  the test a scene file's loading makes).
 - Fog everywhere (no bounds) may not meet an environment that emits and a light together: Mitsuba's ``volpath``
   then under-weights the environment's light by about the chance of picking it among the emitters (measured with
   a sun and a constant sky: the in-scattered light of both is 0.066 against 0.102 for the sum of each alone; with
@@ -21,10 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from shared_scene.errors import Issue, SceneError
+from shared_scene.io import environment_map_problem
 from shared_scene.scene import Box, Scene
 
 INSIDE, OUTSIDE, ON_FACE = "inside", "outside", "on a face"
-EXR_MAGIC = b"\x76\x2f\x31\x01"
 
 
 def box_side(box: Box, p) -> str:
@@ -46,11 +47,6 @@ def camera_fog_side(scene: Scene) -> str:
     return box_side(scene.fog.bounds, scene.camera.position)
 
 
-def _magic(path: Path) -> bytes:
-    with path.open("rb") as f:
-        return f.read(4)
-
-
 def unsupported(scene: Scene, folder: Path) -> list[Issue]:
     """Every combination of ``scene`` the ground truth would render wrongly (module docstring), as field issues."""
     issues = []
@@ -61,8 +57,8 @@ def unsupported(scene: Scene, folder: Path) -> list[Issue]:
         path = folder / getattr(env, env.sidecar)
         if not path.is_file():
             issues.append(Issue("environment.path", f"no such file: {path}"))
-        elif _magic(path) != EXR_MAGIC:
-            issues.append(Issue("environment.path", f"{path} is not an OpenEXR file"))
+        elif (problem := environment_map_problem(path)) is not None:
+            issues.append(Issue("environment.path", f"{path}: {problem}"))
     if scene.fog is not None and scene.fog.bounds is None and scene.lights and env.emits:
         issues.append(
             Issue(

@@ -1,7 +1,11 @@
-"""Image output: sRGB PNG previews of linear images, written atomically."""
+"""Image output: sRGB PNG previews of linear images, written atomically; EXR files written and read back."""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import sys
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -86,11 +90,42 @@ def write_exr(path: Path, channels: dict[str, np.ndarray], comment: str = "") ->
 
 
 def read_exr(path: Path) -> dict[str, np.ndarray]:
-    """The planes of an EXR file by channel name (the inverse of :func:`write_exr`)."""
+    """The planes of an EXR file by channel name (the inverse of :func:`write_exr`); a :class:`ClaybenchError` for
+    a damaged file, with what the OpenEXR library prints of it kept off the terminal."""
     import OpenEXR
 
     try:
-        with OpenEXR.File(str(path), separate_channels=True) as f:
+        with _library_stderr_hidden(), OpenEXR.File(str(path), separate_channels=True) as f:
             return {name: np.array(ch.pixels) for name, ch in f.channels().items()}
     except Exception as exc:  # OpenEXR reports damage as several exception types
         raise ClaybenchError(f"{path}: not a readable OpenEXR file ({exc})") from None
+
+
+def exr_size(path: Path) -> tuple[int, int, list[str]]:
+    """(width, height, channel names) from an EXR file's header alone; a :class:`ClaybenchError` where it has none."""
+    import OpenEXR
+
+    try:
+        with _library_stderr_hidden(), OpenEXR.File(str(path), header_only=True) as f:
+            header = f.header()
+            lo, hi = header["dataWindow"]
+            return int(hi[0] - lo[0] + 1), int(hi[1] - lo[1] + 1), [c.name for c in header["channels"]]
+    except Exception as exc:
+        raise ClaybenchError(f"{path}: not a readable OpenEXR file ({exc})") from None
+
+
+@contextlib.contextmanager
+def _library_stderr_hidden():
+    """File descriptor 2 sent to a temporary file for the block: the OpenEXR library prints warnings of its own
+    about damaged files, which the error raised for them already says."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with tempfile.TemporaryFile() as sink:
+            os.dup2(sink.fileno(), 2)
+            try:
+                yield
+            finally:
+                os.dup2(saved, 2)
+    finally:
+        os.close(saved)

@@ -15,8 +15,9 @@ from pathlib import Path
 
 from pydantic import TypeAdapter, ValidationError
 
-from .errors import Issue, SceneError, from_validation_error
+from .errors import ClaybenchError, Issue, SceneError, from_validation_error
 from .files import atomic_write, check_targets, parse_json
+from .imageio import exr_size, read_exr
 from .packing import EditColumns
 from .primitives import Edit, relative_path
 from .scene import MAX_EDITS_PER_MODEL, Scene
@@ -105,7 +106,30 @@ def load(path: str | os.PathLike) -> Scene:
             raise SceneError(file, [Issue(field, "must stay inside the scene file's folder")])
         if not target.is_file():
             raise SceneError(file, [Issue(field, f"environment map {path!r} not found")])
+        problem = environment_map_problem(target)
+        if problem is not None:
+            raise SceneError(file, [Issue(field, f"environment map {path!r}: {problem}")])
     return scene
+
+
+MAX_ENVIRONMENT_TEXELS = 1 << 26  # 8192 × 8192: 768 MiB of float32 RGB
+
+
+def environment_map_problem(path: Path) -> str | None:
+    """Why the EXR file at ``path`` is no environment map (unreadable, damaged, without R, G and B, or above
+    :data:`MAX_ENVIRONMENT_TEXELS`, read from the header before any pixel), or None: its pixels are all read, so a
+    truncated file is found here and not inside a renderer."""
+    try:
+        w, h, channels = exr_size(path)
+        missing = [c for c in "RGB" if c not in channels]
+        if missing:
+            return f"has no {', '.join(missing)} channel"
+        if w * h > MAX_ENVIRONMENT_TEXELS:
+            return f"{w}×{h} texels, more than the {MAX_ENVIRONMENT_TEXELS:,} an environment map may have"
+        read_exr(path)
+    except ClaybenchError:
+        return "not a readable OpenEXR file (damaged or truncated)"
+    return None
 
 
 def to_json(scene: Scene) -> str:

@@ -12,6 +12,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
@@ -317,3 +318,26 @@ def test_every_mutated_scene_is_valid_or_a_named_error(tmp_path, doc):
         assert str(path) in str(exc)
         return
     assert isinstance(scene, Scene)
+
+
+def test_a_damaged_environment_map_is_named_at_its_field(tmp_path, baseline_mib):
+    """A truncated or 4-byte environment map passed ``validate`` and failed inside Mitsuba; now every command that
+    loads the scene names ``environment.path`` in one sentence (the OpenEXR library's own warnings kept off the
+    terminal)."""
+    from shared_scene.imageio import write_exr
+    from shared_scene.lights import EnvironmentMap
+
+    scene = builtin.get("tiny").model_copy(update={"environment": EnvironmentMap(path="sky.exr")})
+    path = tmp_path / "scene.json"
+    save(scene, path)
+    sky = np.random.default_rng(0).random((32, 64, 3)).astype(np.float32)
+    write_exr(tmp_path / "sky.exr", {c: sky[..., i] for i, c in enumerate("RGB")})
+    code, err, _ = claybench("validate", path)
+    assert code == 0, err
+    data = (tmp_path / "sky.exr").read_bytes()
+    for damaged in (data[: len(data) // 2], data[:4]):
+        (tmp_path / "sky.exr").write_bytes(damaged)
+        err = refused(("validate", path), "environment.path", baseline_mib)
+        assert str(path) in err and "not a readable OpenEXR file" in err and len(err.strip().splitlines()) == 1
+    write_exr(tmp_path / "sky.exr", {"Y": sky[..., 0]})
+    assert "has no R, G, B channel" in refused(("validate", path), "environment.path", baseline_mib)

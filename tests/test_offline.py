@@ -382,7 +382,7 @@ def test_unsupported_combinations_are_named_before_rendering(tmp_path):
     envmap = slab.model_copy(update={"environment": EnvironmentMap(path="sky.exr")})
     assert "no such file" in unsupported(envmap, tmp_path)[0].message
     (tmp_path / "sky.exr").write_bytes(b"not an exr")
-    assert "not an OpenEXR file" in unsupported(envmap, tmp_path)[0].message
+    assert "not a readable OpenEXR file" in unsupported(envmap, tmp_path)[0].message
     inside = slab.model_copy(update={"fog": Fog(bounds=Box(min=(-5, -5, -5), max=(5, 5, 5)))})
     assert unsupported(slab, tmp_path) == [] and unsupported(inside, tmp_path) == []
     sun = (Sun(direction=(0, -1, 0)),)
