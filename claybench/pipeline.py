@@ -29,6 +29,7 @@ from offline.support import require_supported
 from realtime import Frames, build_points, render_frames
 from realtime.io import outputs as frame_outputs
 from realtime.io import write_frames
+from realtime.memory import frame_bytes
 from realtime.points import build
 from realtime.splat import SplatScene
 from shared_scene import Scene
@@ -62,13 +63,23 @@ def _progress(listen: Listener):
     return lambda task, done, total: listen(Progressed(task, done, total))
 
 
-def scene_points(scene: Scene, listen: Listener = ignore, memory_limit: int | None = None) -> SplatScene:
-    """Every model's LOD point clouds, packed for the splatter; refused first when their estimated memory exceeds
-    ``memory_limit`` (default: the memory available)."""
+def require_drawing_memory(scene: Scene, pixel_bytes: int, memory_limit: int | None, what: str) -> None:
+    """Refused (:func:`shared_scene.field.sizing.require_memory`, the estimate in its message) when the point clouds
+    of ``scene``'s models (their band blocks at the models' resolutions, estimated from coarse evaluations) and
+    ``pixel_bytes`` of drawing (:mod:`realtime.memory`) exceed ``memory_limit`` (default: the memory available)."""
     blocks = sum(estimated_blocks(m, round(m.sampled_resolution())) for m in scene.models)
-    require_memory(
-        "building the point clouds", blocks * POINTS_BYTES_PER_BLOCK, memory_limit, "lower the models' resolution"
-    )
+    advice = "lower the models' resolution" + (" or the camera's (--scale)" if pixel_bytes else "")
+    require_memory(what, blocks * POINTS_BYTES_PER_BLOCK + pixel_bytes, memory_limit, advice)
+
+
+def scene_points(
+    scene: Scene, listen: Listener = ignore, memory_limit: int | None = None, pixel_bytes: int = 0
+) -> SplatScene:
+    """Every model's LOD point clouds, packed for the splatter; refused first when their estimated memory and
+    ``pixel_bytes`` of drawing exceed ``memory_limit`` (default: the memory available)."""
+    w, h = scene.camera.resolution
+    what = f"building the point clouds and drawing {w}x{h}" if pixel_bytes else "building the point clouds"
+    require_drawing_memory(scene, pixel_bytes, memory_limit, what)
     listen(Progressed("building points", 0, 1))
     start = time.perf_counter()
     models = build_points(scene)
@@ -87,7 +98,9 @@ def realtime_frames(
     check_targets(job.targets(frame_outputs(frame.runs)), job.overwrite)
     settings = frame.settings
     if points is None:
-        points = scene_points(scene.at(frame.frame * settings.frame_dt), job.listen, job.limits.memory_bytes)
+        w, h = scene.camera.resolution
+        drawing = frame_bytes(w * h, frame.runs)
+        points = scene_points(scene.at(frame.frame * settings.frame_dt), job.listen, job.limits.memory_bytes, drawing)
     start = time.perf_counter()
     render_frames(scene, settings, 1, frame.seed, frame.frame, points, job.folder)
     first = time.perf_counter() - start

@@ -23,17 +23,17 @@ from comparisons.recorded import RecordedSequence, SequenceRecorder
 from comparisons.temporal import NO_DISOCCLUSION, TemporalScores
 from comparisons.temporal_report import REPORT, plot_over_frames, write_sequence_report
 from offline.support import require_supported
+from realtime.memory import sequence_bytes
 from realtime.sequence import render_sequence
 from realtime.sequence_io import FORMAT, META, PREVIEW, frame_record, outputs, preview_image, sequence_meta, write_frame
 from shared_scene import ClaybenchError, Scene
-from shared_scene.field.sizing import require_memory
 from shared_scene.files import atomic_write, check_targets, write_document
 from shared_scene.identity import identity_over_time
 from shared_scene.video import write_mp4
 
 from .events import Progressed, Section, SequenceScored, Wrote
 from .jobs import Job, SequenceJob, TruthJob
-from .pipeline import frame_references
+from .pipeline import frame_references, require_drawing_memory
 
 SCORES = "sequence_scores.json"
 PLOTS = {"mse": "error_over_frames.png", "flicker": "flicker_over_frames.png", "ghosting": "ghosting_over_frames.png"}
@@ -56,14 +56,16 @@ def sequence(scene: Scene, job: Job, own: SequenceJob) -> dict[str, TemporalScor
     check_targets(sequence_targets(out_dir, own), job.overwrite)
     view = scene.scaled(own.view_scale)
     settings = own.settings
+    w, h = view.camera.resolution
+    drawing = sequence_bytes(w * h, own.frames, own.runs)
     if reference is not None:
         if not settings.lighting:
             raise ClaybenchError("FrameSettings.lighting: the scores need the lit radiance; it is off")
-        w, h = view.camera.resolution
-        held = len(modes) * (2 * own.runs + 1) * own.frames * w * h * 3 * 4  # TAA output and frames alone, float32
-        require_memory("scoring the sequence", held, job.limits.memory_bytes, "fewer frames, runs or modes, or --scale")
+        drawing += len(modes) * (2 * own.runs + 1) * own.frames * w * h * 3 * 4  # each mode's images, scored at the end
         require_supported(scene.at(reference.time), job.folder, job.source)
         settings = scored_against(settings, reference)
+    what = f"the sequence of {own.frames} frames x {own.runs} runs at {w}x{h}"
+    require_drawing_memory(view.at(0.0), drawing, job.limits.memory_bytes, what)
     kept = {}
     for mode in modes:
         job.listen(Section(f"sequence: {own.frames} frames x {own.runs} runs, TAA {mode}"))

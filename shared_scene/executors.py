@@ -68,7 +68,9 @@ class DaskExecutor:
     """Jobs on a Dask cluster: ``address`` ``tcp://HOST:PORT`` of a running scheduler, or ``"local"`` for a
     ``LocalCluster`` of ``local_workers`` single-threaded worker processes."""
 
-    def __init__(self, address: str, local_workers: int = 2):
+    LOCAL_WORKERS = 2
+
+    def __init__(self, address: str, local_workers: int = LOCAL_WORKERS):
         from dask.distributed import Client, LocalCluster
 
         self.address = address

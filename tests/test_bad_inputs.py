@@ -180,6 +180,31 @@ def test_oversized_requests_are_refused(tmp_path, baseline_mib, monkeypatch):
     assert not (tmp_path / "f").exists()
 
 
+def test_memory_per_pixel_is_refused_before_allocating(tmp_path, baseline_mib):
+    """``frame`` on the largest camera the format allows (8192²: it grew past 7.5 GB before anything refused it) is
+    refused with its estimate before any pixel is allocated, the peak staying near a valid run's; ``sequence`` and
+    ``tune`` count their runs, frames and problem."""
+    from realtime.memory import frame_bytes, sequence_bytes
+
+    huge = builtin.get("tiny")
+    huge = huge.model_copy(update={"camera": huge.camera.model_copy(update={"resolution": (8192, 8192)})})
+    save(huge, tmp_path / "huge.json")
+    estimate = frame_bytes(8192 * 8192) / 2**30
+    limit = ("--memory-limit", round(estimate / 2, 1))  # this machine's memory may exceed the estimate: ask for less
+    err = refused(("frame", tmp_path / "huge.json", *limit, "--out", tmp_path / "f"), "8192x8192", baseline_mib, 400)
+    assert f"needs about {estimate:.1f} GiB" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "f").exists()
+    w, h = (round(0.25 * n) for n in builtin.get("seq_static").camera.resolution)
+    per_run = sequence_bytes(w * h, 16, 4) - sequence_bytes(w * h, 16, 3)
+    assert per_run > w * h * 300  # the runs are counted
+    small = ("--memory-limit", 0.01)
+    args = ("sequence", "seq_static", "--frames", 16, "--runs", 4, "--scale", 0.25, *small, "--out", tmp_path / "s")
+    assert "the sequence of 16 frames x 4 runs" in refused(args, "needs about", baseline_mib, 400)
+    args = ("tune", "default", "--budget-ms", 10, *small, "--out", tmp_path / "t")
+    assert "the tune's trials" in refused(args, "needs about", baseline_mib, 400)
+    assert not (tmp_path / "s").exists() and not (tmp_path / "t").exists()
+
+
 def test_a_damaged_gbuffer_is_named(tmp_path, baseline_mib):
     code, err, _ = claybench("frame", "tiny", "--scale", 0.1, "--out", tmp_path / "rt")
     assert code == 0, err
