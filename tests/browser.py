@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -10,16 +11,33 @@ from pathlib import Path
 import pytest
 
 CHROMIUM = next((p for p in (shutil.which(n) for n in ("chromium", "chromium-browser", "google-chrome")) if p), None)
-NEEDS_CHROMIUM = pytest.mark.skipif(
-    CHROMIUM is None, reason="no Chromium here (.ci/run installs Debian's chromium package)"
-)
+UNDER_CI = bool(os.environ.get("CI"))
+
+
+def chromium() -> str:
+    """Chromium's path. Where there is none, a failure under CI (``.ci/run`` installs it, so its absence is a broken
+    install, not a pass) and a skip elsewhere."""
+    if CHROMIUM is None:
+        (pytest.fail if UNDER_CI else pytest.skip)("no Chromium here (.ci/run installs Debian's chromium package)")
+    return CHROMIUM
+
+
+def playwright():
+    """Playwright's ``sync_playwright``, as :func:`chromium` finds Chromium: a failure under CI where it is missing."""
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        (pytest.fail if UNDER_CI else pytest.skip)("no playwright here (a test dependency: pip install -e .[test])")
+    return sync_playwright
+
+
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars", "--virtual-time-budget=20000"]
 
 
 def page_health(page: Path) -> tuple[dict, str, str]:
     """(the body's data-* attributes, the DOM, Chromium's log) of ``page`` once its script has run."""
     dom = subprocess.run(
-        [CHROMIUM, *FLAGS, "--enable-logging=stderr", "--v=0", "--dump-dom", Path(page).resolve().as_uri()],
+        [chromium(), *FLAGS, "--enable-logging=stderr", "--v=0", "--dump-dom", Path(page).resolve().as_uri()],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert dom.returncode == 0, dom.stderr[-2000:]

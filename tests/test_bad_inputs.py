@@ -38,10 +38,16 @@ sys.exit(code)
 """
 
 
-def claybench(*args) -> tuple[int, str, int]:
-    """(exit code, stderr without the PEAK line, peak memory in MiB) of ``claybench ARGS`` in a fresh process."""
+# Root passes every permission check through CAP_DAC_OVERRIDE; without it (and CAP_DAC_READ_SEARCH) in its
+# bounding set, a process run as root meets the file modes as any user does.
+AS_A_USER = ["setpriv", "--bounding-set", "-dac_override,-dac_read_search"] if os.geteuid() == 0 else []
+
+
+def claybench(*args, prefix=()) -> tuple[int, str, int]:
+    """(exit code, stderr without the PEAK line, peak memory in MiB) of ``claybench ARGS`` in a fresh process, run
+    through ``prefix`` (a command that starts it)."""
     run = subprocess.run(
-        [sys.executable, "-c", RUN, *map(str, args)], capture_output=True, text=True, cwd=ROOT, timeout=600
+        [*prefix, sys.executable, "-c", RUN, *map(str, args)], capture_output=True, text=True, cwd=ROOT, timeout=600
     )
     lines = run.stderr.rstrip().splitlines()
     peak = int(lines[-1].split()[1]) // 1024 if lines and lines[-1].startswith("PEAK") else -1
@@ -63,8 +69,8 @@ def head(tmp_path_factory) -> Path:
     return folder
 
 
-def refused(args, named: str, baseline: int, extra_mib: int = 150):
-    code, err, peak = claybench(*args)
+def refused(args, named: str, baseline: int, extra_mib: int = 150, prefix=()):
+    code, err, peak = claybench(*args, prefix=prefix)
     assert code == 2, err
     assert "Traceback" not in err and named in err, err
     assert peak < baseline + extra_mib, f"peak {peak} MiB against {baseline} MiB for a valid file"
@@ -154,16 +160,21 @@ def test_outputs_that_cannot_be_written_are_refused_before_any_work(tmp_path, ba
         check_targets([tmp_path / "x\0y" / "frame.json"], overwrite=False)
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders: the refusal cannot be seen")
 def test_a_read_only_output_folder_is_refused_before_any_work(tmp_path, baseline_mib):
+    """Run as root (as here), the command runs without the capability that overrides file modes (:data:`AS_A_USER`),
+    so the folder's mode is what refuses it; the same command with the capability writes there."""
     locked = tmp_path / "locked"
     locked.mkdir()
     locked.chmod(0o555)
     try:
-        refused(("frame", "tiny", "--out", locked / "frame"), "not writable", baseline_mib, extra_mib=400)
+        args = ("frame", "tiny", "--scale", 0.1, "--out", locked / "frame")
+        refused(args, "not writable", baseline_mib, extra_mib=400, prefix=AS_A_USER)
+        assert not any(locked.iterdir())
+        if AS_A_USER:
+            code, err, _ = claybench(*args)
+            assert code == 0, err  # root with its capability: the refusal above came from the mode alone
     finally:
         locked.chmod(0o755)
-    assert not any(locked.iterdir())
 
 
 def test_oversized_requests_are_refused(tmp_path, baseline_mib, monkeypatch):

@@ -12,7 +12,7 @@ from html.parser import HTMLParser
 
 import numpy as np
 import pytest
-from browser import CHROMIUM, FLAGS, NEEDS_CHROMIUM, assert_healthy, page_health
+from browser import FLAGS, assert_healthy, chromium, page_health, playwright
 from PIL import Image
 from typer.testing import CliRunner
 
@@ -166,7 +166,6 @@ def test_compare_reads_the_folders_and_refuses_mismatches(tmp_path):
         assert r.exit_code == 2 and "crop" in r.output and not (tmp_path / "bad").exists()
 
 
-@NEEDS_CHROMIUM
 def test_report_renders_in_headless_chromium(scored, tmp_path):
     out, _ = scored
     assert_healthy(out / "report.html", images=8)  # every inlined image decoded, no script error
@@ -174,7 +173,7 @@ def test_report_renders_in_headless_chromium(scored, tmp_path):
     page = (out / "report.html").resolve().as_uri()
     shot = tmp_path / "report.png"
     run = subprocess.run(
-        [CHROMIUM, *FLAGS, "--window-size=1400,2200", f"--screenshot={shot}", page],
+        [chromium(), *FLAGS, "--window-size=1400,2200", f"--screenshot={shot}", page],
         capture_output=True, text=True, timeout=120,
     )  # fmt: skip
     assert run.returncode == 0 and shot.is_file(), run.stderr[-2000:]
@@ -253,20 +252,19 @@ def viewer_images(dom: str) -> list[tuple[str, np.ndarray]]:
     ]
 
 
-@NEEDS_CHROMIUM
 def test_report_viewer_zooms_flips_and_exposes_in_chromium(scored):
     """Playwright drives the report's viewer in Chromium as a person would: keys flip realtime and reference and
     show the error, the wheel zooms about the cursor (the pixel under it stays), ] raises the exposure. Each
     time the drawn canvas pixel is the embedded linear value through 2^EV and sRGB (decoded here with numpy), the
     readout names the pixel under the cursor, and the console stays free of errors."""
-    sync_playwright = pytest.importorskip("playwright.sync_api").sync_playwright
+    sync_playwright = playwright()
     out, _ = scored
     dom = (out / "report.html").read_text()
     images = viewer_images(dom)
     names = [n for n, _ in images]
     assert names[:2] == ["realtime radiance", "reference radiance"] and names[-1].startswith("|realtime")
     with sync_playwright() as p:
-        browser = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
+        browser = p.chromium.launch(executable_path=chromium(), args=["--no-sandbox", "--disable-gpu"])
         page = browser.new_page(viewport={"width": 1400, "height": 1000})
         problems = []
         page.on("pageerror", lambda e: problems.append(str(e)))

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from browser import CHROMIUM, assert_healthy
+from browser import assert_healthy
 
 from realtime.lod import build_lods
 from realtime.sequence import ScenePoints
@@ -74,8 +74,7 @@ def test_sequence_command_writes_frames_video_and_scores_against_per_frame_truth
     assert "<video" in (out / "sequence_report.html").read_text()
     for mode in ("clamp", "geometric"):  # each mode's line: its floor, flicker and ghosting
         assert f"{mode}: final MSE" in r.output and "no disoccluded pixels" in r.output  # a static scene
-    if CHROMIUM is not None:  # .ci/run installs it: the page's plots load and its script runs cleanly
-        assert_healthy(out / "sequence_report.html", images=3)
+    assert_healthy(out / "sequence_report.html", images=3)
     again = CliRunner().invoke(app, args)
     assert again.exit_code == 2 and "--overwrite" in again.output
 

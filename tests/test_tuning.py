@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from browser import CHROMIUM, assert_healthy
+from browser import assert_healthy
 
 from offline import ReferenceSettings
 from realtime import FrameSettings
@@ -222,8 +222,7 @@ def test_tune_writes_its_outputs_and_the_recommendation_drives_frame(tmp_path):
     recommended = FrameSettings.read(out / "recommended.json")
     assert recommended.taa == "geometric" and recommended.lod_bias == 0.0
     assert "Pareto" in (out / "tune_report.html").read_text()
-    if CHROMIUM is not None:  # .ci/run installs it: the page's plots load and its script runs cleanly
-        assert_healthy(out / "tune_report.html", images=3)
+    assert_healthy(out / "tune_report.html", images=3)
     frame = CliRunner().invoke(app, ["frame", "tiny", "--scale", "0.1", "--settings", str(out / "recommended.json"),
                                      "--set", "ao_rays=2", "--out", str(tmp_path / "frame")])  # fmt: skip
     assert frame.exit_code == 0, frame.output
