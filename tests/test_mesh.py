@@ -134,8 +134,10 @@ def test_mesh_cache_round_trips_and_is_keyed_by_content(tmp_path, monkeypatch):
     assert cache_path(moved, 96) != cache_path(SPHERE, 96)
 
 
-@pytest.mark.parametrize("damage", ["truncate", "empty", "nan", "record"])
+@pytest.mark.parametrize("damage", ["truncate", "empty", "nan", "finite", "record"])
 def test_a_damaged_cached_mesh_is_rebuilt_with_a_warning(tmp_path, monkeypatch, damage):
+    """Each damage is found; ``finite`` moves one vertex by a finite amount, the file still parseable and finite,
+    so only the SHA-256 in the record can find it."""
     from offline.mesh_cache import cache_path, record_path
     from offline.render import model_mesh
     from shared_scene.errors import ClaybenchWarning
@@ -151,6 +153,10 @@ def test_a_damaged_cached_mesh_is_rebuilt_with_a_warning(tmp_path, monkeypatch, 
     elif damage == "nan":
         end = data.index(b"end_header\n") + len(b"end_header\n")
         path.write_bytes(data[:end] + np.float64(np.nan).tobytes() + data[end + 8 :])
+    elif damage == "finite":
+        end = data.index(b"end_header\n") + len(b"end_header\n")
+        x = np.frombuffer(data[end : end + 8], "<f8")[0]
+        path.write_bytes(data[:end] + np.float64(x + 1e-3).tobytes() + data[end + 8 :])
     else:
         record_path(path).unlink()
     with pytest.warns(ClaybenchWarning, match=path.name):
