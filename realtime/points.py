@@ -2,8 +2,11 @@
 
 Points. A dual voxel (2×2×2 samples) whose corner distances change sign holds one point. It starts at the mean of
 its edge crossings (surface nets) and takes :data:`NEWTON_STEPS` Newton steps ``p ← p - f ∇f / |∇f|²`` on the
-voxel's trilinear interpolant ``f``, clamped to the voxel, so it lies on the interpolated surface (exact for a
-plane, within O(h² κ) of the true one). Its normal is ``∇f / |∇f|`` there (outward: the field grows outside), and
+voxel's trilinear interpolant ``f``, clamped to the voxel. A point the clamp holds on a face of the voxel off the
+surface (``|f| > ON_SURFACE · h``: where the zero set leaves the voxel along the gradient, a few points in a
+thousand) is found instead by :data:`BISECTIONS` halvings of the segment to the corner of the other sign, which
+lies in the voxel. So every point lies on the interpolated surface (exact for a plane, about ``h² f''/8`` off the
+true one: 0.13 h on a tube one voxel thick). Its normal is ``∇f / |∇f|`` there (outward: the field grows outside), and
 its albedo and roughness are the trilinear blend of the corners' materials.
 
 Clusters. Points are sorted by the Hilbert index of their voxel, which puts the 4³ bricks in Hilbert order and the
@@ -55,6 +58,8 @@ CLUSTER_SIZE = 1 << CLUSTER_BITS
 GROUP_SIZE = 32  # clusters per group of the culling hierarchy
 JUMP_BRICKS = 2
 NEWTON_STEPS = 3
+ON_SURFACE = 1e-5  # |f| / h below which a point is on the interpolated surface
+BISECTIONS = 24  # halvings of a stuck point's segment: 6e-8 of it
 POSITION_BITS = 6
 NORMAL_BITS = 7
 NORMAL_LEVELS = (1 << NORMAL_BITS) - 1  # odd: the grid holds the axes (module docstring)
@@ -192,6 +197,24 @@ class SurfacePoints:
     voxel: object  # Array3u: the dual voxel (its lower-corner node) holding the point
 
 
+def _bisected(d, u):
+    """Zeros of the trilinear interpolants of corner values ``d`` on the segments from ``u`` to the corner whose value
+    has the other sign and the largest magnitude (the segment lies in the voxel, its ends of opposite signs):
+    :data:`BISECTIONS` halvings."""
+    f, _ = _trilinear(d, u)
+    far, best = dr.zeros(Array3f, dr.width(u)), dr.zeros(Float, dr.width(u))
+    for value, corner in zip(d, CORNERS, strict=True):
+        other = -dr.sign(f) * value
+        far = dr.select(other > best, Array3f(*(float(c) for c in corner)), far)
+        best = dr.maximum(best, other)
+    near = Array3f(u)
+    for _ in range(BISECTIONS):
+        mid = 0.5 * (near + far)
+        same = dr.sign(_trilinear(d, mid)[0]) == dr.sign(f)
+        near, far = dr.select(same, mid, near), dr.select(same, far, mid)
+    return 0.5 * (near + far)
+
+
 def _surface_points(field: SparseField, b, c) -> SurfacePoints:
     """Place the points of dual voxels (b, c) on the surface (module docstring)."""
     index = corner_indices(field, b, c)
@@ -200,6 +223,10 @@ def _surface_points(field: SparseField, b, c) -> SurfacePoints:
     for _ in range(NEWTON_STEPS):
         f, g = _trilinear(d, u)
         u = dr.clip(u - g * (f / dr.maximum(dr.squared_norm(g), 1e-20)), 0.0, 1.0)
+    f, _ = _trilinear(d, u)
+    stuck = dr.compress(dr.abs(f) > ON_SURFACE * field.voxel_size)
+    if dr.width(stuck):
+        dr.scatter(u, _bisected([dr.gather(Float, c, stuck) for c in d], dr.gather(Array3f, u, stuck)), stuck)
     _, g = _trilinear(d, u)
     albedo, roughness = Array3f(0.0), Float(0.0)
     for i, (cx, cy, cz) in enumerate(CORNERS):

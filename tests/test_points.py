@@ -5,7 +5,7 @@ from __future__ import annotations
 import drjit as dr
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, assume, example, given, settings
 from strategies import models
 
 from realtime.hilbert import hilbert_index
@@ -92,18 +92,61 @@ def test_points_lie_on_the_sphere_with_its_normals():
     np.testing.assert_allclose(roughness.numpy(), 0.7, atol=0.5 / 255)
 
 
+def trilinear(field, voxel: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """The trilinear interpolant of the stored samples at points ``p``, each in dual voxel ``voxel`` (its lower
+    corner node), in NumPy: an independent evaluation of the surface the points are meant to lie on."""
+    stored = dict(zip(map(tuple, field.sample_nodes()), field.distance.numpy(), strict=True))
+    t = (p - field.origin) / field.voxel_size - voxel
+    out = np.zeros(len(p))
+    for corner in np.ndindex(2, 2, 2):
+        weight = np.prod([t[:, a] if c else 1.0 - t[:, a] for a, c in enumerate(corner)], axis=0)
+        out += weight * np.array([stored[tuple(v)] for v in voxel + corner])
+    return out
+
+
+THIN_TORUS = Model(  # found by hypothesis: a tube one voxel thick, whose trilinear surface lies 0.13 h off the true one
+    name="thin", edits=(Torus(major_radius=0.3, minor_radius=0.02),), resolution=32
+)
+
+
+NESTED_TORI = Model(  # found by hypothesis: Newton's clamp held 4 points on a voxel face 0.066 h off the surface
+    name="nested",
+    edits=(
+        Torus(scale=0.5, major_radius=0.4, minor_radius=0.0625),
+        Torus(major_radius=0.4, minor_radius=0.1),
+    ),
+    resolution=32,
+)
+
+
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(models())
-def test_points_are_near_the_exact_surface(model):
-    """Each point lies in a dual voxel the surface crosses, so |f| ≤ √3 h (f is 1-Lipschitz and exact or an
-    under-estimate); typically it is far closer: the trilinear surface is within O(h² κ) of the true one."""
+@example(model=THIN_TORUS)
+@example(model=NESTED_TORI)
+def test_points_lie_on_the_trilinear_surface(model):
+    """Each point is a zero of its dual voxel's trilinear interpolant, to 1e-4 h (the Newton steps converged, or
+    the bisection found the points the clamp held on a face; a point left at its crossings' mean would be up to a
+    voxel off it)."""
     field, _ = evaluate(model, 32)
     _, pts = build(field)
     if dr.width(pts.position) == 0:
         return
+    f = trilinear(field, np3(pts.voxel).astype(np.int64), np3(pts.position).astype(np.float64))
+    assert np.abs(f).max() < 1e-4 * field.voxel_size
+
+
+@pytest.mark.parametrize("voxels", [1.0, 1.5, 2.5, 4.0])
+def test_the_trilinear_surface_is_off_the_true_one_by_the_interpolation_error(voxels):
+    """On a tube of minor radius r, trilinear interpolation misses the curved field by about h² f''/8 = h²/(8 r):
+    the points' median |f| is that, to 25 %. (The bound 0.1 h once asserted holds only where r > 1.25 h: a tube one
+    voxel thick, found by hypothesis, sits 0.13 h off; the points are right and the bound was not.)"""
+    h = 0.6 / 32
+    model = Model(name="tube", edits=(Torus(major_radius=0.3, minor_radius=voxels * h),), voxel_size=h)
+    field, _ = evaluate(model)
+    _, pts = build(field)
     d = evaluate_points(table_of(model), np3(pts.position))[0]
-    assert np.abs(d).max() <= np.sqrt(3) * field.voxel_size
-    assert np.median(np.abs(d)) < 0.1 * field.voxel_size
+    expected = field.voxel_size**2 / (8 * voxels * h)
+    assert abs(np.median(np.abs(d)) / expected - 1.0) < 0.25
 
 
 def test_clusters_partition_hilbert_ordered_bricks_without_spanning_jumps():
