@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -22,13 +25,19 @@ from comparisons.metrics import (
 RNG = np.random.default_rng(11)
 
 
+README_RELMSE_EPSILON, README_SMAPE_EPSILON = 1e-4, 0.01  # what the README states: pinned here, not imported
+
+
 def test_pointwise_metrics_are_their_formulas_with_masks_and_crops():
     ref = RNG.uniform(0.1, 1.0, (8, 10, 3))
     test = ref + RNG.normal(0, 0.05, ref.shape)
     d = test - ref
     assert mse(test, ref) == pytest.approx(np.mean(d**2))
-    assert rel_mse(test, ref) == pytest.approx(np.mean(d**2 / (ref**2 + REL_MSE_EPSILON)))
-    assert smape(test, ref) == pytest.approx(np.mean(np.abs(d) / (np.abs(test) + np.abs(ref) + SMAPE_EPSILON)))
+    assert rel_mse(test, ref) == pytest.approx(np.mean(d**2 / (ref**2 + README_RELMSE_EPSILON)))
+    assert smape(test, ref) == pytest.approx(np.mean(np.abs(d) / (np.abs(test) + np.abs(ref) + README_SMAPE_EPSILON)))
+    assert (REL_MSE_EPSILON, SMAPE_EPSILON) == (README_RELMSE_EPSILON, README_SMAPE_EPSILON)
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    assert re.search(r"relMSE\s+\(ε = 1e-4\)", readme) and re.search(r"SMAPE\s+\(ε = 0\.01\)", readme)
     assert psnr(test, ref) == pytest.approx(10 * np.log10(1 / np.mean(d**2)))
     assert psnr(ref, ref) == float("inf")
     mask = np.zeros((8, 10), dtype=bool)
