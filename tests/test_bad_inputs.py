@@ -73,6 +73,8 @@ def refused(args, named: str, baseline: int, extra_mib: int = 150, prefix=()):
     code, err, peak = claybench(*args, prefix=prefix)
     assert code == 2, err
     assert "Traceback" not in err and named in err, err
+    first, *more = err.strip().splitlines()  # one sentence a line: the error, then any further issue of its file
+    assert first.startswith("error: ") and all(line.startswith(first[7:].split(": ")[0] + ": ") for line in more), err
     assert peak < baseline + extra_mib, f"peak {peak} MiB against {baseline} MiB for a valid file"
     return err
 

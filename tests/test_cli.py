@@ -187,6 +187,11 @@ def test_frame_writes_the_gbuffer_and_refuses_to_overwrite(tmp_path):
     } <= set(gbuffer)
     covered = gbuffer["coverage"] > 0
     assert covered.any() and np.all(gbuffer["Z"][covered] > 0) and np.all(gbuffer["point"][~covered] == 0xFFFFFFFF)
+    for k in range(len(lights)):  # each light's visibility: in [0, 1], and no direct light of it where it is 0
+        v, direct = gbuffer[f"V.light_{k}"], gbuffer[f"direct.light_{k}.R"]
+        assert v.min() >= 0.0 and v.max() <= 1.0 and (v[covered] == 0).any() and (v[covered] == 1).any()
+        assert np.all(direct[covered & (v == 0)] == 0) and np.all(direct[covered & (v == 1)] >= 0)
+        assert direct[covered & (v == 1)].mean() > 0
     assert (tmp_path / "albedo.png").is_file() and (tmp_path / "normal.png").is_file()
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
     assert cli("frame", "tiny", "--out", tmp_path).exit_code == 2
@@ -293,3 +298,66 @@ def test_a_flag_typed_at_its_default_overrides_the_settings_file(tmp_path, monke
     assert (from_file.footprint, from_file.lod_bias, from_file.jitter, from_file.keep) == (3, 1.0, False, 0.5)
     assert (typed.footprint, typed.lod_bias, typed.jitter, typed.keep) == (2, 1.0, True, 0.75)
     assert assigned.footprint == 4
+
+
+def test_a_bug_is_exit_1_in_one_line_and_its_traceback_is_behind_debug(monkeypatch):
+    """An exception that is not claybench's own error is an internal error: exit code 1, one line naming it and
+    pointing at --debug; with --debug the exception itself comes through."""
+    import claybench.cli
+
+    def broken(*_):
+        raise ZeroDivisionError("the bug")
+
+    monkeypatch.setattr(claybench.cli.a, "open_scene", broken)
+    r = cli("validate", "tiny")
+    assert r.exit_code == 1
+    (line,) = r.output.strip().splitlines()
+    assert line.startswith("internal error (a bug in claybench): ZeroDivisionError: the bug") and "--debug" in line
+    debug = cli("--debug", "validate", "tiny")
+    assert isinstance(debug.exception, ZeroDivisionError) and "internal error" not in debug.output
+
+
+def test_the_frame_jitter_is_halton_2_3_rotated_by_the_seed():
+    """Frame f's jitter is the Halton (2, 3) point of f + 1 (1/2, 1/3; 1/4, 2/3; 3/4, 1/9; 1/8, 4/9 …), shifted by a
+    per-seed rotation modulo 1, less ½."""
+    from realtime.sampling import frame_jitter
+
+    halton = [(1 / 2, 1 / 3), (1 / 4, 2 / 3), (3 / 4, 1 / 9), (1 / 8, 4 / 9), (5 / 8, 7 / 9), (3 / 8, 2 / 9)]
+    for seed in (0, 7):
+        rotation = np.array(frame_jitter(seed, -1)) + 0.5  # Halton of 0 is (0, 0): the rotation alone
+        for f, point in enumerate(halton):
+            expected = (np.array(point) + rotation) % 1.0 - 0.5
+            np.testing.assert_allclose(frame_jitter(seed, f), expected, atol=1e-12)
+    assert frame_jitter(0, 0) != frame_jitter(7, 0)
+
+
+def test_gt_prints_its_plan_and_refuses_one_beyond_max_hours(tmp_path):
+    """``gt`` times a 1-spp pilot, prints the plan (stages × seeds × spp over the pixels) and refuses a plan above
+    --max-hours before its first pass: exit 2, nothing written."""
+    args = ["gt", "tiny", "--spp", "64", "--seeds", "2", "--scale", "0.05", "--mesh-factor", "0.5"]
+    r = cli(*args, "--max-hours", "1e-9", "--out", tmp_path / "gt")
+    assert r.exit_code == 2, r.output
+    assert "plan: radiance and one-bounce stages x 2 seeds x 64 spp over 576 pixels" in r.output
+    assert "above --max-hours 1e-09" in r.output and "paths/s measured on a 1-spp pilot" in r.output
+    assert not (tmp_path / "gt" / "reference.exr").exists()
+
+
+def test_gt_takes_a_scheduler_and_refuses_one_that_does_not_answer(tmp_path):
+    r = cli("gt", "tiny", "--scale", "0.05", "--scheduler", "tcp://127.0.0.1:9", "--out", tmp_path / "gt")
+    assert r.exit_code == 2 and "no Dask scheduler answered" in r.output
+    assert not (tmp_path / "gt").exists()
+
+
+def test_a_scene_that_does_not_move_renders_one_reference_for_all_its_frames(monkeypatch):
+    """frame_references asks for the ground truth of instant 0 alone for a static scene, of each frame's instant
+    for a moving one."""
+    import claybench.pipeline as pipeline
+    from claybench.jobs import Job, TruthJob
+
+    asked = []
+    monkeypatch.setattr(pipeline, "cached_reference", lambda scene, job, truth: asked.append(truth.settings.time))
+    pipeline.frame_references(builtin.get("seq_static"), Job(), TruthJob(), 5, 0.1)
+    assert asked == [0.0]
+    asked.clear()
+    pipeline.frame_references(builtin.get("seq_orbit"), Job(), TruthJob(), 3, 0.1)
+    assert asked == pytest.approx([0.0, 0.1, 0.2])

@@ -331,3 +331,58 @@ def test_trials_of_one_problem_share_its_points_and_score_as_if_built_anew(monke
     objective._POINTS.clear()
     slow = objective.evaluate(problem, settings)  # each frame's clouds "rebuilt" in 5 s
     assert slow["ms"] >= 5e3 > fresh["ms"]
+
+
+def _two_hosts(job) -> dict:
+    """:func:`_fake` measured on two hosts: host ``b`` the 4-ray trials (fewer), ``a`` the others, ``b`` 100× faster."""
+    metrics = _fake(job)
+    on_b = job[1].ao_rays == 4
+    return {**metrics, "host": "b" if on_b else "a", "ms": metrics["ms"] / (100.0 if on_b else 1.0)}
+
+
+def test_tpe_searches_and_the_pareto_is_per_host_with_the_recommendation_on_the_host_that_measured_most(tmp_path):
+    """The TPE sampler completes its trials (the same ones from the same seed); each host's Pareto set holds only
+    its own trials, none beaten in both error and ms by another of that host; the recommendation is the
+    lowest-error trial within the budget among the Pareto set of the host that measured most, even where the
+    other host's times (not comparable) are all lower."""
+    first = tune(fake_problem(), FAKE_SPACE, 12, tmp_path / "a", LocalExecutor(), 1e9, "tpe", seed=4, run=_two_hosts)
+    again = tune(fake_problem(), FAKE_SPACE, 12, tmp_path / "b", LocalExecutor(), 1e9, "tpe", seed=4, run=_two_hosts)
+    assert len(first.trials) == 12 and [t.values for t in first.trials] == [t.values for t in again.trials]
+    hosts = {t.metrics["host"] for t in first.trials}
+    assert hosts == {"a", "b"} and set(first.pareto) == hosts
+    for host, front in first.pareto.items():
+        mine = [t for t in first.trials if t.metrics["host"] == host]
+        assert {t.number for t in front} <= {t.number for t in mine}
+        for r in front:
+            assert not any(
+                o.metrics["relmse_modelled"] <= r.metrics["relmse_modelled"] and o.metrics["ms"] < r.metrics["ms"]
+                for o in mine
+            )
+    most = max(hosts, key=lambda h: sum(t.metrics["host"] == h for t in first.trials))
+    assert first.recommended.metrics["host"] == most
+    assert first.recommended == min(first.pareto[most], key=lambda r: r.metrics["relmse_modelled"])
+
+
+def _pid(_) -> int:
+    """This process's id, after long enough (0.2 s) that a pool's other worker takes the next job."""
+    import os
+    import time
+
+    time.sleep(0.2)
+    return os.getpid()
+
+
+def test_processes_are_a_pool_of_local_processes():
+    """``--processes 2``: the jobs run in two other processes, each result with its job's index."""
+    import os
+
+    from shared_scene.executors import executor
+
+    pool = executor(processes=2)
+    try:
+        results = list(pool.map(_pid, range(8)))
+    finally:
+        pool.close()
+    assert sorted(i for i, _ in results) == list(range(8))
+    pids = {pid for _, pid in results}
+    assert len(pids) == 2 and os.getpid() not in pids and pool.workers == 2
