@@ -12,7 +12,7 @@ demo: $(STAMP) llvm
 test: $(STAMP) llvm
 	$(BIN)/ruff check .
 	@# pytest exits 5 when it collected no tests: that alone is not a failure.
-	$(BIN)/python -m pytest -q || [ $$? -eq 5 ]
+	$(BIN)/python -m pytest -q --durations=15 || [ $$? -eq 5 ]
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

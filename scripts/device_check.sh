@@ -34,4 +34,5 @@ step bench_splat 120 "$py" scripts/bench_splat.py --json "$dest/bench_splat.json
 step bench_ism 120 "$py" scripts/bench_ism.py --json "$dest/bench_ism.json"
 step bench_gt 240 "$py" scripts/bench_gt.py --json "$dest/bench_gt.json"
 step bench_evaluator 300 "$py" scripts/bench_evaluator.py --json "$dest/bench_evaluator.json"
+step bench_tune 240 "$py" scripts/bench_tune.py --trials 2 --json "$dest/bench_tune.json"
 exit "$failed"
