@@ -119,6 +119,41 @@ def test_a_compression_bomb_is_refused_from_its_headers(head, tmp_path, baseline
     assert (bomb / "head_1k.npz").stat().st_size < 5 * 2**20
     err = refused(("validate", bomb / "scene.json"), "head_1k.npz", baseline_mib)
     assert "declares" in err
+    refusal, headers, inflating = _bomb_times(bomb / "head_1k.npz")
+    assert refusal < 10 * headers and refusal < inflating / 20, (refusal, headers, inflating)
+
+
+def _bomb_times(path: Path) -> tuple[float, float, float]:
+    """Seconds (the least of 5) of the sidecar reader refusing the bomb, of reading its zip directory and each
+    member's first 128 bytes (the .npy headers), and of inflating its large member: the refusal costs what the
+    headers do, not what inflating would."""
+    import time
+
+    from shared_scene.packing import EditColumns
+
+    def least(fn) -> float:
+        best = float("inf")
+        for _ in range(5):
+            start = time.perf_counter()
+            fn()
+            best = min(best, time.perf_counter() - start)
+        return best
+
+    def refuse():
+        with pytest.raises(ValueError, match="declares"):
+            EditColumns.load_npz(path, 100_000)
+
+    def headers():
+        with zipfile.ZipFile(path) as z:
+            for info in z.infolist():
+                with z.open(info) as member:
+                    member.read(128)
+
+    def inflate():
+        with zipfile.ZipFile(path) as z:
+            z.read("params.npy")
+
+    return least(refuse), least(headers), least(inflate)
 
 
 @pytest.mark.parametrize(
