@@ -224,7 +224,7 @@ def _surface_points(field: SparseField, b, c) -> SurfacePoints:
         f, g = _trilinear(d, u)
         u = dr.clip(u - g * (f / dr.maximum(dr.squared_norm(g), 1e-20)), 0.0, 1.0)
     f, _ = _trilinear(d, u)
-    stuck = dr.compress(dr.abs(f) > ON_SURFACE * field.voxel_size)
+    stuck = dr.compress(dr.abs(f) > dr.opaque(Float, ON_SURFACE * field.voxel_size))
     if dr.width(stuck):
         dr.scatter(u, _bisected([dr.gather(Float, c, stuck) for c in d], dr.gather(Array3f, u, stuck)), stuck)
     _, g = _trilinear(d, u)

@@ -333,7 +333,8 @@ def band_voxels(distance, block_count: int, h: float) -> int:
     rows = SAMPLES * SAMPLES
     row = lane % rows
     owned = (row % SAMPLES < BLOCK) & (row // SAMPLES < BLOCK)  # planes x < 4 come first
-    return int(dr.count(owned & (dr.abs(dr.gather(Float, distance, lane)) <= BAND_VOXELS * h))[0])
+    band = dr.opaque(Float, BAND_VOXELS * h)
+    return int(dr.count(owned & (dr.abs(dr.gather(Float, distance, lane)) <= band))[0])
 
 
 def _lay_out_plane(distance, material, x, slab, miss, source, offset, n_blocks):
