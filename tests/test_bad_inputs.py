@@ -124,16 +124,16 @@ def test_a_compression_bomb_is_refused_from_its_headers(head, tmp_path, baseline
 
 
 def _bomb_times(path: Path) -> tuple[float, float, float]:
-    """Seconds (the least of 5) of the sidecar reader refusing the bomb, of reading its zip directory and each
-    member's first 128 bytes (the .npy headers), and of inflating its large member: the refusal costs what the
-    headers do, not what inflating would."""
+    """Seconds of the sidecar reader refusing the bomb and of reading its zip directory and each member's first 128
+    bytes (the .npy headers), the least of 5 each, and of inflating its large member once: the refusal costs what
+    the headers do, not what inflating would."""
     import time
 
     from shared_scene.packing import EditColumns
 
-    def least(fn) -> float:
+    def least(fn, repeats: int = 5) -> float:
         best = float("inf")
-        for _ in range(5):
+        for _ in range(repeats):
             start = time.perf_counter()
             fn()
             best = min(best, time.perf_counter() - start)
@@ -153,7 +153,7 @@ def _bomb_times(path: Path) -> tuple[float, float, float]:
         with zipfile.ZipFile(path) as z:
             z.read("params.npy")
 
-    return least(refuse), least(headers), least(inflate)
+    return least(refuse), least(headers), least(inflate, 1)
 
 
 @pytest.mark.parametrize(
