@@ -25,7 +25,7 @@ from realtime.points import (
 from shared_scene.backend import array_module
 from shared_scene.field import EditTable, evaluate, evaluate_points
 from shared_scene.field.sparse import unpack_material
-from shared_scene.primitives import Cuboid, Ellipsoid, Torus
+from shared_scene.primitives import Cuboid, Ellipsoid, Markoid, Torus
 from shared_scene.scene import Model
 
 _m = array_module()
@@ -119,20 +119,31 @@ NESTED_TORI = Model(  # found by hypothesis: Newton's clamp held 4 points on a v
 )
 
 
+FAR_BOUNDS = Model(  # found by hypothesis: a blend far larger than its shape puts the grid's origin 130 m out
+    name="far",
+    edits=(Ellipsoid(radii=(0.3,) * 3), Markoid(blend=1.0, scale=0.2, powers=(8.0, 8.0, 8.0))),
+    resolution=32,
+)
+
+
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(models())
 @example(model=THIN_TORUS)
 @example(model=NESTED_TORI)
+@example(model=FAR_BOUNDS)
 def test_points_lie_on_the_trilinear_surface(model):
-    """Each point is a zero of its dual voxel's trilinear interpolant, to 1e-4 h (the Newton steps converged, or
-    the bisection found the points the clamp held on a face; a point left at its crossings' mean would be up to a
-    voxel off it)."""
+    """Each point is a zero of its dual voxel's trilinear interpolant, to 1e-4 h and the float32 rounding of its
+    position (4 ulp of the largest coordinate: a blend far larger than its shape puts the grid's origin far out).
+    The Newton steps converged, or the bisection found the points the clamp held on a face; a point left at its
+    crossings' mean would be up to a voxel off it."""
     field, _ = evaluate(model, 32)
     _, pts = build(field)
     if dr.width(pts.position) == 0:
         return
-    f = trilinear(field, np3(pts.voxel).astype(np.int64), np3(pts.position).astype(np.float64))
-    assert np.abs(f).max() < 1e-4 * field.voxel_size
+    p = np3(pts.position).astype(np.float64)
+    f = trilinear(field, np3(pts.voxel).astype(np.int64), p)
+    rounding = 4 * np.spacing(np.float32(max(np.abs(field.origin).max(), np.abs(p).max())))
+    assert np.abs(f).max() < 1e-4 * field.voxel_size + rounding
 
 
 @pytest.mark.parametrize("voxels", [1.0, 1.5, 2.5, 4.0])
