@@ -342,9 +342,10 @@ def test_gt_prints_its_plan_and_refuses_one_beyond_max_hours(tmp_path):
     assert not (tmp_path / "gt" / "reference.exr").exists()
 
 
-def test_gt_takes_a_scheduler_and_refuses_one_that_does_not_answer(tmp_path):
+def test_gt_takes_a_scheduler_and_refuses_one_that_does_not_answer(tmp_path, monkeypatch):
+    monkeypatch.setattr("shared_scene.executors.CONNECT_SECONDS", 1.0)  # the wait, not its length, is what is tested
     r = cli("gt", "tiny", "--scale", "0.05", "--scheduler", "tcp://127.0.0.1:9", "--out", tmp_path / "gt")
-    assert r.exit_code == 2 and "no Dask scheduler answered" in r.output
+    assert r.exit_code == 2 and "no Dask scheduler answered within 1 s" in r.output
     assert not (tmp_path / "gt").exists()
 
 

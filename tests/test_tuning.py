@@ -201,9 +201,10 @@ def test_a_local_dask_cluster_of_two_workers_gives_the_local_executors_trials(pr
     )  # the front's low-error end, where the times do not decide
 
 
-def test_tune_writes_its_outputs_and_the_recommendation_drives_frame(tmp_path):
+def test_tune_writes_its_outputs_and_the_recommendation_drives_frame(tmp_path, monkeypatch):
     """``claybench tune`` on TOY's space: pareto.json, recommended.json and the report; ``frame --settings`` takes the
-    recommendation; a scheduler that is not there is exit code 2 in seconds, not a hang."""
+    recommendation; a scheduler that is not there is exit code 2 within the connection timeout (made 1 s here), not
+    a hang."""
     from typer.testing import CliRunner
 
     from claybench.cli import app
@@ -228,6 +229,7 @@ def test_tune_writes_its_outputs_and_the_recommendation_drives_frame(tmp_path):
     assert frame.exit_code == 0, frame.output
     settings = json.loads((tmp_path / "frame" / "frame.json").read_text())["settings"]
     assert settings["taa"] == "geometric" and settings["ao_rays"] == 2
+    monkeypatch.setattr("shared_scene.executors.CONNECT_SECONDS", 1.0)
     gone = CliRunner().invoke(app, ["tune", "tiny", "--budget-ms", "10", "--scheduler", "tcp://127.0.0.1:9",
                                     "--out", str(tmp_path / "nowhere")])  # fmt: skip
     assert gone.exit_code == 2 and "no Dask scheduler answered" in gone.output
