@@ -63,13 +63,16 @@ def _progress(listen: Listener):
     return lambda task, done, total: listen(Progressed(task, done, total))
 
 
-def require_drawing_memory(scene: Scene, pixel_bytes: int, memory_limit: int | None, what: str) -> None:
-    """Refused (:func:`shared_scene.field.sizing.require_memory`, the estimate in its message) when the point clouds
-    of ``scene``'s models (their band blocks at the models' resolutions, estimated from coarse evaluations) and
-    ``pixel_bytes`` of drawing (:mod:`realtime.memory`) exceed ``memory_limit`` (default: the memory available)."""
+def require_drawing_memory(
+    scene: Scene, pixel_bytes: int, memory_limit: int | None, what: str, copies: int = 1
+) -> None:
+    """Refused (:func:`shared_scene.field.sizing.require_memory`, the estimate in its message) when ``copies`` of
+    the point clouds of ``scene``'s models (their band blocks at the models' resolutions, estimated from coarse
+    evaluations; one per process that builds them) and ``pixel_bytes`` of drawing (:mod:`realtime.memory`) exceed
+    ``memory_limit`` (default: the memory available)."""
     blocks = sum(estimated_blocks(m, round(m.sampled_resolution())) for m in scene.models)
     advice = "lower the models' resolution" + (" or the camera's (--scale)" if pixel_bytes else "")
-    require_memory(what, blocks * POINTS_BYTES_PER_BLOCK + pixel_bytes, memory_limit, advice)
+    require_memory(what, copies * blocks * POINTS_BYTES_PER_BLOCK + pixel_bytes, memory_limit, advice)
 
 
 def scene_points(

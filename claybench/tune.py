@@ -27,13 +27,17 @@ PROBLEM_BYTES_PER_PIXEL_FRAME = 4 * 3 * 8  # a problem's reference, variance and
 
 
 def trial_bytes(view: Scene, own: TuneJob) -> int:
-    """What the tune's trials hold at once on this machine: each local worker's sequence (:mod:`realtime.memory`)
-    and its copy of the problem, with the problem this process keeps."""
+    """What the tune's trials hold at once on this machine but their points: each local worker's sequence
+    (:mod:`realtime.memory`) and its copy of the problem, with the problem this process keeps."""
     w, h = view.camera.resolution
-    local = {None: max(own.processes, 1), "local": DaskExecutor.LOCAL_WORKERS}
-    workers = local.get(own.scheduler, 0)  # a remote cluster's workers hold theirs elsewhere
     problem = own.frames * w * h * PROBLEM_BYTES_PER_PIXEL_FRAME
-    return workers * (sequence_bytes(w * h, own.frames, own.runs) + problem) + problem
+    return _local_workers(own) * (sequence_bytes(w * h, own.frames, own.runs) + problem) + problem
+
+
+def _local_workers(own: TuneJob) -> int:
+    """The processes on this machine that render trials, each building its own points: a remote cluster's workers
+    hold theirs elsewhere."""
+    return {None: max(own.processes, 1), "local": DaskExecutor.LOCAL_WORKERS}.get(own.scheduler, 0)
 
 
 def _trial_what(view: Scene, own: TuneJob) -> str:
@@ -48,7 +52,9 @@ def tune_scene(scene: Scene, job: Job, own: TuneJob) -> TuneResult:
     check_targets(job.targets(OUTPUTS), job.overwrite)
     reference = own.reference
     view = scene.scaled(reference.scale)
-    require_drawing_memory(view.at(0.0), trial_bytes(view, own), job.limits.memory_bytes, _trial_what(view, own))
+    require_drawing_memory(
+        view.at(0.0), trial_bytes(view, own), job.limits.memory_bytes, _trial_what(view, own), _local_workers(own)
+    )
     space = SearchSpace(own.space.parameters, scored_against(own.space.base, reference))
     runner = executor(own.scheduler, own.processes)  # first: a scheduler that does not answer is refused before work
     try:

@@ -388,3 +388,29 @@ def test_processes_are_a_pool_of_local_processes():
     assert sorted(i for i, _ in results) == list(range(8))
     pids = {pid for _, pid in results}
     assert len(pids) == 2 and os.getpid() not in pids and pool.workers == 2
+
+
+def test_the_tunes_memory_estimate_counts_each_local_workers_points_and_trial():
+    """Refused under a tiny --memory-limit, the estimate grows by the same amount for each further local process,
+    and that amount is more than a worker's sequence and problem: its own point clouds too."""
+    import re
+
+    from typer.testing import CliRunner
+
+    from claybench.cli import app
+    from claybench.jobs import TuneJob
+    from claybench.tune import PROBLEM_BYTES_PER_PIXEL_FRAME
+    from realtime.memory import sequence_bytes
+
+    def needs(processes: int) -> float:
+        args = ["tune", "tiny", "--budget-ms", "10", "--memory-limit", "0.0001", "--processes", str(processes)]
+        r = CliRunner().invoke(app, args)
+        assert r.exit_code == 2 and "the tune's trials" in r.output, r.output
+        return float(re.search(r"needs about ([\d.]+) MiB", r.output.replace("\n", " ")).group(1)) * 2**20
+
+    one, two, three = needs(1), needs(2), needs(3)
+    assert three - two == pytest.approx(two - one, abs=0.2 * 2**20)
+    own = TuneJob(budget_ms=10.0)
+    w, h = (round(own.reference.scale * n) for n in builtin.get("tiny").camera.resolution)
+    trial = sequence_bytes(w * h, own.frames, own.runs) + own.frames * w * h * PROBLEM_BYTES_PER_PIXEL_FRAME
+    assert two - one > trial + 2**20  # and at least a MiB of points
