@@ -33,6 +33,12 @@ def raw_scatter_seconds(count: int, pixels: int, repeats: int = 5) -> list[float
     return out
 
 
+def c_milliseconds() -> float:
+    """C, the in-run reference of the benchmarks: the median of 7 :func:`raw_scatter_seconds` of 5M sorted keys into
+    1280×720, in milliseconds."""
+    return float(np.median(raw_scatter_seconds(5_000_000, 1280 * 720, repeats=7))) * 1e3
+
+
 def lights_scene():
     """``head_1k`` under a sun, 4 spots around it and 2 point lights."""
     from shared_scene import builtin

@@ -95,13 +95,13 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-    from bench_common import lights_scene, raw_scatter_seconds
+    from bench_common import c_milliseconds, lights_scene
 
     from realtime import FrameSettings
     from shared_scene import builtin
     from shared_scene.backend import select
 
-    c_ms = float(np.median(raw_scatter_seconds(5_000_000, 1280 * 720, repeats=7))) * 1e3
+    c_ms = c_milliseconds()
     rows = [bench_scene("default", builtin.get("default"), args.frames)]
     for mode in ("clamp", "variance"):
         rows.append(bench_scene("default", builtin.get("default"), args.frames, FrameSettings(taa=mode)))

@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-    from bench_common import lights_scene, raw_scatter_seconds
+    from bench_common import c_milliseconds, lights_scene
 
     from comparisons.shadows import exact_lit, shadow_scores
     from realtime import FrameSettings, build_points, render_frames
@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     from shared_scene.backend import select
     from shared_scene.lights import ShadowProjection
 
-    c_ms = float(np.median(raw_scatter_seconds(5_000_000, 1280 * 720, repeats=7))) * 1e3
+    c_ms = c_milliseconds()
     scene = lights_scene()
     scene = scene.scaled(args.width / scene.camera.resolution[0])
     points = SplatScene.of(build_points(scene))

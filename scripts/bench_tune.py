@@ -72,7 +72,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-    from bench_common import raw_scatter_seconds
+    from bench_common import c_milliseconds
 
     from claybench.demo import DEMO_TUNE
     from claybench.jobs import TuneJob
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     from shared_scene.backend import select
     from tuning.space import DEFAULT_SPACE
 
-    c_ms = float(np.median(raw_scatter_seconds(5_000_000, 1280 * 720, repeats=7))) * 1e3
+    c_ms = c_milliseconds()
     scene = builtin.get("default")
     demo = DEMO_TUNE
     demo_problem = stand_in(scene.scaled(demo.reference.scale), demo.frames, demo.warmup, demo.runs)
