@@ -329,12 +329,16 @@ def band_voxels(distance, block_count: int, h: float) -> int:
     """Owned nodes of the blocks within ±1.5 voxels of the surface (the seed's VoxelCount)."""
     if not block_count:
         return 0
-    lane = dr.arange(UInt32, BLOCK * SAMPLES * SAMPLES * block_count)
-    rows = SAMPLES * SAMPLES
-    row = lane % rows
-    owned = (row % SAMPLES < BLOCK) & (row // SAMPLES < BLOCK)  # planes x < 4 come first
+    plane = SAMPLES * SAMPLES
+    lane = dr.arange(UInt32, plane * block_count)  # one x-plane of every block: x < 4 are the owned ones
+    row = lane % plane
+    owned = (row % SAMPLES < BLOCK) & (row // SAMPLES < BLOCK)
     band = dr.opaque(Float, BAND_VOXELS * h)
-    return int(dr.count(owned & (dr.abs(dr.gather(Float, distance, lane)) <= band))[0])
+    count = 0
+    for x in range(BLOCK):
+        d = dr.gather(Float, distance, lane + dr.opaque(UInt32, x * plane * block_count))
+        count += int(dr.count(owned & (dr.abs(d) <= band))[0])
+    return count
 
 
 def _lay_out_plane(distance, material, x, slab, miss, source, offset, n_blocks):
