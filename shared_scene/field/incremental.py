@@ -85,7 +85,8 @@ class Reuse:
         self.tables = tables  # (previous, new)
         self.changed = changed  # UInt32 per edit: 1 where it changed
         self.copied_above = None  # the previous cells copied at the level above (Array3u), None at the root
-        self.sources = None  # of the last level merged, per cell: (from the previous level: Bool, its index there)
+        self.sources = None  # of the last level merged, per cell: (from the previous level: Bool, its index there or
+        # its position among the cells split anew)
 
     def merge(self, level: CellLevel) -> tuple[CellLevel, tuple]:
         """The level as a from-scratch evaluation has it, from ``level`` (the new children of the cells split), and
@@ -107,9 +108,10 @@ class Reuse:
             dr.scatter(copied, True, at, same)
         kept = dr.compress(copied)
         self.copied_above = dr.gather(Array3u, old.cells, kept)
-        new = _assemble(level.size, [(level, dr.compress(~same), None)])
-        merged, self.sources = _union(self.root, old, kept, new)
-        return merged, (new.cells, new.begin, new.end, new.index)
+        fresh = dr.compress(~same)
+        merged, self.sources = _union(self.root, old, kept, level, fresh)
+        split = tuple(dr.gather(type(a), a, fresh) for a in (level.cells, level.begin, level.end))
+        return merged, (*split, level.index)  # their lists stay where the split wrote them
 
     def _inert_changes(self, level: CellLevel, active, last):
         """Per leaf of ``level`` (where ``active``): every changed edit its list names (the last one ends at entry
@@ -167,9 +169,8 @@ def _same_lists(level: CellLevel, old: CellLevel, at, active, changed):
 
 def _assemble(size: int, parts) -> CellLevel:
     """A level whose cells and lists are copied from ``parts``: (level, the indices of its cells taken, their
-    positions in the output, or None for 0, 1, … with one part) each."""
+    positions in the output) each."""
     n = sum(dr.width(source) for _, source, _ in parts)
-    parts = [(level, source, dr.arange(UInt32, n) if at is None else at) for level, source, at in parts]
     cells, counts = dr.zeros(Array3u, n), dr.zeros(UInt32, n)
     for level, source, at in parts:
         if dr.width(source):
@@ -187,17 +188,17 @@ def _assemble(size: int, parts) -> CellLevel:
     return CellLevel(size, cells, begin, end, index)
 
 
-def _union(root: int, old: CellLevel, kept, new: CellLevel) -> tuple[CellLevel, tuple]:
-    """The cells ``kept`` of ``old`` and all of ``new``, in the descent's order, and per merged cell (whether it
-    comes from ``old``, its index in ``old`` or ``new``)."""
+def _union(root: int, old: CellLevel, kept, new: CellLevel, fresh) -> tuple[CellLevel, tuple]:
+    """The cells ``kept`` of ``old`` and ``fresh`` of ``new``, in the descent's order, and per merged cell (whether
+    it comes from ``old``; its index in ``old``, or its position in ``fresh``: the order the leaves are folded in)."""
     n_kept = dr.width(kept)
-    both = [np.stack([c.numpy() for c in level.cells], -1).reshape(-1, 3) for level in (old, new)]
-    kept_np = np.atleast_1d(kept.numpy()).astype(np.int64)
-    order = descent_order(np.concatenate([both[0][kept_np], both[1]]), new.size, root)
+    indices = [np.atleast_1d(i.numpy()).astype(np.int64) for i in (kept, fresh)]
+    cells = [np.stack([c.numpy() for c in level.cells], -1).reshape(-1, 3) for level in (old, new)]
+    order = descent_order(np.concatenate([c[i] for c, i in zip(cells, indices, strict=True)]), new.size, root)
     place = np.empty(len(order), dtype=np.uint32)
     place[order] = np.arange(len(order))
-    source = np.concatenate([kept_np, np.arange(new.count)])[order].astype(np.uint32)
-    parts = [(old, kept, UInt32(place[:n_kept])), (new, dr.arange(UInt32, new.count), UInt32(place[n_kept:]))]
+    source = np.concatenate([indices[0], np.arange(len(indices[1]))])[order].astype(np.uint32)
+    parts = [(old, kept, UInt32(place[:n_kept])), (new, fresh, UInt32(place[n_kept:]))]
     return _assemble(new.size, parts), (Bool(order < n_kept), UInt32(source))
 
 
