@@ -61,8 +61,9 @@ def build_lods(
 ) -> ModelPoints:
     """Evaluate ``model`` at every level's resolution and build each level's point cloud; ``keep`` holds what a
     rebuild after an edit starts from (:attr:`ModelPoints.source`), and ``previous`` (built with ``keep``) is
-    re-evaluated rather than evaluated anew (module docstring)."""
+    re-evaluated rather than evaluated anew, keeping the same (module docstring)."""
     table = EditTable.of(model.edits)
+    keep = keep or previous is not None  # a rebuild keeps what the next one starts from
     held = previous.source if previous is not None else None
     resolutions, clouds, stats, fields = level_resolutions(model, resolution, levels), [], [], []
     for level, r in enumerate(resolutions):
@@ -77,5 +78,5 @@ def build_lods(
         clouds.append(cloud)
         stats.append(s)
         fields.append(field)
-    source = (model, table, tuple(fields)) if keep or previous is not None else None
+    source = (model, table, tuple(fields)) if keep else None
     return ModelPoints(model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats), source)

@@ -57,22 +57,27 @@ class SequenceFrame:
 
 class ScenePoints:
     """Every model's LOD clouds for the frame being drawn, rebuilt for the models whose edits changed; those of the
-    ``animated`` models (names) from their previous build. It remembers the clouds of every instant it drew
-    (:meth:`at`), so the sequences of a tune's trials, which share the scene, build each instant once."""
+    ``animated`` models (names) from their previous build. With ``remember`` it keeps the clouds of every instant it
+    drew (:meth:`at`), so the sequences of a tune's trials, which share the scene, build each instant once; a single
+    sequence holds only the current ones."""
 
-    def __init__(self, animated=frozenset()):
+    def __init__(self, animated=frozenset(), remember: bool = False):
         self.animated = frozenset(animated)
+        self.remember = remember
         self.models: dict[str, tuple] = {}  # name → (the model drawn, its ModelPoints)
         self.packed: SplatScene | None = None
         self.instants: dict[float, tuple[SplatScene, dict[str, float]]] = {}  # t → (packed clouds, rebuild ms)
 
     def at(self, t: float, scene: Scene) -> tuple[SplatScene, dict[str, float]]:
         """The packed clouds of ``scene`` (the sequence's scene at ``t``) and the milliseconds each model's rebuild
-        took for that instant: measured when it was first drawn, and given again with the clouds kept since."""
-        if t not in self.instants:
-            rebuilt = self.update(scene)
-            self.instants[t] = (self.packed, rebuilt)
-        return self.instants[t]
+        took for that instant: measured when it was first drawn, and given again with the clouds remembered since."""
+        if t in self.instants:
+            return self.instants[t]
+        rebuilt = self.update(scene)
+        drawn = (self.packed, rebuilt)
+        if self.remember:
+            self.instants[t] = drawn
+        return drawn
 
     def update(self, scene: Scene) -> dict[str, float]:
         """The clouds of ``scene``'s models, rebuilt where a model differs from the one last built (an animated

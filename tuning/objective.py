@@ -113,7 +113,7 @@ def problem_points(problem: Problem) -> ScenePoints:
     """The clouds this process's trials of ``problem`` drew (module docstring); the least recently used problem's
     are let go beyond :data:`HELD_PROBLEMS`."""
     if problem.digest not in _POINTS:
-        _POINTS[problem.digest] = ScenePoints(m.name for m in problem.scene.models if m.animated)
+        _POINTS[problem.digest] = ScenePoints((m.name for m in problem.scene.models if m.animated), remember=True)
         while len(_POINTS) > HELD_PROBLEMS:
             _POINTS.popitem(last=False)
     _POINTS.move_to_end(problem.digest)
