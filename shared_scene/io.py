@@ -7,6 +7,7 @@ renamed into place; an existing file is replaced only with ``overwrite=True``.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import zipfile
@@ -118,7 +119,14 @@ MAX_ENVIRONMENT_TEXELS = 1 << 26  # 8192 × 8192: 768 MiB of float32 RGB
 def environment_map_problem(path: Path) -> str | None:
     """Why the EXR file at ``path`` is no environment map (unreadable, damaged, without R, G and B, or above
     :data:`MAX_ENVIRONMENT_TEXELS`, read from the header before any pixel), or None: its pixels are all read, so a
-    truncated file is found here and not inside a renderer."""
+    truncated file is found here and not inside a renderer. Answered once per file version (its path, size and
+    modification time): the scene's loading and the ground truth's support check ask about the same file."""
+    stat = Path(path).stat()
+    return _environment_map_problem(str(path), stat.st_size, stat.st_mtime_ns)
+
+
+@functools.lru_cache(maxsize=16)
+def _environment_map_problem(path: str, size: int, mtime_ns: int) -> str | None:
     try:
         w, h, channels = exr_size(path)
         missing = [c for c in "RGB" if c not in channels]
