@@ -14,20 +14,25 @@ CHROMIUM = next((p for p in (shutil.which(n) for n in ("chromium", "chromium-bro
 UNDER_CI = bool(os.environ.get("CI"))
 
 
+def _missing(reason: str):
+    """A failure under CI (``.ci/run`` installs what the report tests need, so its absence is a broken install, not
+    a pass) and a skip elsewhere."""
+    (pytest.fail if UNDER_CI else pytest.skip)(reason)
+
+
 def chromium() -> str:
-    """Chromium's path. Where there is none, a failure under CI (``.ci/run`` installs it, so its absence is a broken
-    install, not a pass) and a skip elsewhere."""
+    """Chromium's path, or :func:`_missing`."""
     if CHROMIUM is None:
-        (pytest.fail if UNDER_CI else pytest.skip)("no Chromium here (.ci/run installs Debian's chromium package)")
+        _missing("no Chromium here (.ci/run installs Debian's chromium package)")
     return CHROMIUM
 
 
 def playwright():
-    """Playwright's ``sync_playwright``, as :func:`chromium` finds Chromium: a failure under CI where it is missing."""
+    """Playwright's ``sync_playwright``, or :func:`_missing`."""
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
-        (pytest.fail if UNDER_CI else pytest.skip)("no playwright here (a test dependency: pip install -e .[test])")
+        _missing("no playwright here (a test dependency: pip install -e '.[dev]')")
     return sync_playwright
 
 
