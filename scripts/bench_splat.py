@@ -49,7 +49,7 @@ def main(argv=None) -> int:
     import drjit as dr
 
     from realtime.lod import build_lods
-    from realtime.points import build, decode_error
+    from realtime.points import CLUSTER_SIZE, build, decode_error
     from realtime.settings import FrameSettings
     from realtime.splat import SplatScene, splat
     from shared_scene import builtin
@@ -77,6 +77,8 @@ def main(argv=None) -> int:
     lod_time = time.perf_counter() - start
     points = SplatScene.of({model.name: lods})
     clusters = sum(c.cluster_total for c in lods.levels)
+    cone_cos = np.concatenate([c.cone_cos.numpy() for c in lods.levels])
+    fill = lods.point_count / (clusters * CLUSTER_SIZE)
     lo, hi = model.extent()
     centre = tuple(float(v) for v in (lo + hi) / 2)
     cam = Camera(
@@ -130,6 +132,9 @@ def main(argv=None) -> int:
                 "C_ms": c_ms,
                 "splat_over_C": splat_ms / c_ms,
                 "raw_scatter_same_count_per_second": raw_same,
+                "cluster_fill": fill,
+                "cone_half_angle_median_deg": float(np.degrees(np.arccos(np.clip(np.median(cone_cos), -1, 1)))),
+                "clusters_without_cone": float(np.mean(cone_cos <= 0)),
                 "bytes_per_point": cloud.bytes_per_point,
                 "bytes_per_point_with_clusters": cloud.bytes_per_point
                 + CLUSTER_RECORD_BYTES * clusters / lods.point_count,
@@ -166,7 +171,9 @@ def main(argv=None) -> int:
     console.print(
         f"points: level 0 {r['points_level0']:,} built in {r['point_build_s']:.2f} s (first call "
         f"{r['point_build_first_s']:.2f} s); all {len(lods.levels)} levels {r['points']:,} in {r['lod_build_s']:.2f} s "
-        f"with their evaluations; {r['clusters']:,} clusters; {r['bytes_per_point']:.0f} bytes per point "
+        f"with their evaluations; {r['clusters']:,} clusters ({r['cluster_fill']:.0%} full, cone half-angle "
+        f"{r['cone_half_angle_median_deg']:.0f}° median, {r['clusters_without_cone']:.0%} without a cone); "
+        f"{r['bytes_per_point']:.0f} bytes per point "
         f"({r['bytes_per_point_with_clusters']:.2f} with cluster records); decode error: position "
         f"{r['decode_position_mean_voxels']:.3f} mean / {r['decode_position_max_voxels']:.3f} max voxels, normal "
         f"{r['decode_normal_mean_deg']:.2f}° mean / {r['decode_normal_max_deg']:.2f}° max"
