@@ -27,6 +27,7 @@ from offline.io import is_complete, read_reference, write_reference
 from offline.reference_cache import reference_folder
 from offline.support import require_supported
 from realtime import Frames, build_points, render_frames
+from realtime.bricks.atlas import BRICK_BYTES
 from realtime.io import outputs as frame_outputs
 from realtime.io import write_frames
 from realtime.memory import frame_bytes
@@ -64,28 +65,35 @@ def _progress(listen: Listener):
 
 
 def require_drawing_memory(
-    scene: Scene, pixel_bytes: int, memory_limit: int | None, what: str, copies: int = 1
+    scene: Scene, pixel_bytes: int, memory_limit: int | None, what: str, copies: int = 1, bricks: bool = False
 ) -> None:
     """Refused (:func:`shared_scene.field.sizing.require_memory`, the estimate in its message) when ``copies`` of
     the point clouds of ``scene``'s models (their band blocks at the models' resolutions, estimated from coarse
-    evaluations; one per process that builds them) and ``pixel_bytes`` of drawing (:mod:`realtime.memory`) exceed
+    evaluations; one per process that builds them), with ``bricks`` a brick per block too
+    (:data:`realtime.bricks.atlas.BRICK_BYTES`), and ``pixel_bytes`` of drawing (:mod:`realtime.memory`) exceed
     ``memory_limit`` (default: the memory available)."""
     blocks = sum(estimated_blocks(m, round(m.sampled_resolution())) for m in scene.models)
     advice = "lower the models' resolution" + (" or the camera's (--scale)" if pixel_bytes else "")
-    require_memory(what, copies * blocks * POINTS_BYTES_PER_BLOCK + pixel_bytes, memory_limit, advice)
+    per_block = POINTS_BYTES_PER_BLOCK + (BRICK_BYTES if bricks else 0)
+    require_memory(what, copies * blocks * per_block + pixel_bytes, memory_limit, advice)
 
 
 def scene_points(
-    scene: Scene, listen: Listener = ignore, memory_limit: int | None = None, pixel_bytes: int = 0
+    scene: Scene,
+    listen: Listener = ignore,
+    memory_limit: int | None = None,
+    pixel_bytes: int = 0,
+    bricks: bool = False,
 ) -> SplatScene:
-    """Every model's LOD point clouds, packed for the splatter; refused first when their estimated memory and
-    ``pixel_bytes`` of drawing exceed ``memory_limit`` (default: the memory available)."""
+    """Every model's LOD point clouds, packed for the splatter, and with ``bricks`` their bricks
+    (:mod:`realtime.bricks`); refused first when their estimated memory and ``pixel_bytes`` of drawing exceed
+    ``memory_limit`` (default: the memory available)."""
     w, h = scene.camera.resolution
     what = f"building the point clouds and drawing {w}x{h}" if pixel_bytes else "building the point clouds"
-    require_drawing_memory(scene, pixel_bytes, memory_limit, what)
+    require_drawing_memory(scene, pixel_bytes, memory_limit, what, bricks=bricks)
     listen(Progressed("building points", 0, 1))
     start = time.perf_counter()
-    models = build_points(scene)
+    models = build_points(scene, bricks)
     dr.sync_thread()
     listen(Progressed("building points", 1, 1))
     listen(PointsBuilt(models, time.perf_counter() - start))
@@ -103,7 +111,9 @@ def realtime_frames(
     if points is None:
         w, h = scene.camera.resolution
         drawing = frame_bytes(w * h, frame.runs)
-        points = scene_points(scene.at(frame.frame * settings.frame_dt), job.listen, job.limits.memory_bytes, drawing)
+        instant = scene.at(frame.frame * settings.frame_dt)
+        bricks = settings.geometry == "bricks"
+        points = scene_points(instant, job.listen, job.limits.memory_bytes, drawing, bricks)
     start = time.perf_counter()
     render_frames(scene, settings, 1, frame.seed, frame.frame, points, job.folder)
     first = time.perf_counter() - start

@@ -58,9 +58,9 @@ class Frames:
         return out
 
 
-def build_points(scene: Scene) -> dict[str, ModelPoints]:
-    """Every model's LOD point clouds."""
-    return {m.name: build_lods(m) for m in scene.models}
+def build_points(scene: Scene, bricks: bool = False) -> dict[str, ModelPoints]:
+    """Every model's LOD point clouds, and with ``bricks`` their bricks (:mod:`realtime.bricks`)."""
+    return {m.name: build_lods(m, bricks=bricks) for m in scene.models}
 
 
 def render_frames(
@@ -80,7 +80,7 @@ def render_frames(
     t = frame * settings.frame_dt
     original, scene = scene, scene.at(t)  # what is drawn is the instant; the record names the scene asked for
     if points is None:
-        points = SplatScene.of(build_points(scene))
+        points = SplatScene.of(build_points(scene, bricks=settings.geometry == "bricks"))
     medium = Medium.of(scene, t) if settings.lighting and settings.fog else None
     sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
     gbuffers, layers, seen, timing = [], [], [], []

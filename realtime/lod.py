@@ -20,6 +20,7 @@ from shared_scene.field.incremental import reevaluate
 from shared_scene.field.sparse import EvalStats, SparseField
 from shared_scene.scene import Model
 
+from .bricks.atlas import BrickLevel, build_bricks
 from .points import PointCloud, build
 
 MIN_RESOLUTION = 16
@@ -36,6 +37,7 @@ class ModelPoints:
     # Kept for a rebuild after an edit (build_lods' ``keep``): the model built, its edit table and each level's
     # field with its descent's levels; None otherwise.
     source: tuple[Model, EditTable, tuple[SparseField, ...]] | None = None
+    bricks: tuple[BrickLevel, ...] | None = None  # each level's bricks (build_lods' ``bricks``), for realtime.bricks
 
     @property
     def point_count(self) -> int:
@@ -58,14 +60,16 @@ def build_lods(
     levels: int | None = None,
     keep: bool = False,
     previous: ModelPoints | None = None,
+    bricks: bool = False,
 ) -> ModelPoints:
-    """Evaluate ``model`` at every level's resolution and build each level's point cloud; ``keep`` holds what a
-    rebuild after an edit starts from (:attr:`ModelPoints.source`), and ``previous`` (built with ``keep``) is
-    re-evaluated rather than evaluated anew, keeping the same (module docstring)."""
+    """Evaluate ``model`` at every level's resolution and build each level's point cloud, and with ``bricks`` its
+    bricks (:mod:`realtime.bricks`); ``keep`` holds what a rebuild after an edit starts from
+    (:attr:`ModelPoints.source`), and ``previous`` (built with ``keep``) is re-evaluated rather than evaluated anew,
+    keeping the same (module docstring)."""
     table = EditTable.of(model.edits)
     keep = keep or previous is not None  # a rebuild keeps what the next one starts from
     held = previous.source if previous is not None else None
-    resolutions, clouds, stats, fields = level_resolutions(model, resolution, levels), [], [], []
+    resolutions, clouds, stats, fields, atlas = level_resolutions(model, resolution, levels), [], [], [], []
     for level, r in enumerate(resolutions):
         if held is not None and level < len(held[2]):
             field, s = reevaluate(held[2][level], held[0], model, r, (held[1], table))
@@ -77,6 +81,10 @@ def build_lods(
         s.ClusterCount, s.BrickCount = cloud.cluster_total, cloud.brick_count
         clouds.append(cloud)
         stats.append(s)
-        fields.append(field)
+        if keep:
+            fields.append(field)
+        if bricks:
+            atlas.append(build_bricks(field))
     source = (model, table, tuple(fields)) if keep else None
-    return ModelPoints(model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats), source)
+    drawn = tuple(atlas) if bricks else None
+    return ModelPoints(model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats), source, drawn)

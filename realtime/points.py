@@ -103,7 +103,7 @@ class PointCloud:
         return UInt32(np.repeat(np.arange(len(counts), dtype=np.uint32), counts))
 
 
-def _trilinear(d, u):
+def trilinear(d, u):
     """Trilinear interpolant of the 8 corner values ``d`` at local ``u`` ∈ [0, 1]³, and its gradient."""
     value, grad = Float(0.0), Array3f(0.0)
     for i, (cx, cy, cz) in enumerate(CORNERS):
@@ -201,7 +201,7 @@ def _bisected(d, u):
     """Zeros of the trilinear interpolants of corner values ``d`` on the segments from ``u`` to the corner whose value
     has the other sign and the largest magnitude (the segment lies in the voxel, its ends of opposite signs):
     :data:`BISECTIONS` halvings."""
-    f, _ = _trilinear(d, u)
+    f, _ = trilinear(d, u)
     far, best = dr.zeros(Array3f, dr.width(u)), dr.zeros(Float, dr.width(u))
     for value, corner in zip(d, CORNERS, strict=True):
         other = -dr.sign(f) * value
@@ -210,7 +210,7 @@ def _bisected(d, u):
     near = Array3f(u)
     for _ in range(BISECTIONS):
         mid = 0.5 * (near + far)
-        same = dr.sign(_trilinear(d, mid)[0]) == dr.sign(f)
+        same = dr.sign(trilinear(d, mid)[0]) == dr.sign(f)
         near, far = dr.select(same, mid, near), dr.select(same, far, mid)
     return 0.5 * (near + far)
 
@@ -221,13 +221,13 @@ def _surface_points(field: SparseField, b, c) -> SurfacePoints:
     d = [dr.gather(Float, field.distance, i) for i in index]
     u = crossing_mean(d)
     for _ in range(NEWTON_STEPS):
-        f, g = _trilinear(d, u)
+        f, g = trilinear(d, u)
         u = dr.clip(u - g * (f / dr.maximum(dr.squared_norm(g), 1e-20)), 0.0, 1.0)
-    f, _ = _trilinear(d, u)
+    f, _ = trilinear(d, u)
     stuck = dr.compress(dr.abs(f) > dr.opaque(Float, ON_SURFACE * field.voxel_size))
     if dr.width(stuck):
         dr.scatter(u, _bisected([dr.gather(Float, c, stuck) for c in d], dr.gather(Array3f, u, stuck)), stuck)
-    _, g = _trilinear(d, u)
+    _, g = trilinear(d, u)
     albedo, roughness = Array3f(0.0), Float(0.0)
     for i, (cx, cy, cz) in enumerate(CORNERS):
         w = (u.x if cx else 1.0 - u.x) * (u.y if cy else 1.0 - u.y) * (u.z if cz else 1.0 - u.z)

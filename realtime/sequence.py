@@ -61,9 +61,10 @@ class ScenePoints:
     drew (:meth:`at`), so the sequences of a tune's trials, which share the scene, build each instant once; a single
     sequence holds only the current ones."""
 
-    def __init__(self, animated=frozenset(), remember: bool = False):
+    def __init__(self, animated=frozenset(), remember: bool = False, bricks: bool = False):
         self.animated = frozenset(animated)
         self.remember = remember
+        self.bricks = bricks  # build each model's bricks too (realtime.bricks)
         self.models: dict[str, tuple] = {}  # name → (the model drawn, its ModelPoints)
         self.packed: SplatScene | None = None
         self.instants: dict[float, tuple[SplatScene, dict[str, float]]] = {}  # t → (packed clouds, rebuild ms)
@@ -89,7 +90,9 @@ class ScenePoints:
                 continue
             start = time.perf_counter()
             previous = held[1] if held is not None and model.name in self.animated else None
-            points: ModelPoints = build_lods(model, keep=model.name in self.animated, previous=previous)
+            points: ModelPoints = build_lods(
+                model, keep=model.name in self.animated, previous=previous, bricks=self.bricks
+            )
             dr.sync_thread()
             rebuilt[model.name] = 1e3 * (time.perf_counter() - start)
             self.models[model.name] = (model, points)
@@ -112,7 +115,7 @@ def render_sequence(
     (:func:`.frame.driver.run_frame`, TAA the last), one :class:`SequenceFrame` at a time; an environment map is
     read from ``folder``. ``points``: the clouds of an earlier sequence of the same scene, whose instants are not
     built again (:meth:`ScenePoints.at`)."""
-    points = points or ScenePoints(m.name for m in scene.models if m.animated)
+    points = points or ScenePoints((m.name for m in scene.models if m.animated), bricks=settings.geometry == "bricks")
     states = [FrameState() for _ in range(runs)]
     sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
     for f in range(frames):

@@ -20,10 +20,13 @@ TAA_HISTORY_FILTERS = ("catmull_rom", "bilinear")  # taa_history_filter
 AO_RAYS = (1, 2, 4, 8, 16)  # ao_rays: each ray in its own of the 16 strata (4×4)
 AO_CASCADE_SIZES = (16, 32, 64, 128)  # ao_cascade_size
 BOUNCE_RAYS = (0, 1, 2, 4, 8, 16)  # bounce_rays: 0 reuses the AO rays
+GEOMETRIES = ("splat", "bricks")  # geometry: the main view's gbuffer from the point splatter or the brick engine
 
 
 @dataclass(frozen=True)
 class FrameSettings(Settings):
+    geometry: str = "splat"  # the main view's gbuffer: "splat" (realtime.splat) or "bricks" (realtime.bricks)
+    brick_pixels: float = 4.0  # bricks: the projected brick side the LOD cut aims at, in pixels (1× to 2× of it)
     lod_bias: float = 0.0  # added to the continuous LOD λ: > 0 draws coarser levels
     keep: float = 1.0  # multiplies the russian-roulette keep rate before it is clamped to [¼, 1]
     spacing: float = 1.0  # target pixels between kept splats: 1 aims at one splat per pixel
@@ -94,6 +97,7 @@ class FrameSettings(Settings):
         if not 0 <= self.ism_levels <= 10:
             raise ClaybenchError(f"FrameSettings.ism_levels: must be 0 to 10, not {self.ism_levels}")
         choices = (
+            ("geometry", GEOMETRIES),
             ("cascade_holes", CASCADE_HOLES),
             ("ism_holes", ISM_HOLES),
             ("ao_trace", AO_TRACES),
@@ -103,6 +107,8 @@ class FrameSettings(Settings):
         for name, kinds in choices:
             if getattr(self, name) not in kinds:
                 raise ClaybenchError(f"FrameSettings.{name}: must be one of {kinds}, not {getattr(self, name)!r}")
+        if not 1.0 <= self.brick_pixels <= 64.0:
+            raise ClaybenchError(f"FrameSettings.brick_pixels: must be 1 to 64 pixels, not {self.brick_pixels}")
         if not 1 <= self.cascades <= 4:
             raise ClaybenchError(f"FrameSettings.cascades: must be 1 to 4, not {self.cascades}")
         if not 0.0 <= self.cascade_lambda <= 1.0:

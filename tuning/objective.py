@@ -109,21 +109,24 @@ HELD_PROBLEMS = 2  # problems whose points a process keeps for its next trials
 _POINTS: OrderedDict[str, ScenePoints] = OrderedDict()  # Problem.digest → the clouds its trials drew
 
 
-def problem_points(problem: Problem) -> ScenePoints:
-    """The clouds this process's trials of ``problem`` drew (module docstring); the least recently used problem's
-    are let go beyond :data:`HELD_PROBLEMS`."""
-    if problem.digest not in _POINTS:
-        _POINTS[problem.digest] = ScenePoints((m.name for m in problem.scene.models if m.animated), remember=True)
+def problem_points(problem: Problem, bricks: bool = False) -> ScenePoints:
+    """The clouds this process's trials of ``problem`` drew (module docstring), with each model's bricks where
+    ``bricks`` (a trial of the brick engine); the least recently used problem's are let go beyond
+    :data:`HELD_PROBLEMS`."""
+    key = f"{problem.digest}:{'bricks' if bricks else 'points'}"
+    if key not in _POINTS:
+        animated = (m.name for m in problem.scene.models if m.animated)
+        _POINTS[key] = ScenePoints(animated, remember=True, bricks=bricks)
         while len(_POINTS) > HELD_PROBLEMS:
             _POINTS.popitem(last=False)
-    _POINTS.move_to_end(problem.digest)
-    return _POINTS[problem.digest]
+    _POINTS.move_to_end(key)
+    return _POINTS[key]
 
 
 def evaluate(problem: Problem, settings: FrameSettings) -> dict:
     """The trial's scores and time (module docstring) as plain floats, with ``host``."""
     recorder, ms = SequenceRecorder(), []
-    points = problem_points(problem)
+    points = problem_points(problem, settings.geometry == "bricks")
     for frame in render_sequence(problem.scene, settings, problem.frames, problem.runs, problem.seed, points=points):
         recorder.add(frame)
         if frame.index >= problem.warmup:

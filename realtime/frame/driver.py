@@ -1,5 +1,6 @@
-"""One run of one frame: the splat, the gbuffer's covered pixels, then every enabled stage in order
-(:mod:`realtime.frame.stage`), each timed from a synchronised start to a synchronised end.
+"""One run of one frame: the main view's gbuffer (the splat, or the bricks: ``FrameSettings.geometry``), its
+covered pixels, then every enabled stage in order (:mod:`realtime.frame.stage`), each timed from a synchronised
+start to a synchronised end.
 
 Every light must implement :class:`shared_scene.lights.Light` (else a named error before any work).
 ``render_frames`` runs it once per seed; ``render_sequence`` once per seed and frame, with the run's TAA history.
@@ -12,9 +13,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
+from shared_scene.errors import ClaybenchError
 from shared_scene.lights import Category, require_implemented
 from shared_scene.scene import Scene
 
+from ..bricks.engine import draw_bricks
 from ..gbuffer import GBuffer
 from ..settings import FrameSettings
 from ..splat import SplatScene, splat
@@ -58,7 +61,7 @@ def run_frame(
         require_implemented(light, k, "the realtime frame", "category", LIGHT_CATEGORIES)
     times = StageTimes()
     with times(SPLAT):
-        gbuffer = splat(points, scene, settings, seed, frame)
+        gbuffer = draw(points, scene, settings, seed, frame)
     surface = None
     if settings.lighting:
         with times(SURFACE):
@@ -68,6 +71,19 @@ def run_frame(
         if stage.enabled(ctx):
             ctx = _timed(stage, ctx)
     return FrameRun(gbuffer, dict(ctx.layers), tuple(ctx.shares), ctx.products, times.ms)
+
+
+def draw(points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int) -> GBuffer:
+    """The main view's gbuffer from the geometry path ``settings.geometry`` names: the point splatter, or the brick
+    engine (whose bricks ``points`` must carry: built with ``bricks``)."""
+    if settings.geometry == "splat":
+        return splat(points, scene, settings, seed, frame)
+    if points.bricks is None:
+        raise ClaybenchError(
+            "FrameSettings.geometry: 'bricks' draws the models' bricks, but these points were built without them "
+            "(realtime.lod.build_lods(..., bricks=True))"
+        )
+    return draw_bricks(points.bricks, scene, settings, seed, frame)
 
 
 def _timed(stage: Stage, ctx: FrameContext) -> FrameContext:

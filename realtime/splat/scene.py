@@ -13,6 +13,7 @@ from shared_scene.field import device_array
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Scene
 
+from ..bricks.atlas import BrickScene
 from ..lod import ModelPoints
 
 _m = array_module()
@@ -46,6 +47,7 @@ class SplatScene:
     surface: dict  # model name → (first point, point count) of its level 0, one point per voxel face of surface
     clouds: dict  # model name → per level (first point, point count, voxel size)
     point_total: int
+    bricks: BrickScene | None = None  # every model's bricks, where every model was built with them
 
     @classmethod
     def of(cls, models: dict[str, ModelPoints]) -> SplatScene:
@@ -99,8 +101,9 @@ class SplatScene:
         fields = [
             f
             for f in cls.__dataclass_fields__
-            if f not in ("groups", "levels", "voxel0", "surface", "clouds", "point_total")
+            if f not in ("groups", "levels", "voxel0", "surface", "clouds", "point_total", "bricks")
         ]
+        bricked = all(m.bricks is not None for m in models.values())
         return cls(
             **{f: device(f) for f in fields},
             groups=groups,
@@ -109,6 +112,7 @@ class SplatScene:
             surface=surface,
             clouds=clouds,
             point_total=points,
+            bricks=BrickScene.of({n: m.bricks for n, m in models.items()}) if bricked else None,
         )
 
 

@@ -35,7 +35,7 @@ def splat(
     ones, the points of their keep windows (``points_visited``), the kept splats and their pixel writes; with
     ``profile`` it also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the
     phases do not overlap as they otherwise may."""
-    clock = _Clock(profile)
+    clock = Clock(profile)
     w, h = scene.camera.resolution
     view, poses, visible, buffer, counts = _draw(points, scene, settings, seed, frame, clock, caster=False)
     if buffer is None:
@@ -56,7 +56,7 @@ def splat_depth(points: SplatScene, scene: Scene, settings: FrameSettings, seed:
     """The depths (a Float of W × H texels, ∞ where nothing is drawn) of ``scene``'s instances seen from its camera,
     a light's: a shadow map, splatted as a caster (module docstring), left on the device."""
     w, h = scene.camera.resolution
-    view, poses, visible, buffer, _ = _draw(points, scene, settings, seed, frame, _Clock(False), caster=True)
+    view, poses, visible, buffer, _ = _draw(points, scene, settings, seed, frame, Clock(False), caster=True)
     if buffer is None:
         return dr.full(Float, dr.inf, w * h)
     return resolve_depth(points, settings, view, poses, visible, buffer)
@@ -81,7 +81,7 @@ def _draw(points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, 
     return view, poses, visible, buffer, counts
 
 
-class _Clock:
+class Clock:
     """Phase timings after ``dr.sync_thread()`` (only when profiling; otherwise it does nothing)."""
 
     def __init__(self, on: bool):

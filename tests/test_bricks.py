@@ -1,0 +1,163 @@
+"""The brick engine (realtime.bricks) against exact sphere tracing of the same field, and its switch in the frame."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_splat import depth_edges, grow
+
+from realtime import FrameSettings, render_frames
+from realtime.bricks.atlas import RANGE, STEPS, build_bricks, decode_distance
+from realtime.bricks.engine import draw_bricks
+from realtime.frames import build_points
+from realtime.lod import build_lods
+from realtime.splat import SplatScene
+from shared_scene import builtin
+from shared_scene.errors import ClaybenchError
+from shared_scene.field import evaluate
+from shared_scene.field.sparse import SAMPLES, sample_index
+from shared_scene.primitives import Cuboid, Ellipsoid, Torus
+from shared_scene.scene import Camera, Instance, Model, Scene
+from shared_scene.trace import sphere_trace
+
+BALL = Model(name="ball", edits=(Ellipsoid(radii=(0.5,) * 3, albedo=(0.7, 0.4, 0.2), roughness=0.6),), resolution=64)
+CUBE = Model(
+    name="cube",
+    edits=(Cuboid(half_extents=(0.4,) * 3, rotation=(0.9, 0.2, 0.3, 0.1), albedo=(0.2, 0.5, 0.8)),),
+    resolution=64,
+)
+TORUS = Model(name="torus", edits=(Torus(major_radius=0.5, minor_radius=0.02),), resolution=128)  # 2.1 voxels
+# 1.5 voxels thick, tilted: a slab exactly one voxel thick puts, somewhere along its tilt, both faces half-way
+# between sample planes, where the sampled field is nowhere negative: neither engine can draw it there.
+SLAB = Model(
+    name="slab", edits=(Cuboid(half_extents=(0.5, 0.015, 0.5), rotation=(0.99, 0.1, 0.0, 0.05)),), voxel_size=0.02
+)
+DIRECTIONS = [(1, 0.3, 0.2), (-0.4, 1, 0.3), (0.2, -0.5, -1), (0.6, 0.8, -0.7)]
+
+
+def view(model: Model, direction, distance: float, resolution=(96, 72)) -> Scene:
+    """``model`` seen from ``distance`` along ``direction``."""
+    d = np.asarray(direction, dtype=np.float64)
+    position = tuple(d / np.linalg.norm(d) * distance)
+    cam = Camera(position=position, target=(0.0, 0.0, 0.0), fov_y=40.0, resolution=resolution)
+    return Scene(models=(model,), instances=(Instance(model=model.name),), camera=cam)
+
+
+def near_silhouette(hit: np.ndarray, pixels: int) -> np.ndarray:
+    """The hit pixels within ``pixels`` of a miss, the frame's outside taken as its border pixel (a silhouette that
+    leaves the frame stays one)."""
+    padded = np.pad(hit, pixels, mode="edge")
+    return (grow(~padded, pixels) & padded)[pixels:-pixels, pixels:-pixels]
+
+
+@pytest.fixture(scope="module")
+def bricks():
+    """Each test model's points and bricks, every level."""
+    return {m.name: SplatScene.of({m.name: build_lods(m, bricks=True)}) for m in (BALL, CUBE, TORUS, SLAB)}
+
+
+@pytest.mark.parametrize("model", [BALL, CUBE], ids=["ball", "cube"])
+def test_depth_normals_and_silhouette_against_the_exact_field(bricks, model):
+    """From four directions, near (level 0) and far (the coarser levels): no hole inside the exact silhouette but
+    within three pixels of its edge (the sampled field rounds the cube's edges by about a voxel, a pixel here, which
+    a grazing view stretches), no
+    pixel outside it grown by one; away from edges the depth within 0.1 voxel at the median and the normals within
+    the trilinear gradient's error (a degree or two)."""
+    points, voxel = bricks[model.name], model.voxel_pitch()
+    errors, angles, levels = [], [], set()
+    for direction in DIRECTIONS:
+        for distance in (1.6, 6.0):
+            scene = view(model, direction, distance)
+            exact = sphere_trace(scene)
+            gb = draw_bricks(points.bricks, scene, FrameSettings(jitter=False), seed=3)
+            edge = near_silhouette(exact.hit, 3)
+            assert not np.any(exact.hit & ~edge & ~gb.coverage), f"holes from {direction} at {distance} m"
+            assert not np.any(gb.coverage & ~grow(exact.hit, 1)), f"stray pixels from {direction} at {distance} m"
+            levels |= set(points.bricks.level.numpy()[gb.point[gb.coverage]].tolist())
+            inner = exact.hit & ~grow(depth_edges(exact.depth, exact.hit, 4 * voxel), 2) & gb.coverage
+            if distance < 2:
+                errors.append(np.abs(gb.depth - exact.depth)[inner] / voxel)
+                cos = np.clip((gb.normal * exact.normal).sum(-1), -1, 1)[inner]
+                angles.append(np.degrees(np.arccos(cos)))
+    errors, angles = np.concatenate(errors), np.concatenate(angles)
+    assert len(errors) > 5000 and len(levels) >= 2, "both the finest level and a coarser one were drawn"
+    assert np.median(errors) < 0.1 and np.percentile(errors, 99) < 0.5
+    assert np.median(angles) < 2.0 and np.percentile(angles, 95) < 6.0
+
+
+@pytest.mark.parametrize("model", [TORUS, SLAB], ids=["torus_2_voxels", "slab_1_voxel"])
+def test_thin_features_are_found_not_stepped_over(bricks, model):
+    """A torus of minor radius two voxels and a tilted slab 1.5 voxels thick (:data:`SLAB`), seen obliquely: every
+    pixel inside the exact silhouette but its edge pixels is drawn."""
+    for direction in ((0.3, 1.0, 0.4), (1.0, 0.5, -0.2)):
+        scene = view(model, direction, 0.8 if model is TORUS else 2.0)
+        exact = sphere_trace(scene)
+        gb = draw_bricks(bricks[model.name].bricks, scene, FrameSettings(jitter=False))
+        inner = exact.hit & ~near_silhouette(exact.hit, 1)
+        assert inner.sum() > 80
+        assert np.mean(gb.coverage[inner]) > 0.99, f"{model.name} from {direction}"
+        assert not np.any(gb.coverage & ~grow(exact.hit, 1))
+
+
+def test_same_seed_same_bits_and_a_lens_blurs(bricks):
+    """Two draws with one seed are bit for bit equal; a thin lens moves pixels with the seed."""
+    scene = view(BALL, DIRECTIONS[0], 1.6)
+    a, b = (draw_bricks(bricks["ball"].bricks, scene, FrameSettings(), seed=5, frame=2) for _ in range(2))
+    for name in ("depth", "normal", "albedo", "point", "coverage"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    lens = scene.model_copy(
+        update={"camera": scene.camera.model_copy(update={"type": "thin_lens", "aperture_radius": 0.05,
+                                                           "focus_distance": 1.0})}
+    )  # fmt: skip
+    c, d = (draw_bricks(bricks["ball"].bricks, lens, FrameSettings(), seed=s) for s in (1, 2))
+    assert not np.array_equal(c.depth, d.depth)
+
+
+def test_nothing_to_draw_gives_an_empty_valid_frame():
+    """A model carved away whole has no bricks; its frame is empty, with NO_ID everywhere."""
+    carved = Model(
+        name="carved",
+        edits=(Ellipsoid(radii=(0.3,) * 3), Cuboid(op="subtract", half_extents=(0.5,) * 3)),
+        resolution=32,
+    )
+    points = SplatScene.of({"carved": build_lods(carved, bricks=True)})
+    assert points.bricks.count == 0
+    gb = draw_bricks(points.bricks, view(carved, DIRECTIONS[0], 2.0))
+    assert not gb.coverage.any() and gb.stats["covered_pixels"] == 0
+
+
+def test_distance_codes_lose_at_most_half_a_step():
+    """Every sample within the codes' range decodes to within ``R h / 254`` of the field's distance; beyond it
+    keeps its sign."""
+    field, _ = evaluate(BALL, 48)
+    level = build_bricks(field)
+    h = field.voxel_size
+    blocks = np.stack([c.numpy() for c in field.block], -1)
+    index = {tuple(b): i for i, b in enumerate(blocks)}
+    rows = np.array([index[tuple(b)] for b in level.block], dtype=np.uint32)
+    s = np.arange(SAMPLES**3)
+    x, y, z = s % SAMPLES, (s // SAMPLES) % SAMPLES, s // SAMPLES**2
+    where = sample_index(np.repeat(rows, len(s)), np.tile(x, len(rows)), np.tile(y, len(rows)),
+                         np.tile(z, len(rows)), field.block_count)  # fmt: skip
+    exact = field.distance.numpy()[where]
+    decoded = decode_distance(level.code, h).numpy()
+    near = np.abs(exact) <= RANGE * h
+    assert near.mean() > 0.5
+    assert np.abs(decoded - exact)[near].max() <= RANGE * h / (2 * STEPS) * 1.001
+    assert np.all(np.sign(decoded[~near]) == np.sign(exact[~near]))
+
+
+def test_the_switch_lights_the_brick_gbuffer_with_every_stage(tmp_path):
+    """``geometry="bricks"`` gives a frame with the splat's layers and EXR planes, lit, its gbuffer covering the
+    exact silhouette but its edges; points built without bricks are refused by name."""
+    scene = builtin.get("tiny").scaled(0.2)
+    splat = render_frames(scene, FrameSettings())
+    brick = render_frames(scene, FrameSettings(geometry="bricks"))
+    assert set(brick.layers[0]) == set(splat.layers[0])
+    assert set(brick.channels()[0]) == set(splat.channels()[0])
+    exact = sphere_trace(scene).hit
+    assert not np.any(exact & ~near_silhouette(exact, 1) & ~brick.runs[0].coverage)
+    assert np.isfinite(brick.layers[0]["radiance"]).all() and brick.layers[0]["radiance"].max() > 0
+    without = SplatScene.of(build_points(scene))
+    with pytest.raises(ClaybenchError, match="FrameSettings.geometry"):
+        render_frames(scene, FrameSettings(geometry="bricks"), points=without)
