@@ -245,6 +245,27 @@ def score(o: a.Options) -> None:
 
 
 @command(
+    "compare-geometry", file=a.FILE, out_dir=a.out("out/geometry"),
+    runs=a.runs(4, 2, "Independent realtime runs (seeds)."), **a.TRUTH, crop=a.CROP, settings_file=a.SETTINGS_FILE,
+    set_=a.SET, **a.LIMITS, overwrite=a.OVERWRITE,
+)  # fmt: skip
+def compare_geometry(o: a.Options) -> None:
+    """Both geometry paths, the point splatter and the brick engine, scored against one (cached) ground truth and
+    timed: each path's report, and one table side by side (geometry_paths.html, geometry_paths.json)."""
+    from comparisons import ScoreSettings
+
+    from . import pipeline
+    from .jobs import ScoreJob, frame_settings
+
+    scene, folder = a.open_scene(o.file)
+    own = ScoreJob(
+        reference=a.reference_settings(o), frame=frame_settings(o.settings_file, assignments=o.set_ or []),
+        scoring=ScoreSettings(crop=a.parse_crop(o.crop)), runs=o.runs, sweep=False,
+    )  # fmt: skip
+    report(pipeline.compare_geometry(scene, a.job(o, listen, folder), own))
+
+
+@command(
     file=a.FILE, frames=a.SEQUENCE_FRAMES, out_dir=a.out("out/sequence"),
     runs=a.runs(1, 1, "Independent runs (seeds), each with its own history."), seed=a.SEED, modes=a.MODES,
     reference=a.REFERENCE, **a.TRUTH, settings_file=a.SETTINGS_FILE, set_=a.SET, **a.LIMITS, overwrite=a.OVERWRITE,

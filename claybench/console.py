@@ -140,6 +140,18 @@ def scores_table(scores) -> Table:
     return table
 
 
+def geometry_paths_table(rows: list[dict]) -> Table:
+    """The geometry paths side by side (comparisons.geometry_paths), C the in-run reference."""
+    from comparisons.geometry_paths import COLUMNS
+
+    table = Table(title=f"geometry paths against one reference (C = {rows[0]['C_ms']:.1f} ms, this run)")
+    for _, heading, _ in COLUMNS:
+        table.add_column(heading, justify="right")
+    for row in rows:
+        table.add_row(*("-" if row[k] is None else (f.format(row[k]) if f else str(row[k])) for k, _, f in COLUMNS))
+    return table
+
+
 def shadows_table(scores) -> Table:
     """Each shadowed light's visibility against the exact field's (comparisons.shadows)."""
     table = Table(title="shadow maps against exact visibility (covered pixels of every run)")
@@ -192,10 +204,18 @@ def frame_line(event: events.FramesRendered) -> str:
     """What a frame drew and how long it took."""
     meta, st = event.frames.meta, event.frames.runs[0].stats
     w, h = meta["resolution"]
+    if "visible_bricks" in st:  # the brick engine (realtime.bricks)
+        drawn = (
+            f"{st['visible_bricks']:,} of {st['brick_pairs']:,} (instance, brick) pairs drawn, "
+            f"{st['pixels_marched']:,} pixels marched, {st['hits']:,} hits"
+        )
+    else:
+        drawn = (
+            f"{st['visible_groups']:,} of {st['group_pairs']:,} (instance, group) pairs and "
+            f"{st['visible_clusters']:,} of their {st['cluster_pairs']:,} clusters drawn, {st['splats']:,} splats kept"
+        )
     return (
-        f"frame {meta['frame']} (seed {meta['seeds'][0]}) at {w}x{h}: {st['visible_groups']:,} of "
-        f"{st['group_pairs']:,} (instance, group) pairs and {st['visible_clusters']:,} of their "
-        f"{st['cluster_pairs']:,} clusters drawn, {st['splats']:,} splats kept, "
+        f"frame {meta['frame']} (seed {meta['seeds'][0]}) at {w}x{h}: {drawn}, "
         f"{st['covered_pixels'] / (w * h):.1%} of pixels covered; {event.run_ms:.1f} ms a run "
         f"(first call, with kernel compilation, {event.first_ms:.0f} ms); {stage_ms(meta['timing_ms'])}"
     )
@@ -308,6 +328,8 @@ class Listener:
             return [*tables, f"[dim]{event.scores.note}[/]"]
         if isinstance(event, events.SequenceScored):
             return [sequence_line(mode, scores) for mode, scores in event.scores.items()]
+        if isinstance(event, events.GeometryCompared):
+            return [geometry_paths_table(event.rows), event.verdict]
         if isinstance(event, events.Tuned):
             return tune_lines(event.result)
         if isinstance(event, events.Wrote):

@@ -27,6 +27,14 @@ class Section:
 
 
 @dataclass(frozen=True)
+class GeometryCompared:
+    """The geometry paths side by side (:func:`comparisons.geometry_paths.path_row` rows, and the verdict)."""
+
+    rows: list
+    verdict: str
+
+
+@dataclass(frozen=True)
 class Progressed:
     task: str
     done: int

@@ -16,7 +16,10 @@ from pathlib import Path
 
 import drjit as dr
 
-from comparisons import ScoreSettings, score
+from comparisons import Scores, ScoreSettings, score
+from comparisons.geometry_paths import OUTPUTS as GEOMETRY_OUTPUTS
+from comparisons.geometry_paths import path_row, verdict
+from comparisons.geometry_paths import write as write_geometry_paths
 from comparisons.io import OUTPUTS as SCORE_OUTPUTS
 from comparisons.io import write_scores
 from comparisons.pairing import scored_against
@@ -32,6 +35,8 @@ from realtime.io import outputs as frame_outputs
 from realtime.io import write_frames
 from realtime.memory import frame_bytes
 from realtime.points import build
+from realtime.scatter_rate import c_milliseconds
+from realtime.settings import GEOMETRIES
 from realtime.splat import SplatScene
 from shared_scene import Scene
 from shared_scene.errors import ClaybenchError, ClaybenchWarning
@@ -45,6 +50,7 @@ from tuning.sweeps import frame_sweeps
 
 from .events import (
     FramesRendered,
+    GeometryCompared,
     Listener,
     PointsBuilt,
     Progressed,
@@ -181,6 +187,18 @@ def compare(
     """Score ``frames`` against ``reference`` and write the outputs to ``job.out_dir`` (:mod:`comparisons.io`), with
     the splatter sweeps of ``sweep`` = (scene, points) and the shadow scores against the exact field of ``scene``
     (the frames' own, :mod:`comparisons.shadows`) when given; returns the report's path."""
+    return scored(frames, reference, job, settings, sweep, scene)[1]
+
+
+def scored(
+    frames: Frames,
+    reference: ReferenceSet,
+    job: Job,
+    settings: ScoreSettings = ScoreSettings(),
+    sweep: tuple[Scene, SplatScene] | None = None,
+    scene: Scene | None = None,
+) -> tuple[Scores, Path]:
+    """:func:`compare`, returning the scores too."""
     check_targets(job.targets(SCORE_OUTPUTS), job.overwrite)
     scores = score(frames, reference, settings)
     if scene is not None:
@@ -189,7 +207,7 @@ def compare(
     job.listen(Scored(scores))
     written = write_scores(scores, job.out_dir, job.overwrite, [sweeps_appendix(sweeps)])
     job.listen(Wrote(written))
-    return written[1]
+    return scores, written[1]
 
 
 def score_scene(scene: Scene, job: Job, own: ScoreJob = ScoreJob()) -> Path:
@@ -208,6 +226,40 @@ def score_scene(scene: Scene, job: Job, own: ScoreJob = ScoreJob()) -> Path:
     reference = cached_reference(scene, job, TruthJob(own.reference))
     job.listen(Section("compare"))
     return compare(frames, reference, job, own.scoring, (view, points) if own.sweep else None, scene=view)
+
+
+def compare_geometry(scene: Scene, job: Job, own: ScoreJob = ScoreJob()) -> Path:
+    """Both geometry paths (:data:`realtime.settings.GEOMETRIES`) on ``scene``, each scored as :func:`score_scene`
+    scores one (its realtime frames and scores in ``job.out_dir / path``), from one build of the points and bricks
+    and against one cached reference; then the side-by-side table (:mod:`comparisons.geometry_paths`, C measured in
+    this run) in ``job.out_dir``; returns its page's path."""
+    paths = {g: job.into(job.out_dir / g) for g in GEOMETRIES}
+    targets = job.targets(GEOMETRY_OUTPUTS)
+    for sub in paths.values():
+        targets += sub.targets(SCORE_OUTPUTS) + sub.into(sub.out_dir / "realtime").targets(frame_outputs(own.runs))
+    check_targets(targets, job.overwrite)
+    require_supported(scene.at(own.reference.time), job.folder, job.source)
+    view = scene.scaled(own.reference.scale)
+    settings = scored_against(own.frame, own.reference)
+    w, h = view.camera.resolution
+    points = scene_points(view.at(0.0), job.listen, job.limits.memory_bytes, frame_bytes(w * h, own.runs), True)
+    c_ms = c_milliseconds()
+    frames = {}
+    for geometry, sub in paths.items():
+        job.listen(Section(f"realtime: {geometry}"))
+        frame = FrameJob(settings.replace(geometry=geometry), own.runs)
+        frames[geometry], _ = realtime_frames(view, sub.into(sub.out_dir / "realtime"), frame, points)
+    job.listen(Section("ground truth"))
+    reference = cached_reference(scene, job, TruthJob(own.reference))
+    rows = []
+    for geometry, sub in paths.items():
+        job.listen(Section(f"compare: {geometry}"))
+        scores, _ = scored(frames[geometry], reference, sub, own.scoring, scene=view)
+        rows.append(path_row(geometry, scores, frames[geometry].meta["timing_ms"], c_ms))
+    job.listen(GeometryCompared(rows, verdict(rows)))
+    written = write_geometry_paths(rows, str(job.source), job.out_dir, job.overwrite)
+    job.listen(Wrote(written))
+    return written[1]
 
 
 def evaluator_rows(

@@ -32,6 +32,7 @@ step tests 300 "$py" -m pytest -q -p no:cacheprovider -m "not slow" --durations=
 step bench_frame 240 "$py" scripts/bench_frame.py --json "$dest/bench_frame.json"
 step bench_splat 120 "$py" scripts/bench_splat.py --json "$dest/bench_splat.json"
 step bench_ism 120 "$py" scripts/bench_ism.py --json "$dest/bench_ism.json"
+step bench_bricks 180 "$py" scripts/bench_bricks.py --json "$dest/bench_bricks.json"
 step bench_gt 240 "$py" scripts/bench_gt.py --json "$dest/bench_gt.json"
 step bench_evaluator 300 "$py" scripts/bench_evaluator.py --json "$dest/bench_evaluator.json"
 step bench_tune 240 "$py" scripts/bench_tune.py --trials 2 --json "$dest/bench_tune.json"

@@ -161,3 +161,50 @@ def test_the_switch_lights_the_brick_gbuffer_with_every_stage(tmp_path):
     without = SplatScene.of(build_points(scene))
     with pytest.raises(ClaybenchError, match="FrameSettings.geometry"):
         render_frames(scene, FrameSettings(geometry="bricks"), points=without)
+
+
+def test_a_tune_trial_draws_bricks_from_points_built_with_them():
+    """A trial under ``geometry="bricks"`` draws from its problem's points built with bricks (held apart from the
+    splatter's), and scores differently from the splatter's trial on the same problem."""
+    from comparisons.modelled import ModelledReference
+    from tuning import objective
+    from tuning.objective import Problem
+
+    scene = builtin.get("tiny").scaled(0.05)
+    w, h = scene.camera.resolution
+    grey = np.full((2, h, w, 3), 0.2)
+    problem = Problem(scene, grey, grey * 1e-3, ModelledReference((), (), grey, grey * 1e-3), 2, 1)
+    objective._POINTS.clear()
+    splat = objective.evaluate(problem, FrameSettings())
+    brick = objective.evaluate(problem, FrameSettings(geometry="bricks"))
+    assert objective.problem_points(problem, bricks=True).packed.bricks is not None
+    assert objective.problem_points(problem).packed.bricks is None
+    assert np.isfinite(brick["relmse"]) and brick["relmse"] != splat["relmse"]
+
+
+def test_compare_geometry_writes_one_table_of_both_paths_from_their_own_scores(tmp_path):
+    """``claybench compare-geometry``: one row per path, each the numbers of that path's own ``scores.json`` and
+    ``frame.json``, its C the in-run reference it prints; the brick gbuffer's silhouette is the exact one (no
+    footprint), so it draws fewer extra pixels than the 2-pixel splats."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from claybench.cli import app
+
+    out = tmp_path / "geometry"
+    args = ["compare-geometry", "tiny", "--out", str(out), "--runs", "2", "--spp", "4", "--seeds", "2"]
+    result = CliRunner().invoke(app, [*args, "--scale", "0.1", "--mesh-factor", "0.5"])
+    assert result.exit_code == 0, result.output
+    doc = json.loads((out / "geometry_paths.json").read_text())
+    rows = {r["path"]: r for r in doc["rows"]}
+    assert set(rows) == {"splat", "bricks"} and (out / "geometry_paths.html").is_file()
+    for path, row in rows.items():
+        scores = json.loads((out / path / "scores.json").read_text())
+        assert row["holes_percent"] == pytest.approx(100 * scores["geometry"]["mean"]["holes"])
+        assert row["depth_median_voxels"] == pytest.approx(scores["geometry"]["mean"]["depth_voxels"]["median"])
+        timing = json.loads((out / path / "realtime" / "frame.json").read_text())["timing_ms"]
+        assert row["geometry_ms"] == pytest.approx(np.median([t["splat"] for t in timing]))
+        assert row["geometry_C"] == pytest.approx(row["geometry_ms"] / row["C_ms"])
+    assert rows["bricks"]["extra_percent"] < rows["splat"]["extra_percent"]
+    assert "closer to the truth" in doc["verdict"] and "faster" in doc["verdict"]
