@@ -27,10 +27,10 @@ CUBE = Model(
     resolution=64,
 )
 TORUS = Model(name="torus", edits=(Torus(major_radius=0.5, minor_radius=0.02),), resolution=128)  # 2.1 voxels
-# 1.5 voxels thick, tilted: a slab exactly one voxel thick puts, somewhere along its tilt, both faces half-way
-# between sample planes, where the sampled field is nowhere negative: neither engine can draw it there.
+# One voxel thick, tilted: untilted, the grid (laid from the model's bounds) would put both faces on sample planes,
+# where the sampled field is 0 and nowhere negative, for either engine.
 SLAB = Model(
-    name="slab", edits=(Cuboid(half_extents=(0.5, 0.015, 0.5), rotation=(0.99, 0.1, 0.0, 0.05)),), voxel_size=0.02
+    name="slab", edits=(Cuboid(half_extents=(0.5, 0.01, 0.5), rotation=(0.99, 0.1, 0.0, 0.05)),), voxel_size=0.02
 )
 DIRECTIONS = [(1, 0.3, 0.2), (-0.4, 1, 0.3), (0.2, -0.5, -1), (0.6, 0.8, -0.7)]
 
@@ -87,7 +87,7 @@ def test_depth_normals_and_silhouette_against_the_exact_field(bricks, model):
 
 @pytest.mark.parametrize("model", [TORUS, SLAB], ids=["torus_2_voxels", "slab_1_voxel"])
 def test_thin_features_are_found_not_stepped_over(bricks, model):
-    """A torus of minor radius two voxels and a tilted slab 1.5 voxels thick (:data:`SLAB`), seen obliquely: every
+    """A torus of minor radius two voxels and a tilted slab one voxel thick (:data:`SLAB`), seen obliquely: every
     pixel inside the exact silhouette but its edge pixels is drawn."""
     for direction in ((0.3, 1.0, 0.4), (1.0, 0.5, -0.2)):
         scene = view(model, direction, 0.8 if model is TORUS else 2.0)
@@ -208,3 +208,16 @@ def test_compare_geometry_writes_one_table_of_both_paths_from_their_own_scores(t
         assert row["geometry_C"] == pytest.approx(row["geometry_ms"] / row["C_ms"])
     assert rows["bricks"]["extra_percent"] < rows["splat"]["extra_percent"]
     assert "closer to the truth" in doc["verdict"] and "faster" in doc["verdict"]
+
+
+def test_a_sequence_on_bricks_reprojects_its_history():
+    """TAA over the brick gbuffer: a static scene's later frames reuse their history almost everywhere they are
+    covered, and their resolved radiance is finite."""
+    from realtime import render_sequence
+
+    scene = builtin.get("seq_static").scaled(0.1)
+    frames = list(render_sequence(scene, FrameSettings(geometry="bricks"), frames=3))
+    last = frames[-1]
+    covered = last.gbuffers[0].coverage
+    assert covered.sum() > 100 and np.isfinite(last.resolved[0]["radiance"]).all()
+    assert last.history[0][covered].mean() > 0.9
