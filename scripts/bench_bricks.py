@@ -52,6 +52,7 @@ def main(argv=None) -> int:
     rows = []
     for name in ("head_1k", "default"):
         scene = builtin.get(name)
+        scene = scene.scaled(1280 / scene.camera.resolution[0])
         start = time.perf_counter()
         points = SplatScene.of(build_points(scene, bricks=True))
         dr.sync_thread()
@@ -59,6 +60,9 @@ def main(argv=None) -> int:
         small = scene.scaled(0.25)
         exact = sphere_trace(small)
         voxel = min(points.voxel0[i.model] * i.scale for i in scene.instances)
+        h_small = small.camera.resolution[1]
+        pixel = float(np.median(exact.depth[exact.hit])) * 2 * np.tan(np.radians(small.camera.fov_y) / 2) / h_small
+        jump = 4 * max(voxel, pixel)  # a depth step: 4 voxels or 4 pixel footprints, whichever is larger
         paths = [("splat", FrameSettings())] + [
             (f"bricks {p:g} px", FrameSettings(geometry="bricks", brick_pixels=p)) for p in args.brick_pixels
         ]
@@ -79,7 +83,7 @@ def main(argv=None) -> int:
             edge = grow(~exact.hit, 1) & exact.hit
             holes = int((exact.hit & ~edge & ~quarter.coverage).sum())
             extra = int((quarter.coverage & ~grow(exact.hit, 1)).sum())
-            inner = exact.hit & ~grow(depth_edges(exact.depth, exact.hit, 4 * voxel), 2) & quarter.coverage
+            inner = exact.hit & ~grow(depth_edges(exact.depth, exact.hit, jump), 2) & quarter.coverage
             depth_err = np.abs(quarter.depth - exact.depth)[inner] / voxel
             cos = np.clip((quarter.normal * exact.normal).sum(-1), -1, 1)[inner]
             angle = np.degrees(np.arccos(cos))

@@ -221,3 +221,43 @@ def test_a_sequence_on_bricks_reprojects_its_history():
     covered = last.gbuffers[0].coverage
     assert covered.sum() > 100 and np.isfinite(last.resolved[0]["radiance"]).all()
     assert last.history[0][covered].mean() > 0.9
+
+
+def test_the_gradient_cone_and_box_hold_every_active_voxels_gradient():
+    """Brute force: at random points of every voxel whose quantised corners change sign, the trilinear gradient lies
+    in its brick's cone and the voxel in its brick's box (:func:`realtime.bricks.atlas.surface_bounds`)."""
+    field, _ = evaluate(CUBE, 40)
+    level = build_bricks(field)
+    d = level.code.numpy().reshape(-1, SAMPLES, SAMPLES, SAMPLES).astype(np.float64) - (STEPS + 1)  # z, y, x
+    rng = np.random.default_rng(1)
+    checked = 0
+    for z, y, x in np.ndindex(4, 4, 4):
+        corners = d[:, z : z + 2, y : y + 2, x : x + 2].reshape(len(d), 8)
+        active = np.flatnonzero((corners < 0).any(1) & (corners >= 0).any(1))
+        if not len(active):
+            continue
+        cell = np.array([x, y, z])
+        assert np.all(level.cells_lo[active] <= cell) and np.all(cell < level.cells_hi[active])
+        u = rng.random((len(active), 3))
+        c = d[active][:, z : z + 2, y : y + 2, x : x + 2]  # (k, 2, 2, 2) z, y, x
+        wx, wy, wz = (np.stack([1 - u[:, a], u[:, a]], 1) for a in range(3))  # (k, 2) linear weights
+        gx = np.einsum("kzy,kz,ky->k", c[:, :, :, 1] - c[:, :, :, 0], wz, wy)
+        gy = np.einsum("kzx,kz,kx->k", c[:, :, 1, :] - c[:, :, 0, :], wz, wx)
+        gz = np.einsum("kyx,ky,kx->k", c[:, 1] - c[:, 0], wy, wx)
+        g = np.stack([gx, gy, gz], 1)
+        cos = (g * level.cone_axis[active]).sum(1) / np.maximum(np.linalg.norm(g, axis=1), 1e-12)
+        assert np.all(cos >= level.cone_cos[active] - 1e-9)
+        checked += len(active)
+    assert checked > 1000 and np.mean(level.cone_cos > 0.5) > 0.5, "most of a cube's bricks have a tight cone"
+
+
+@pytest.mark.parametrize("model", [BALL, CUBE], ids=["ball", "cube"])
+def test_the_cull_removes_bricks_and_changes_no_pixel(bricks, model):
+    """With the cull off every brick in the frame is marched; on, the bricks facing away are not, and the gbuffer is
+    the same, bit for bit."""
+    scene = view(model, DIRECTIONS[1], 1.6)
+    on = draw_bricks(bricks[model.name].bricks, scene, FrameSettings(), seed=2)
+    off = draw_bricks(bricks[model.name].bricks, scene, FrameSettings(cull=False), seed=2)
+    assert on.stats["visible_bricks"] < 0.8 * off.stats["visible_bricks"]
+    for name in ("depth", "normal", "albedo", "point", "coverage"):
+        assert np.array_equal(getattr(on, name), getattr(off, name)), name

@@ -13,9 +13,12 @@ atomic min into the same kind of buffer and resolved to the same gbuffer.
   from 0 and the last to ∞. A brick is kept when its depth range meets its level's, grown by 1 % so that two
   levels overlap where they meet (the nearer hit wins there) rather than leave a crack, and its hits are kept only
   in that range.
-- The cull: a brick whose eight corners are all in front of the near plane and whose screen rectangle (the
-  corners' bounds, grown by a pixel and by the lens's circle of confusion) meets the frame. Bricks have no normal
-  cone: back faces are marched and lose the depth test.
+- The cull: a brick is drawn when its box (the bounds of its voxels the surface crosses) lies in front of the near
+  plane, when its screen rectangle (the pixels whose samples fall within the box's projected bounds, grown by the
+  lens's largest circle of confusion over its depths) meets the frame, and when its gradient cone does not face
+  away from every lens point (the splatter's test): the cone holds the trilinear gradient anywhere in those voxels
+  (:func:`.atlas.surface_bounds`), and the march only draws crossings from outside to inside, where the gradient
+  faces the ray, so a brick facing away holds nothing to draw.
 - Scatter, then gather (:mod:`.march`): every pixel of a visible brick's rectangle intersects the pixel's camera
   ray (through its sample position, the pixel centre less the frame's jitter; for a thin lens from a lens point,
   a hash of seed, frame and pixel, through the focus) with the brick's box in its model space, and marches the

@@ -18,6 +18,7 @@ from shared_scene.scene import Scene
 from ..points import trilinear
 from ..sampling import uniform
 from ..settings import FrameSettings
+from ..splat.cull import world_sphere
 from ..splat.scene import InstancePoses, apply
 from ..splat.view import View
 from .atlas import BrickScene, decode_distance
@@ -32,6 +33,7 @@ MAX_STEPS = 40  # a brick's diagonal is 4√3 ≈ 6.9 voxels: 28 shortest steps
 REFINE = 4  # regula falsi steps between the last point outside and the first inside
 LIPSCHITZ = math.sqrt(3.0)  # of a trilinear interpolant of 1-Lipschitz samples: each partial derivative is ≤ 1
 SEAM = 1.0 / 16.0  # voxels the march reaches beyond the brick's box, continuing its outer voxels' interpolants
+SEAM_PIXELS = 0.05  # the screen rectangle's margin for the seam and rounding
 OVERLAP = 0.01  # a level's hits are kept this fraction of depth beyond its range, so that levels meet without cracks
 CORNERS = [((i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1) for i in range(8)]
 
@@ -93,29 +95,49 @@ def visible_bricks(bricks: BrickScene, scene: Scene, settings: FrameSettings, vi
     w, h = scene.camera.resolution
     if pairs == 0:
         return Visible(*(UInt32() for _ in range(6)), Float(), Float(), 0)
-    lo = dr.gather(Array3f, bricks.lo, brick)
-    side = BLOCK * dr.gather(Float, bricks.voxel, brick)
+    lo, hi = dr.gather(Array3f, bricks.box_lo, brick), dr.gather(Array3f, bricks.box_hi, brick)
     x_lo, y_lo, z_lo = Float(dr.inf), Float(dr.inf), Float(dr.inf)
     x_hi, y_hi, z_hi = Float(-dr.inf), Float(-dr.inf), Float(-dr.inf)
     for c in CORNERS:
-        x, y, z = view.project(poses.to_world(inst, lo + side * Array3f(*(float(v) for v in c))))
+        corner = Array3f(*(hi[a] if c[a] else lo[a] for a in range(3)))
+        x, y, z = view.project(poses.to_world(inst, corner))
         x_lo, x_hi, y_lo, y_hi = dr.minimum(x_lo, x), dr.maximum(x_hi, x), dr.minimum(y_lo, y), dr.maximum(y_hi, y)
         z_lo, z_hi = dr.minimum(z_lo, z), dr.maximum(z_hi, z)
-    grow = view.aperture * view.f_px / view.focus + 1.0  # the lens's circle of confusion far away, and rounding
-    x0 = dr.maximum(dr.floor(x_lo - grow), 0.0)
-    y0 = dr.maximum(dr.floor(y_lo - grow), 0.0)
-    x1 = dr.minimum(dr.ceil(x_hi + grow), float(w))
-    y1 = dr.minimum(dr.ceil(y_hi + grow), float(h))
+    # pixel i samples i + 0.5 - jitter: the pixels whose samples lie in [x_lo, x_hi], grown by the lens's largest
+    # circle of confusion over the box's depths, A f_px |1/z - 1/F|, and by the seam the march reaches beyond the box
+    z_near = dr.maximum(z_lo, view.near)
+    coc = dr.maximum(dr.abs(dr.rcp(z_near) - dr.rcp(view.focus)), dr.abs(dr.rcp(z_hi) - dr.rcp(view.focus)))
+    reach = view.aperture * view.f_px * coc + SEAM_PIXELS
+    jx, jy = view.jitter
+    x0 = dr.maximum(dr.ceil(x_lo - reach - 0.5 + jx), 0.0)
+    y0 = dr.maximum(dr.ceil(y_lo - reach - 0.5 + jy), 0.0)
+    x1 = dr.minimum(dr.floor(x_hi + reach - 0.5 + jx) + 1.0, float(w))
+    y1 = dr.minimum(dr.floor(y_hi + reach - 0.5 + jy) + 1.0, float(h))
     unit, levels = depth_unit(bricks, scene, settings, view, inst, dr.gather(Float, poses.scale, inst))
     near, far = level_range(dr.gather(UInt32, bricks.level, brick), levels, unit)
     near, far = dr.maximum(near * (1.0 - OVERLAP), view.near), far * (1.0 + OVERLAP)
     keep = (z_lo > view.near) & (x1 > x0) & (y1 > y0) & (z_hi >= near) & (z_lo < far)
+    if settings.cull:
+        keep &= ~faces_away(bricks, brick, inst, lo, hi, view, poses)
     on = dr.compress(keep)
     x0, y0 = dr.gather(UInt32, UInt32(x0), on), dr.gather(UInt32, UInt32(y0), on)
     width = dr.gather(UInt32, UInt32(x1), on) - x0
     height = dr.gather(UInt32, UInt32(y1), on) - y0
     near, far = dr.gather(Float, near, on), dr.gather(Float, far, on)
     return Visible(dr.gather(UInt32, inst, on), dr.gather(UInt32, brick, on), x0, y0, width, height, near, far, pairs)
+
+
+def faces_away(bricks: BrickScene, brick, inst, lo, hi, view: View, poses: InstancePoses):
+    """Whether the gradient cone of each brick (:func:`.atlas.surface_bounds`) faces away from every lens point
+    over its box [lo, hi]: the splatter's test (:mod:`realtime.splat`), ``dot(c - e, a) - r' > sin α (|c - e| +
+    r')``, so that no camera ray crosses from outside to inside there."""
+    centre, radius = world_sphere(lo, hi, inst, dr.gather(Float, poses.scale, inst), poses)
+    rel = centre - view.vec("position")
+    axis = apply(poses.rotation_rows(inst), dr.gather(Array3f, bricks.cone_axis, brick))
+    cos = dr.gather(Float, bricks.cone_cos, brick)
+    r_lens = radius + view.aperture
+    sin_a = dr.sqrt(dr.maximum(1.0 - cos * cos, 0.0))
+    return (cos > 0) & (dr.dot(rel, axis) - r_lens > sin_a * (dr.norm(rel) + r_lens))
 
 
 def camera_ray(view: View, pixel, x, y):
@@ -177,8 +199,8 @@ def march(bricks: BrickScene, view: View, poses: InstancePoses, visible: Visible
     area = rw * dr.gather(UInt32, visible.height, v)
     lo = dr.gather(Array3f, bricks.lo, brick)
     voxel = dr.gather(Float, bricks.voxel, brick)
-    hi = lo + BLOCK * voxel
     apron = SEAM * voxel
+    box_lo, box_hi = dr.gather(Array3f, bricks.box_lo, brick) - apron, dr.gather(Array3f, bricks.box_hi, brick) + apron
     near, far = dr.gather(Float, visible.near, v), dr.gather(Float, visible.far, v)
 
     def body(i, marched, hits):
@@ -188,7 +210,7 @@ def march(bricks: BrickScene, view: View, poses: InstancePoses, visible: Visible
         pixel = y * w + x
         o, d = model_ray(poses, inst, *camera_ray(view, pixel, x, y))
         inv = dr.rcp(d)
-        t_a, t_b = (lo - apron - o) * inv, (hi + apron - o) * inv
+        t_a, t_b = (box_lo - o) * inv, (box_hi - o) * inv
         t0 = dr.maximum(dr.max(dr.minimum(t_a, t_b)), near)
         t1 = dr.minimum(dr.min(dr.maximum(t_a, t_b)), far)
         active &= t0 < t1
