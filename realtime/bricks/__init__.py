@@ -24,8 +24,10 @@ atomic min into the same kind of buffer and resolved to the same gbuffer.
   a hash of seed, frame and pixel, through the focus) with the brick's box in its model space, and marches the
   trilinear interpolant f of the brick's samples from the entry to the exit in steps of ``max(f / √3, ¼ voxel)``:
   the interpolant of 1-Lipschitz samples is √3-Lipschitz, so only a feature thinner than a quarter voxel along the
-  ray can be stepped over. The first step from f ≥ 0 to f < 0 is refined by four regula falsi steps, and the hit
-  writes ``(float bits of its view depth τ) << 32 | visible brick`` with ``scatter_reduce(Min)``.
+  ray can be stepped over. The first step from f ≥ 0 to f < 0 is refined by two regula falsi steps (four moved no
+  test's depth by 0.001 voxels and cost a third more of the march), and the hit writes ``(float bits of its view
+  depth τ) << 32 | visible brick`` with ``scatter_reduce(Min)``. (Keeping a voxel's corners from step to step,
+  gathering them only when the march enters a new voxel, made the march slower here: 140 ms against 105.)
 - Resolve (:mod:`.resolve`): the winning brick, the hit at τ on the pixel's ray, the normal ``R ∇f / |∇f|`` of the
   trilinear field there, the trilinear blend of the corner samples' albedo and roughness; the brick's index is the
   gbuffer's ``point`` id.
