@@ -19,6 +19,8 @@ from shared_scene.field import EditTable, evaluate
 from shared_scene.field.incremental import reevaluate
 from shared_scene.field.sparse import EvalStats, SparseField
 from shared_scene.scene import Model
+from shared_scene.splat_seeds import Seeds, seeds_of
+from shared_scene.splat_style import LooseStyle
 
 from .bricks.atlas import BrickLevel, build_bricks
 from .points import PointCloud, build
@@ -38,6 +40,8 @@ class ModelPoints:
     # field with its descent's levels; None otherwise.
     source: tuple[Model, EditTable, tuple[SparseField, ...]] | None = None
     bricks: tuple[BrickLevel, ...] | None = None  # each level's bricks (build_lods' ``bricks``), for realtime.bricks
+    seeds: Seeds | None = None  # a loose model's seeds (shared_scene.splat_seeds), from its level-0 field
+    style: LooseStyle | None = None  # the model's splat style: None tight
 
     @property
     def point_count(self) -> int:
@@ -70,6 +74,7 @@ def build_lods(
     keep = keep or previous is not None  # a rebuild keeps what the next one starts from
     held = previous.source if previous is not None else None
     resolutions, clouds, stats, fields, atlas = level_resolutions(model, resolution, levels), [], [], [], []
+    seeds = None
     for level, r in enumerate(resolutions):
         if held is not None and level < len(held[2]):
             field, s = reevaluate(held[2][level], held[0], model, r, (held[1], table))
@@ -85,6 +90,10 @@ def build_lods(
             fields.append(field)
         if bricks:
             atlas.append(build_bricks(field))
+        if level == 0 and model.style is not None:
+            seeds = seeds_of(field, model.style)
     source = (model, table, tuple(fields)) if keep else None
     drawn = tuple(atlas) if bricks else None
-    return ModelPoints(model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats), source, drawn)
+    return ModelPoints(
+        model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats), source, drawn, seeds, model.style
+    )

@@ -45,7 +45,7 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.field import device_array
-from shared_scene.field.dual_grid import CORNERS, active_cells, corner_indices, crossing_mean, local_voxel
+from shared_scene.field.dual_grid import CORNERS, active_cells, corner_indices, crossing_mean, local_voxel, trilinear
 from shared_scene.field.sparse import BLOCK, SparseField, pack_material, unpack_material
 
 from .hilbert import hilbert_index
@@ -101,19 +101,6 @@ class PointCloud:
         """UInt32 cluster index of every point (expanded from the cluster ranges)."""
         counts = self.cluster_count.numpy().astype(np.int64)
         return UInt32(np.repeat(np.arange(len(counts), dtype=np.uint32), counts))
-
-
-def trilinear(d, u):
-    """Trilinear interpolant of the 8 corner values ``d`` at local ``u`` ∈ [0, 1]³, and its gradient."""
-    value, grad = Float(0.0), Array3f(0.0)
-    for i, (cx, cy, cz) in enumerate(CORNERS):
-        wx = u.x if cx else 1.0 - u.x
-        wy = u.y if cy else 1.0 - u.y
-        wz = u.z if cz else 1.0 - u.z
-        sx, sy, sz = (1.0 if cx else -1.0), (1.0 if cy else -1.0), (1.0 if cz else -1.0)
-        value += d[i] * wx * wy * wz
-        grad += d[i] * Array3f(sx * wy * wz, sy * wx * wz, sz * wx * wy)
-    return value, grad
 
 
 def octahedral_encode(n):

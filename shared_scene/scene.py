@@ -33,6 +33,7 @@ from .primitives import (
     Vec3,
     relative_path,
 )
+from .splat_style import LooseStyle
 from .timeline import CameraPath, EditTrack, FieldOfView, is_unset
 
 FORMAT_NAME = "claybench-scene"
@@ -73,6 +74,7 @@ class Model(Record):
     voxel_size: Positive | None = None
     resolution: Annotated[int, Field(ge=8, le=MAX_MODEL_RESOLUTION)] | None = None
     animation: tuple[EditTrack, ...] = Field((), exclude_if=_empty)
+    style: LooseStyle | None = Field(None, exclude_if=is_unset)  # None: tight (shared_scene.splat_style)
 
     @field_validator("edits_file")
     @classmethod

@@ -12,10 +12,10 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.field import device_array
+from shared_scene.field.dual_grid import trilinear
 from shared_scene.field.sparse import BLOCK, SAMPLES
 from shared_scene.scene import Scene
 
-from ..points import trilinear
 from ..sampling import uniform
 from ..settings import FrameSettings
 from ..splat.cull import world_sphere

@@ -6,10 +6,10 @@ from __future__ import annotations
 import drjit as dr
 
 from shared_scene.backend import array_module
+from shared_scene.field.dual_grid import trilinear
 from shared_scene.field.sparse import SAMPLES, unpack_material
 
 from ..gbuffer import NO_ID, GBuffer
-from ..points import trilinear
 from ..splat.kernel import EMPTY
 from ..splat.resolve import empty_gbuffer
 from ..splat.scene import InstancePoses, apply

@@ -78,6 +78,12 @@ def draw(points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, f
     engine (whose bricks ``points`` must carry: built with ``bricks``)."""
     if settings.geometry == "splat":
         return splat(points, scene, settings, seed, frame)
+    loose = [m.name for m in scene.models if m.style is not None]
+    if loose:
+        raise ClaybenchError(
+            f"FrameSettings.geometry: 'bricks' draws surfaces, and model {loose[0]!r} is loose (its style): draw it "
+            "with 'splat'"
+        )
     if points.bricks is None:
         raise ClaybenchError(
             "FrameSettings.geometry: 'bricks' draws the models' bricks, but these points were built without them "

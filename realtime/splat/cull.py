@@ -51,10 +51,13 @@ class Visible:
         return dr.width(self.index)
 
 
-def group_lanes(points: SplatScene, scene: Scene) -> Lanes:
-    """Every (instance, group) pair of the scene."""
-    inst, group, levels, voxel0 = [], [], [], []
+def group_lanes(points: SplatScene, scene: Scene, skip: frozenset = frozenset()) -> Lanes:
+    """Every (instance, group) pair of the scene but those of the models named in ``skip``."""
+    inst, group, levels, voxel0 = [np.zeros(0, np.uint32)], [np.zeros(0, np.uint32)], [np.zeros(0, np.uint32)], []
+    voxel0.append(np.zeros(0, np.float32))
     for i, instance in enumerate(scene.instances):
+        if instance.model in skip:
+            continue
         first, end = points.groups[instance.model]
         inst.append(np.full(end - first, i, dtype=np.uint32))
         group.append(np.arange(first, end, dtype=np.uint32))
@@ -126,9 +129,12 @@ def in_view(lo, hi, level, lanes: Lanes, view: View, settings: FrameSettings, po
     return keep
 
 
-def visible_clusters(points: SplatScene, scene: Scene, settings: FrameSettings, view: View, poses: InstancePoses):
-    """The :class:`Visible` cluster lanes: groups are culled first, then the clusters of the groups that pass."""
-    groups = group_lanes(points, scene)
+def visible_clusters(
+    points: SplatScene, scene: Scene, settings: FrameSettings, view: View, poses: InstancePoses, skip=frozenset()
+):
+    """The :class:`Visible` cluster lanes (but those of the models named in ``skip``): groups are culled first, then
+    the clusters of the groups that pass."""
+    groups = group_lanes(points, scene, skip)
     g = groups.index
     if groups.width() == 0:  # only models without a surface
         return Visible(groups, UInt32(), {"group_pairs": 0, "visible_groups": 0, "cluster_pairs": 0})

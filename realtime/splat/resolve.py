@@ -10,6 +10,7 @@ import numpy as np
 from shared_scene.backend import array_module
 
 from ..gbuffer import NO_ID, GBuffer
+from ..loose.kernel import LOOSE, Seen
 from ..points import CLUSTER_SIZE, decode
 from ..settings import FrameSettings
 from .cull import Visible
@@ -24,22 +25,50 @@ GRAZING_SLOPE = 8.0  # the resolve trusts a splat's tangent plane up to this dep
 
 
 def winners(
-    points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer
+    points: SplatScene,
+    settings: FrameSettings,
+    view: View,
+    poses: InstancePoses,
+    visible: Visible,
+    buffer,
+    seen: Seen | None = None,
 ) -> Winners | None:
     """Per covered pixel of the buffer (``pixel``, their indices), lazily: the winning (instance, point), its world
     normal, albedo and roughness, the pixel's ray (depth 1 along the view's axis), and the depth where the ray meets
-    the point's tangent plane (module docstring). Only the covered pixels are resolved; None when none is."""
+    the point's tangent plane (module docstring). A loose splat's key (its slot's :data:`LOOSE` bit set) gives its
+    seed's (``seen``, :mod:`realtime.loose`): the seed's normal, albedo and roughness, its id ``LOOSE | seed``, and
+    the depth its sample was drawn at. Only the covered pixels are resolved; None when none is."""
     pixel = dr.compress(buffer != UInt64(EMPTY))
     if dr.width(pixel) == 0:
         return None
     key = dr.gather(UInt64, buffer, pixel)
     slot = UInt32(key & UInt64(NO_ID))
     point_depth = dr.reinterpret_array(Float, UInt32(key >> 32))
-    lane = dr.gather(UInt32, visible.index, slot // CLUSTER_SIZE)
-    inst = dr.gather(UInt32, visible.lanes.instance, lane)
-    cluster = dr.gather(UInt32, visible.lanes.index, lane)
-    point = dr.gather(UInt32, points.cluster_begin, cluster) + slot % CLUSTER_SIZE
-    position, normal, albedo, roughness = decode(points, point, cluster)
+    loose = (slot & LOOSE) != 0 if seen is not None else dr.zeros(_m.Bool, dr.width(slot))
+    n = dr.width(slot)
+    if visible.width():
+        tight = ~loose
+        lane = dr.gather(UInt32, visible.index, slot // CLUSTER_SIZE, tight)
+        inst = dr.gather(UInt32, visible.lanes.instance, lane, tight)
+        cluster = dr.gather(UInt32, visible.lanes.index, lane, tight)
+        point = dr.gather(UInt32, points.cluster_begin, cluster, tight) + slot % CLUSTER_SIZE
+        position, normal, albedo, roughness = decode(points, point, cluster, tight)
+    else:  # only loose splats were drawn
+        inst, cluster, point = dr.zeros(UInt32, n), dr.zeros(UInt32, n), dr.zeros(UInt32, n)
+        position, normal, albedo, roughness = (
+            dr.zeros(Array3f, n),
+            dr.zeros(Array3f, n),
+            dr.zeros(Array3f, n),
+            dr.zeros(Float, n),
+        )
+    if seen is not None:
+        pair = slot & ~UInt32(LOOSE)
+        seed = dr.gather(UInt32, seen.seed, pair, loose)
+        inst = dr.select(loose, dr.gather(UInt32, seen.instance, pair, loose), inst)
+        normal = dr.select(loose, dr.gather(Array3f, points.loose.normal, seed, loose), normal)
+        albedo = dr.select(loose, dr.gather(Array3f, points.loose.albedo, seed, loose), albedo)
+        roughness = dr.select(loose, dr.gather(Float, points.loose.roughness, seed, loose), roughness)
+        point = dr.select(loose, seed | LOOSE, point)
     normal = apply(poses.rotation_rows(inst), normal)
     world = poses.to_world(inst, position)
     ray = view.pixel_ray(pixel)
@@ -49,6 +78,7 @@ def winners(
     reach = GRAZING_SLOPE * Float(side) * point_depth / view.f_px
     near = point_depth if view.caster else point_depth - reach  # a caster's splat is never nearer than its point
     depth = dr.select(dr.isfinite(plane_depth), dr.clip(plane_depth, near, point_depth + reach), point_depth)
+    depth = dr.select(loose, point_depth, depth)
     return Winners(pixel, inst, point, normal, albedo, roughness, ray, depth)
 
 
@@ -67,12 +97,19 @@ class Winners:
 
 
 def resolve(
-    points: SplatScene, settings: FrameSettings, view: View, poses: InstancePoses, visible: Visible, buffer, size
+    points: SplatScene,
+    settings: FrameSettings,
+    view: View,
+    poses: InstancePoses,
+    visible: Visible,
+    buffer,
+    size,
+    seen: Seen | None = None,
 ) -> GBuffer:
-    """The gbuffer of the winning keys (module docstring), held as its covered pixels on the device
-    (:meth:`GBuffer.on_device`)."""
+    """The gbuffer of the winning keys (module docstring, and :func:`winners` for loose splats), held as its covered
+    pixels on the device (:meth:`GBuffer.on_device`)."""
     w, h = size
-    win = winners(points, settings, view, poses, visible, buffer)
+    win = winners(points, settings, view, poses, visible, buffer, seen)
     if win is None:
         return empty_gbuffer(w, h)
     device = {

@@ -15,6 +15,7 @@ from shared_scene.scene import Scene
 
 from ..bricks.atlas import BrickScene
 from ..lod import ModelPoints
+from ..loose.scene import LooseScene
 
 _m = array_module()
 Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
@@ -48,6 +49,7 @@ class SplatScene:
     clouds: dict  # model name → per level (first point, point count, voxel size)
     point_total: int
     bricks: BrickScene | None = None  # every model's bricks, where every model was built with them
+    loose: LooseScene | None = None  # the loose models' seeds (realtime.loose), where there is one
 
     @classmethod
     def of(cls, models: dict[str, ModelPoints]) -> SplatScene:
@@ -101,9 +103,10 @@ class SplatScene:
         fields = [
             f
             for f in cls.__dataclass_fields__
-            if f not in ("groups", "levels", "voxel0", "surface", "clouds", "point_total", "bricks")
+            if f not in ("groups", "levels", "voxel0", "surface", "clouds", "point_total", "bricks", "loose")
         ]
         bricked = all(m.bricks is not None for m in models.values())
+        loose = {n: (m.seeds, m.style) for n, m in models.items() if m.seeds is not None}
         return cls(
             **{f: device(f) for f in fields},
             groups=groups,
@@ -113,6 +116,7 @@ class SplatScene:
             clouds=clouds,
             point_total=points,
             bricks=BrickScene.of({n: m.bricks for n, m in models.items()}) if bricked else None,
+            loose=LooseScene.of(loose) if loose else None,
         )
 
 

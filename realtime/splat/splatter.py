@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import drjit as dr
 
@@ -10,8 +11,9 @@ from shared_scene.backend import array_module
 from shared_scene.scene import Scene
 
 from ..gbuffer import GBuffer
+from ..loose.kernel import Seen, splat_seeds, visible_seeds
 from ..settings import FrameSettings
-from .cull import visible_clusters
+from .cull import Visible, visible_clusters
 from .kernel import EMPTY, fill_gaps, splat_points
 from .resolve import empty_gbuffer, resolve, resolve_depth
 from .scene import InstancePoses, SplatScene
@@ -32,21 +34,26 @@ def splat(
     """Splat every instance of ``scene`` into a gbuffer for frame ``frame`` (module docstring).
 
     ``stats`` counts the (instance, group) pairs, the visible groups, their (instance, cluster) pairs, the visible
-    ones, the points of their keep windows (``points_visited``), the kept splats and their pixel writes; with
+    ones, the points of their keep windows (``points_visited``), the kept splats and their pixel writes, and for
+    loose models (:mod:`realtime.loose`) the seeds in view, their mini clouds' samples and those kept; with
     ``profile`` it also holds each phase's milliseconds (``ms``), each phase synchronised before and after, so the
     phases do not overlap as they otherwise may."""
     clock = Clock(profile)
     w, h = scene.camera.resolution
-    view, poses, visible, buffer, counts = _draw(points, scene, settings, seed, frame, clock, caster=False)
-    if buffer is None:
+    drawn = _draw(points, scene, settings, seed, frame, clock, caster=False)
+    if drawn.buffer is None:
         gbuffer = empty_gbuffer(w, h)
     else:
-        gbuffer = resolve(points, settings, view, poses, visible, buffer, (w, h))
+        gbuffer = resolve(points, settings, drawn.view, drawn.poses, drawn.visible, drawn.buffer, (w, h), drawn.seen)
         clock.lap("resolve")
-    kept, writes, visited = (c if isinstance(c, int) else int(c[0]) for c in counts)
+    kept, writes, visited = (c if isinstance(c, int) else int(c[0]) for c in drawn.counts)
     gbuffer.stats.update(
-        **visible.counts, visible_clusters=visible.width(), points_visited=visited, splats=kept, writes=writes
-    )
+        **drawn.visible.counts, visible_clusters=drawn.visible.width(), points_visited=visited, splats=kept,
+        writes=writes,
+    )  # fmt: skip
+    if drawn.seen is not None:
+        samples, kept = drawn.loose_counts
+        gbuffer.stats.update(seed_pairs=drawn.seen.pairs, seeds_seen=drawn.seen.count(), samples=samples, kept=kept)
     if profile:
         gbuffer.stats["ms"] = clock.ms
     return gbuffer
@@ -56,29 +63,47 @@ def splat_depth(points: SplatScene, scene: Scene, settings: FrameSettings, seed:
     """The depths (a Float of W × H texels, ∞ where nothing is drawn) of ``scene``'s instances seen from its camera,
     a light's: a shadow map, splatted as a caster (module docstring), left on the device."""
     w, h = scene.camera.resolution
-    view, poses, visible, buffer, _ = _draw(points, scene, settings, seed, frame, Clock(False), caster=True)
-    if buffer is None:
+    drawn = _draw(points, scene, settings, seed, frame, Clock(False), caster=True)
+    if drawn.buffer is None:
         return dr.full(Float, dr.inf, w * h)
-    return resolve_depth(points, settings, view, poses, visible, buffer)
+    return resolve_depth(points, settings, drawn.view, drawn.poses, drawn.visible, drawn.buffer)
+
+
+@dataclass(frozen=True)
+class Drawn:
+    """One view cull, splat and filled (:func:`_draw`): the key buffer (None when nothing is in view), the tight
+    clusters' lanes and counts (kept splats, pixel writes, points visited), and the loose seeds in view and theirs
+    (samples, kept; None without loose models or in a light's view)."""
+
+    view: View
+    poses: InstancePoses
+    visible: Visible
+    buffer: object
+    counts: tuple
+    seen: Seen | None
+    loose_counts: tuple
 
 
 def _draw(points: SplatScene, scene: Scene, settings: FrameSettings, seed: int, frame: int, clock, caster: bool):
-    """Cull, splat and fill one view: (view, poses, visible lanes, key buffer, (kept splats, pixel writes, points
-    visited)); the buffer None and the counts 0 when no cluster is visible."""
+    """Cull, splat and fill one view (:class:`Drawn`). A light's view splats every model's points, the loose ones'
+    too (their surface casts the shadows); the camera's draws a loose model's seeds instead (:mod:`realtime.loose`)."""
     view = View.of(scene, settings, seed, frame, caster)
     w, h = scene.camera.resolution
     poses = InstancePoses.at(scene, frame * settings.frame_dt)
-    visible = visible_clusters(points, scene, settings, view, poses)
+    loose = None if caster else points.loose
+    visible = visible_clusters(points, scene, settings, view, poses, frozenset(loose.models if loose else ()))
+    seen = None if loose is None else visible_seeds(loose, scene, view, poses)
     clock.lap("cull", visible.index)
-    if not visible.width():
-        return view, poses, visible, None, (0, 0, 0)
+    if not visible.width() and (seen is None or not seen.count()):
+        return Drawn(view, poses, visible, None, (0, 0, 0), seen, (0, 0))
     buffer = dr.full(UInt64, EMPTY, w * h)
-    counts = splat_points(points, settings, view, poses, visible, buffer, (w, h))
-    clock.lap("splat", buffer, *counts)
+    counts = splat_points(points, settings, view, poses, visible, buffer, (w, h)) if visible.width() else (0, 0, 0)
+    loose_counts = splat_seeds(loose, view, seen, buffer, (w, h)) if seen is not None and seen.count() else (0, 0)
+    clock.lap("splat", buffer)
     if settings.fill_gaps:
         buffer = fill_gaps(buffer, view, (w, h))
         clock.lap("fill", buffer)
-    return view, poses, visible, buffer, counts
+    return Drawn(view, poses, visible, buffer, counts, seen, loose_counts)
 
 
 class Clock:

@@ -62,3 +62,16 @@ def crossing_mean(d: list):
         crossing += dr.select(cut, a + (e - a) * t, 0.0)
         count += dr.select(cut, 1.0, 0.0)
     return crossing / count
+
+
+def trilinear(d, u):
+    """Trilinear interpolant of the 8 corner values ``d`` at local ``u`` ∈ [0, 1]³, and its gradient."""
+    value, grad = Float(0.0), Array3f(0.0)
+    for i, (cx, cy, cz) in enumerate(CORNERS):
+        wx = u.x if cx else 1.0 - u.x
+        wy = u.y if cy else 1.0 - u.y
+        wz = u.z if cz else 1.0 - u.z
+        sx, sy, sz = (1.0 if cx else -1.0), (1.0 if cy else -1.0), (1.0 if cz else -1.0)
+        value += d[i] * wx * wy * wz
+        grad += d[i] * Array3f(sx * wy * wz, sy * wx * wz, sz * wx * wy)
+    return value, grad

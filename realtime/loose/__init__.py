@@ -1,0 +1,21 @@
+"""The loose splatter (the seed's megasplats): each seed of a loose model (:mod:`shared_scene.splat_seeds`) is a
+textured square splat, blasted to the screen as a mini point cloud with the splatter's 64-bit atomic min.
+
+- Seeds in view (:func:`.kernel.visible_seeds`): the splat's bounding sphere in front of the near plane and in the
+  frustum (grown by the lens's circle of confusion).
+- The mini cloud's size: a splat of side s metres at depth z covers ``P = s f_px / z`` pixels a side; it draws the
+  brush's cloud of ``k = 2^⌈log2 √2 P⌉`` samples a side (:mod:`.brush`; 1 ≤ k ≤ 64), so its samples are at most
+  1/√2 pixel apart and every pixel it covers holds one however it turns: no holes, from one pixel far away to
+  thousands of samples close up; beyond 64 samples a side each sample grows to a square of ``⌈√2 P / 64⌉``
+  pixels.
+- Orientation: the splat's axes lie in the tangent plane of the seed's normal (``orient = surface``) or in the
+  camera's view plane (``camera``), turned by the seed's angle.
+- Stochastic transparency: sample j of seed i is kept when ``u(seed, frame, i, j) < α_j``, its cell's mean alpha,
+  so the expected coverage of a pixel a sample lands in is the brush's alpha there, and TAA averages it over frames.
+- Keys: ``(float bits of depth) << 32 | LOOSE | pair`` (:data:`.kernel.LOOSE`, the slot's top bit; pair the seen
+  (instance, seed)); the resolve (:func:`realtime.splat.resolve.winners`) gives the pixel the seed's normal,
+  albedo and roughness at the sample's depth, and ``point = LOOSE | seed``.
+
+The tight clusters of a loose model are not drawn in the camera's view, but its shadow maps (cascades, ISMs) and the
+AO's voxel cascades still read them: the loose look is the camera's, the light sees the surface.
+"""

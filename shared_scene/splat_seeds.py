@@ -1,0 +1,122 @@
+"""The seeds of a loose model (:mod:`shared_scene.splat_style`), defined once for the realtime splatter
+(:mod:`realtime.loose`) and the ground truth of the same splats.
+
+Surface points: one per dual voxel of the model's sparse field that the surface crosses
+(:mod:`shared_scene.field.dual_grid`), at the mean of its edge crossings moved by :data:`NEWTON_STEPS` Newton steps
+``p ← p - f ∇f / |∇f|²`` on the voxel's trilinear interpolant (clamped to the voxel), with normal ``∇f / |∇f|``
+there and the trilinear blend of the corners' albedo and roughness. Seeds: of the points in each cell of a grid of
+``spacing`` voxels laid from the model's origin, the one nearest the cell's centre, so the same seeds come back at
+every frame of a model that does not change. Each seed hashes its index (a 32-bit integer hash, the same on every
+machine) into its size ``size · (1 + j_s (2u - 1))``, tint ``1 + j_t (2u - 1)`` per channel and rotation 2πu; each
+inner layer adds a copy of every seed ``inset`` voxels inside along its normal, its albedo times the layer's tint,
+its size times the layer's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import drjit as dr
+import numpy as np
+
+from .backend import array_module
+from .field.dual_grid import CORNERS, active_cells, corner_indices, crossing_mean, local_voxel, trilinear
+from .field.sparse import BLOCK, SparseField, unpack_material
+from .splat_style import LooseStyle, SplatLayer
+
+_m = array_module()
+Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
+
+NEWTON_STEPS = 3
+
+
+@dataclass(frozen=True)
+class Seeds:
+    """A loose model's seeds in model space (NumPy, one row per seed, the outer layer first, then each inner one)."""
+
+    position: np.ndarray  # (n, 3)
+    normal: np.ndarray  # (n, 3) unit
+    albedo: np.ndarray  # (n, 3) linear, tinted
+    roughness: np.ndarray  # (n,)
+    size: np.ndarray  # (n,) metres (model space): the splat's side
+    angle: np.ndarray  # (n,) radians: the brush's rotation about its normal (or the view axis)
+    layer: np.ndarray  # (n,) int: 0 the outer layer
+
+    @property
+    def count(self) -> int:
+        return len(self.size)
+
+
+def hash_unit(index: np.ndarray, salt: int) -> np.ndarray:
+    """A uniform number in [0, 1) per integer ``index``: lowbias32 of ``index · 0x9E3779B1 + salt`` (mod 2³²)."""
+    x = (index.astype(np.uint64) * np.uint64(0x9E3779B1) + np.uint64(salt)) & np.uint64(0xFFFFFFFF)
+    x ^= x >> np.uint64(16)
+    x = (x * np.uint64(0x7FEB352D)) & np.uint64(0xFFFFFFFF)
+    x ^= x >> np.uint64(15)
+    x = (x * np.uint64(0x846CA68B)) & np.uint64(0xFFFFFFFF)
+    x ^= x >> np.uint64(16)
+    return x.astype(np.float64) / 2.0**32
+
+
+def surface_points(field: SparseField) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(position, normal, albedo, roughness) of one point per crossed dual voxel (module docstring), NumPy."""
+    b, c = active_cells(field)
+    if dr.width(b) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
+    index = corner_indices(field, b, c)
+    d = [dr.gather(Float, field.distance, i) for i in index]
+    u = crossing_mean(d)
+    for _ in range(NEWTON_STEPS):
+        f, g = trilinear(d, u)
+        u = dr.clip(u - g * (f / dr.maximum(dr.squared_norm(g), 1e-20)), 0.0, 1.0)
+    _, g = trilinear(d, u)
+    albedo, roughness = Array3f(0.0), Float(0.0)
+    for i, (cx, cy, cz) in enumerate(CORNERS):
+        w = (u.x if cx else 1.0 - u.x) * (u.y if cy else 1.0 - u.y) * (u.z if cz else 1.0 - u.z)
+        a, r = unpack_material(dr.gather(UInt32, field.material, index[i]))
+        albedo += w * a
+        roughness += w * r
+    node = dr.gather(_m.Array3u, field.block, b) * BLOCK + _m.Array3u(*local_voxel(c))
+    position = Array3f(*(float(v) for v in field.origin)) + (Array3f(node) + u) * field.voxel_size
+
+    def rows(v):
+        return np.stack([x.numpy() for x in v], -1).astype(np.float64)
+
+    return rows(position), rows(dr.normalize(g)), rows(albedo), roughness.numpy().astype(np.float64)
+
+
+def stratified(position: np.ndarray, cell: float) -> np.ndarray:
+    """Indices of the points nearest the centre of each occupied cell of a grid of side ``cell`` from the origin,
+    in cell order."""
+    if not len(position):
+        return np.zeros(0, dtype=np.int64)
+    grid = np.floor(position / cell).astype(np.int64)
+    distance = np.linalg.norm(position - (grid + 0.5) * cell, axis=1)
+    order = np.lexsort((distance, grid[:, 2], grid[:, 1], grid[:, 0]))
+    g = grid[order]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = np.any(g[1:] != g[:-1], axis=1)
+    return order[first]
+
+
+def seeds_of(field: SparseField, style: LooseStyle) -> Seeds:
+    """The seeds of a model sampled as ``field`` (its level 0) under ``style`` (module docstring)."""
+    position, normal, albedo, roughness = surface_points(field)
+    picked = stratified(position, style.spacing * field.voxel_size)
+    parts = []
+    for k, layer in enumerate((SplatLayer(inset=0.0), *style.layers)):
+        index = np.arange(len(picked), dtype=np.int64) + k * len(picked)
+        tint = 1.0 + style.tint_jitter * (2.0 * np.stack([hash_unit(index, 3 * c + 1) for c in range(3)], -1) - 1.0)
+        size = style.size * layer.size * (1.0 + style.size_jitter * (2.0 * hash_unit(index, 7) - 1.0))
+        parts.append(
+            (
+                position[picked] - layer.inset * field.voxel_size * normal[picked],
+                normal[picked],
+                albedo[picked] * np.asarray(layer.tint) * tint,
+                roughness[picked],
+                size,
+                2.0 * np.pi * hash_unit(index, 11),
+                np.full(len(picked), k),
+            )
+        )
+    return Seeds(*(np.concatenate(column) for column in zip(*parts, strict=True)))

@@ -1,0 +1,44 @@
+"""A model's splat style: ``tight`` (no ``style``: sub-pixel microsplats on the surface, :mod:`realtime.splat`) or
+``loose``, the seed's megasplats (:mod:`realtime.loose`): every ``spacing`` voxels a seed point of the surface
+carries a square splat of side ``size`` metres, textured by a built-in ``brush`` (alpha and colour), oriented along
+the surface or facing the camera, its size and tint jittered per seed, and optionally with inner ``layers`` drawn
+under the outer one (the talk's inner tinted layer).
+
+Brushes (alpha over the splat's square, u, v ∈ [0, 1]², r the distance from its centre in half-sides):
+``disc`` (1 inside r < 1), ``soft_disc`` ((1 - r²)² inside), ``square`` (1 everywhere), ``dab`` (a soft disc
+streaked along u: ``(1 - r²)² · (0.6 + 0.4 cos(6π v))``). Colour: white, times the seed's albedo and tint.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field
+
+from .primitives import NonNegative, Positive, PositiveVec3, Record
+
+BRUSHES = ("disc", "soft_disc", "square", "dab")
+ORIENTATIONS = ("surface", "camera")
+MAX_LAYERS = 4
+
+
+class SplatLayer(Record):
+    """An inner layer: its seeds ``inset`` voxels inside the surface (along the normal), its tint multiplying the
+    seed's albedo, its splats ``size`` times the style's."""
+
+    inset: NonNegative = 1.0
+    tint: PositiveVec3 = (1.0, 1.0, 1.0)
+    size: Positive = 1.0
+
+
+class LooseStyle(Record):
+    """The loose end (module docstring)."""
+
+    kind: Literal["loose"] = "loose"
+    spacing: Annotated[float, Field(ge=1.0, le=64.0)] = 4.0  # voxels (level 0) between seed points
+    size: Positive = 0.05  # metres: the side of a splat
+    brush: Literal[BRUSHES] = "soft_disc"
+    orient: Literal[ORIENTATIONS] = "surface"
+    size_jitter: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # a seed's size is size · (1 + j · (2u - 1))
+    tint_jitter: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # a seed's tint is 1 + j · (2u - 1) per channel
+    layers: Annotated[tuple[SplatLayer, ...], Field(max_length=MAX_LAYERS)] = ()

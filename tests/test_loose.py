@@ -1,0 +1,191 @@
+"""The loose splatter (realtime.loose) and the seeds both sides share (shared_scene.splat_seeds), against closed
+forms: a single splat's coverage against its brush's alpha, no holes at any projected size, stable seeds."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+from test_scene_format import BASE, expect
+
+from realtime.frames import build_points
+from realtime.gbuffer import NO_ID
+from realtime.loose.brush import brush_alpha
+from realtime.loose.kernel import LOOSE
+from realtime.settings import FrameSettings
+from realtime.splat import SplatScene, splat
+from shared_scene.camera import CameraFrame
+from shared_scene.field import evaluate
+from shared_scene.primitives import Ellipsoid
+from shared_scene.scene import Camera, Instance, Model, Scene
+from shared_scene.splat_seeds import seeds_of, stratified, surface_points
+from shared_scene.splat_style import LooseStyle, SplatLayer
+
+CENTRE = np.array([0.4, 0.4, 0.4])  # the middle of the first cell of a grid of 0.8 m from the origin
+EXACT = FrameSettings(jitter=False, fill_gaps=False)
+
+
+def one_splat(brush: str, size: float, distance: float, resolution=(96, 96)):
+    """A ball that yields one seed (spacing 64 voxels = 0.8 m, the ball inside one cell), its splat facing the
+    camera, which looks straight at the seed from ``distance``: (scene, packed points, seed position)."""
+    ball = Ellipsoid(radii=(0.1,) * 3, translation=tuple(CENTRE))
+    style = LooseStyle(spacing=64.0, size=size, brush=brush, orient="camera")
+    model = Model(name="ball", edits=(ball,), resolution=16, style=style)
+    probe = Scene(models=(model,), instances=(Instance(model="ball"),), camera=Camera(position=(0, 0, 3)))
+    points = SplatScene.of(build_points(probe))
+    assert points.loose.count == 1
+    seed = np.array([c.numpy()[0] for c in points.loose.position], dtype=np.float64)
+    cam = Camera(position=tuple(seed + (0.0, 0.0, distance)), target=tuple(seed), fov_y=40.0, resolution=resolution)
+    return probe.model_copy(update={"camera": cam}), points, seed
+
+
+def sample_pixels(scene: Scene, points: SplatScene, seed: np.ndarray, k: int):
+    """Pixel (x, y) of each of the k × k samples of the one splat, in the kernel's order (row-major over (a, b)),
+    from the camera frame's own projection; and each sample's distance to the nearest pixel edge."""
+    frame = CameraFrame.of(scene.camera)
+    side = float(points.loose.size.numpy()[0])
+    angle = float(points.loose.angle.numpy()[0])
+    right, up = np.asarray(frame.right), np.asarray(frame.up)
+    axis_u = (np.cos(angle) * right + np.sin(angle) * up) * side / 2
+    axis_v = (np.cos(angle) * up - np.sin(angle) * right) * side / 2
+    b, a = np.divmod(np.arange(k * k), k)
+    su, sv = (a + 0.5) / k * 2 - 1, (b + 0.5) / k * 2 - 1
+    world = seed + su[:, None] * axis_u + sv[:, None] * axis_v
+    x, y, _ = frame.project(world)
+    edge = np.minimum(np.abs(x - np.round(x)), np.abs(y - np.round(y)))
+    return np.floor(x).astype(int), np.floor(y).astype(int), edge
+
+
+def cell_alpha(brush: str, k: int, n: int = 16) -> np.ndarray:
+    """Each of the k × k cells' mean alpha by an n × n midpoint rule (row-major over (a, b))."""
+    t = (np.arange(n) + 0.5) / n
+    b, a = np.divmod(np.arange(k * k), k)
+    u = (a[:, None, None] + t[None, None, :]) / k
+    v = (b[:, None, None] + t[None, :, None]) / k
+    return brush_alpha(brush, *np.broadcast_arrays(u, v)).mean(axis=(1, 2))
+
+
+def test_a_splats_coverage_converges_to_its_brushs_alpha_as_1_over_k():
+    """One camera-facing soft disc of about 20 pixels: over K runs each pixel's mean coverage is
+    ``1 − Π (1 − α_j)`` over the samples that land in it (α_j the brush's mean over the sample's cell, by an
+    independent quadrature), within 5 standard errors everywhere, and its squared error falls as 1/K."""
+    scene, points, seed = one_splat("soft_disc", 0.15, 1.0)
+    f_px = scene.camera.resolution[1] / (2 * np.tan(np.radians(20.0)))
+    k = 1 << int(np.ceil(np.log2(np.sqrt(2) * 0.15 * f_px / 1.0)))
+    x, y, edge = sample_pixels(scene, points, seed, k)
+    w, h = scene.camera.resolution
+    miss = np.ones((h, w))
+    np.multiply.at(miss, (y, x), 1.0 - cell_alpha("soft_disc", k))
+    expected = 1.0 - miss
+    doubtful = np.zeros((h, w), dtype=bool)
+    doubtful[y[edge < 1e-3], x[edge < 1e-3]] = True  # a sample this close to a pixel edge may round either way
+
+    def mean_coverage(runs: int, first: int) -> np.ndarray:
+        return np.mean([splat(points, scene, EXACT, seed=first + r).coverage for r in range(runs)], axis=0)
+
+    few, many = mean_coverage(16, 0), mean_coverage(64, 100)
+    sigma = np.sqrt(expected * (1 - expected) / 64) + 1e-3
+    assert (expected > 0.05).sum() > 200
+    assert np.all(np.abs(many - expected)[~doubtful] < 5 * sigma[~doubtful])
+    mse_few, mse_many = (np.mean(((m - expected) ** 2)[~doubtful]) for m in (few, many))
+    assert 2.5 < mse_few / mse_many < 6.5, "the error of a K-run mean falls as 1/K"
+
+
+@pytest.mark.parametrize("distance", [40.0, 8.0, 2.0, 0.6, 0.25])
+def test_the_mini_cloud_has_no_holes_at_any_projected_size(distance):
+    """A square brush (α = 1) turned by its seed's angle, from under a pixel to 3/4 of the frame: every pixel whose
+    four corners lie inside the projected square is covered, none beyond half a sample's footprint and a pixel of
+    it is; a splat under a pixel covers one pixel."""
+    scene, points, seed = one_splat("square", 0.1, distance)
+    gb = splat(points, scene, EXACT, seed=4)
+    frame = CameraFrame.of(scene.camera)
+    side = float(points.loose.size.numpy()[0])
+    angle = float(points.loose.angle.numpy()[0])
+    pixels = side * frame.height / (2 * frame.tan_half_fov * distance)
+    if pixels < 0.7:
+        assert gb.coverage.sum() == 1
+        return
+    w, h = scene.camera.resolution
+    cx, cy, _ = frame.project(seed[None, :])
+    ys, xs = np.mgrid[0:h, 0:w]
+
+    def inside(px, py, margin):
+        dx, dy = px - cx[0], -(py - cy[0])  # the splat's axes in screen space (y up)
+        u = np.cos(angle) * dx + np.sin(angle) * dy
+        v = np.cos(angle) * dy - np.sin(angle) * dx
+        return (np.abs(u) <= pixels / 2 + margin) & (np.abs(v) <= pixels / 2 + margin)
+
+    corners = [inside(xs + ox, ys + oy, 0.0) for ox in (0, 1) for oy in (0, 1)]
+    full = np.all(corners, axis=0)
+    footprint = max(1, int(np.ceil(np.sqrt(2) * pixels / 64)))
+    assert full.sum() > 0.5 * pixels**2 - 4 * pixels and np.all(gb.coverage[full]), f"holes at {pixels:.1f} px"
+    assert not np.any(gb.coverage & ~inside(xs + 0.5, ys + 0.5, footprint / 2 + 1.0)), "pixels beyond the splat"
+
+
+def two_models(style_b: LooseStyle | None) -> Scene:
+    """Two balls far apart on screen, the second with ``style_b``."""
+    a = Model(name="a", edits=(Ellipsoid(radii=(0.3,) * 3, translation=(-0.6, 0, 0)),), resolution=32)
+    b = Model(name="b", edits=(Ellipsoid(radii=(0.3,) * 3, translation=(0.6, 0, 0)),), resolution=32, style=style_b)
+    cam = Camera(position=(0, 0, 3), target=(0, 0, 0), fov_y=45, resolution=(128, 72))
+    return Scene(models=(a, b), instances=(Instance(model="a"), Instance(model="b")), camera=cam)
+
+
+def test_same_seed_same_bits_and_a_model_made_loose_changes_only_itself():
+    """Two draws with one seed are equal bit for bit and another seed differs; making model b loose leaves every
+    pixel of model a as it was, and b's pixels carry loose ids (``LOOSE | seed``)."""
+    tight, loose = two_models(None), two_models(LooseStyle(spacing=3.0, size=0.08, brush="dab", tint_jitter=0.3))
+    tight_points, loose_points = SplatScene.of(build_points(tight)), SplatScene.of(build_points(loose))
+    first, again = (splat(loose_points, loose, FrameSettings(), seed=3, frame=1) for _ in range(2))
+    other = splat(loose_points, loose, FrameSettings(), seed=4, frame=1)
+    for name in ("depth", "normal", "albedo", "point", "coverage"):
+        assert np.array_equal(getattr(first, name), getattr(again, name)), name
+    assert not np.array_equal(first.coverage, other.coverage)
+    before = splat(tight_points, tight, FrameSettings(), seed=3, frame=1)
+    on_a = before.instance == 0
+    assert on_a.sum() > 150 and np.array_equal(first.instance == 0, on_a)
+    for name in ("depth", "normal", "albedo", "point"):
+        assert np.array_equal(getattr(first, name)[on_a], getattr(before, name)[on_a]), name
+    on_b = first.instance == 1
+    assert on_b.sum() > 100 and np.all(first.point[on_b] & LOOSE) and np.all(first.point[on_b] != NO_ID)
+
+
+def test_seeds_are_the_stratified_surface_points_and_layers_sit_inside():
+    """Brute force: each seed is, of the surface points in its cell of ``spacing`` voxels, the nearest to the cell's
+    centre, one per occupied cell; an inner layer repeats every seed ``inset`` voxels inside along its normal, its
+    albedo times its tint; sizes and tints stay within their jitter."""
+    model = Model(name="ball", edits=(Ellipsoid(radii=(0.3, 0.2, 0.25)),), resolution=32)
+    field, _ = evaluate(model)
+    style = LooseStyle(
+        spacing=3.0, size=0.1, size_jitter=0.5, tint_jitter=0.1, layers=(SplatLayer(inset=2.0, tint=(0.5, 0.5, 1.0)),)
+    )
+    seeds = seeds_of(field, style)
+    position, _, _, _ = surface_points(field)
+    cell = 3.0 * field.voxel_size
+    grid = np.floor(position / cell).astype(int)
+    occupied = {tuple(g) for g in grid}
+    outer = seeds.layer == 0
+    assert outer.sum() == len(occupied) == len(stratified(position, cell))
+    for p in seeds.position[outer][::7]:
+        g = np.floor(p / cell).astype(int)
+        mine = np.all(grid == g, axis=1)
+        distance = np.linalg.norm(position[mine] - (g + 0.5) * cell, axis=1)
+        assert np.isclose(np.linalg.norm(p - (g + 0.5) * cell), distance.min())
+    inner = seeds.layer == 1
+    h = field.voxel_size
+    assert np.allclose(seeds.position[inner], seeds.position[outer] - 2.0 * h * seeds.normal[outer])
+    assert np.all((seeds.size >= 0.05 - 1e-12) & (seeds.size <= 0.15 + 1e-12))
+    ratio = seeds.albedo[inner] / np.maximum(seeds.albedo[outer], 1e-12)
+    assert np.all(ratio[:, 2] > ratio[:, 0])  # the inner layer's blue tint, whatever each seed's own jitter
+
+
+def test_a_bad_style_names_its_field(tmp_path):
+    """A loose style's fields are validated as every other field of the scene file."""
+
+    def loose(**style):
+        return lambda d: d["models"][0].update(style={"kind": "loose", **style})
+
+    expect(tmp_path, loose(spacing=0.5), "models[0].style.spacing", ">= 1")
+    expect(tmp_path, loose(brush="pencil"), "models[0].style.brush", "disc")
+    expect(tmp_path, loose(layers=[{"inset": -1}]), "models[0].style.layers[0].inset", ">= 0")
+    assert copy.deepcopy(BASE)["models"][0].get("style") is None
