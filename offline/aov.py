@@ -45,15 +45,20 @@ def aov_fields(si, hit, frame: CameraFrame):
     return depth, si.sh_frame.n, albedo, rough
 
 
-def occluded(mi_scene: mi.Scene, p, n, u, max_distance: float, active):
-    """Whether a cosine-distributed ray about ``n`` from ``p`` (offset along n) with square sample ``u`` hits
-    geometry within ``max_distance``."""
+def ao_ray(mi_scene: mi.Scene, p, n, u, max_distance: float):
+    """The cosine-distributed ray about ``n`` from ``p`` (offset along n) with square sample ``u``, reaching
+    ``max_distance``."""
     d = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(u))
     lo, hi = mi_scene.bbox().min, mi_scene.bbox().max
     offset = 1e-4 * max(1.0, *(abs(float(v)) for v in (*lo, *hi)))
     ray = mi.Ray3f(p + offset * n, d)
     ray.maxt = mi.Float(max_distance)
-    return mi_scene.ray_test(ray, mi.Bool(active))
+    return ray
+
+
+def occluded(mi_scene: mi.Scene, p, n, u, max_distance: float, active):
+    """Whether the AO ray (:func:`ao_ray`) hits geometry within ``max_distance``."""
+    return mi_scene.ray_test(ao_ray(mi_scene, p, n, u, max_distance), mi.Bool(active))
 
 
 def ambient_occlusion(

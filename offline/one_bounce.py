@@ -22,6 +22,10 @@ For a camera ray with first surface hit x_s at distance t_s (t_s = ∞ when it e
   is the expectation of the radiance at depth 3 minus that at depth 2.
 - AO and the AOVs: :mod:`offline.aov`'s definitions at x_s.
 
+Splats (a loose model's masked squares, :mod:`offline.splats`) are traced by :mod:`offline.opacity`: a camera or
+interreflection ray passes each with the probability of its null lobe, ``1 − α``, as the radiance's path tracer
+does, and shadow, environment and AO rays carry the product of ``1 − α`` over the splats they cross.
+
 As Mitsuba's ``volpath`` does, an emitter sample's transmittance ``T_e`` runs over the sample's distance
 (``ds.dist``: the scene's bounding sphere for the sun and the environment), and an escaping ray's over all of its
 length. These are the expectations of the Mitsuba renders that define the stages
@@ -41,7 +45,8 @@ from shared_scene.fog import box_span
 from shared_scene.layers import FOG, INDIRECT, direct
 from shared_scene.scene import Scene
 
-from .aov import AOVs, aov_fields, occluded
+from .aov import AOVs, ao_ray, aov_fields
+from .opacity import Surfaces
 from .translate import medium
 
 MAX_RAYS = 1 << 22  # camera rays traced at once
@@ -103,7 +108,8 @@ def render_one_bounce(mi_scene: mi.Scene, scene: Scene, spp: int, ao_distance: f
     w, h = scene.camera.resolution
     rows = max(1, MAX_RAYS // (w * spp))
     fog = HomogeneousFog(scene) if scene.fog is not None else None
-    bands = [_band(mi_scene, scene, fog, spp, ao_distance, seed, y, min(h, y + rows)) for y in range(0, h, rows)]
+    surfaces = Surfaces(mi_scene, any(m.style is not None for m in scene.models))
+    bands = [_band(surfaces, scene, fog, spp, ao_distance, seed, y, min(h, y + rows)) for y in range(0, h, rows)]
     keys = [e.id() for e in mi_scene.emitters()]
     direct = {k: np.concatenate([b[k] for b in bands]) for k in keys}
     fog = np.concatenate([b[FOG] for b in bands]) if scene.fog is not None else None
@@ -114,7 +120,7 @@ def render_one_bounce(mi_scene: mi.Scene, scene: Scene, spp: int, ao_distance: f
 
 
 def _band(
-    mi_scene: mi.Scene,
+    surfaces: Surfaces,
     scene: Scene,
     fog: HomogeneousFog | None,
     spp: int,
@@ -125,6 +131,7 @@ def _band(
 ) -> dict:
     """The estimates of image rows [y0, y1): ``spp`` lanes per pixel, pixel-major; lane i of the image draws from
     stream i of a PCG32 seeded by ``seed`` (opaque, so every band and seed runs the same compiled kernel)."""
+    mi_scene = surfaces.scene
     w = scene.camera.resolution[0]
     first = dr.opaque(mi.UInt32, y0 * w * spp)
     lane = dr.arange(mi.UInt32, (y1 - y0) * w * spp)
@@ -134,7 +141,7 @@ def _band(
     lens = mi.Point2f(rng.next_float32(), rng.next_float32())
     h = scene.camera.resolution[1]
     ray, _ = mi_scene.sensors()[0].sample_ray(0.0, 0.5, mi.Point2f(x / w, y / h), lens)
-    si = mi_scene.ray_intersect(ray)
+    si = surfaces.intersect(ray, mi.Bool(True), rng.next_float32)
     hit = si.is_valid()
     camera_t = _transmittance(fog, ray.o, ray.d, si.t)
 
@@ -144,18 +151,17 @@ def _band(
     surface = _SurfaceLobe(si, ray)
     per_sample = {}
     for e in mi_scene.emitters():
-        value = camera_t * _direct_light(mi_scene, e, si, surface, fog, hit, rng.next_float32, sample2)
+        value = camera_t * _direct_light(surfaces, e, si, surface, fog, hit, rng.next_float32, sample2)
         if e.is_environment():
             value += dr.select(hit, 0.0, camera_t * e.eval(si, ~hit))
         per_sample[e.id()] = value
     if fog is not None:
-        per_sample[FOG] = _single_scattering(mi_scene, fog, ray, si.t, rng.next_float32(), rng.next_float32, sample2)
-    blocked = occluded(mi_scene, si.p, si.sh_frame.n, sample2(), ao_distance, hit)
-    per_sample[INDIRECT] = camera_t * _interreflected(mi_scene, fog, si, surface, hit, rng.next_float32, sample2)
+        per_sample[FOG] = _single_scattering(surfaces, fog, ray, si.t, rng.next_float32(), rng.next_float32, sample2)
+    unblocked = surfaces.transmittance(ao_ray(mi_scene, si.p, si.sh_frame.n, sample2(), ao_distance), hit)
+    per_sample[INDIRECT] = camera_t * _interreflected(surfaces, fog, si, surface, hit, rng.next_float32, sample2)
     depth, normal, albedo, rough = aov_fields(si, hit, CameraFrame.of(scene.camera))
     on_hits = [
-        [dr.select(hit, c, 0.0) for c in f]
-        for f in ((dr.select(blocked, 0.0, 1.0),), (depth,), tuple(normal), tuple(albedo), (rough,))
+        [dr.select(hit, c, 0.0) for c in f] for f in ((unblocked,), (depth,), tuple(normal), tuple(albedo), (rough,))
     ]
     counted = dr.select(hit, 1.0, 0.0)
     # One kernel for every ray's values: a block sum evaluates its input alone, so summing lazy values one channel
@@ -207,44 +213,49 @@ class _PhaseLobe:
         return self.phase.sample(self.ctx, self.it, u1, u2, active)
 
 
-def _direct_light(mi_scene, emitter, it, lobe, fog, active, sample1, sample2):
+def _direct_light(surfaces: Surfaces, emitter, it, lobe, fog, active, sample1, sample2):
     """Emitter ``emitter``'s light scattered by ``lobe`` at ``it`` (a surface hit or a medium point) into ``it.wi``:
     one emitter sample, and for an emitter that is not a delta one lobe sample, by the power heuristic; each
-    attenuated by the fog along its shadow ray (module docstring)."""
+    attenuated by the fog along its shadow ray and by the splats it crosses (module docstring)."""
     ds, weight = emitter.sample_direction(it, sample2(), active)
-    visible = active & (ds.pdf > 0) & ~mi_scene.ray_test(it.spawn_ray_to(ds.p), active)
+    sampled = active & (ds.pdf > 0)
+    seen = surfaces.transmittance(it.spawn_ray_to(ds.p), sampled)
+    visible = sampled & (seen > 0.0)
     value, lobe_pdf = lobe.eval_pdf(ds.d, visible)
     delta = mi.has_flag(emitter.flags(), mi.EmitterFlags.Delta)
     mis = 1.0 if delta else _power_heuristic(ds.pdf, lobe_pdf)
     shadow_t = 1.0 if fog is None else fog.toward(emitter, it.p, ds)
-    light = dr.select(visible, value * weight * mis * shadow_t, 0.0)
+    light = dr.select(visible, value * weight * mis * shadow_t * seen, 0.0)
     if delta:
         return light
     wo, lobe_weight, pdf = lobe.sample(sample1(), sample2(), active)
-    escaped = active & (pdf > 0) & ~mi_scene.ray_test(it.spawn_ray(wo), active)
+    sampled = active & (pdf > 0)
+    open_sky = surfaces.transmittance(it.spawn_ray(wo), sampled)
+    escaped = sampled & (open_sky > 0.0)
     sky = dr.zeros(mi.SurfaceInteraction3f, dr.width(wo))
     sky.wi = -wo
     toward = dr.zeros(mi.DirectionSample3f, dr.width(wo))
     toward.d = wo
     mis_lobe = _power_heuristic(pdf, emitter.pdf_direction(it, toward, escaped))
-    gathered = lobe_weight * emitter.eval(sky, escaped) * mis_lobe * _transmittance(fog, it.p, wo, dr.inf)
+    gathered = lobe_weight * emitter.eval(sky, escaped) * mis_lobe * _transmittance(fog, it.p, wo, dr.inf) * open_sky
     return light + dr.select(escaped, gathered, 0.0)
 
 
-def _interreflected(mi_scene, fog, si, surface, active, sample1, sample2):
+def _interreflected(surfaces: Surfaces, fog, si, surface, active, sample1, sample2):
     """The light that leaves the surface hit ``si`` (x_s) along ``si.wi`` after exactly one interreflection (module
     docstring): one sample of its BSDF ``surface`` traced to x₂, every emitter's direct light at x₂
     (:func:`_direct_light`), the fog attenuating over x_s x₂; a sample that escapes is direct light, not this."""
     wo, weight, pdf = surface.sample(sample1(), sample2(), active)
     ray = si.spawn_ray(wo)
-    x2 = mi_scene.ray_intersect(ray, active & (pdf > 0.0))
+    x2 = surfaces.intersect(ray, active & (pdf > 0.0), sample1)
     reached = active & (pdf > 0.0) & x2.is_valid()
     lobe = _SurfaceLobe(x2, ray)
-    light = sum(_direct_light(mi_scene, e, x2, lobe, fog, reached, sample1, sample2) for e in mi_scene.emitters())
+    emitters = surfaces.scene.emitters()
+    light = sum(_direct_light(surfaces, e, x2, lobe, fog, reached, sample1, sample2) for e in emitters)
     return dr.select(reached, weight * _transmittance(fog, ray.o, ray.d, x2.t) * light, 0.0)
 
 
-def _single_scattering(mi_scene, fog: HomogeneousFog, ray, t_hit, u, sample1, sample2):
+def _single_scattering(surfaces: Surfaces, fog: HomogeneousFog, ray, t_hit, u, sample1, sample2):
     """Light scattered once in the fog towards the camera along ``ray`` up to its hit at ``t_hit``, from every
     emitter (module docstring)."""
     t0, t1 = fog.span(ray.o, ray.d, t_hit)
@@ -258,7 +269,8 @@ def _single_scattering(mi_scene, fog: HomogeneousFog, ray, t_hit, u, sample1, sa
     it.p, it.wi, it.t = ray(t), -ray.d, t
     it.sh_frame = mi.Frame3f(it.wi)
     lobe = _PhaseLobe(fog.phase, it)
-    total = sum(_direct_light(mi_scene, e, it, lobe, fog, active, sample1, sample2) for e in mi_scene.emitters())
+    emitters = surfaces.scene.emitters()
+    total = sum(_direct_light(surfaces, e, it, lobe, fog, active, sample1, sample2) for e in emitters)
     return dr.select(active, fog.albedo * kept * total, 0.0)
 
 

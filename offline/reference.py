@@ -39,6 +39,7 @@ from .one_bounce import OneBounce, render_one_bounce
 from .render import Reference, mean_and_variance, model_mesh, render_seed, spp_passes
 from .render import render as path_trace
 from .settings import ReferenceSettings
+from .splats import splat_mesh
 from .support import require_supported
 from .translate import Isolate, ModelMesh, emitters, instance_shapes, mitsuba_scene
 
@@ -293,6 +294,12 @@ class Prepared:
         return [SeedPass(k, r, b) for k, r, b in zip(seeds, radiance, bounce, strict=True)]
 
 
+def splats_mesh(model, camera) -> ModelMesh:
+    """A loose model's splats (:func:`offline.splats.splat_mesh`) as a :class:`ModelMesh`."""
+    mesh, albedo, roughness, normals, uv, _ = splat_mesh(model, camera)
+    return ModelMesh(mesh, albedo, roughness, normals=normals, uv=uv, brush=model.style.brush)
+
+
 def prepare(scene, settings, folder, source, on_progress=silent, memory_limit=None, timing=None) -> Prepared:
     """``scene`` at ``settings.time`` and ``settings.scale``, checked, meshed and built for Mitsuba."""
     timing = {} if timing is None else timing
@@ -303,18 +310,26 @@ def prepare(scene, settings, folder, source, on_progress=silent, memory_limit=No
     for i, m in enumerate(scene.models):
         on_progress(f"meshing {m.name}", i, len(scene.models))
         with _clock(timing, "meshes_s"):
-            meshes[m.name] = model_mesh(m, factor=settings.mesh_factor, memory_cap=memory_limit)
+            meshes[m.name] = (
+                model_mesh(m, factor=settings.mesh_factor, memory_cap=memory_limit)
+                if m.style is None
+                else splats_mesh(m, scene.camera)
+            )
     on_progress("meshing", len(scene.models), len(scene.models))
     # Mitsuba renders the radiance; every other stage comes from one pass of offline.one_bounce through a scene
-    # without the fog box (its fog is in closed form), which is the same scene when there is no box.
+    # without the fog box (its fog is in closed form), which is the same scene when there is no box and no splats
+    # (whose one-bounce shapes carry no mask: offline.opacity passes them).
     with _clock(timing, "scenes_s"):
         boxed = scene.fog is not None and scene.fog.bounds is not None
+        splats = any(m.style is not None for m in scene.models)
         shapes = instance_shapes(scene, meshes) if boxed else None  # no media on them
         mi_scene = mitsuba_scene(scene, folder, meshes, settings.spp, max_depth=settings.max_depth, shapes=shapes)
         no_box = scene.model_copy(update={"fog": None})
-        surfaces = (
-            mitsuba_scene(no_box, folder, meshes, settings.spp, max_depth=1, shapes=shapes) if boxed else mi_scene
-        )
+        if boxed or splats:
+            unmasked = instance_shapes(scene, meshes, masked=False) if splats else shapes
+            surfaces = mitsuba_scene(no_box, folder, meshes, settings.spp, max_depth=1, shapes=unmasked)
+        else:
+            surfaces = mi_scene
     return Prepared(scene, meshes, mi_scene, surfaces, settings)
 
 

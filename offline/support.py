@@ -8,8 +8,6 @@
   then under-weights the environment's light by about the chance of picking it among the emitters (measured with
   a sun and a constant sky: the in-scattered light of both is 0.066 against 0.102 for the sum of each alone; with
   a box of fog, or one emitter, the light adds up).
-- A loose model (:mod:`shared_scene.splat_style`) has no reference yet: its splats as masked rectangles are not
-  built.
 
 Instances may cross the fog box freely: surfaces are opaque and carry no media, so volpath keeps the medium a ray
 is in across them and only the box's faces change it (tested: a slab in a fog box against the closed form).
@@ -61,15 +59,6 @@ def unsupported(scene: Scene, folder: Path) -> list[Issue]:
             issues.append(Issue("environment.path", f"no such file: {path}"))
         elif (problem := environment_map_problem(path)) is not None:
             issues.append(Issue("environment.path", f"{path}: {problem}"))
-    for i, model in enumerate(scene.models):
-        if model.style is not None:
-            issues.append(
-                Issue(
-                    f"models[{i}].style",
-                    f"model {model.name!r} is loose: the ground truth of loose splats (the same splats as masked "
-                    "rectangles) is not built yet; render it tight (no style) for a reference",
-                )
-            )
     if scene.fog is not None and scene.fog.bounds is None and scene.lights and env.emits:
         issues.append(
             Issue(

@@ -23,6 +23,7 @@ from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Scene
 
 from .mesh import Mesh, MeshError
+from .splats import brush_bitmap, brush_index
 from .support import INSIDE, camera_fog_side, require_supported
 from .variant import mitsuba_variant
 
@@ -85,22 +86,41 @@ class ModelMesh:
     albedo: np.ndarray  # (V, 3) linear
     roughness: np.ndarray  # (V,)
     error: MeshError | None = None  # geometric error against the exact field, measured when it was built
+    # A loose model's splats (offline.splats): the seeds' normals and the squares' texture coordinates per vertex,
+    # and their brush; None for a surface.
+    normals: np.ndarray | None = None  # (V, 3)
+    uv: np.ndarray | None = None  # (V, 2)
+    brush: str | None = None
 
 
-def mitsuba_mesh(name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, exterior=None) -> mi.Mesh:
-    """An ``mi.Mesh`` carrying ``vertex_albedo`` and ``vertex_roughness`` for the BSDF's ``mesh_attribute``s."""
+def mitsuba_mesh(
+    name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, exterior=None, normals=None, brushes: bool = False
+) -> mi.Mesh:
+    """An ``mi.Mesh`` carrying ``vertex_albedo`` and ``vertex_roughness`` for the BSDF's ``mesh_attribute``s, and a
+    splat model's ``normals`` (posed) and texture coordinates; with ``brushes``, ``vertex_brush`` too
+    (:mod:`offline.opacity`: 0 for a surface)."""
     mitsuba_variant()
     props = mi.Properties()
     props["bsdf"] = bsdf
     if exterior is not None:
         props["exterior"] = exterior
     faces = model_mesh.mesh.faces
-    shape = mi.Mesh(name, vertex_count=len(vertices), face_count=len(faces), props=props)
+    splat = model_mesh.uv is not None
+    shape = mi.Mesh(
+        name, vertex_count=len(vertices), face_count=len(faces), props=props, has_vertex_normals=splat,
+        has_vertex_texcoords=splat,
+    )  # fmt: skip
     shape.add_attribute("vertex_albedo", 3, mi.Float(np.ascontiguousarray(model_mesh.albedo, np.float32).ravel()))
     shape.add_attribute("vertex_roughness", 1, mi.Float(np.ascontiguousarray(model_mesh.roughness, np.float32)))
+    if brushes:
+        index = brush_index(model_mesh.brush) if splat else 0
+        shape.add_attribute("vertex_brush", 1, mi.Float(np.full(len(vertices), index, dtype=np.float32)))
     params = mi.traverse(shape)
     params["vertex_positions"] = mi.Float(np.ascontiguousarray(vertices, dtype=np.float32).ravel())
     params["faces"] = mi.UInt32(np.ascontiguousarray(faces, dtype=np.uint32).ravel())
+    if splat:
+        params["vertex_normals"] = mi.Float(np.ascontiguousarray(normals, dtype=np.float32).ravel())
+        params["vertex_texcoords"] = mi.Float(np.ascontiguousarray(model_mesh.uv, dtype=np.float32).ravel())
     params.update()
     return shape
 
@@ -130,18 +150,27 @@ class Isolate:
 
 
 def instance_shapes(
-    scene: Scene, meshes: dict[str, ModelMesh], bsdf: dict = PRINCIPLED, exterior=None
+    scene: Scene, meshes: dict[str, ModelMesh], bsdf: dict = PRINCIPLED, exterior=None, masked: bool = True
 ) -> dict[str, mi.Mesh]:
     """One ``mi.Mesh`` per instance (``instance_<i>``) at its t = 0 pose, all with one ``bsdf`` (a ``load_dict``
-    dictionary) and the ``exterior`` medium (the fog when it fills all space). Mitsuba scenes of the same surfaces
-    may share them, and so build them once."""
+    dictionary) and the ``exterior`` medium (the fog when it fills all space); a loose model's splats under a
+    ``mask`` of their brush's opacity (:mod:`offline.splats`) when ``masked``, else unmasked and every shape
+    carrying ``vertex_brush`` for :mod:`offline.opacity`. Mitsuba scenes of the same surfaces may share them, and
+    so build them once."""
     mitsuba_variant()
-    bsdf = mi.load_dict(bsdf)
+    plain = mi.load_dict(bsdf)
+    splats = any(m.uv is not None for m in meshes.values())
+    masks = {m.brush: mi.load_dict({"type": "mask", "opacity": brush_bitmap(m.brush), "bsdf": bsdf})
+             for m in meshes.values() if m.uv is not None and masked}  # fmt: skip
     shapes = {}
     for i, inst in enumerate(scene.instances):
         mm = meshes[inst.model]
-        vertices = instance_pose(inst, 0.0).apply(mm.mesh.vertices)
-        shapes[f"instance_{i}"] = mitsuba_mesh(f"instance_{i}", vertices, mm, bsdf, exterior)
+        pose = instance_pose(inst, 0.0)
+        normals = None if mm.normals is None else mm.normals @ pose.rotation.T
+        chosen = masks.get(mm.brush, plain) if mm.uv is not None else plain
+        brushes = splats and not masked
+        shapes[f"instance_{i}"] = mitsuba_mesh(f"instance_{i}", pose.apply(mm.mesh.vertices), mm, chosen, exterior,
+                                               normals, brushes)  # fmt: skip
     return shapes
 
 

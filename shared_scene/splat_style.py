@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
+import numpy as np
 from pydantic import Field
 
 from .primitives import NonNegative, Positive, PositiveVec3, Record
@@ -42,3 +43,17 @@ class LooseStyle(Record):
     size_jitter: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # a seed's size is size · (1 + j · (2u - 1))
     tint_jitter: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # a seed's tint is 1 + j · (2u - 1) per channel
     layers: Annotated[tuple[SplatLayer, ...], Field(max_length=MAX_LAYERS)] = ()
+
+
+def brush_alpha(brush: str, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The brush's alpha at (u, v) ∈ [0, 1]² (module docstring)."""
+    r2 = (2.0 * u - 1.0) ** 2 + (2.0 * v - 1.0) ** 2
+    if brush == "disc":
+        return (r2 < 1.0).astype(np.float64)
+    if brush == "soft_disc":
+        return np.clip(1.0 - r2, 0.0, 1.0) ** 2
+    if brush == "square":
+        return np.ones_like(u)
+    if brush == "dab":
+        return np.clip(1.0 - r2, 0.0, 1.0) ** 2 * (0.6 + 0.4 * np.cos(6.0 * np.pi * v))
+    raise ValueError(f"brush {brush!r}: must be one of {BRUSHES}")

@@ -4,6 +4,7 @@ forms: a single splat's coverage against its brush's alpha, no holes at any proj
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,7 +12,6 @@ from test_scene_format import BASE, expect
 
 from realtime.frames import build_points
 from realtime.gbuffer import NO_ID
-from realtime.loose.brush import brush_alpha
 from realtime.loose.kernel import LOOSE
 from realtime.settings import FrameSettings
 from realtime.splat import SplatScene, splat
@@ -20,7 +20,7 @@ from shared_scene.field import evaluate
 from shared_scene.primitives import Ellipsoid
 from shared_scene.scene import Camera, Instance, Model, Scene
 from shared_scene.splat_seeds import seeds_of, stratified, surface_points
-from shared_scene.splat_style import LooseStyle, SplatLayer
+from shared_scene.splat_style import LooseStyle, SplatLayer, brush_alpha
 
 CENTRE = np.array([0.4, 0.4, 0.4])  # the middle of the first cell of a grid of 0.8 m from the origin
 EXACT = FrameSettings(jitter=False, fill_gaps=False)
@@ -67,17 +67,16 @@ def cell_alpha(brush: str, k: int, n: int = 16) -> np.ndarray:
 
 
 def test_a_splats_coverage_converges_to_its_brushs_alpha_as_1_over_k():
-    """One camera-facing soft disc of about 20 pixels: over K runs each pixel's mean coverage is
-    ``1 − Π (1 − α_j)`` over the samples that land in it (α_j the brush's mean over the sample's cell, by an
-    independent quadrature), within 5 standard errors everywhere, and its squared error falls as 1/K."""
+    """One camera-facing soft disc of about 20 pixels: over K runs each pixel's mean coverage is ``max_j α_j`` over
+    the samples that land in it (α_j the brush's mean over the sample's cell, by an independent quadrature: one
+    uniform number per seed and pixel), within 5 standard errors everywhere, and its squared error falls as 1/K."""
     scene, points, seed = one_splat("soft_disc", 0.15, 1.0)
     f_px = scene.camera.resolution[1] / (2 * np.tan(np.radians(20.0)))
     k = 1 << int(np.ceil(np.log2(np.sqrt(2) * 0.15 * f_px / 1.0)))
     x, y, edge = sample_pixels(scene, points, seed, k)
     w, h = scene.camera.resolution
-    miss = np.ones((h, w))
-    np.multiply.at(miss, (y, x), 1.0 - cell_alpha("soft_disc", k))
-    expected = 1.0 - miss
+    expected = np.zeros((h, w))
+    np.maximum.at(expected, (y, x), cell_alpha("soft_disc", k))
     doubtful = np.zeros((h, w), dtype=bool)
     doubtful[y[edge < 1e-3], x[edge < 1e-3]] = True  # a sample this close to a pixel edge may round either way
 
@@ -189,3 +188,29 @@ def test_a_bad_style_names_its_field(tmp_path):
     expect(tmp_path, loose(brush="pencil"), "models[0].style.brush", "disc")
     expect(tmp_path, loose(layers=[{"inset": -1}]), "models[0].style.layers[0].inset", ">= 0")
     assert copy.deepcopy(BASE)["models"][0].get("style") is None
+
+
+def test_the_reference_is_the_same_splats_and_its_coverage_the_realtime_mean():
+    """The ground truth's squares are the realtime seeds (count, centres, sizes, from both sides' outputs), and the
+    mean of the realtime coverage over runs is the reference's (the fraction of each pixel's rays its mask stops)
+    within the noise of both but for 1 % of the pixels (5 standard errors, binomial: two seeds give no variance to
+    trust), over 3 % and within 12 % in total (:mod:`realtime.loose`: ``max α`` of a pixel's samples against the
+    mean, +3.6 % inside; a pixel the edge crosses covered as if filled: +11 % in all, measured)."""
+    from offline import ReferenceSettings, render_reference
+    from offline.splats import splat_mesh
+
+    scene, points, seed = one_splat("soft_disc", 0.3, 1.0, resolution=(48, 48))
+    mesh, *_, seeds = splat_mesh(scene.models[0], scene.camera)
+    assert seeds.count == points.loose.count == len(mesh.vertices) // 4
+    assert np.allclose(mesh.vertices.reshape(-1, 4, 3).mean(1), seed, atol=1e-6)
+    side = np.linalg.norm(mesh.vertices[1] - mesh.vertices[0])
+    assert np.isclose(side, points.loose.size.numpy()[0], rtol=1e-6)
+    spp, seeds_, runs = 64, 2, 96
+    reference = render_reference(scene, ReferenceSettings(spp=spp, seeds=seeds_, mesh_factor=1.0), Path("."))
+    coverage = reference.aovs.coverage
+    realtime = np.mean([splat(points, scene, EXACT, seed=r).coverage for r in range(runs)], axis=0)
+    drawn = coverage + realtime > 0
+    sigma = np.sqrt(coverage * (1 - coverage) / (spp * seeds_) + realtime * (1 - realtime) / runs) + 1e-3
+    assert drawn.sum() > 200
+    assert np.mean(np.abs(realtime - coverage)[drawn] > 5 * sigma[drawn]) < 0.01
+    assert 1.03 < realtime.sum() / coverage.sum() < 1.12

@@ -10,8 +10,14 @@ textured square splat, blasted to the screen as a mini point cloud with the spla
   pixels.
 - Orientation: the splat's axes lie in the tangent plane of the seed's normal (``orient = surface``) or in the
   camera's view plane (``camera``), turned by the seed's angle.
-- Stochastic transparency: sample j of seed i is kept when ``u(seed, frame, i, j) < α_j``, its cell's mean alpha,
-  so the expected coverage of a pixel a sample lands in is the brush's alpha there, and TAA averages it over frames.
+- Stochastic transparency: sample j of seed i, landing in pixel p, is kept when ``u(seed, frame, i, p) < α_j``, its
+  cell's mean alpha: one uniform number per (seed, pixel), shared by the seed's samples there, so the seed covers
+  p with probability ``max_j α_j`` over them, whatever their number (1 to 4 as the splat turns); the reference
+  covers it with the mean alpha over the pixel (the fraction of its rays the mask stops). Smooth brushes differ by
+  the alpha's change across a pixel (+3.6 % over the inside of a 40-pixel soft disc); a pixel the splat's edge
+  crosses is covered as if the splat filled it. An independent number per sample instead covered a pixel of n
+  samples with ``1 − Π (1 − α_j)``, too much, and one scaled to ``1 − (1 − α)^(1/m)`` for the mean count m still
+  7 % too little (n varies about m, and the coverage is concave in n). TAA averages the coverage over frames.
 - Keys: ``(float bits of depth) << 32 | LOOSE | pair`` (:data:`.kernel.LOOSE`, the slot's top bit; pair the seen
   (instance, seed)); the resolve (:func:`realtime.splat.resolve.winners`) gives the pixel the seed's normal,
   albedo and roughness at the sample's depth, and ``point = LOOSE | seed``.

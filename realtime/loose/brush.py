@@ -1,31 +1,17 @@
 """A brush's mini point clouds: for each side k = 1, 2, 4, …, :data:`MAX_SIDE`, the k × k samples of the splat's
 square at ``((a + ½) / k, (b + ½) / k)``, each carrying the brush's alpha averaged over its cell (a box filter of
-:data:`SUPERSAMPLE`² evaluations of the formula of :mod:`shared_scene.splat_style` per cell of the finest level), so
+:data:`SUPERSAMPLE`² evaluations of :func:`shared_scene.splat_style.brush_alpha` per cell of the finest level), so
 that the expected coverage of a cell is the brush's mean alpha there at every size."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from shared_scene.splat_style import BRUSHES
+from shared_scene.splat_style import brush_alpha
 
 MAX_SIDE = 64  # samples along a side of the finest mini cloud
 LEVELS = 7  # k = 1, 2, …, 64
 SUPERSAMPLE = 4  # evaluations per side of a finest cell
-
-
-def brush_alpha(brush: str, u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """The brush's alpha at (u, v) ∈ [0, 1]² (:mod:`shared_scene.splat_style`)."""
-    r2 = (2.0 * u - 1.0) ** 2 + (2.0 * v - 1.0) ** 2
-    if brush == "disc":
-        return (r2 < 1.0).astype(np.float64)
-    if brush == "soft_disc":
-        return np.clip(1.0 - r2, 0.0, 1.0) ** 2
-    if brush == "square":
-        return np.ones_like(u)
-    if brush == "dab":
-        return np.clip(1.0 - r2, 0.0, 1.0) ** 2 * (0.6 + 0.4 * np.cos(6.0 * np.pi * v))
-    raise ValueError(f"brush {brush!r}: must be one of {BRUSHES}")
 
 
 def level_offsets() -> np.ndarray:

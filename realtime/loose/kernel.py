@@ -103,9 +103,10 @@ def visible_seeds(loose: LooseScene, scene: Scene, view: View, poses: InstancePo
 
 
 def splat_seeds(loose: LooseScene, view: View, seen: Seen, buffer, size):
-    """Every sample of every seen seed's mini cloud kept with the probability of its alpha (a hash of seed, frame,
-    seed and sample) and written as ``depth bits << 32 | LOOSE | pair`` into its footprint's pixels; returns the
-    samples drawn and kept (Python ints)."""
+    """Every sample of every seen seed's mini cloud kept where ``u < α`` (α its cell's alpha, u a hash of seed,
+    frame, the seed and the pixel the sample lands in, shared by the seed's samples there), so that the seed covers
+    a pixel with probability ``max α`` over its samples there, and written as ``depth bits << 32 | LOOSE | pair``
+    into its footprint's pixels; returns the samples drawn and kept (Python ints)."""
     w, h = size
     lane = dr.arange(UInt32, seen.count() * BATCHES)
     v = lane // BATCHES
@@ -136,10 +137,11 @@ def splat_seeds(loose: LooseScene, view: View, seen: Seen, buffer, size):
         depth = dr.dot(rel, forward)
         active &= depth > view.near
         drawn += dr.select(active, 1, 0)
-        active &= uniform(view.seed, view.frame_index, seed, j) < alpha
         inv_z = dr.rcp(depth)
         px = dr.dot(rel, right) * inv_z * x_scale + (0.5 * w + jx)
         py = (0.5 * h + jy) - dr.dot(rel, up) * inv_z * y_scale
+        pixel = UInt32(dr.clip(dr.floor(py), 0, h - 1)) * w + UInt32(dr.clip(dr.floor(px), 0, w - 1))
+        active &= uniform(view.seed, view.frame_index, seed, pixel) < alpha
         key = (UInt64(dr.reinterpret_array(UInt32, depth)) << 32) | key_id
         x0 = Int32(dr.floor(px + 0.5 - 0.5 * Float(footprint)))
         y0 = Int32(dr.floor(py + 0.5 - 0.5 * Float(footprint)))

@@ -1,0 +1,76 @@
+"""The surfaces as the one-bounce pass traces them (:mod:`offline.one_bounce`): opaque meshes, and the loose
+models' splats (:mod:`offline.splats`), whose opacity at a hit is their brush's alpha there (the bitmap their
+``mask`` reads in the radiance; the mesh attribute ``vertex_brush`` names the brush, 0 an opaque surface).
+
+- A ray's first hit (:meth:`Surfaces.intersect`): each splat it meets stops it with the probability of its alpha
+  (one uniform number per splat met), as Mitsuba's path tracer passes a ``mask`` with the probability of its null
+  lobe; so the hit point, and everything estimated there, has the expectation of the radiance's.
+- Visibility along a segment (:meth:`Surfaces.transmittance`): the product of ``1 − α`` over the splats it crosses
+  (0 at an opaque surface), the expectation of that stochastic visibility, with none of its noise.
+
+At most :data:`MAX_LAYERS` splats are passed on one ray; a ray that meets more stops at the last (or counts as
+blocked): :data:`MAX_LAYERS` layers of alpha ≥ 0.1 let less than 2 % through. A scene without loose models traces
+Mitsuba's own ``ray_intersect`` and ``ray_test``.
+"""
+
+from __future__ import annotations
+
+import drjit as dr
+import mitsuba as mi
+
+from shared_scene.splat_style import BRUSHES
+
+from .splats import brush_bitmap, brush_index
+
+MAX_LAYERS = 32
+
+
+class Surfaces:
+    """``mi_scene``'s surfaces with their opacity (module docstring); ``splats``: whether any shape is a splat."""
+
+    def __init__(self, mi_scene: mi.Scene, splats: bool):
+        self.scene = mi_scene
+        self.textures = {brush_index(b): mi.load_dict(brush_bitmap(b)) for b in BRUSHES} if splats else {}
+
+    def alpha(self, si, active):
+        """The opacity at hits ``si``: 1 on an opaque surface, the brush's alpha at ``si.uv`` on a splat."""
+        brush = dr.round(si.shape.eval_attribute_1("vertex_brush", si, active))  # interpolated: 2 may be 1.9999998
+        out = mi.Float(1.0)
+        for index, texture in self.textures.items():
+            out = dr.select(brush == index, texture.eval_1(si, active), out)
+        return out
+
+    def intersect(self, ray, active, next_float):
+        """The first hit along ``ray`` that is not passed (module docstring); ``si.t`` from ``ray.o``."""
+        si = self.scene.ray_intersect(ray, active)
+        if not self.textures:
+            return si
+        pending = active & si.is_valid()  # a hit not yet kept or passed
+        for _ in range(MAX_LAYERS - 1):
+            through = pending & (next_float() >= self.alpha(si, pending))
+            if not dr.any(through):
+                break
+            onward = si.spawn_ray(ray.d)
+            onward.maxt = ray.maxt - si.t
+            further = self.scene.ray_intersect(onward, through)
+            further.t += si.t
+            si = dr.select(through, further, si)
+            pending = through & si.is_valid()
+        return si
+
+    def transmittance(self, ray, active):
+        """The fraction of ``ray`` (up to ``ray.maxt``) that no surface stops (module docstring)."""
+        if not self.textures:
+            return dr.select(self.scene.ray_test(ray, active), 0.0, 1.0)
+        left = mi.Float(1.0)
+        for _ in range(MAX_LAYERS):
+            si = self.scene.ray_intersect(ray, active)
+            met = active & si.is_valid()
+            left = dr.select(met, left * (1.0 - self.alpha(si, met)), left)
+            active = met & (left > 0.0)
+            if not dr.any(active):
+                break
+            onward = si.spawn_ray(ray.d)
+            onward.maxt = ray.maxt - si.t
+            ray = dr.select(active, onward, ray)
+        return dr.select(active, 0.0, left)
