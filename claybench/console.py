@@ -214,6 +214,8 @@ def frame_line(event: events.FramesRendered) -> str:
             f"{st['visible_groups']:,} of {st['group_pairs']:,} (instance, group) pairs and "
             f"{st['visible_clusters']:,} of their {st['cluster_pairs']:,} clusters drawn, {st['splats']:,} splats kept"
         )
+    if "seeds_seen" in st:  # loose models (realtime.loose)
+        drawn += f", {st['seeds_seen']:,} loose seeds in view, {st['kept']:,} of their {st['samples']:,} samples kept"
     return (
         f"frame {meta['frame']} (seed {meta['seeds'][0]}) at {w}x{h}: {drawn}, "
         f"{st['covered_pixels'] / (w * h):.1%} of pixels covered; {event.run_ms:.1f} ms a run "

@@ -14,7 +14,7 @@ from ..scene import Camera, Fog, Instance, Motion, Scene
 from .lion import LION_BOX, LION_NECK_BOTTOM, lion_model
 from .mech import mech_model
 from .props import PEDESTAL_TOP, critter_model, ground_model, pedestal_model, rock_model
-from .sequences import _disocclusion_scene, _lion_mouth_scene, _orbit_scene, _static_scene
+from .sequences import _disocclusion_scene, _lion_mouth_scene, _loose_scene, _orbit_scene, _static_scene
 from .shapes import as_tuple, quat_axis_angle, quat_mul, single_model_scene, studio_lights
 
 
@@ -171,6 +171,11 @@ BUILTINS: dict[str, Builtin] = {
             "seq_lion_mouth",
             "a sequence: the 1,000-edit lion head (resolution 96) opens its mouth over 1 s, its jaw's edits keyframed",
             _lion_mouth_scene,
+        ),
+        Builtin(
+            "seq_loose",
+            "a sequence: seq_static with the critter loose, dabs along its surface over a warmer inner layer",
+            _loose_scene,
         ),
     )
 }

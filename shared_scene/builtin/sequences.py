@@ -5,6 +5,7 @@ tests). Model resolutions stay at or below 96.
   seq_orbit         the camera orbits the critter and a rock, 180° in 2 s on a 9-key path.
   seq_disocclusion  a rock slides away in front of the critter, which walks the other way: uncovered within 1 s.
   seq_lion_mouth    the lion head opens its mouth over 1 s: its lower jaw's edits turn about a hinge.
+  seq_loose         seq_static with the critter loose: dabs along its surface over a warmer inner layer.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import numpy as np
 from ..lights import GradientSky
 from ..primitives import Biscuit, EditBase, Stroke, rotation_matrix
 from ..scene import Camera, Instance, Model, Motion, Scene
+from ..splat_style import LooseStyle, SplatLayer
 from ..timeline import CameraKey, CameraPath, EditKey, EditTrack
 from .lion import CHIN_CENTRE, LION_BOX, LOWER_JAW_CENTRE, MOUTH_CENTRE, lion_model
 from .props import critter_model, rock_model
@@ -47,6 +49,20 @@ def _static_scene() -> Scene:
     camera = Camera(position=(0.45, 0.55, 1.3), target=(0.0, 0.18, 0.0), fov_y=35.0, resolution=SEQUENCE_RESOLUTION)
     instances = (Instance(model="stage"), Instance(model="critter", rotation=quat_axis_angle((0, 1, 0), 20.0)))
     return _scene((critter_model("critter"), stage_model()), instances, camera)
+
+
+# Dabs two voxels apart, each seven voxels across, over a warmer layer a voxel and a half inside: the talk's look.
+LOOSE_CRITTER = LooseStyle(
+    spacing=2.0, size=0.035, brush="dab", size_jitter=0.3, tint_jitter=0.15,
+    layers=(SplatLayer(inset=1.5, tint=(1.0, 0.6, 0.45), size=1.25),),
+)  # fmt: skip
+
+
+def _loose_scene() -> Scene:
+    """:func:`_static_scene` with the critter loose (:data:`LOOSE_CRITTER`)."""
+    static = _static_scene()
+    models = tuple(m.model_copy(update={"style": LOOSE_CRITTER}) if m.name == "critter" else m for m in static.models)
+    return static.model_copy(update={"models": models})
 
 
 ORBIT_KEYS = 9
