@@ -126,9 +126,13 @@ def mitsuba_mesh(
 
 
 def integrator(scene: Scene, max_depth: int, hide_emitters: bool = False) -> dict:
-    """The path tracer of ``scene`` (``volpath`` with fog, else ``path``) as a ``load_dict`` dictionary."""
+    """The path tracer of ``scene`` as a ``load_dict`` dictionary: ``volpath`` with fog or with a loose model's
+    splats, else ``path``. Mitsuba's ``path`` counts a pass through a ``mask`` as a bounce (measured: 8 layers of
+    α = 0.3 under a white sky give 0.222 at depth 4 and 0.350 at 40), ``volpath`` does not (0.382 at both), so
+    splats leave ``max_depth`` to the light's own bounces."""
+    splats = any(m.style is not None for m in scene.models)
     return {
-        "type": "volpath" if scene.fog is not None else "path",
+        "type": "volpath" if scene.fog is not None or splats else "path",
         "max_depth": max_depth,
         "hide_emitters": hide_emitters,
     }

@@ -30,6 +30,7 @@ def test_names_and_registry():
         "seq_orbit",
         "seq_disocclusion",
         "seq_lion_mouth",
+        "seq_loose",
     ]
     for name, b in builtin.BUILTINS.items():
         assert b.name == name
