@@ -12,7 +12,7 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.field import device_array
-from shared_scene.field.dual_grid import trilinear
+from shared_scene.field.dual_grid import CORNERS, trilinear
 from shared_scene.field.sparse import BLOCK, SAMPLES
 from shared_scene.scene import Scene
 
@@ -25,7 +25,6 @@ from .atlas import BrickScene, decode_distance
 
 _m = array_module()
 Float, UInt8, UInt32, UInt64, Bool, Array3f = _m.Float, _m.UInt8, _m.UInt32, _m.UInt64, _m.Bool, _m.Array3f
-Int32 = _m.Int32
 
 BATCHES = 16  # lanes per visible brick, each walking every 16th pixel of its rectangle
 MIN_STEP = 0.25  # voxels: the march's shortest step, where the distance is near 0
@@ -35,7 +34,6 @@ LIPSCHITZ = math.sqrt(3.0)  # of a trilinear interpolant of 1-Lipschitz samples:
 SEAM = 1.0 / 16.0  # voxels the march reaches beyond the brick's box, continuing its outer voxels' interpolants
 SEAM_PIXELS = 0.05  # the screen rectangle's margin for the seam and rounding
 OVERLAP = 0.01  # a level's hits are kept this fraction of depth beyond its range, so that levels meet without cracks
-CORNERS = [((i >> 0) & 1, (i >> 1) & 1, (i >> 2) & 1) for i in range(8)]
 
 
 @dataclass(frozen=True)
@@ -60,13 +58,12 @@ class Visible:
 
 def brick_pairs(bricks: BrickScene, scene: Scene):
     """(instance, brick) UInt32 lanes of every instance's model's bricks."""
-    inst, brick = [], []
+    inst, brick = [np.zeros(0, np.uint32)], [np.zeros(0, np.uint32)]
     for i, instance in enumerate(scene.instances):
         first, end = bricks.models[instance.model]
         inst.append(np.full(end - first, i, dtype=np.uint32))
         brick.append(np.arange(first, end, dtype=np.uint32))
-    cat = lambda a: np.concatenate(a) if a else np.zeros(0, np.uint32)  # noqa: E731
-    return device_array(cat(inst), UInt32), device_array(cat(brick), UInt32)
+    return device_array(np.concatenate(inst), UInt32), device_array(np.concatenate(brick), UInt32)
 
 
 def level_range(level, levels, unit):

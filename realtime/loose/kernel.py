@@ -47,14 +47,13 @@ class Seen:
 
 def seed_pairs(loose: LooseScene, scene: Scene):
     """(instance, seed) lanes of every instance of a loose model."""
-    inst, seed = [], []
+    inst, seed = [np.zeros(0, np.uint32)], [np.zeros(0, np.uint32)]
     for i, instance in enumerate(scene.instances):
         if instance.model in loose.models:
             first, end, _ = loose.models[instance.model]
             inst.append(np.full(end - first, i, dtype=np.uint32))
             seed.append(np.arange(first, end, dtype=np.uint32))
-    cat = np.concatenate if inst else (lambda _: np.zeros(0, np.uint32))
-    return device_array(cat(inst), UInt32), device_array(cat(seed), UInt32)
+    return device_array(np.concatenate(inst), UInt32), device_array(np.concatenate(seed), UInt32)
 
 
 def splat_axes(loose: LooseScene, seed, inst, centre, view: View, poses: InstancePoses, half):
