@@ -233,6 +233,12 @@ def compare_geometry(scene: Scene, job: Job, own: ScoreJob = ScoreJob()) -> Path
     scores one (its realtime frames and scores in ``job.out_dir / path``), from one build of the points and bricks
     and against one cached reference; then the side-by-side table (:mod:`comparisons.geometry_paths`, C measured in
     this run) in ``job.out_dir``; returns its page's path."""
+    loose = [m.name for m in scene.models if m.style is not None]
+    if loose:
+        raise ClaybenchError(
+            f"{job.source}: models.style: model {loose[0]!r} is loose, and the brick engine draws surfaces: "
+            "compare-geometry compares tight models"
+        )
     paths = {g: job.into(job.out_dir / g) for g in GEOMETRIES}
     targets = job.targets(GEOMETRY_OUTPUTS)
     for sub in paths.values():

@@ -261,3 +261,16 @@ def test_the_cull_removes_bricks_and_changes_no_pixel(bricks, model):
     assert on.stats["visible_bricks"] < 0.8 * off.stats["visible_bricks"]
     for name in ("depth", "normal", "albedo", "point", "coverage"):
         assert np.array_equal(getattr(on, name), getattr(off, name)), name
+
+
+def test_compare_geometry_refuses_a_loose_model_before_any_work(tmp_path):
+    """The brick engine draws surfaces: a scene with a loose model is refused by name, exit code 2, nothing
+    written."""
+    from typer.testing import CliRunner
+
+    from claybench.cli import app
+
+    out = tmp_path / "geometry"
+    result = CliRunner().invoke(app, ["compare-geometry", "seq_loose", "--out", str(out)])
+    assert result.exit_code == 2 and "'critter' is loose" in result.output
+    assert not out.exists() or not any(out.iterdir())
