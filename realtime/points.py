@@ -1,13 +1,8 @@
 """Point clouds from the sparse field: one point per surface voxel, in Hilbert-ordered clusters of ≤ 256 points.
 
-Points. A dual voxel (2×2×2 samples) whose corner distances change sign holds one point. It starts at the mean of
-its edge crossings (surface nets) and takes :data:`NEWTON_STEPS` Newton steps ``p ← p - f ∇f / |∇f|²`` on the
-voxel's trilinear interpolant ``f``, clamped to the voxel. A point the clamp holds on a face of the voxel off the
-surface (``|f| > ON_SURFACE · h``: where the zero set leaves the voxel along the gradient, a few points in a
-thousand) is found instead by :data:`BISECTIONS` halvings of the segment to the corner of the other sign, which
-lies in the voxel. So every point lies on the interpolated surface (exact for a plane, about ``h² f''/8`` off the
-true one: 0.13 h on a tube one voxel thick). Its normal is ``∇f / |∇f|`` there (outward: the field grows outside), and
-its albedo and roughness are the trilinear blend of the corners' materials.
+Points. A dual voxel (2×2×2 samples) whose corner distances change sign holds one point, placed on the voxel's
+trilinear surface with its normal and material there (:func:`shared_scene.field.surface_points.surface_points`, which
+a loose model's seeds take too).
 
 Clusters. Points are sorted by the Hilbert index of their voxel, which puts the 4³ bricks in Hilbert order and the
 points of a brick on the curve's run through it. The order is cut into runs of consecutive bricks in which each
@@ -45,8 +40,9 @@ import numpy as np
 
 from shared_scene.backend import array_module
 from shared_scene.field import device_array
-from shared_scene.field.dual_grid import CORNERS, active_cells, corner_indices, crossing_mean, local_voxel, trilinear
+from shared_scene.field.dual_grid import active_cells, local_voxel
 from shared_scene.field.sparse import BLOCK, SparseField, pack_material, unpack_material
+from shared_scene.field.surface_points import surface_points
 
 from .hilbert import hilbert_index
 
@@ -57,9 +53,6 @@ CLUSTER_BITS = 8
 CLUSTER_SIZE = 1 << CLUSTER_BITS
 GROUP_SIZE = 32  # clusters per group of the culling hierarchy
 JUMP_BRICKS = 2
-NEWTON_STEPS = 3
-ON_SURFACE = 1e-5  # |f| / h below which a point is on the interpolated surface
-BISECTIONS = 24  # halvings of a stuck point's segment: 6e-8 of it
 POSITION_BITS = 6
 NORMAL_BITS = 7
 NORMAL_LEVELS = (1 << NORMAL_BITS) - 1  # odd: the grid holds the axes (module docstring)
@@ -184,47 +177,10 @@ class SurfacePoints:
     voxel: object  # Array3u: the dual voxel (its lower-corner node) holding the point
 
 
-def _bisected(d, u):
-    """Zeros of the trilinear interpolants of corner values ``d`` on the segments from ``u`` to the corner whose value
-    has the other sign and the largest magnitude (the segment lies in the voxel, its ends of opposite signs):
-    :data:`BISECTIONS` halvings."""
-    f, _ = trilinear(d, u)
-    far, best = dr.zeros(Array3f, dr.width(u)), dr.zeros(Float, dr.width(u))
-    for value, corner in zip(d, CORNERS, strict=True):
-        other = -dr.sign(f) * value
-        far = dr.select(other > best, Array3f(*(float(c) for c in corner)), far)
-        best = dr.maximum(best, other)
-    near = Array3f(u)
-    for _ in range(BISECTIONS):
-        mid = 0.5 * (near + far)
-        same = dr.sign(trilinear(d, mid)[0]) == dr.sign(f)
-        near, far = dr.select(same, mid, near), dr.select(same, far, mid)
-    return 0.5 * (near + far)
-
-
 def _surface_points(field: SparseField, b, c) -> SurfacePoints:
     """Place the points of dual voxels (b, c) on the surface (module docstring)."""
-    index = corner_indices(field, b, c)
-    d = [dr.gather(Float, field.distance, i) for i in index]
-    u = crossing_mean(d)
-    for _ in range(NEWTON_STEPS):
-        f, g = trilinear(d, u)
-        u = dr.clip(u - g * (f / dr.maximum(dr.squared_norm(g), 1e-20)), 0.0, 1.0)
-    f, _ = trilinear(d, u)
-    stuck = dr.compress(dr.abs(f) > dr.opaque(Float, ON_SURFACE * field.voxel_size))
-    if dr.width(stuck):
-        dr.scatter(u, _bisected([dr.gather(Float, c, stuck) for c in d], dr.gather(Array3f, u, stuck)), stuck)
-    _, g = trilinear(d, u)
-    albedo, roughness = Array3f(0.0), Float(0.0)
-    for i, (cx, cy, cz) in enumerate(CORNERS):
-        w = (u.x if cx else 1.0 - u.x) * (u.y if cy else 1.0 - u.y) * (u.z if cz else 1.0 - u.z)
-        a, r = unpack_material(dr.gather(UInt32, field.material, index[i]))
-        albedo += w * a
-        roughness += w * r
-    node = dr.gather(_m.Array3u, field.block, b) * BLOCK + _m.Array3u(*local_voxel(c))
-    origin = Array3f(*(dr.opaque(Float, float(v)) for v in field.origin))  # an animated model's moves
-    position = origin + (Array3f(node) + u) * field.voxel_size
-    return SurfacePoints(position, dr.normalize(g), pack_material(albedo, roughness), node)
+    position, normal, albedo, roughness, node = surface_points(field, b, c)
+    return SurfacePoints(position, normal, pack_material(albedo, roughness), node)
 
 
 def _clusters(field: SparseField, b, c) -> tuple[np.ndarray, np.ndarray, int]:

@@ -1,10 +1,8 @@
 """The seeds of a loose model (:mod:`shared_scene.splat_style`), defined once for the realtime splatter
 (:mod:`realtime.loose`) and the ground truth of the same splats.
 
-Surface points: one per dual voxel of the model's sparse field that the surface crosses
-(:mod:`shared_scene.field.dual_grid`), at the mean of its edge crossings moved by :data:`NEWTON_STEPS` Newton steps
-``p ← p - f ∇f / |∇f|²`` on the voxel's trilinear interpolant (clamped to the voxel), with normal ``∇f / |∇f|``
-there and the trilinear blend of the corners' albedo and roughness. Seeds: of the points in each cell of a grid of
+Surface points: one per dual voxel of the model's sparse field that the surface crosses, as the realtime point
+clouds place theirs (:mod:`shared_scene.field.surface_points`). Seeds: of the points in each cell of a grid of
 ``spacing`` voxels laid from the model's origin, the one nearest the cell's centre, so the same seeds come back at
 every frame of a model that does not change. Each seed hashes its index (a 32-bit integer hash, the same on every
 machine) into its size ``size · (1 + j_s (2u - 1))``, tint ``1 + j_t (2u - 1)`` per channel and rotation 2πu; each
@@ -19,15 +17,10 @@ from dataclasses import dataclass
 import drjit as dr
 import numpy as np
 
-from .backend import array_module
-from .field.dual_grid import CORNERS, active_cells, corner_indices, crossing_mean, local_voxel, trilinear
-from .field.sparse import BLOCK, SparseField, unpack_material
+from .field.dual_grid import active_cells
+from .field.sparse import SparseField
+from .field.surface_points import surface_points
 from .splat_style import LooseStyle, SplatLayer
-
-_m = array_module()
-Float, UInt32, Array3f = _m.Float, _m.UInt32, _m.Array3f
-
-NEWTON_STEPS = 3
 
 
 @dataclass(frozen=True)
@@ -58,31 +51,17 @@ def hash_unit(index: np.ndarray, salt: int) -> np.ndarray:
     return x.astype(np.float64) / 2.0**32
 
 
-def surface_points(field: SparseField) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def surface_positions(field: SparseField) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(position, normal, albedo, roughness) of one point per crossed dual voxel (module docstring), NumPy."""
     b, c = active_cells(field)
     if dr.width(b) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
-    index = corner_indices(field, b, c)
-    d = [dr.gather(Float, field.distance, i) for i in index]
-    u = crossing_mean(d)
-    for _ in range(NEWTON_STEPS):
-        f, g = trilinear(d, u)
-        u = dr.clip(u - g * (f / dr.maximum(dr.squared_norm(g), 1e-20)), 0.0, 1.0)
-    _, g = trilinear(d, u)
-    albedo, roughness = Array3f(0.0), Float(0.0)
-    for i, (cx, cy, cz) in enumerate(CORNERS):
-        w = (u.x if cx else 1.0 - u.x) * (u.y if cy else 1.0 - u.y) * (u.z if cz else 1.0 - u.z)
-        a, r = unpack_material(dr.gather(UInt32, field.material, index[i]))
-        albedo += w * a
-        roughness += w * r
-    node = dr.gather(_m.Array3u, field.block, b) * BLOCK + _m.Array3u(*local_voxel(c))
-    position = Array3f(*(float(v) for v in field.origin)) + (Array3f(node) + u) * field.voxel_size
+    position, normal, albedo, roughness, _ = surface_points(field, b, c)
 
     def rows(v):
         return np.stack([x.numpy() for x in v], -1).astype(np.float64)
 
-    return rows(position), rows(dr.normalize(g)), rows(albedo), roughness.numpy().astype(np.float64)
+    return rows(position), rows(normal), rows(albedo), roughness.numpy().astype(np.float64)
 
 
 def stratified(position: np.ndarray, cell: float) -> np.ndarray:
@@ -101,7 +80,7 @@ def stratified(position: np.ndarray, cell: float) -> np.ndarray:
 
 def seeds_of(field: SparseField, style: LooseStyle) -> Seeds:
     """The seeds of a model sampled as ``field`` (its level 0) under ``style`` (module docstring)."""
-    position, normal, albedo, roughness = surface_points(field)
+    position, normal, albedo, roughness = surface_positions(field)
     picked = stratified(position, style.spacing * field.voxel_size)
     parts = []
     for k, layer in enumerate((SplatLayer(inset=0.0), *style.layers)):

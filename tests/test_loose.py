@@ -19,7 +19,7 @@ from shared_scene.camera import CameraFrame
 from shared_scene.field import evaluate
 from shared_scene.primitives import Ellipsoid
 from shared_scene.scene import Camera, Instance, Model, Scene
-from shared_scene.splat_seeds import seeds_of, stratified, surface_points
+from shared_scene.splat_seeds import seeds_of, stratified, surface_positions
 from shared_scene.splat_style import LooseStyle, SplatLayer, brush_alpha
 
 CENTRE = np.array([0.4, 0.4, 0.4])  # the middle of the first cell of a grid of 0.8 m from the origin
@@ -159,7 +159,7 @@ def test_seeds_are_the_stratified_surface_points_and_layers_sit_inside():
         spacing=3.0, size=0.1, size_jitter=0.5, tint_jitter=0.1, layers=(SplatLayer(inset=2.0, tint=(0.5, 0.5, 1.0)),)
     )
     seeds = seeds_of(field, style)
-    position, _, _, _ = surface_points(field)
+    position, _, _, _ = surface_positions(field)
     cell = 3.0 * field.voxel_size
     grid = np.floor(position / cell).astype(int)
     occupied = {tuple(g) for g in grid}
