@@ -1,6 +1,6 @@
 """The surfaces as the one-bounce pass traces them (:mod:`offline.one_bounce`): opaque meshes, and the loose
 models' splats (:mod:`offline.splats`), whose opacity at a hit is their brush's alpha there (the bitmap their
-``mask`` reads in the radiance; the mesh attribute ``vertex_brush`` names the brush, 0 an opaque surface).
+``mask`` reads in the radiance; the mesh attribute ``face_brush`` names the brush, 0 an opaque surface).
 
 - A ray's first hit (:meth:`Surfaces.intersect`): each splat it meets stops it with the probability of its alpha
   (one uniform number per splat met), as Mitsuba's path tracer passes a ``mask`` with the probability of its null
@@ -34,7 +34,7 @@ class Surfaces:
 
     def alpha(self, si, active):
         """The opacity at hits ``si``: 1 on an opaque surface, the brush's alpha at ``si.uv`` on a splat."""
-        brush = dr.round(si.shape.eval_attribute_1("vertex_brush", si, active))  # interpolated: 2 may be 1.9999998
+        brush = si.shape.eval_attribute_1("face_brush", si, active)  # a face attribute: exact, not interpolated
         out = mi.Float(1.0)
         for index, texture in self.textures.items():
             out = dr.select(brush == index, texture.eval_1(si, active), out)

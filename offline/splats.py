@@ -74,5 +74,5 @@ def brush_bitmap(brush: str) -> dict:
 
 
 def brush_index(brush: str) -> int:
-    """The ``vertex_brush`` attribute of a brush's splats: 1 + its index in BRUSHES (0: an opaque surface)."""
+    """The ``face_brush`` attribute of a brush's splats: 1 + its index in BRUSHES (0: an opaque surface)."""
     return 1 + BRUSHES.index(brush)

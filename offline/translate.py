@@ -97,7 +97,7 @@ def mitsuba_mesh(
     name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, exterior=None, normals=None, brushes: bool = False
 ) -> mi.Mesh:
     """An ``mi.Mesh`` carrying ``vertex_albedo`` and ``vertex_roughness`` for the BSDF's ``mesh_attribute``s, and a
-    splat model's ``normals`` (posed) and texture coordinates; with ``brushes``, ``vertex_brush`` too
+    splat model's ``normals`` (posed) and texture coordinates; with ``brushes``, ``face_brush`` too
     (:mod:`offline.opacity`: 0 for a surface)."""
     mitsuba_variant()
     props = mi.Properties()
@@ -114,7 +114,7 @@ def mitsuba_mesh(
     shape.add_attribute("vertex_roughness", 1, mi.Float(np.ascontiguousarray(model_mesh.roughness, np.float32)))
     if brushes:
         index = brush_index(model_mesh.brush) if splat else 0
-        shape.add_attribute("vertex_brush", 1, mi.Float(np.full(len(vertices), index, dtype=np.float32)))
+        shape.add_attribute("face_brush", 1, mi.Float(np.full(len(faces), index, dtype=np.float32)))
     params = mi.traverse(shape)
     params["vertex_positions"] = mi.Float(np.ascontiguousarray(vertices, dtype=np.float32).ravel())
     params["faces"] = mi.UInt32(np.ascontiguousarray(faces, dtype=np.uint32).ravel())
@@ -159,7 +159,7 @@ def instance_shapes(
     """One ``mi.Mesh`` per instance (``instance_<i>``) at its t = 0 pose, all with one ``bsdf`` (a ``load_dict``
     dictionary) and the ``exterior`` medium (the fog when it fills all space); a loose model's splats under a
     ``mask`` of their brush's opacity (:mod:`offline.splats`) when ``masked``, else unmasked and every shape
-    carrying ``vertex_brush`` for :mod:`offline.opacity`. Mitsuba scenes of the same surfaces may share them, and
+    carrying ``face_brush`` for :mod:`offline.opacity`. Mitsuba scenes of the same surfaces may share them, and
     so build them once."""
     mitsuba_variant()
     plain = mi.load_dict(bsdf)
