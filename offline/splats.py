@@ -15,7 +15,7 @@ import numpy as np
 from shared_scene.camera import CameraFrame
 from shared_scene.field import evaluate
 from shared_scene.scene import Camera, Model
-from shared_scene.splat_seeds import Seeds, seeds_of
+from shared_scene.splat_seeds import Seeds, seeds_of, turned
 from shared_scene.splat_style import BRUSHES, brush_alpha
 
 from .mesh import Mesh
@@ -32,20 +32,17 @@ def model_seeds(model: Model) -> Seeds:
 
 
 def splat_axes(seeds: Seeds, camera: Camera, facing: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Each seed's two half-side axes (model space; for ``facing``, the camera's right and up, turned), as
-    :func:`realtime.loose.kernel.splat_axes` forms them."""
-    n = seeds.normal
-    helper = np.where((np.abs(n[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    t1 = np.cross(helper, n)
-    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
-    t2 = np.cross(n, t1)
+    """Each seed's two half-side axes, as :func:`realtime.loose.kernel.splat_axes` forms them: its axes along the
+    surface (model space), or for ``facing`` the camera's right and up turned by its angle. Those are world axes
+    placed in the model's space, so they face the camera for an instance that is not rotated; a rotated instance
+    turns its squares with it, where the realtime's keep facing the camera."""
+    u, v = seeds.axis_u, seeds.axis_v
     if facing:
         frame = CameraFrame.of(camera)
-        t1 = np.broadcast_to(np.asarray(frame.right, dtype=np.float64), n.shape)
-        t2 = np.broadcast_to(np.asarray(frame.up, dtype=np.float64), n.shape)
-    c, s = np.cos(seeds.angle)[:, None], np.sin(seeds.angle)[:, None]
+        right, up = (np.broadcast_to(np.asarray(a, dtype=np.float64), u.shape) for a in (frame.right, frame.up))
+        u, v = turned(right, up, seeds.angle)
     half = 0.5 * seeds.size[:, None]
-    return (c * t1 + s * t2) * half, (c * t2 - s * t1) * half
+    return u * half, v * half
 
 
 def splat_mesh(model: Model, camera: Camera):

@@ -34,6 +34,8 @@ class Seeds:
     size: np.ndarray  # (n,) metres (model space): the splat's side
     angle: np.ndarray  # (n,) radians: the brush's rotation about its normal (or the view axis)
     layer: np.ndarray  # (n,) int: 0 the outer layer
+    axis_u: np.ndarray  # (n, 3) unit, model space: the splat's u axis along the surface (tangent_axes)
+    axis_v: np.ndarray  # (n, 3) unit: its v axis, n × u
 
     @property
     def count(self) -> int:
@@ -62,6 +64,21 @@ def surface_positions(field: SparseField) -> tuple[np.ndarray, np.ndarray, np.nd
         return np.stack([x.numpy() for x in v], -1).astype(np.float64)
 
     return rows(position), rows(normal), rows(albedo), roughness.numpy().astype(np.float64)
+
+
+def turned(t1: np.ndarray, t2: np.ndarray, angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The frame (t1, t2) turned by ``angle`` about its normal: ``(cos a t1 + sin a t2, cos a t2 - sin a t1)``."""
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    return c * t1 + s * t2, c * t2 - s * t1
+
+
+def tangent_axes(normal: np.ndarray, angle: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A splat's axes along the surface: ``t1 = normalise(h × n)`` (h = x, or y where n is near x), ``t2 = n × t1``,
+    :func:`turned` by its angle, in the model's space (an instance turns them with its rotation)."""
+    helper = np.where((np.abs(normal[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+    t1 = np.cross(helper, normal)
+    t1 /= np.linalg.norm(t1, axis=1, keepdims=True)
+    return turned(t1, np.cross(normal, t1), angle)
 
 
 def stratified(position: np.ndarray, cell: float) -> np.ndarray:
@@ -98,4 +115,5 @@ def seeds_of(field: SparseField, style: LooseStyle) -> Seeds:
                 np.full(len(picked), k),
             )
         )
-    return Seeds(*(np.concatenate(column) for column in zip(*parts, strict=True)))
+    columns = [np.concatenate(column) for column in zip(*parts, strict=True)]
+    return Seeds(*columns, *tangent_axes(columns[1], columns[5]))

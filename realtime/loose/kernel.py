@@ -56,19 +56,19 @@ def seed_pairs(loose: LooseScene, scene: Scene):
     return device_array(np.concatenate(inst), UInt32), device_array(np.concatenate(seed), UInt32)
 
 
-def splat_axes(loose: LooseScene, seed, inst, centre, view: View, poses: InstancePoses, half):
-    """The splat's two half-side axes in the world: in the tangent plane of its normal (``orient = surface``) or in
-    the view's plane (``camera``), rotated by the seed's angle."""
-    normal = apply(poses.rotation_rows(inst), dr.gather(Array3f, loose.normal, seed))
-    helper = dr.select(dr.abs(normal.x) < 0.9, Array3f(1.0, 0.0, 0.0), Array3f(0.0, 1.0, 0.0))
-    t1 = dr.normalize(dr.cross(helper, normal))
-    t2 = dr.cross(normal, t1)
-    facing = dr.gather(UInt32, loose.facing, seed) == 1
-    t1 = dr.select(facing, view.vec("right"), t1)
-    t2 = dr.select(facing, view.vec("up"), t2)
+def splat_axes(loose: LooseScene, seed, inst, view: View, poses: InstancePoses, half):
+    """The splat's two half-side axes in the world: the seed's axes along the surface turned by the instance's
+    rotation (``orient = surface``), or the view's right and up turned by the seed's angle (``camera``), as
+    :func:`shared_scene.splat_seeds.turned` turns them."""
+    rotation = poses.rotation_rows(inst)
+    u, v = (apply(rotation, dr.gather(Array3f, axis, seed)) for axis in (loose.axis_u, loose.axis_v))
     angle = dr.gather(Float, loose.angle, seed)
     c, s = dr.cos(angle), dr.sin(angle)
-    return (c * t1 + s * t2) * half, (c * t2 - s * t1) * half
+    right, up = view.vec("right"), view.vec("up")
+    facing = dr.gather(UInt32, loose.facing, seed) == 1
+    u = dr.select(facing, c * right + s * up, u)
+    v = dr.select(facing, c * up - s * right, v)
+    return u * half, v * half
 
 
 def visible_seeds(loose: LooseScene, scene: Scene, view: View, poses: InstancePoses) -> Seen:
@@ -97,7 +97,7 @@ def visible_seeds(loose: LooseScene, scene: Scene, view: View, poses: InstancePo
     samples = math.sqrt(2.0) * side * view.f_px / z  # the samples a side needs
     level = UInt32(dr.clip(dr.ceil(dr.log2(dr.maximum(samples, 1.0))), 0.0, float(LEVELS - 1)))
     footprint = UInt32(dr.clip(dr.ceil(samples / MAX_SIDE), 1.0, float(MAX_FOOTPRINT)))
-    axis_u, axis_v = splat_axes(loose, seed, inst, centre, view, poses, 0.5 * side)
+    axis_u, axis_v = splat_axes(loose, seed, inst, view, poses, 0.5 * side)
     return Seen(inst, seed, centre, axis_u, axis_v, level, footprint, pairs)
 
 

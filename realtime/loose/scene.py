@@ -29,6 +29,8 @@ class LooseScene:
     roughness: object  # Float
     size: object  # Float
     angle: object  # Float
+    axis_u: object  # Array3f: the splat's axes along the surface (shared_scene.splat_seeds.tangent_axes)
+    axis_v: object
     brush: object  # UInt32: the seed's brush, an index into BRUSHES
     facing: object  # UInt32: 1 where the seed's splat faces the camera
     alpha: object  # Float: every brush's mini clouds
@@ -42,7 +44,8 @@ class LooseScene:
     @classmethod
     def of(cls, models: dict[str, tuple[Seeds, LooseStyle]]) -> LooseScene:
         clouds = [mini_clouds(b) for b in BRUSHES]
-        parts: dict[str, list] = {k: [] for k in ("position", "normal", "albedo", "roughness", "size", "angle")}
+        keys = ("position", "normal", "albedo", "roughness", "size", "angle", "axis_u", "axis_v")
+        parts: dict[str, list] = {k: [] for k in keys}
         brush, facing, ranges, first = [], [], {}, 0
         for name, (seeds, style) in models.items():
             for key in parts:
@@ -58,6 +61,7 @@ class LooseScene:
         return cls(
             device_points(cat("position", 3)), device_points(cat("normal", 3)), device_points(cat("albedo", 3)),
             device_array(cat("roughness", 1)), device_array(cat("size", 1)), device_array(cat("angle", 1)),
+            device_points(cat("axis_u", 3)), device_points(cat("axis_v", 3)),
             device_array(np.concatenate(brush) if brush else np.zeros(0, np.uint32), UInt32),
             device_array(np.concatenate(facing) if facing else np.zeros(0, np.uint32), UInt32),
             device_array(np.concatenate(clouds)), len(clouds[0]), ranges,
