@@ -102,13 +102,16 @@ class HomogeneousFog:
         return self.transmittance(p, ds.d, reach)
 
 
-def render_one_bounce(mi_scene: mi.Scene, scene: Scene, spp: int, ao_distance: float, seed: int) -> OneBounce:
+def render_one_bounce(
+    mi_scene: mi.Scene, scene: Scene, spp: int, ao_distance: float, seed: int, brushes: tuple = ()
+) -> OneBounce:
     """One seed of the one-bounce estimates (module docstring) of ``scene`` through ``mi_scene``, which must have
-    no fog box (the scene's surfaces and emitters, keyed as :func:`offline.translate.emitters`)."""
+    no fog box (the scene's surfaces and emitters, keyed as :func:`offline.translate.emitters`; ``brushes`` those
+    of its splats, :func:`offline.translate.splat_brushes`)."""
     w, h = scene.camera.resolution
     rows = max(1, MAX_RAYS // (w * spp))
     fog = HomogeneousFog(scene) if scene.fog is not None else None
-    surfaces = Surfaces(mi_scene, any(m.style is not None for m in scene.models))
+    surfaces = Surfaces(mi_scene, brushes)
     bands = [_band(surfaces, scene, fog, spp, ao_distance, seed, y, min(h, y + rows)) for y in range(0, h, rows)]
     keys = [e.id() for e in mi_scene.emitters()]
     direct = {k: np.concatenate([b[k] for b in bands]) for k in keys}
@@ -160,6 +163,7 @@ def _band(
     unblocked = surfaces.transmittance(ao_ray(mi_scene, si.p, si.sh_frame.n, sample2(), ao_distance), hit)
     per_sample[INDIRECT] = camera_t * _interreflected(surfaces, fog, si, surface, hit, rng.next_float32, sample2)
     depth, normal, albedo, rough = aov_fields(si, hit, CameraFrame.of(scene.camera))
+    albedo *= surfaces.colour(si, hit)
     on_hits = [
         [dr.select(hit, c, 0.0) for c in f] for f in ((unblocked,), (depth,), tuple(normal), tuple(albedo), (rough,))
     ]

@@ -18,19 +18,29 @@ from __future__ import annotations
 import drjit as dr
 import mitsuba as mi
 
-from shared_scene.splat_style import BRUSHES
-
-from .splats import brush_bitmap, brush_index
+from .splats import brush_bitmap
 
 MAX_LAYERS = 32
 
 
 class Surfaces:
-    """``mi_scene``'s surfaces with their opacity (module docstring); ``splats``: whether any shape is a splat."""
+    """``mi_scene``'s surfaces with their opacity (module docstring); ``brushes``: the scene's
+    (:func:`offline.translate.splat_brushes`, whose ``face_brush`` they are), () without splats."""
 
-    def __init__(self, mi_scene: mi.Scene, splats: bool):
+    def __init__(self, mi_scene: mi.Scene, brushes: tuple = ()):
         self.scene = mi_scene
-        self.textures = {brush_index(b): mi.load_dict(brush_bitmap(b)) for b in BRUSHES} if splats else {}
+        self.textures = {1 + i: mi.load_dict(brush_bitmap(b)) for i, b in enumerate(brushes)}
+        self.colours = {1 + i: mi.load_dict(brush_bitmap(b, colour=True)) for i, b in enumerate(brushes) if b.coloured}
+
+    def colour(self, si, active):
+        """The brush's colour at hits ``si`` (white on an opaque surface and on a brush without one): what the
+        splat's albedo is multiplied by (:func:`offline.splats.splat_bsdf`)."""
+        out = mi.Color3f(1.0)
+        if self.colours:
+            brush = si.shape.eval_attribute_1("face_brush", si, active)
+            for index, texture in self.colours.items():
+                out = dr.select(brush == index, texture.eval(si, active), out)
+        return out
 
     def alpha(self, si, active):
         """The opacity at hits ``si``: 1 on an opaque surface, the brush's alpha at ``si.uv`` on a splat."""

@@ -33,6 +33,7 @@ from shared_scene.imageio import exr_plane, stage_image, stage_names, stage_pref
 from shared_scene.layers import AO, FOG, INDIRECT, RADIANCE, RESIDUAL, direct
 from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
+from shared_scene.splat_brush import brush_of
 
 from .aov import AOVs, aov_mean_and_variance
 from .one_bounce import OneBounce, render_one_bounce
@@ -41,7 +42,7 @@ from .render import render as path_trace
 from .settings import ReferenceSettings
 from .splats import splat_mesh
 from .support import require_supported
-from .translate import Isolate, ModelMesh, emitters, instance_shapes, mitsuba_scene
+from .translate import Isolate, ModelMesh, emitters, instance_shapes, mitsuba_scene, splat_brushes
 
 BLACK = {"type": "diffuse", "reflectance": 0.0}
 
@@ -285,19 +286,23 @@ class Prepared:
         """The passes of ``seeds`` (seed k of the radiance, seed ONE_BOUNCE_SEED + k of the one-bounce pass), their
         seconds added to ``timing`` (``radiance_s``, ``one_bounce_s``)."""
         s, timing = self.settings, {} if timing is None else timing
+        brushes = splat_brushes(self.meshes)
         with _clock(timing, "radiance_s"):
             radiance = [render_seed(self.mi_scene, s.spp, k) for k in seeds]
         with _clock(timing, "one_bounce_s"):
             bounce = [
-                render_one_bounce(self.surfaces, self.scene, s.spp, s.ao_distance, ONE_BOUNCE_SEED + k) for k in seeds
+                render_one_bounce(self.surfaces, self.scene, s.spp, s.ao_distance, ONE_BOUNCE_SEED + k, brushes)
+                for k in seeds
             ]
         return [SeedPass(k, r, b) for k, r, b in zip(seeds, radiance, bounce, strict=True)]
 
 
-def splats_mesh(model, camera) -> ModelMesh:
-    """A loose model's splats (:func:`offline.splats.splat_mesh`) as a :class:`ModelMesh`."""
-    mesh, albedo, roughness, normals, uv, _ = splat_mesh(model, camera)
-    return ModelMesh(mesh, albedo, roughness, normals=normals, uv=uv, brush=model.style.brush)
+def splats_mesh(model, camera, folder, source) -> ModelMesh:
+    """A loose model's splats (:func:`offline.splats.splat_mesh`) as a :class:`ModelMesh`, its brush's texture read
+    from ``folder``."""
+    mesh, albedo, roughness, normals, uv, squares, _ = splat_mesh(model, camera)
+    brush = brush_of(model.style, folder, source)
+    return ModelMesh(mesh, albedo, roughness, normals=normals, uv=uv, brush=brush, squares=squares)
 
 
 def prepare(scene, settings, folder, source, on_progress=silent, memory_limit=None, timing=None) -> Prepared:
@@ -313,7 +318,7 @@ def prepare(scene, settings, folder, source, on_progress=silent, memory_limit=No
             meshes[m.name] = (
                 model_mesh(m, factor=settings.mesh_factor, memory_cap=memory_limit)
                 if m.style is None
-                else splats_mesh(m, scene.camera)
+                else splats_mesh(m, scene.camera, folder, source)
             )
     on_progress("meshing", len(scene.models), len(scene.models))
     # Mitsuba renders the radiance; every other stage comes from one pass of offline.one_bounce through a scene

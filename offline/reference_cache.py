@@ -15,6 +15,7 @@ from pathlib import Path
 
 from shared_scene.cache import KEY_DIGITS, cache_folder
 from shared_scene.scene import Scene
+from shared_scene.splat_brush import texture_fields
 
 from .settings import ReferenceSettings
 
@@ -30,6 +31,8 @@ def reference_key(scene: Scene, settings: ReferenceSettings, folder: Path) -> st
     env = scene.environment
     if env.sidecar is not None:
         digest.update((Path(folder) / getattr(env, env.sidecar)).read_bytes())
+    for _, path in texture_fields(scene):
+        digest.update((Path(folder) / path).read_bytes())
     digest.update(settings.key().encode())
     return digest.hexdigest()[:KEY_DIGITS]
 

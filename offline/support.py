@@ -4,6 +4,8 @@
   leaving the face would never cross it.
 - An environment map must exist and be a readable EXR with R, G and B (:func:`shared_scene.io.environment_map_problem`,
   the test a scene file's loading makes).
+- A loose model's texture must be a readable PNG in the scene's folder (:func:`shared_scene.splat_brush.texture_issues`,
+  the same test).
 - Fog everywhere (no bounds) may not meet an environment that emits and a light together: Mitsuba's ``volpath``
   then under-weights the environment's light by about the chance of picking it among the emitters (measured with
   a sun and a constant sky: the in-scattered light of both is 0.066 against 0.102 for the sum of each alone; with
@@ -24,6 +26,7 @@ import numpy as np
 from shared_scene.errors import Issue, SceneError
 from shared_scene.io import environment_map_problem
 from shared_scene.scene import Box, Scene
+from shared_scene.splat_brush import texture_issues
 
 INSIDE, OUTSIDE, ON_FACE = "inside", "outside", "on a face"
 
@@ -59,6 +62,7 @@ def unsupported(scene: Scene, folder: Path) -> list[Issue]:
             issues.append(Issue("environment.path", f"no such file: {path}"))
         elif (problem := environment_map_problem(path)) is not None:
             issues.append(Issue("environment.path", f"{path}: {problem}"))
+    issues += texture_issues(scene, folder)
     if scene.fog is not None and scene.fog.bounds is None and scene.lights and env.emits:
         issues.append(
             Issue(

@@ -21,9 +21,10 @@ from shared_scene.errors import ClaybenchError
 from shared_scene.layers import ENVIRONMENT, light_key
 from shared_scene.motion import instance_pose
 from shared_scene.scene import Camera, Scene
+from shared_scene.splat_brush import Brush, brush_index, scene_brushes
 
 from .mesh import Mesh, MeshError
-from .splats import brush_bitmap, brush_index
+from .splats import Squares, brush_bitmap, splat_bsdf
 from .support import INSIDE, camera_fog_side, require_supported
 from .variant import mitsuba_variant
 
@@ -90,15 +91,17 @@ class ModelMesh:
     # and their brush; None for a surface.
     normals: np.ndarray | None = None  # (V, 3)
     uv: np.ndarray | None = None  # (V, 2)
-    brush: str | None = None
+    brush: Brush | None = None
+    squares: Squares | None = None  # their squares, whose corners a facing model's instance poses anew
 
 
 def mitsuba_mesh(
-    name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, exterior=None, normals=None, brushes: bool = False
+    name: str, vertices: np.ndarray, model_mesh: ModelMesh, bsdf, exterior=None, normals=None, brushes=None
 ) -> mi.Mesh:
     """An ``mi.Mesh`` carrying ``vertex_albedo`` and ``vertex_roughness`` for the BSDF's ``mesh_attribute``s, and a
-    splat model's ``normals`` (posed) and texture coordinates; with ``brushes``, ``face_brush`` too
-    (:mod:`offline.opacity`: 0 for a surface)."""
+    splat model's ``normals`` (posed) and texture coordinates; with ``brushes`` (the scene's,
+    :func:`shared_scene.splat_brush.scene_brushes`), ``face_brush`` too (:mod:`offline.opacity`: 1 + the brush's
+    index, 0 for a surface)."""
     mitsuba_variant()
     props = mi.Properties()
     props["bsdf"] = bsdf
@@ -112,8 +115,8 @@ def mitsuba_mesh(
     )  # fmt: skip
     shape.add_attribute("vertex_albedo", 3, mi.Float(np.ascontiguousarray(model_mesh.albedo, np.float32).ravel()))
     shape.add_attribute("vertex_roughness", 1, mi.Float(np.ascontiguousarray(model_mesh.roughness, np.float32)))
-    if brushes:
-        index = brush_index(model_mesh.brush) if splat else 0
+    if brushes is not None:
+        index = 1 + brush_index(brushes, model_mesh.brush) if splat else 0
         shape.add_attribute("face_brush", 1, mi.Float(np.full(len(faces), index, dtype=np.float32)))
     params = mi.traverse(shape)
     params["vertex_positions"] = mi.Float(np.ascontiguousarray(vertices, dtype=np.float32).ravel())
@@ -157,25 +160,37 @@ def instance_shapes(
     scene: Scene, meshes: dict[str, ModelMesh], bsdf: dict = PRINCIPLED, exterior=None, masked: bool = True
 ) -> dict[str, mi.Mesh]:
     """One ``mi.Mesh`` per instance (``instance_<i>``) at its t = 0 pose, all with one ``bsdf`` (a ``load_dict``
-    dictionary) and the ``exterior`` medium (the fog when it fills all space); a loose model's splats under a
-    ``mask`` of their brush's opacity (:mod:`offline.splats`) when ``masked``, else unmasked and every shape
-    carrying ``face_brush`` for :mod:`offline.opacity`. Mitsuba scenes of the same surfaces may share them, and
-    so build them once."""
+    dictionary) and the ``exterior`` medium (the fog when it fills all space); a loose model's splats with their
+    brush's colour in the BSDF (:func:`offline.splats.splat_bsdf`), under a ``mask`` of its opacity when ``masked``,
+    else unmasked and every shape carrying ``face_brush`` for :mod:`offline.opacity`. Mitsuba scenes of the same
+    surfaces may share them, and so build them once."""
     mitsuba_variant()
     plain = mi.load_dict(bsdf)
-    splats = any(m.uv is not None for m in meshes.values())
-    masks = {m.brush: mi.load_dict({"type": "mask", "opacity": brush_bitmap(m.brush), "bsdf": bsdf})
-             for m in meshes.values() if m.uv is not None and masked}  # fmt: skip
+    brushes = splat_brushes(meshes)
+    drawn = {m.brush.name: m.brush for m in meshes.values() if m.brush is not None}.values()
+    if masked:
+        looks = {b.name: {"type": "mask", "opacity": brush_bitmap(b), "bsdf": splat_bsdf(bsdf, b)} for b in drawn}
+    else:
+        looks = {b.name: splat_bsdf(bsdf, b) for b in drawn}
+    looks = {name: mi.load_dict(look) for name, look in looks.items() if look is not bsdf}
     shapes = {}
     for i, inst in enumerate(scene.instances):
         mm = meshes[inst.model]
         pose = instance_pose(inst, 0.0)
         normals = None if mm.normals is None else mm.normals @ pose.rotation.T
-        chosen = masks.get(mm.brush, plain) if mm.uv is not None else plain
-        brushes = splats and not masked
-        shapes[f"instance_{i}"] = mitsuba_mesh(f"instance_{i}", pose.apply(mm.mesh.vertices), mm, chosen, exterior,
-                                               normals, brushes)  # fmt: skip
+        chosen = looks.get(mm.brush.name, plain) if mm.brush is not None else plain
+        tagged = brushes if brushes and not masked else None
+        local = mm.mesh.vertices if mm.squares is None else mm.squares.vertices(pose.rotation)
+        shapes[f"instance_{i}"] = mitsuba_mesh(f"instance_{i}", pose.apply(local), mm, chosen, exterior, normals,
+                                               tagged)  # fmt: skip
     return shapes
+
+
+def splat_brushes(meshes: dict[str, ModelMesh]) -> tuple:
+    """The brushes of the scene whose meshes are ``meshes`` (:func:`shared_scene.splat_brush.scene_brushes`), or ()
+    without splats."""
+    drawn = [m.brush for m in meshes.values() if m.brush is not None]
+    return scene_brushes(drawn) if drawn else ()
 
 
 def mitsuba_scene(

@@ -58,9 +58,10 @@ class Frames:
         return out
 
 
-def build_points(scene: Scene, bricks: bool = False) -> dict[str, ModelPoints]:
-    """Every model's LOD point clouds, and with ``bricks`` their bricks (:mod:`realtime.bricks`)."""
-    return {m.name: build_lods(m, bricks=bricks) for m in scene.models}
+def build_points(scene: Scene, bricks: bool = False, folder: Path = Path(".")) -> dict[str, ModelPoints]:
+    """Every model's LOD point clouds, and with ``bricks`` their bricks (:mod:`realtime.bricks`); a loose model's
+    texture is read from ``folder``."""
+    return {m.name: build_lods(m, bricks=bricks, folder=folder) for m in scene.models}
 
 
 def render_frames(
@@ -76,11 +77,11 @@ def render_frames(
     """``runs`` gbuffers of frame ``frame``, the scene at its instant ``frame · frame_dt`` (:meth:`Scene.at`),
     seeds ``seed`` … ``seed + runs - 1``, splatted from ``points`` (built from the scene at that instant when not
     given), and with lighting each run's light layers from ``stages`` (:func:`.frame.driver.run_frame`); an
-    environment map is read from ``folder``."""
+    environment map and loose models' textures are read from ``folder``."""
     t = frame * settings.frame_dt
     original, scene = scene, scene.at(t)  # what is drawn is the instant; the record names the scene asked for
     if points is None:
-        points = SplatScene.of(build_points(scene, bricks=settings.geometry == "bricks"))
+        points = SplatScene.of(build_points(scene, bricks=settings.geometry == "bricks", folder=folder))
     medium = Medium.of(scene, t) if settings.lighting and settings.fog else None
     sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
     gbuffers, layers, seen, timing = [], [], [], []

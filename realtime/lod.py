@@ -14,11 +14,13 @@ A model whose edits change (an animated one, from frame to frame) is built again
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from shared_scene.field import EditTable, evaluate
 from shared_scene.field.incremental import reevaluate
 from shared_scene.field.sparse import EvalStats, SparseField
 from shared_scene.scene import Model
+from shared_scene.splat_brush import Brush, brush_of
 from shared_scene.splat_seeds import Seeds, seeds_of
 from shared_scene.splat_style import LooseStyle
 
@@ -42,6 +44,7 @@ class ModelPoints:
     bricks: tuple[BrickLevel, ...] | None = None  # each level's bricks (build_lods' ``bricks``), for realtime.bricks
     seeds: Seeds | None = None  # a loose model's seeds (shared_scene.splat_seeds), from its level-0 field
     style: LooseStyle | None = None  # the model's splat style: None tight
+    brush: Brush | None = None  # a loose model's brush (shared_scene.splat_brush)
 
     @property
     def point_count(self) -> int:
@@ -65,11 +68,12 @@ def build_lods(
     keep: bool = False,
     previous: ModelPoints | None = None,
     bricks: bool = False,
+    folder: Path = Path("."),
 ) -> ModelPoints:
     """Evaluate ``model`` at every level's resolution and build each level's point cloud, and with ``bricks`` its
     bricks (:mod:`realtime.bricks`); ``keep`` holds what a rebuild after an edit starts from
     (:attr:`ModelPoints.source`), and ``previous`` (built with ``keep``) is re-evaluated rather than evaluated anew,
-    keeping the same (module docstring)."""
+    keeping the same (module docstring). A loose model's texture is read from ``folder``."""
     table = EditTable.of(model.edits)
     keep = keep or previous is not None  # a rebuild keeps what the next one starts from
     held = previous.source if previous is not None else None
@@ -94,6 +98,8 @@ def build_lods(
             seeds = seeds_of(field, model.style)
     source = (model, table, tuple(fields)) if keep else None
     drawn = tuple(atlas) if bricks else None
+    brush = None if model.style is None else brush_of(model.style, folder, f"model {model.name!r}")
     return ModelPoints(
-        model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats), source, drawn, seeds, model.style
-    )
+        model.name, tuple(resolutions[: len(clouds)]), tuple(clouds), tuple(stats), source, drawn, seeds, model.style,
+        brush,
+    )  # fmt: skip

@@ -61,8 +61,9 @@ class ScenePoints:
     drew (:meth:`at`), so the sequences of a tune's trials, which share the scene, build each instant once; a single
     sequence holds only the current ones."""
 
-    def __init__(self, animated=frozenset(), remember: bool = False, bricks: bool = False):
+    def __init__(self, animated=frozenset(), remember: bool = False, bricks: bool = False, folder: Path = Path(".")):
         self.animated = frozenset(animated)
+        self.folder = Path(folder)  # where a loose model's texture is read
         self.remember = remember
         self.bricks = bricks  # build each model's bricks too (realtime.bricks)
         self.models: dict[str, tuple] = {}  # name → (the model drawn, its ModelPoints)
@@ -91,7 +92,7 @@ class ScenePoints:
             start = time.perf_counter()
             previous = held[1] if held is not None and model.name in self.animated else None
             points: ModelPoints = build_lods(
-                model, keep=model.name in self.animated, previous=previous, bricks=self.bricks
+                model, keep=model.name in self.animated, previous=previous, bricks=self.bricks, folder=self.folder
             )
             dr.sync_thread()
             rebuilt[model.name] = 1e3 * (time.perf_counter() - start)
@@ -112,10 +113,11 @@ def render_sequence(
     points: ScenePoints | None = None,
 ) -> Iterator[SequenceFrame]:
     """Frames 0 … ``frames − 1`` of ``scene``, ``runs`` independent runs each (module docstring) through ``stages``
-    (:func:`.frame.driver.run_frame`, TAA the last), one :class:`SequenceFrame` at a time; an environment map is
-    read from ``folder``. ``points``: the clouds of an earlier sequence of the same scene, whose instants are not
-    built again (:meth:`ScenePoints.at`)."""
-    points = points or ScenePoints((m.name for m in scene.models if m.animated), bricks=settings.geometry == "bricks")
+    (:func:`.frame.driver.run_frame`, TAA the last), one :class:`SequenceFrame` at a time; an environment map and
+    loose models' textures are read from ``folder``. ``points``: the clouds of an earlier sequence of the same scene,
+    whose instants are not built again (:meth:`ScenePoints.at`)."""
+    animated = (m.name for m in scene.models if m.animated)
+    points = points or ScenePoints(animated, bricks=settings.geometry == "bricks", folder=folder)
     states = [FrameState() for _ in range(runs)]
     sky = sky_of(scene, folder) if settings.lighting and settings.ao else None
     for f in range(frames):

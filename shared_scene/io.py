@@ -1,8 +1,8 @@
 """``load`` and ``save`` of scene files; ``load(save(scene))`` equals ``scene`` exactly.
 
 A model's edits live inline or in a ``.npz`` sidecar (``edits_file``, relative to the scene's folder). Both
-paths and an environment map's path must stay inside the scene's folder. Writes go to a temporary name and are
-renamed into place; an existing file is replaced only with ``overwrite=True``.
+paths, an environment map's path and a loose model's texture must stay inside the scene's folder. Writes go to a
+temporary name and are renamed into place; an existing file is replaced only with ``overwrite=True``.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from .imageio import exr_size, read_exr
 from .packing import EditColumns
 from .primitives import Edit, relative_path
 from .scene import MAX_EDITS_PER_MODEL, Scene
+from .splat_brush import texture_issues
 
 _EDITS = TypeAdapter(tuple[Edit, ...])
 MAX_SCENE_BYTES = 256 * 2**20  # a scene file larger than this is refused unread (edits belong in sidecars)
@@ -110,6 +111,9 @@ def load(path: str | os.PathLike) -> Scene:
         problem = environment_map_problem(target)
         if problem is not None:
             raise SceneError(file, [Issue(field, f"environment map {path!r}: {problem}")])
+    textures = texture_issues(scene, folder)
+    if textures:
+        raise SceneError(file, textures)
     return scene
 
 

@@ -1,12 +1,14 @@
 """A model's splat style: ``tight`` (no ``style``: sub-pixel microsplats on the surface, :mod:`realtime.splat`) or
 ``loose``, the seed's megasplats (:mod:`realtime.loose`): every ``spacing`` voxels a seed point of the surface
-carries a square splat of side ``size`` metres, textured by a built-in ``brush`` (alpha and colour), oriented along
-the surface or facing the camera, its size and tint jittered per seed, and optionally with inner ``layers`` drawn
+carries a square splat of side ``size`` metres, textured by a built-in ``brush`` or a PNG ``texture`` in the scene's
+folder (alpha and colour, :mod:`shared_scene.splat_brush`; a texture replaces the brush), oriented along the
+surface or facing the camera, its size and tint jittered per seed, and optionally with inner ``layers`` drawn
 under the outer one (the talk's inner tinted layer).
 
 Brushes (alpha over the splat's square, u, v ∈ [0, 1]², r the distance from its centre in half-sides):
 ``disc`` (1 inside r < 1), ``soft_disc`` ((1 - r²)² inside), ``square`` (1 everywhere), ``dab`` (a soft disc
-streaked along u: ``(1 - r²)² · (0.6 + 0.4 cos(6π v))``). Colour: white, times the seed's albedo and tint.
+streaked along u: ``(1 - r²)² · (0.6 + 0.4 cos(6π v))``). Their colour is white; a texture's multiplies the seed's
+albedo and tint.
 """
 
 from __future__ import annotations
@@ -14,9 +16,10 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, field_validator
 
-from .primitives import NonNegative, Positive, PositiveVec3, Record
+from .primitives import NonNegative, Positive, PositiveVec3, Record, RelativePath, relative_path
+from .timeline import is_unset
 
 BRUSHES = ("disc", "soft_disc", "square", "dab")
 ORIENTATIONS = ("surface", "camera")
@@ -39,10 +42,18 @@ class LooseStyle(Record):
     spacing: Annotated[float, Field(ge=1.0, le=64.0)] = 4.0  # voxels (level 0) between seed points
     size: Positive = 0.05  # metres: the side of a splat
     brush: Literal[BRUSHES] = "soft_disc"
+    texture: RelativePath | None = Field(None, exclude_if=is_unset)  # a PNG in the scene's folder, for the brush
     orient: Literal[ORIENTATIONS] = "surface"
     size_jitter: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # a seed's size is size · (1 + j · (2u - 1))
     tint_jitter: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0  # a seed's tint is 1 + j · (2u - 1) per channel
     layers: Annotated[tuple[SplatLayer, ...], Field(max_length=MAX_LAYERS)] = ()
+
+    @field_validator("texture")
+    @classmethod
+    def _texture_path(cls, v):
+        if v is not None and not v.lower().endswith(".png"):
+            raise ValueError("must name a .png file")
+        return v if v is None else relative_path(v)
 
 
 def brush_alpha(brush: str, u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ from realtime.settings import FrameSettings
 from realtime.splat import SplatScene, splat
 from shared_scene.camera import CameraFrame
 from shared_scene.field import evaluate
+from shared_scene.motion import instance_pose
 from shared_scene.primitives import Ellipsoid
 from shared_scene.scene import Camera, Instance, Model, Scene
 from shared_scene.splat_seeds import seeds_of, stratified, surface_positions
@@ -26,17 +27,25 @@ CENTRE = np.array([0.4, 0.4, 0.4])  # the middle of the first cell of a grid of 
 EXACT = FrameSettings(jitter=False, fill_gaps=False)
 
 
-def one_splat(brush: str, size: float, distance: float, resolution=(96, 96)):
+def one_splat(brush, size, distance, resolution=(96, 96), style=None, folder=Path("."), instance=None, lit=False):
     """A ball that yields one seed (spacing 64 voxels = 0.8 m, the ball inside one cell), its splat facing the
-    camera, which looks straight at the seed from ``distance``: (scene, packed points, seed position)."""
+    camera, which looks straight at the seed's world position from ``distance`` along z (with ``lit``, along the
+    seed's normal, so its shading faces the camera): (scene, packed points, seed position). ``style`` (with
+    ``brush``'s or its own texture, read from ``folder``) replaces the size and brush; ``instance`` the unmoved
+    instance."""
     ball = Ellipsoid(radii=(0.1,) * 3, translation=tuple(CENTRE))
-    style = LooseStyle(spacing=64.0, size=size, brush=brush, orient="camera")
+    style = (style or LooseStyle(brush=brush)).model_copy(update={"spacing": 64.0, "size": size, "orient": "camera"})
     model = Model(name="ball", edits=(ball,), resolution=16, style=style)
-    probe = Scene(models=(model,), instances=(Instance(model="ball"),), camera=Camera(position=(0, 0, 3)))
-    points = SplatScene.of(build_points(probe))
+    instance = instance or Instance(model="ball")
+    probe = Scene(models=(model,), instances=(instance,), camera=Camera(position=(0, 0, 3)))
+    points = SplatScene.of(build_points(probe, folder=folder))
     assert points.loose.count == 1
-    seed = np.array([c.numpy()[0] for c in points.loose.position], dtype=np.float64)
-    cam = Camera(position=tuple(seed + (0.0, 0.0, distance)), target=tuple(seed), fov_y=40.0, resolution=resolution)
+    local = np.array([c.numpy()[0] for c in points.loose.position], dtype=np.float64)
+    pose = instance_pose(instance, 0.0)
+    seed = pose.apply(local[None, :])[0]
+    normal = np.array([c.numpy()[0] for c in points.loose.normal], dtype=np.float64) @ pose.rotation.T
+    eye = seed + distance * (normal if lit else np.array([0.0, 0.0, 1.0]))
+    cam = Camera(position=tuple(eye), target=tuple(seed), fov_y=40.0, resolution=resolution)
     return probe.model_copy(update={"camera": cam}), points, seed
 
 

@@ -79,7 +79,25 @@ def winners(
     near = point_depth if view.caster else point_depth - reach  # a caster's splat is never nearer than its point
     depth = dr.select(dr.isfinite(plane_depth), dr.clip(plane_depth, near, point_depth + reach), point_depth)
     depth = dr.select(loose, point_depth, depth)
+    if seen is not None and points.loose.coloured:
+        albedo = dr.select(loose, albedo * splat_colour(points, seen, pair, seed, view, ray, depth, loose), albedo)
     return Winners(pixel, inst, point, normal, albedo, roughness, ray, depth)
+
+
+def splat_colour(points: SplatScene, seen: Seen, pair, seed, view: View, ray, depth, active):
+    """The colour of a loose splat's brush where the pixel's ray meets the splat's plane, at
+    ``(u, v) = ((1 + d·a_u / |a_u|²) / 2, (1 + d·a_v / |a_v|²) / 2)`` for d the hit's offset from the seed's centre
+    and a_u, a_v its half-side axes (the mini cloud's and the reference square's texture coordinates); a ray along
+    the plane takes the sample's depth instead."""
+    centre = dr.gather(Array3f, seen.centre, pair, active)
+    axis_u, axis_v = (dr.gather(Array3f, a, pair, active) for a in (seen.axis_u, seen.axis_v))
+    eye = view.vec("position")
+    normal = dr.cross(axis_u, axis_v)
+    t = dr.dot(centre - eye, normal) / dr.dot(ray, normal)
+    d = eye + dr.select(dr.isfinite(t) & (t > 0.0), t, depth) * ray - centre
+    u = dr.clip(0.5 + 0.5 * dr.dot(d, axis_u) / dr.squared_norm(axis_u), 0.0, 1.0)
+    v = dr.clip(0.5 + 0.5 * dr.dot(d, axis_v) / dr.squared_norm(axis_v), 0.0, 1.0)
+    return points.loose.colour(dr.gather(UInt32, points.loose.brush, seed, active), u, v, active)
 
 
 @dataclass(frozen=True)

@@ -106,7 +106,7 @@ class SplatScene:
             if f not in ("groups", "levels", "voxel0", "surface", "clouds", "point_total", "bricks", "loose")
         ]
         bricked = all(m.bricks is not None for m in models.values())
-        loose = {n: (m.seeds, m.style) for n, m in models.items() if m.seeds is not None}
+        loose = {n: (m.seeds, m.style, m.brush) for n, m in models.items() if m.seeds is not None}
         return cls(
             **{f: device(f) for f in fields},
             groups=groups,
