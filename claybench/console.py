@@ -240,7 +240,8 @@ def reference_line(reference) -> str:
 
 
 def sequence_line(mode: str, scores) -> str:
-    """One TAA mode's scores over time: final MSE and noise, the floor and when it is reached, flicker, ghosting."""
+    """One TAA mode's scores over time: final MSE and noise, the floor and when it is reached, flicker, ghosting,
+    and where scored the resolved coverage's floor, final bias² and noise."""
     from comparisons.temporal import NO_DISOCCLUSION  # here: importing comparisons selects the backend
 
     row = scores.summary()
@@ -250,6 +251,13 @@ def sequence_line(mode: str, scores) -> str:
         f"{mode:>10}: final MSE {row['final_mse']:.4g} (noise {row['final_noise']:.3g}), floor {row['floor']:.4g} "
         f"{reached}, flicker {row['mean_flicker']:.4g}, ghosting {ghosting}"
     )
+    if scores.coverage is not None:
+        at = row["coverage_frames_to_floor"]
+        when = "never reached" if at is None else f"reached at frame {at}"
+        line += (
+            f"; coverage: floor {row['coverage_floor']:.4g} {when}, final bias² {row['coverage_final_bias2']:.4g}, "
+            f"noise {row['coverage_final_noise']:.3g}"
+        )
     if scores.modelled is None:
         return line
     return (

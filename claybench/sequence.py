@@ -63,7 +63,7 @@ def sequence(scene: Scene, job: Job, own: SequenceJob) -> dict[str, TemporalScor
             raise ClaybenchError("FrameSettings.lighting: the scores need the lit radiance; it is off")
         drawing += len(modes) * (2 * own.runs + 1) * own.frames * w * h * 3 * 4  # each mode's images, scored at the end
         require_supported(scene.at(reference.time), job.folder, job.source)
-        settings = scored_against(settings, reference)
+        settings = scored_against(settings, reference).replace(taa_coverage=True)
     what = f"the sequence of {own.frames} frames x {own.runs} runs at {w}x{h}"
     require_drawing_memory(view.at(0.0), drawing, job.limits.memory_bytes, what)
     kept = {}
@@ -78,8 +78,9 @@ def sequence(scene: Scene, job: Job, own: SequenceJob) -> dict[str, TemporalScor
     mean = np.stack([r.radiance.mean for r in truth])
     variance = np.stack([r.radiance.variance for r in truth])
     planes = [r.channels() for r in truth]
+    coverage = np.stack([r.aovs.coverage for r in truth]), np.stack([r.aov_variance.coverage for r in truth])
     scores = {
-        mode: recorded.scores(mean, variance, mode, over_frames(recorded.layers, planes))
+        mode: recorded.scores(mean, variance, mode, over_frames(recorded.layers, planes), coverage)
         for mode, recorded in kept.items()
     }
     job.listen(Wrote(_write_scores(scores, out_dir, out_dir / modes[0] / PREVIEW, job.overwrite)))

@@ -78,6 +78,18 @@ def convergence(runs, reference, reference_variance=None, coverage=None) -> dict
     }
 
 
+def coverage_convergence(runs, reference, reference_variance=None) -> dict[str, np.ndarray]:
+    """:func:`convergence` of the coverage that TAA resolved, ``runs`` (K, F, H, W) in [0, 1], against the
+    reference's ``reference`` (F, H, W; the fraction of each pixel's rays that a surface stops) with the variance of
+    its mean, over the pixels that either side covers in that frame (the reference or any run): the bias and noise
+    of stochastic transparency and of the jittered silhouettes after TAA, frame by frame."""
+    x = np.asarray(runs, dtype=np.float64)
+    ref = np.asarray(reference, dtype=np.float64)
+    counted = (ref > 0) | (x > 0).any(0)
+    var = None if reference_variance is None else np.asarray(reference_variance, dtype=np.float64)[..., None]
+    return convergence(x[..., None], ref[..., None], var, counted)
+
+
 def floor_of(curve, tail: int = TAIL) -> float:
     """The floor a converging curve reaches: the mean of its last ``tail`` frames (all of them if fewer). Only a floor
     once the curve has flattened: one still falling over its tail gets a value above where it ends."""
@@ -178,7 +190,8 @@ class TemporalScores:
     the raw frames. The floor is the MSE's (:func:`floor_of` over ``tail`` frames), reached when the MSE stays within
     ``(1 + within)`` of it. Against the modelled reference, when given: ``modelled``, the :func:`convergence` curves
     against it, ``modelled_stages``, the stages it sums, and ``unmodelled`` (F,), the % of each frame's reference it
-    leaves out (:func:`comparisons.modelled.unmodelled_share` over the counted pixels)."""
+    leaves out (:func:`comparisons.modelled.unmodelled_share` over the counted pixels). ``coverage``: the
+    :func:`coverage_convergence` curves of the coverage TAA resolved, where the sequence kept it."""
 
     label: str
     runs: int
@@ -195,6 +208,7 @@ class TemporalScores:
     modelled: dict[str, np.ndarray] | None = None
     modelled_stages: tuple[str, ...] = ()
     unmodelled: np.ndarray | None = None
+    coverage: dict[str, np.ndarray] | None = None
 
     @property
     def floor(self) -> float:
@@ -223,8 +237,10 @@ class TemporalScores:
         """The figures of the report's table: final noise, bias² and MSE (the last frame), the floor and the frames
         to reach it, the mean flicker, ghosting (and the disoccluded pixels per frame it is over) and trail error, and
         the blur of the converged frames (its floor); against the modelled reference (None without it) the final
-        bias² and MSE, the MSE floor, and the unmodelled share (mean over the frames, %)."""
-        m = self.modelled
+        bias² and MSE, the MSE floor, and the unmodelled share (mean over the frames, %); of the resolved coverage
+        (None without it) the final bias² and noise, its MSE floor and the frames to reach it."""
+        m, c = self.modelled, self.coverage
+        c_floor = None if c is None else floor_of(c["mse"], self.tail)
         return {
             "final_noise": float(self.noise[-1]),
             "final_bias2": float(self.bias2[-1]),
@@ -240,6 +256,10 @@ class TemporalScores:
             "modelled_final_mse": None if m is None else float(m["mse"][-1]),
             "modelled_floor": None if m is None else floor_of(m["mse"], self.tail),
             "unmodelled_share": None if m is None else float(np.mean(self.unmodelled)),
+            "coverage_final_bias2": None if c is None else float(c["bias2"][-1]),
+            "coverage_final_noise": None if c is None else float(c["noise"][-1]),
+            "coverage_floor": c_floor,
+            "coverage_frames_to_floor": None if c is None else frames_to_floor(c["mse"], c_floor, self.within),
         }
 
     def to_json(self) -> dict:
@@ -264,6 +284,7 @@ class TemporalScores:
             "summary": summary,
             "curves": {**curves, "ghosting": ghost, "trail": _json(self.trail)},
             "modelled": modelled,
+            "coverage": None if self.coverage is None else {name: _json(v) for name, v in self.coverage.items()},
         }
 
 
@@ -279,10 +300,14 @@ def temporal_scores(
     coverage=None,
     tail: int = TAIL,
     modelled: ModelledReference | None = None,
+    resolved_coverage=None,
+    reference_coverage=None,
 ) -> TemporalScores:
     """Every score of a sequence: :func:`convergence`, :func:`flicker`, :func:`blur`, with ``mask`` (the disoccluded
     pixels) :func:`ghosting`, with ``raw`` (the runs' un-accumulated frames) :func:`trail_error`, with the
-    ``modelled`` reference of every frame (F, H, W, 3) the convergence against it and the share it leaves out."""
+    ``modelled`` reference of every frame (F, H, W, 3) the convergence against it and the share it leaves out, and
+    with the ``resolved_coverage`` of the runs (K, F, H, W) and the ``reference_coverage`` (mean, variance of the
+    mean; each (F, H, W)) :func:`coverage_convergence`."""
     curves = convergence(runs, reference, reference_variance, coverage)
     against = {}
     if modelled is not None:
@@ -303,4 +328,7 @@ def temporal_scores(
         ghosting=None if mask is None else ghosting(runs, reference, mask, coverage),
         trail=None if raw is None else trail_error(runs, raw, reference, coverage),
         **against,
+        coverage=None
+        if resolved_coverage is None or reference_coverage is None
+        else coverage_convergence(resolved_coverage, *reference_coverage),
     )

@@ -42,6 +42,9 @@ COLUMNS = [
     ("mean_flicker", "mean flicker", "{:.4g}"),
     ("mean_trail", "mean trail error", "{:.4g}"),
     ("blur", "blur (converged)", "{:.4g}"),
+    ("coverage_final_bias2", "coverage final bias²", "{:.4g}"),
+    ("coverage_final_noise", "coverage final noise", "{:.4g}"),
+    ("coverage_frames_to_floor", "coverage frames to floor", "{}"),
 ]
 
 
@@ -117,6 +120,8 @@ def scores_table(scores: dict[str, TemporalScores]) -> str:
     for mode, s in scores.items():
         row = {"mode": mode, "runs": s.runs, "frames": len(s.mse), **s.summary()}
         row["frames_to_floor"] = "never" if row["frames_to_floor"] is None else row["frames_to_floor"]
+        if s.coverage is not None and row["coverage_frames_to_floor"] is None:
+            row["coverage_frames_to_floor"] = "never"
         if s.ghosting is not None and not s.disoccluded:
             row["mean_ghosting"] = Note(NO_DISOCCLUSION)
         rows.append(row)
@@ -134,8 +139,19 @@ def definitions(scores: dict[str, TemporalScores]) -> str:
         "|ΔI − ΔR| between consecutive frames. Ghosting: the MSE over the disoccluded pixels, weighted by their count. "
         "Trail error: mean max(0, |I − R| − |raw − R|), the error the history adds over the raw frame. Blur: "
         "1 − E_hf(mean of runs) / E_hf(reference), E_hf the energy of luminance less its 3 × 3 box blur, over the last "
-        f"frames (0 as sharp, &gt; 0 blurrier, &lt; 0 noisier).{_modelled(first)} The exposure slider has no effect "
-        "on this page.</p>"
+        f"frames (0 as sharp, &gt; 0 blurrier, &lt; 0 noisier).{_modelled(first)}{_coverage(first)} The exposure "
+        "slider has no effect on this page.</p>"
+    )
+
+
+def _coverage(first: TemporalScores) -> str:
+    """What the coverage columns mean, where the scores have them."""
+    if first.coverage is None:
+        return ""
+    return (
+        " Coverage: the same of the gbuffer's coverage resolved by the same TAA (1 covered, 0 empty) against the "
+        "reference's fraction of each pixel's rays that a surface stops, over the pixels either covers: the bias and "
+        "noise that stochastic transparency and the jittered silhouettes leave after TAA."
     )
 
 

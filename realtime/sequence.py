@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import drjit as dr
@@ -26,6 +26,7 @@ from .frame.driver import FrameRun, run_frame
 from .frame.fog import Medium
 from .frame.sky import sky_of
 from .frame.taa import FrameState
+from .frame.taa_coverage import CoverageStage
 from .frames import layer_images
 from .gbuffer import GBuffer
 from .lod import ModelPoints, build_lods
@@ -40,7 +41,8 @@ class SequenceFrame:
     accumulated ``direct.environment``, ``fog`` and ``AO``), the motion vectors (H, W, 2) in pixels from the
     previous frame (0 on the first), whether each pixel's history was used (``history``, (H, W) bool) and each
     stage's milliseconds; ``rebuild_ms``: the models evaluated again for this frame and the milliseconds each took
-    (evaluator and points); ``point_total``: the points of every model's LOD clouds."""
+    (evaluator and points); ``point_total``: the points of every model's LOD clouds; ``coverage``: with
+    ``taa_coverage``, per run the coverage TAA resolved (H, W) (:mod:`.frame.taa_coverage`), else empty."""
 
     index: int
     time: float
@@ -53,6 +55,7 @@ class SequenceFrame:
     timing_ms: list[dict[str, float]]
     rebuild_ms: dict[str, float]
     point_total: int
+    coverage: list[np.ndarray] = field(default_factory=list)
 
 
 class ScenePoints:
@@ -136,6 +139,8 @@ def render_sequence(
             out.raw.append(layer_images(run.layers, shape))
             out.resolved.append(_composed(resolved, run, shape))
             out.timing_ms.append(run.timing_ms)
+            if CoverageStage.name in run.products:
+                out.coverage.append(run.products[CoverageStage.name].numpy().reshape(shape))
         yield out
 
 

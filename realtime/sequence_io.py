@@ -3,10 +3,11 @@
 A frame's EXR holds the gbuffer's planes (:mod:`realtime.gbuffer`), the TAA output as ``R G B`` and, with
 ``taa_layers``, its accumulated ``direct.environment.R …``, ``fog.R …`` and ``AO``; the frame's own light layers
 under ``raw.`` (``raw.R …``, ``raw.direct.light_<i>.R …``, ``raw.AO``); the motion vectors in pixels from the
-previous frame as ``motion.X motion.Y``; and ``history``, 1 where the pixel used its history. The preview shows run
-0, the frame alone on the left and the TAA output on the right, in sRGB. ``sequence.json`` records the frames, runs,
-seeds, settings, each frame's instant and identity (:mod:`shared_scene.identity`), its stage milliseconds (mean
-over the runs) and the models evaluated again for it.
+previous frame as ``motion.X motion.Y``; ``history``, 1 where the pixel used its history; and with
+``taa_coverage`` the coverage TAA resolved (:mod:`realtime.frame.taa_coverage`) as ``taa.coverage``. The preview
+shows run 0, the frame alone on the left and the TAA output on the right, in sRGB. ``sequence.json`` records the
+frames, runs, seeds, settings, each frame's instant and identity (:mod:`shared_scene.identity`), its stage
+milliseconds (mean over the runs) and the models evaluated again for it.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from .settings import FrameSettings
 FORMAT = "claybench-sequence"
 META = "sequence.json"
 PREVIEW = "preview.mp4"
+TAA_COVERAGE = "taa.coverage"  # the EXR plane of the resolved coverage
 
 
 def frame_path(out_dir: Path, run: int, index: int) -> Path:
@@ -55,6 +57,8 @@ def frame_planes(frame: SequenceFrame, run: int) -> dict[str, np.ndarray]:
     motion = frame.motion[run]
     planes.update({"motion.X": exr_plane(motion[..., 0]), "motion.Y": exr_plane(motion[..., 1])})
     planes["history"] = exr_plane(frame.history[run].astype(np.float32))
+    if frame.coverage:
+        planes[TAA_COVERAGE] = exr_plane(frame.coverage[run])
     return planes
 
 

@@ -83,6 +83,7 @@ class FrameSettings(Settings):
     taa_instance_test: bool = True  # geometric test: the history must show the same instance
     taa_depth_reject: bool = False  # colour modes: drop history that fails the geometric test too
     taa_layers: bool = False  # direct light, sky light, AO and fog each in their own history, composed after
+    taa_coverage: bool = False  # the gbuffer's coverage through the same TAA (realtime.frame.taa_coverage)
 
     def __post_init__(self):
         if not 1 <= self.footprint <= 4:

@@ -223,3 +223,30 @@ def test_the_reference_is_the_same_splats_and_its_coverage_the_realtime_mean():
     assert drawn.sum() > 200
     assert np.mean(np.abs(realtime - coverage)[drawn] > 5 * sigma[drawn]) < 0.01
     assert 1.03 < realtime.sum() / coverage.sum() < 1.12
+
+
+def test_taa_averages_a_loose_splats_coverage_and_scores_it_against_the_reference():
+    """16 frames × 2 runs of one soft disc about 40 pixels across with ``taa_coverage``: with TAA off, and on the
+    first frame (no history), the resolved coverage is the gbuffer's, bit for bit; through TAA its noise across the
+    runs falls to under 2/5 of the first frame's (the frames it averages; measured: 1/9 in the variance mode, 0.31
+    in the geometric, whose temporal clip keeps some), and against the reference's coverage its MSE is bias² +
+    noise. The coverage is timed apart from TAA's own (``taa_coverage``)."""
+    from comparisons.temporal import coverage_convergence
+    from offline import ReferenceSettings, render_reference
+    from realtime.sequence import render_sequence
+
+    scene, _, _ = one_splat("soft_disc", 0.3, 1.0, resolution=(48, 48), lit=True)
+    reference = render_reference(scene, ReferenceSettings(spp=64, seeds=2, mesh_factor=1.0), Path("."))
+    truth = (np.stack([reference.aovs.coverage] * 16), np.stack([reference.aov_variance.coverage] * 16))
+    off = list(render_sequence(scene, FrameSettings(taa="off", taa_coverage=True), 3, 2))
+    for frame in off:
+        for k in range(2):
+            assert np.array_equal(frame.coverage[k], frame.gbuffers[k].coverage.astype(np.float32))
+    for mode in ("variance", "geometric"):
+        frames = list(render_sequence(scene, FrameSettings(taa=mode, taa_coverage=True), 16, 2))
+        assert all("taa_coverage" in f.timing_ms[0] and "taa" in f.timing_ms[0] for f in frames)
+        assert all(np.array_equal(frames[0].coverage[k], frames[0].gbuffers[k].coverage) for k in range(2))
+        runs = np.stack([f.coverage for f in frames]).swapaxes(0, 1)
+        curves = coverage_convergence(runs, *truth)
+        assert np.allclose(curves["bias2"] + curves["noise"], curves["mse"])
+        assert curves["noise"][-1] < 0.4 * curves["noise"][0], mode

@@ -46,7 +46,8 @@ def test_an_animated_model_is_evaluated_again_and_matches_its_edits_built_from_s
 def test_sequence_command_writes_frames_video_and_scores_against_per_frame_truth(tmp_path):
     """``claybench sequence seq_static --reference`` in two modes: an EXR per run and frame (the TAA output, the
     frame alone, motion vectors, history), an MP4 of the right size and frame count, ``sequence.json``, and the
-    scores against the ground truth (one render: the scene does not move), whose MSE splits into bias² + noise."""
+    scores against the ground truth (one render: the scene does not move), whose MSE splits into bias² + noise, the
+    radiance's and the resolved coverage's."""
     import imageio_ffmpeg
     from typer.testing import CliRunner
 
@@ -59,7 +60,7 @@ def test_sequence_command_writes_frames_video_and_scores_against_per_frame_truth
     r = CliRunner().invoke(app, args)
     assert r.exit_code == 0, r.output
     planes = read_exr(out / "geometric" / "run_1" / "frame_0005.exr")
-    for name in ("R", "raw.R", "motion.X", "motion.Y", "history", "Z", "instance"):
+    for name in ("R", "raw.R", "motion.X", "motion.Y", "history", "Z", "instance", "taa.coverage"):
         assert name in planes
     assert planes["history"].mean() > 0.9 and np.abs(planes["motion.X"]).max() < 1e-3  # a static scene
     reader = imageio_ffmpeg.read_frames(str(out / "clamp" / "preview.mp4"))
@@ -71,6 +72,9 @@ def test_sequence_command_writes_frames_video_and_scores_against_per_frame_truth
     assert set(scores) == {"clamp", "geometric"}
     curves = scores["geometric"]["curves"]
     assert np.allclose(np.add(curves["bias2"], curves["noise"]), curves["mse"], rtol=1e-6)
+    coverage = scores["geometric"]["coverage"]  # the coverage TAA resolved, against the reference's
+    assert np.allclose(np.add(coverage["bias2"], coverage["noise"]), coverage["mse"], rtol=1e-6)
+    assert scores["geometric"]["summary"]["coverage_final_noise"] == coverage["noise"][-1]
     assert "<video" in (out / "sequence_report.html").read_text()
     for mode in ("clamp", "geometric"):  # each mode's line: its floor, flicker and ghosting
         assert f"{mode}: final MSE" in r.output and "no disoccluded pixels" in r.output  # a static scene

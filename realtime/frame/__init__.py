@@ -11,7 +11,8 @@ approximation is scored alone and in the final image:
 - :mod:`.bounce`: light between surfaces, the seed's RGB emissive cascades gathered along the AO rays, ``indirect``;
 - :mod:`.environment`: the sky's light, ``direct.environment``;
 - :mod:`.sky_probes` and :mod:`.fog`: the fog's single scattering, ``fog``;
-- :mod:`.taa`: TAA over a sequence's run.
+- :mod:`.taa`: TAA over a sequence's run;
+- :mod:`.taa_coverage`: with ``taa_coverage``, the gbuffer's coverage through the same TAA, for its scores.
 
 The order is the frame: a stage reads the products of those before it (``ctx.products[name]``).
 """
@@ -31,6 +32,7 @@ from .shadows import ShadowLookup, ShadowMaps, VisibilityPlanes
 from .sky_probes import SkyProbeStage
 from .stage import FrameContext, Output, Stage
 from .taa import TemporalStage
+from .taa_coverage import CoverageStage
 from .voxels import VoxelCascadeStage
 
 STAGES: tuple[Stage, ...] = (
@@ -45,6 +47,7 @@ STAGES: tuple[Stage, ...] = (
     FogStage(),
     VisibilityPlanes(),
     TemporalStage(),
+    CoverageStage(),
 )
 SPLAT, SURFACE = "splat", "surface"  # the timers of what the driver does before the stages: the gbuffer, its pixels
 BEFORE_STAGES = (SPLAT, SURFACE)
