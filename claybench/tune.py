@@ -61,7 +61,7 @@ def tune_scene(scene: Scene, job: Job, own: TuneJob) -> TuneResult:
         job.listen(Section(f"ground truth of {own.frames} frames"))
         cluster = runner if own.scheduler is not None else None  # the ground truth's seeds on the cluster too
         truth = frame_references(scene, job, TruthJob(reference, cluster), own.frames, space.base.frame_dt)
-        problem = Problem.of(view, truth, own.warmup, own.runs)
+        problem = Problem.of(view, truth, own.warmup, own.runs, folder=job.folder)
         count = "every grid point" if own.sampler == "grid" else f"{own.trials} trials"
         what = f"{count} of {len(space.parameters)} parameters, objective {own.objective}, on {runner.describe()}"
         job.listen(Section(f"tune: {what}"))

@@ -1,8 +1,10 @@
 """The loose critter (``seq_loose``) beside the tight one (``seq_static``, the same scene): frame time and the
 gbuffer's time at 1280×720 in units of C (this run's), the seeds, samples and coverage, and over ``--frames``
 frames of geometric TAA against per-frame ground truth: the radiance's MSE floor, the frames to reach it, the final
-bias² and noise, and the coverage's bias² and noise over the runs against the reference's alpha (its AOV coverage,
-:mod:`comparisons.geometry`). Writes the last TAA frame of each (``radiance_<scene>.png``) beside the JSON.
+bias² and noise; the coverage against the reference's alpha (its AOV coverage): one frame's bias² and noise over
+the runs (:mod:`comparisons.geometry`), and the coverage TAA resolved (:mod:`realtime.frame.taa_coverage`), its
+floor, the frames to reach it and its final bias² and noise. Writes the last TAA frame of each
+(``radiance_<scene>.png``) beside the JSON.
 
     python scripts/bench_loose.py [--frames 32] [--runs 2] [--scale 0.25] [--spp 32] [--out out/loose] [--json PATH]
 """
@@ -92,12 +94,23 @@ def main(argv=None) -> int:
                 **{k: summary[k] for k in ("floor", "frames_to_floor", "final_mse", "final_bias2", "final_noise")},
                 "coverage_bias2": parts["coverage"].bias2,
                 "coverage_noise": parts["coverage"].noise,
+                **{
+                    f"taa_{k}": summary[k]
+                    for k in (
+                        "coverage_floor",
+                        "coverage_frames_to_floor",
+                        "coverage_final_bias2",
+                        "coverage_final_noise",
+                    )
+                },  # fmt: skip
             }
         )
     table = Table(title=f"loose against tight (C = {c_ms:.1f} ms, this run)")
     cols = [("scene", "{}"), ("frame_C", "{:.2f}"), ("gbuffer_C", "{:.2f}"), ("seeds", "{}"), ("samples", "{}"),
             ("floor", "{:.4g}"), ("frames_to_floor", "{}"), ("final_bias2", "{:.3g}"), ("final_noise", "{:.3g}"),
-            ("coverage_bias2", "{:.3g}"), ("coverage_noise", "{:.3g}")]  # fmt: skip
+            ("coverage_bias2", "{:.3g}"), ("coverage_noise", "{:.3g}"), ("taa_coverage_floor", "{:.3g}"),
+            ("taa_coverage_frames_to_floor", "{}"), ("taa_coverage_final_bias2", "{:.3g}"),
+            ("taa_coverage_final_noise", "{:.3g}")]  # fmt: skip
     for key, _ in cols:
         table.add_column(key.replace("_", " "), justify="right")
     for row in rows:

@@ -12,6 +12,7 @@ from test_loose import EXACT, one_splat
 from test_scene_format import expect
 
 from realtime.loose.brush import mini_clouds
+from realtime.settings import FrameSettings
 from realtime.splat import splat
 from shared_scene.scene import Instance
 from shared_scene.splat_brush import MAX_TEXTURE_SIDE, Brush, brush_of
@@ -157,3 +158,20 @@ def test_camera_facing_splats_of_a_rotated_instance_face_the_camera_on_both_side
     assert truth.sum() > 200
     perimeter = 4 * np.sqrt(truth.sum())
     assert np.sum(covered != truth) < perimeter, (np.sum(covered != truth), perimeter)
+
+
+def test_a_tune_trial_reads_its_problems_textures_from_the_scene_folder(tmp_path):
+    """A tune's trial of a scene whose loose model draws a texture builds its points with the texture read from
+    the problem's folder (the command's scene folder, not the working directory), where it was refused as not
+    found before."""
+    from comparisons.modelled import ModelledReference
+    from tuning import objective
+    from tuning.objective import Problem
+
+    quadrants(tmp_path / "quadrants.png")
+    scene, _, _ = one_splat(None, 0.3, 1.0, (24, 24), LooseStyle(texture="quadrants.png"), tmp_path, lit=True)
+    grey = np.full((2, 24, 24, 3), 0.2)
+    problem = Problem(scene, grey, grey * 1e-3, ModelledReference((), (), grey, grey * 1e-3), 2, 1, folder=tmp_path)
+    assert np.isfinite(objective.evaluate(problem, FrameSettings())["relmse"])
+    packed = objective.problem_points(problem).packed
+    assert packed.loose.coloured

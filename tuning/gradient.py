@@ -48,7 +48,7 @@ def _rgba(image: np.ndarray):
 def record(problem: Problem, settings: FrameSettings) -> Recording:
     """The problem's sequence rendered once with ``settings`` (module docstring)."""
     runs = [[] for _ in range(problem.runs)]
-    for frame in render_sequence(problem.scene, settings, problem.frames, problem.runs, problem.seed):
+    for frame in render_sequence(problem.scene, settings, problem.frames, problem.runs, problem.seed, problem.folder):
         for k, run in enumerate(runs):
             gbuffer, seed = frame.gbuffers[k], problem.seed + k
             geometry = Geometry.of_frame(gbuffer, frame.scene, settings, seed, frame.index, frame.time)

@@ -34,6 +34,7 @@ import json
 import platform
 from collections import OrderedDict
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -63,6 +64,7 @@ class Problem:
     warmup: int
     runs: int = 2
     seed: int = 0
+    folder: Path = Path(".")  # where the scene's environment map and textures are read
 
     def __post_init__(self):
         if not 0 <= self.warmup < self.frames:
@@ -73,13 +75,16 @@ class Problem:
                 raise ValueError(f"{name}: {image.shape}, not ({self.frames}, {h}, {w}, 3)")
 
     @classmethod
-    def of(cls, scene: Scene, truth: list[ReferenceSet], warmup: int, runs: int = 2, seed: int = 0) -> Problem:
-        """The problem of ``scene`` (at the ground truth's scale) against the ground truth of each frame, ``truth``:
-        their radiance and its variance, and their modelled reference (module docstring)."""
+    def of(
+        cls, scene: Scene, truth: list[ReferenceSet], warmup: int, runs: int = 2, seed: int = 0, folder=Path(".")
+    ) -> Problem:
+        """The problem of ``scene`` (at the ground truth's scale, its files in ``folder``) against the ground truth
+        of each frame, ``truth``: their radiance and its variance, and their modelled reference (module
+        docstring)."""
         layers = light_layers(frame_layers(scene))
         mean, variance = np.stack([r.radiance.mean for r in truth]), np.stack([r.radiance.variance for r in truth])
         modelled = over_frames(layers, [r.channels() for r in truth])
-        return cls(scene, mean, variance, modelled, len(truth), warmup, runs, seed)
+        return cls(scene, mean, variance, modelled, len(truth), warmup, runs, seed, Path(folder))
 
     @functools.cached_property
     def digest(self) -> str:
@@ -116,7 +121,7 @@ def problem_points(problem: Problem, bricks: bool = False) -> ScenePoints:
     key = f"{problem.digest}:{'bricks' if bricks else 'points'}"
     if key not in _POINTS:
         animated = (m.name for m in problem.scene.models if m.animated)
-        _POINTS[key] = ScenePoints(animated, remember=True, bricks=bricks)
+        _POINTS[key] = ScenePoints(animated, remember=True, bricks=bricks, folder=problem.folder)
         while len(_POINTS) > HELD_PROBLEMS:
             _POINTS.popitem(last=False)
     _POINTS.move_to_end(key)
@@ -127,7 +132,8 @@ def evaluate(problem: Problem, settings: FrameSettings) -> dict:
     """The trial's scores and time (module docstring) as plain floats, with ``host``."""
     recorder, ms = SequenceRecorder(), []
     points = problem_points(problem, settings.geometry == "bricks")
-    for frame in render_sequence(problem.scene, settings, problem.frames, problem.runs, problem.seed, points=points):
+    scene, folder = problem.scene, problem.folder
+    for frame in render_sequence(scene, settings, problem.frames, problem.runs, problem.seed, folder, points=points):
         recorder.add(frame)
         if frame.index >= problem.warmup:
             rebuild = sum(frame.rebuild_ms.values()) if frame.index else 0.0  # frame 0's is the scene's loading
