@@ -44,7 +44,12 @@ FILE = argument(str, help="A scene file, or the name of a built-in scene (see `c
 JSON = option(bool, False, "--json", help="Print JSON for scripts instead of tables.")
 OVERWRITE = option(bool, False, "--overwrite", help="Replace existing output files.")
 SCALE = option(float, 1.0, min=0.01, max=4.0, help="Image size as a multiple of the camera's.")
-SPP = option(int, 64, min=1, help="Ground truth: samples per pixel of each seed.")
+SPP = option(int, 64, min=1, help="Ground truth: samples per pixel of each seed of the radiance.")
+ONE_BOUNCE_SPP = option(
+    int, 0, min=0,
+    help="Ground truth: samples per pixel of each seed of the one-bounce pass (every other stage, AO, the AOVs); "
+    "0: chosen by the pilot, each stage's noise floor at most the radiance's.",
+)  # fmt: skip
 SEEDS = option(int, 4, min=2, help="Ground truth: independent seeds (>= 2), its own variance.")
 MESH_FACTOR = option(
     float, 2.0, min=0.125, max=8.0, help="Ground-truth mesh resolution as a multiple of each model's own."
@@ -117,7 +122,8 @@ def runs(default: int, low: int, text: str) -> Param:
     return option(int, default, min=low, max=64, help=text)
 
 
-TRUTH = {"spp": SPP, "seeds": SEEDS, "mesh_factor": MESH_FACTOR, "scale": SCALE}  # of reference_settings
+TRUTH = {"spp": SPP, "one_bounce_spp": ONE_BOUNCE_SPP, "seeds": SEEDS, "mesh_factor": MESH_FACTOR, "scale": SCALE}
+# … of reference_settings
 
 
 class Options:
@@ -206,4 +212,6 @@ def reference_settings(o: Options):
     """The ground truth of ``score``, ``sequence`` and ``tune``: their :data:`TRUTH` options."""
     from offline import ReferenceSettings
 
-    return ReferenceSettings(spp=o.spp, seeds=o.seeds, mesh_factor=o.mesh_factor, scale=o.scale)
+    return ReferenceSettings(
+        spp=o.spp, one_bounce_spp=o.one_bounce_spp, seeds=o.seeds, mesh_factor=o.mesh_factor, scale=o.scale
+    )

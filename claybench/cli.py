@@ -167,7 +167,8 @@ def eval_(o: a.Options) -> None:
 
 
 @command(
-    file=a.FILE, spp=a.SPP, seeds=a.SEEDS, out_dir=a.out("out/gt"), max_depth=a.MAX_DEPTH, ao_distance=a.AO_DISTANCE,
+    file=a.FILE, spp=a.SPP, one_bounce_spp=a.ONE_BOUNCE_SPP, seeds=a.SEEDS, out_dir=a.out("out/gt"),
+    max_depth=a.MAX_DEPTH, ao_distance=a.AO_DISTANCE,
     mesh_factor=a.MESH_FACTOR, scale=a.SCALE, frame_index=a.INSTANT, frame_dt=a.FRAME_DT, scheduler=a.SCHEDULER,
     **a.LIMITS, overwrite=a.OVERWRITE,
 )  # fmt: skip
@@ -181,8 +182,8 @@ def gt(o: a.Options) -> None:
 
     scene, folder = a.open_scene(o.file)
     settings = ReferenceSettings(
-        spp=o.spp, seeds=o.seeds, max_depth=o.max_depth, ao_distance=o.ao_distance, mesh_factor=o.mesh_factor,
-        scale=o.scale, time=o.frame_index * o.frame_dt,
+        spp=o.spp, one_bounce_spp=o.one_bounce_spp, seeds=o.seeds, max_depth=o.max_depth,
+        ao_distance=o.ao_distance, mesh_factor=o.mesh_factor, scale=o.scale, time=o.frame_index * o.frame_dt,
     )  # fmt: skip
     runner = None if o.scheduler is None else executor(o.scheduler)
     try:
@@ -292,8 +293,9 @@ def sequence(o: a.Options) -> None:
     file=a.FILE, budget_ms=a.BUDGET_MS, out_dir=a.out("out/tune"), trials=a.TRIALS, space_file=a.SPACE_FILE,
     scheduler=a.SCHEDULER, processes=a.PROCESSES, sampler=a.SAMPLER, objective=a.OBJECTIVE, frames=a.TUNE_FRAMES,
     warmup=a.WARMUP,
-    runs=a.runs(2, 2, "Runs (seeds) of each trial: bias and noise apart."), spp=a.SPP.at(16), seeds=a.SEEDS.at(2),
-    mesh_factor=a.MESH_FACTOR.at(1.0), scale=a.SCALE.at(0.25), **a.LIMITS, overwrite=a.OVERWRITE,
+    runs=a.runs(2, 2, "Runs (seeds) of each trial: bias and noise apart."), spp=a.SPP.at(16),
+    one_bounce_spp=a.ONE_BOUNCE_SPP, seeds=a.SEEDS.at(2), mesh_factor=a.MESH_FACTOR.at(1.0), scale=a.SCALE.at(0.25),
+    **a.LIMITS, overwrite=a.OVERWRITE,
 )  # fmt: skip
 def tune(o: a.Options) -> None:
     """Search the frame settings for the Pareto of error against ms per frame, and recommend the best within the

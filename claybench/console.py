@@ -239,6 +239,19 @@ def reference_line(reference) -> str:
     )
 
 
+def plan_lines(p) -> list[str]:
+    """A reference's plan (:class:`offline.pilot.RenderPlan`): its counts, its time and each stage's expected noise
+    floor beside the radiance's."""
+    how = "chosen by the pilot" if p.chosen else "given"
+    floors = ", ".join(f"{stage} {floor:.3g}" for stage, floor in p.floors.items())
+    return [
+        f"plan: {p.seeds} seeds x (radiance {p.spp} spp in {p.passes} passes, one-bounce stages {p.one_bounce_spp} "
+        f"spp, {how}) over {p.pixels:,} pixels, about {duration(p.seconds)} (radiance {p.radiance_rate:.3g}, "
+        f"one-bounce {p.one_bounce_rate:.3g} samples/s measured on a 1-spp pilot)",
+        f"expected noise floors (rms standard error of the mean): {floors}",
+    ]
+
+
 def sequence_line(mode: str, scores) -> str:
     """One TAA mode's scores over time: final MSE and noise, the floor and when it is reached, flicker, ghosting,
     and where scored the resolved coverage's floor, final bias² and noise."""
@@ -323,12 +336,7 @@ class Listener:
             ref = event.reference
             return [mesh_table(ref.meshes, ref.settings.mesh_factor), reference_line(ref)]
         if isinstance(event, events.ReferencePlanned):
-            p = event.plan
-            return [
-                f"plan: radiance and one-bounce stages x {p.seeds} seeds x {p.spp} spp over {p.pixels:,} pixels, "
-                f"{p.passes} radiance passes, about {duration(p.seconds)} "
-                f"({p.paths_per_second:.3g} paths/s measured on a 1-spp pilot)"
-            ]
+            return plan_lines(event.plan)
         if isinstance(event, events.ReferenceCached):
             return [f"cached reference: {event.folder}"]
         if isinstance(event, events.Scored):

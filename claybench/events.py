@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from comparisons import Scores, TemporalScores
     from offline import ReferenceSet
-    from offline.reference import RenderPlan
+    from offline.pilot import RenderPlan
     from realtime import Frames
     from realtime.lod import ModelPoints
     from shared_scene import Scene

@@ -165,12 +165,14 @@ def cached_reference(scene: Scene, job: Job = Job(), truth: TruthJob = TruthJob(
 
 def frame_references(scene: Scene, job: Job, truth: TruthJob, frames: int, frame_dt: float) -> list[ReferenceSet]:
     """The cached ground truth (:func:`cached_reference`) of the instant of each of ``frames`` frames ``frame_dt``
-    apart (of instant 0 for every frame of a scene that does not move)."""
-    out, held = [], {}
+    apart (of instant 0 for every frame of a scene that does not move), every instant at the one-bounce count of the
+    first (chosen by its pilot where not given), so their noise is alike."""
+    out, held, settings = [], {}, truth.settings
     for f in range(frames):
         t = f * frame_dt if scene.animated else 0.0
         if t not in held:
-            held[t] = cached_reference(scene, job, dataclasses.replace(truth, settings=truth.settings.replace(time=t)))
+            held[t] = cached_reference(scene, job, dataclasses.replace(truth, settings=settings.replace(time=t)))
+            settings = settings.replace(one_bounce_spp=held[t].settings.one_bounce_spp)  # the first's, for all
         out.append(held[t])
         job.listen(Progressed("ground truth per frame", f + 1, frames))
     return out

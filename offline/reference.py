@@ -17,16 +17,15 @@ without a residual (:mod:`offline.reference_cache` does not serve it for a new o
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import mitsuba as mi
 import numpy as np
 
-from shared_scene.errors import ClaybenchError
 from shared_scene.executors import Executor
 from shared_scene.identity import identity
 from shared_scene.imageio import exr_plane, stage_image, stage_names, stage_prefix
@@ -35,9 +34,10 @@ from shared_scene.progress import Progress, silent
 from shared_scene.scene import Scene
 from shared_scene.splat_brush import brush_of
 
+from . import pilot
 from .aov import AOVs, aov_mean_and_variance
 from .one_bounce import OneBounce, render_one_bounce
-from .render import Reference, mean_and_variance, model_mesh, render_seed, spp_passes
+from .render import Reference, mean_and_variance, model_mesh, render_seed
 from .render import render as path_trace
 from .settings import ReferenceSettings
 from .splats import splat_mesh
@@ -83,13 +83,28 @@ class ReferenceSet:
         rad = self.radiance
         return Reference(rad.mean - staged, self.residual_variance, rad.spp, rad.seeds)
 
+    def noise_floors(self) -> dict[str, float]:
+        """Each stage's noise floor, and AO's: the rms standard error of its mean over the pixels it covers (a
+        non-zero mean or variance; AO: the pixels a camera ray hits), ``sqrt(mean σ²)`` of the variance of the mean,
+        over the three channels."""
+        out = {}
+        hit = self.aovs.coverage > 0
+        for name, ref in (*self.stages.items(), (AO, self.ao)):
+            var = ref.variance if ref.variance.ndim == 3 else ref.variance[..., None]
+            mean = ref.mean if ref.mean.ndim == 3 else ref.mean[..., None]
+            covered = hit if name == AO else np.any((mean != 0) | (var > 0), axis=-1)
+            out[name] = float(np.sqrt(var[covered].mean())) if covered.any() else 0.0
+        return out
+
     def meta(self) -> dict:
-        """The fields of ``reference.json``."""
+        """The fields of ``reference.json``: the settings (``spp`` the radiance's, ``one_bounce_spp`` the other
+        stages', AO's and the AOVs'), what it renders, and each stage's measured noise floor."""
         s = self.settings
         return {
-            "spp": s.spp, "seeds": s.seeds, "ao_distance": s.ao_distance, "scene": self.scene,
-            "resolution": list(self.resolution), "max_depth": s.max_depth, "mesh_factor": s.mesh_factor,
-            "scale": s.scale, "time": s.time, "identity": self.identity,
+            "spp": s.spp, "one_bounce_spp": s.one_bounce_spp, "seeds": s.seeds, "ao_distance": s.ao_distance,
+            "scene": self.scene, "resolution": list(self.resolution), "max_depth": s.max_depth,
+            "mesh_factor": s.mesh_factor, "scale": s.scale, "time": s.time, "identity": self.identity,
+            "noise_floor": self.noise_floors(),
         }  # fmt: skip
 
     def channels(self) -> dict[str, np.ndarray]:
@@ -111,8 +126,12 @@ class ReferenceSet:
     @classmethod
     def from_channels(cls, planes: dict[str, np.ndarray], meta: dict, source: str) -> ReferenceSet:
         """The inverse of :meth:`channels` and :meth:`meta`."""
-        fields = [k for k in ReferenceSettings.__dataclass_fields__ if k != "time"]
-        settings = ReferenceSettings(**{k: meta[k] for k in fields}, time=meta.get("time", 0.0))  # 0: before time
+        fields = [k for k in ReferenceSettings.__dataclass_fields__ if k not in ("time", "one_bounce_spp")]
+        settings = ReferenceSettings(
+            **{k: meta[k] for k in fields},
+            time=meta.get("time", 0.0),  # 0: a set from before time
+            one_bounce_spp=meta.get("one_bounce_spp", meta["spp"]),  # equal to the radiance's before it
+        )
 
         def rgb(prefix: str) -> np.ndarray:
             return np.stack([planes[f"{prefix}{c}"] for c in "RGB"], -1)
@@ -121,7 +140,7 @@ class ReferenceSet:
             mean, variance = stage_image(planes, stage), stage_image(planes, stage, variance=True)
             if mean is None or variance is None:
                 raise KeyError(f"{stage_prefix(stage)}R")
-            return Reference(mean, variance, settings.spp, settings.seeds)
+            return Reference(mean, variance, settings.stage_spp(stage), settings.seeds)
 
         others = [name for name in stage_names(planes) if name != RADIANCE]
         stages = {RADIANCE: reference(RADIANCE), **{name: reference(name) for name in others}}
@@ -131,7 +150,7 @@ class ReferenceSet:
             return AOVs(planes[f"{prefix}Z"], normal, rgb(f"{prefix}albedo."), planes[f"{prefix}roughness"],
                         planes[f"{prefix}coverage"])  # fmt: skip
 
-        ao = Reference(planes[AO], planes[f"var.{AO}"], settings.spp, settings.seeds)
+        ao = Reference(planes[AO], planes[f"var.{AO}"], settings.one_bounce_spp, settings.seeds)
         resolution = tuple(meta["resolution"])
         identity = meta.get("identity")
         residual = stage_image(planes, RESIDUAL, variance=True)  # None before the indirect stage
@@ -139,47 +158,6 @@ class ReferenceSet:
                    residual_variance=residual)  # fmt: skip
 
 
-@dataclass(frozen=True)
-class RenderPlan:
-    """What a reference set will cost: ``paths`` camera paths (each seed's spp × pixels for the radiance, and as many
-    again for the one-bounce pass, whose path costs about as much as a radiance path at max_depth 8: measured on LLVM
-    with 2 cores, 0.75× on the default scene at 160×90 × 64 spp and 1.1× on tests/scenes.py's wall and floor under a
-    sun and a constant sky at 128×128 × 64 spp, against 0.58× and 0.65× before the ``indirect`` stage) in ``passes``
-    calls of ``mi.render``, at the rate of a 1-spp pilot of the radiance (rendered twice: the second, after kernel
-    compilation, is timed)."""
-
-    seeds: int
-    spp: int
-    pixels: int
-    passes: int
-    paths: int
-    paths_per_second: float
-
-    @property
-    def seconds(self) -> float:
-        return self.paths / self.paths_per_second
-
-    @classmethod
-    def measure(cls, mi_scene, seeds: int, spp: int) -> RenderPlan:
-        w, h = (int(v) for v in mi_scene.sensors()[0].film().crop_size())
-        for _ in range(2):
-            start = time.perf_counter()
-            np.asarray(mi.render(mi_scene, spp=1, seed=PILOT_SEED))
-            elapsed = time.perf_counter() - start
-        passes = seeds * len(spp_passes(w * h, spp))
-        return cls(seeds, spp, w * h, passes, 2 * seeds * spp * w * h, w * h / max(elapsed, 1e-6))
-
-    def require_within(self, max_hours: float | None) -> None:
-        """Refuse a plan estimated above ``max_hours`` (None: no limit), before its first pass."""
-        if max_hours is not None and self.seconds > 3600.0 * max_hours:
-            raise ClaybenchError(
-                f"the reference would take about {self.seconds / 3600:.1f} h ({self.paths:.3g} paths at "
-                f"{self.paths_per_second:.3g}/s), above --max-hours {max_hours:g}: lower --spp, --seeds or "
-                "--scale, or raise --max-hours"
-            )
-
-
-PILOT_SEED = 0x7FFFFFFF  # the pilot's image is thrown away: its seed is one no reference pass uses
 ONE_BOUNCE_SEED = 1 << 16  # seed k of the one-bounce pass draws from PCG32 seed ONE_BOUNCE_SEED + k
 
 
@@ -220,7 +198,7 @@ def render_reference(
     folder: Path = Path("."),
     source: str = "scene",
     on_progress: Progress = silent,
-    on_plan: Callable[[RenderPlan], None] | None = None,
+    on_plan: Callable[[pilot.RenderPlan], None] | None = None,
     max_hours: float | None = None,
     memory_limit: int | None = None,
     executor: Executor | None = None,
@@ -228,19 +206,26 @@ def render_reference(
     """The reference set of ``scene`` (``source`` names it in errors; ``folder`` holds its sidecars): refused by
     field first when unsupported (:mod:`offline.support`), then meshed (cached; a job estimated above
     ``memory_limit`` bytes, default the memory available, is refused) and rendered at instant ``settings.time``
-    (:meth:`Scene.at`) and ``settings.scale`` × its resolution, every stage over ``settings.seeds`` seeds of
-    ``settings.spp`` samples, with AO and the AOVs. Before the first pass, ``on_plan`` gets the
-    :class:`RenderPlan`; an estimate above ``max_hours`` is refused. ``on_progress(task, done, total)`` after each
-    mesh and each stage. With an ``executor`` (:class:`shared_scene.executors.Executor`), the seeds are spread over
-    its workers (:func:`render_seeds`) and merged here: the same seeds give the same set, bit for bit."""
+    (:meth:`Scene.at`) and ``settings.scale`` × its resolution over ``settings.seeds`` seeds: the radiance of
+    ``settings.spp`` samples, every other stage, AO and the AOVs of ``settings.one_bounce_spp`` (0: chosen by the
+    pilot, :mod:`offline.pilot`; the set's settings hold the count used). Before the first pass, ``on_plan`` gets
+    the :class:`offline.pilot.RenderPlan`; an estimate above ``max_hours`` is refused. ``on_progress(task, done,
+    total)`` after each mesh and each stage. With an ``executor`` (:class:`shared_scene.executors.Executor`), the
+    seeds are spread over its workers (:func:`render_seeds`) and merged here: the same seeds give the same set, bit
+    for bit."""
     timing: dict[str, float] = {}
     prepared = prepare(scene, settings, folder, source, on_progress, memory_limit, timing)
     with _clock(timing, "pilot_s"):
-        render_plan = RenderPlan.measure(prepared.mi_scene, settings.seeds, settings.spp)
+        plan = pilot.measure(prepared, settings.seeds, settings.spp, settings.one_bounce_spp, prepared.brushes)
     if on_plan is not None:
-        on_plan(render_plan)
-    render_plan.require_within(max_hours)
-    task = f"rendering radiance and the one-bounce stages x {settings.seeds} seeds x {settings.spp} spp"
+        on_plan(plan)
+    plan.require_within(max_hours)
+    settings = settings.replace(one_bounce_spp=plan.one_bounce_spp)
+    prepared = dataclasses.replace(prepared, settings=settings)
+    task = (
+        f"rendering the radiance x {settings.seeds} seeds x {settings.spp} spp and the one-bounce stages x "
+        f"{settings.one_bounce_spp} spp"
+    )
     on_progress(task, 0, 1)
     if executor is None:
         passes = prepared.render(range(settings.seeds), timing)
@@ -282,16 +267,23 @@ class Prepared:
     surfaces: object
     settings: ReferenceSettings
 
+    @property
+    def brushes(self) -> tuple:
+        """The brushes of its splats (:func:`offline.translate.splat_brushes`)."""
+        return splat_brushes(self.meshes)
+
     def render(self, seeds, timing: dict | None = None) -> list[SeedPass]:
         """The passes of ``seeds`` (seed k of the radiance, seed ONE_BOUNCE_SEED + k of the one-bounce pass), their
         seconds added to ``timing`` (``radiance_s``, ``one_bounce_s``)."""
         s, timing = self.settings, {} if timing is None else timing
-        brushes = splat_brushes(self.meshes)
+        count = s.one_bounce_spp
+        if count == 0:
+            raise ValueError("Prepared.render: the one-bounce count is chosen by the pilot first (render_reference)")
         with _clock(timing, "radiance_s"):
             radiance = [render_seed(self.mi_scene, s.spp, k) for k in seeds]
         with _clock(timing, "one_bounce_s"):
             bounce = [
-                render_one_bounce(self.surfaces, self.scene, s.spp, s.ao_distance, ONE_BOUNCE_SEED + k, brushes)
+                render_one_bounce(self.surfaces, self.scene, count, s.ao_distance, ONE_BOUNCE_SEED + k, self.brushes)
                 for k in seeds
             ]
         return [SeedPass(k, r, b) for k, r, b in zip(seeds, radiance, bounce, strict=True)]
@@ -349,14 +341,14 @@ def merge_passes(passes: list[SeedPass], prepared: Prepared, settings, source, w
     """The reference set of the passes of every seed, in seed order: each stage's mean and the variance of that mean
     (:func:`offline.render.mean_and_variance`), and the variance of the residual's mean from each seed's residual
     (its radiance less its one-bounce stages: independent seeds, so the spread over the seeds holds both noises)."""
-    spp, runs = settings.spp, [p.one_bounce for p in passes]
+    spp, count, runs = settings.spp, settings.one_bounce_spp, [p.one_bounce for p in passes]
     per_seed = [r.stages() for r in runs]
     refs = {RADIANCE: mean_and_variance([p.radiance for p in passes], spp)}
-    refs.update({name: mean_and_variance([seed[name] for seed in per_seed], spp) for name in per_seed[0]})
+    refs.update({name: mean_and_variance([seed[name] for seed in per_seed], count) for name in per_seed[0]})
     residuals = [p.radiance - sum(seed.values()) for p, seed in zip(passes, per_seed, strict=True)]
     residual = mean_and_variance(residuals, spp)
-    ao = mean_and_variance([r.ao for r in runs], spp)
-    aovs, aov_variance = aov_mean_and_variance([r.aovs for r in runs], spp)
+    ao = mean_and_variance([r.ao for r in runs], count)
+    aovs, aov_variance = aov_mean_and_variance([r.aovs for r in runs], count)
     return ReferenceSet(
         refs, ao, aovs, aov_variance, settings, source, prepared.scene.camera.resolution, what, prepared.meshes, timing,
         residual_variance=residual.variance,

@@ -332,13 +332,15 @@ def test_the_frame_jitter_is_halton_2_3_rotated_by_the_seed():
 
 
 def test_gt_prints_its_plan_and_refuses_one_beyond_max_hours(tmp_path):
-    """``gt`` times a 1-spp pilot, prints the plan (stages × seeds × spp over the pixels) and refuses a plan above
-    --max-hours before its first pass: exit 2, nothing written."""
+    """``gt`` times a 1-spp pilot, prints the plan (seeds × the radiance's and the one-bounce pass's spp over the
+    pixels, each stage's expected noise floor) and refuses a plan above --max-hours before its first pass: exit 2,
+    nothing written."""
     args = ["gt", "tiny", "--spp", "64", "--seeds", "2", "--scale", "0.05", "--mesh-factor", "0.5"]
     r = cli(*args, "--max-hours", "1e-9", "--out", tmp_path / "gt")
     assert r.exit_code == 2, r.output
-    assert "plan: radiance and one-bounce stages x 2 seeds x 64 spp over 576 pixels" in r.output
-    assert "above --max-hours 1e-09" in r.output and "paths/s measured on a 1-spp pilot" in r.output
+    assert "plan: 2 seeds x (radiance 64 spp in 1 passes, one-bounce stages" in r.output
+    assert "chosen by the pilot) over 576 pixels" in r.output and "expected noise floors" in r.output
+    assert "above --max-hours 1e-09" in r.output and "samples/s measured on a 1-spp pilot" in r.output
     assert not (tmp_path / "gt" / "reference.exr").exists()
 
 

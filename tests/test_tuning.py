@@ -238,7 +238,8 @@ def test_tune_writes_its_outputs_and_the_recommendation_drives_frame(tmp_path, m
 @pytest.mark.slow
 def test_ground_truth_merged_from_two_workers_equals_the_one_process_render():
     """The seeds of a reference set spread over a LocalCluster of 2 workers and merged here: every stage's mean and
-    variance equal the one-process render's, bit for bit (the same seeds and passes)."""
+    variance equal the one-process render's, bit for bit (the same seeds and passes, and the one-bounce count the
+    pilot chose here, which the workers take)."""
     from offline import render_reference
 
     scene, settings = builtin.get("tiny"), ReferenceSettings(spp=2, seeds=4, mesh_factor=0.5, scale=0.1)
@@ -255,6 +256,7 @@ def test_ground_truth_merged_from_two_workers_equals_the_one_process_render():
         ), name
     assert np.array_equal(merged.ao.mean, alone.ao.mean) and np.array_equal(merged.aovs.depth, alone.aovs.depth)
     assert merged.identity == alone.identity and "workers_s" in merged.timing
+    assert merged.settings.one_bounce_spp == alone.settings.one_bounce_spp > 0
 
 
 def test_the_replayed_error_is_the_trials_and_its_gradient_is_the_finite_difference(problem):
