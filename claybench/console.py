@@ -230,12 +230,13 @@ def stage_ms(timing: list[dict[str, float]]) -> str:
 
 
 def reference_line(reference) -> str:
-    """How long a reference set took and its noise floor."""
+    """How long a reference set took, its counts and each stage's measured noise floor."""
     s, (w, h) = reference.settings, reference.resolution
-    noise = float(np.sqrt(reference.radiance.variance.mean()))
+    floors = ", ".join(f"{stage} {floor:.3g}" for stage, floor in reference.noise_floors().items())
     return (
         f"meshes in {reference.timing['meshes_s']:.1f} s (cached ones are read back); {w}x{h}, {s.seeds} seeds x "
-        f"{s.spp} spp in {reference.timing['render_s']:.1f} s; radiance noise floor (rms std of the mean) {noise:.3g}"
+        f"(radiance {s.spp} spp, one-bounce stages {s.one_bounce_spp} spp) in {reference.timing['render_s']:.1f} s; "
+        f"noise floors (rms standard error of the mean): {floors}"
     )
 
 

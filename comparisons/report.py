@@ -61,7 +61,8 @@ def _intro(scores: dict) -> str:
         f"<p class='note'>{html.escape(scores['note'])}</p>"
         f"<p>Realtime: frame {frame.get('frame')}, {scores['geometry']['runs']} run(s), seeds {frame.get('seeds')}, "
         f"settings {html.escape(json.dumps(frame.get('settings')))}. Reference: {ref.get('seeds')} seeds × "
-        f"{ref.get('spp')} spp, meshes at {ref.get('mesh_factor')}× the model resolution. Crop: "
+        f"{ref.get('spp')} spp (the radiance), × {ref.get('one_bounce_spp', ref.get('spp'))} spp (every other stage, "
+        f"AO and the AOVs), meshes at {ref.get('mesh_factor')}× the model resolution. Crop: "
         f"{scores.get('crop') or 'none'}.</p>"
     )
 

@@ -1,11 +1,14 @@
 """Benchmark of the ground truth: a scene's reference (default: the demo, 640×360) and the 50k-edit model's mesh.
 
 Each job runs in a fresh process with an empty mesh cache; ``PeakMemoryBytes`` is that process's peak resident
-set. The reference renders every stage (radiance, direct per emitter, fog, AO, AOVs) over ``--seeds`` seeds of
-``--spp / --seeds`` samples each, so the radiance has ``--spp`` samples per pixel in all. Its render time (all
-after meshing) is split into scene builds, the pilot, the radiance and the one-bounce pass (every other stage, AO
-and AOVs), and set against the denominator of issue 12's target: the radiance stage alone, rendered by plain
-``mi.render`` on the same meshes at ``--spp`` (after a 1-spp pass that compiles its kernels, reported apart).
+set. The reference renders every stage (radiance, direct per emitter, fog, AO, AOVs) over ``--seeds`` seeds, the
+radiance of ``--spp / --seeds`` samples each (``--spp`` per pixel in all), twice: the one-bounce pass (every other
+stage, AO and the AOVs) at the radiance's count ("equal", as before per-stage counts) and at the count the pilot
+chooses ("chosen", :mod:`offline.pilot`). Each render time (all after meshing) is split into scene builds, the
+pilot, the radiance and the one-bounce pass, and set against the target's denominator: the radiance alone,
+rendered by plain ``mi.render`` on the same meshes at ``--spp`` in the same process (after a 1-spp pass that
+compiles its kernels, reported apart). The target: the chosen reference ≤ 2× plain. Each stage's measured noise
+floor is printed beside the radiance's.
 
     python scripts/bench_gt.py [--scene default] [--spp 256] [--seeds 4] [--scale 1] [--mesh-model head_50k]
                                [--json PATH]
@@ -46,7 +49,7 @@ def mesh_job(name: str, queue) -> None:
     )
 
 
-def reference_job(scene_name: str, spp: int, seeds: int, scale: float, queue) -> None:
+def reference_job(scene_name: str, spp: int, seeds: int, scale: float, one_bounce_spp: int, queue) -> None:
     import numpy as np
 
     from offline import ReferenceSettings, render_reference
@@ -55,7 +58,7 @@ def reference_job(scene_name: str, spp: int, seeds: int, scale: float, queue) ->
     from shared_scene import builtin
 
     scene = builtin.get(scene_name)
-    settings = ReferenceSettings(spp=spp // seeds, seeds=seeds, scale=scale)
+    settings = ReferenceSettings(spp=spp // seeds, seeds=seeds, scale=scale, one_bounce_spp=one_bounce_spp)
     ref = render_reference(scene, settings, Path.cwd(), scene_name)
     # The denominator: the radiance stage alone, plain mi.render on the same meshes at the same total spp.
     scaled = scene.scaled(scale)
@@ -72,7 +75,8 @@ def reference_job(scene_name: str, spp: int, seeds: int, scale: float, queue) ->
     t = ref.timing
     queue.put(
         {
-            "Job": f"{scene_name} {w}x{h} x {spp} spp",
+            "Job": f"{scene_name} {w}x{h} x {spp} spp, {'chosen' if one_bounce_spp == 0 else 'equal'}",
+            "OneBounceSpp": ref.settings.one_bounce_spp * seeds,
             "Seconds": t["meshes_s"] + t["render_s"],
             "MeshSeconds": t["meshes_s"],
             "RenderSeconds": t["render_s"],
@@ -84,6 +88,7 @@ def reference_job(scene_name: str, spp: int, seeds: int, scale: float, queue) ->
             "Stages": sorted(ref.stages),
             "Seeds": seeds,
             "NoiseFloorRms": float(ref.radiance.variance.mean() ** 0.5),
+            "NoiseFloors": ref.noise_floors(),
             "PeakMemoryBytes": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024,
         }
     )
@@ -116,11 +121,14 @@ def main(argv=None) -> int:
     ap.add_argument("--mesh-model", default="head_50k", help="the model of the mesh-build job ('' skips it)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
-    rows = [run(reference_job, args.scene, args.spp, args.seeds, args.scale)]
+    references = [
+        run(reference_job, args.scene, args.spp, args.seeds, args.scale, n) for n in (args.spp // args.seeds, 0)
+    ]
+    rows = list(references)
     if args.mesh_model:
         rows.append(run(mesh_job, args.mesh_model))
-    columns = ("Job", "Seconds", "MeshSeconds", "RenderSeconds", "PlainRadianceSeconds", "RenderOverPlain", "Vertices",
-               "Faces", "PeakMemoryBytes")  # fmt: skip
+    columns = ("Job", "Seconds", "MeshSeconds", "RenderSeconds", "PlainRadianceSeconds", "RenderOverPlain",
+               "OneBounceSpp", "Vertices", "Faces", "PeakMemoryBytes")  # fmt: skip
     table = Table(title="ground-truth benchmark")
     for col in columns:
         table.add_column(col, justify="left" if col == "Job" else "right")
@@ -128,14 +136,25 @@ def main(argv=None) -> int:
         table.add_row(*(cell(r.get(c)) for c in columns))
     console = Console(width=200)
     console.print(table)
-    split = Table(
-        title=f"{rows[0]['Job']}: where the render time goes (plain radiance {rows[0]['PlainRadianceSeconds']:.1f} s)"
-    )
-    for col in ("part", "seconds", "x plain radiance"):
-        split.add_column(col, justify="left" if col == "part" else "right")
-    for part, seconds in rows[0]["Split"].items():
-        split.add_row(part, f"{seconds:,.2f}", f"{seconds / rows[0]['PlainRadianceSeconds']:.2f}")
+    split = Table(title="where the render time goes, in units of each job's plain radiance")
+    split.add_column("part")
+    for r in references:
+        split.add_column(f"{r['Job']} (plain {r['PlainRadianceSeconds']:.1f} s)", justify="right")
+    for part in references[0]["Split"]:
+        split.add_row(part, *(f"{r['Split'].get(part, 0.0) / r['PlainRadianceSeconds']:.2f}" for r in references))
     console.print(split)
+    floors = Table(title="noise floors (rms standard error of the mean over the pixels each stage covers)")
+    floors.add_column("stage")
+    for r in references:
+        floors.add_column(f"{r['Job']}: floor", justify="right")
+        floors.add_column("x radiance", justify="right")
+    for stage in references[0]["NoiseFloors"]:
+        cells = []
+        for r in references:
+            floor = r["NoiseFloors"][stage]
+            cells += [f"{floor:.4g}", f"{floor / r['NoiseFloors']['radiance']:.2f}"]
+        floors.add_row(stage, *cells)
+    console.print(floors)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
     return 0
