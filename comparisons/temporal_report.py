@@ -48,6 +48,13 @@ COLUMNS = [
 ]
 
 
+COVERAGE_DEFINITION = (
+    " Coverage: the same of the gbuffer's coverage resolved by the same TAA (1 covered, 0 empty) against the "
+    "reference's fraction of each pixel's rays that a surface stops, over the pixels either covers: the bias and "
+    "noise that stochastic transparency and the jittered silhouettes leave after TAA."
+)
+
+
 class Note(str):
     """A table cell's words in a column of numbers: every number format leaves them as they are."""
 
@@ -131,6 +138,7 @@ def scores_table(scores: dict[str, TemporalScores]) -> str:
 def definitions(scores: dict[str, TemporalScores]) -> str:
     """What each column means, with the first mode's floor settings."""
     first = next(iter(scores.values()))
+    coverage = COVERAGE_DEFINITION if first.coverage is not None else ""
     return (
         "<p>Per frame, across the runs: noise = mean per-pixel variance across the runs; bias² = (mean − reference)² "
         "− noise/K − reference noise; MSE = bias² + noise (a run's error against the exact image). The floor is the "
@@ -139,19 +147,8 @@ def definitions(scores: dict[str, TemporalScores]) -> str:
         "|ΔI − ΔR| between consecutive frames. Ghosting: the MSE over the disoccluded pixels, weighted by their count. "
         "Trail error: mean max(0, |I − R| − |raw − R|), the error the history adds over the raw frame. Blur: "
         "1 − E_hf(mean of runs) / E_hf(reference), E_hf the energy of luminance less its 3 × 3 box blur, over the last "
-        f"frames (0 as sharp, &gt; 0 blurrier, &lt; 0 noisier).{_modelled(first)}{_coverage(first)} The exposure "
+        f"frames (0 as sharp, &gt; 0 blurrier, &lt; 0 noisier).{_modelled(first)}{coverage} The exposure "
         "slider has no effect on this page.</p>"
-    )
-
-
-def _coverage(first: TemporalScores) -> str:
-    """What the coverage columns mean, where the scores have them."""
-    if first.coverage is None:
-        return ""
-    return (
-        " Coverage: the same of the gbuffer's coverage resolved by the same TAA (1 covered, 0 empty) against the "
-        "reference's fraction of each pixel's rays that a surface stops, over the pixels either covers: the bias and "
-        "noise that stochastic transparency and the jittered silhouettes leave after TAA."
     )
 
 
