@@ -19,19 +19,16 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import mitsuba as mi
 import numpy as np
 
 from shared_scene.errors import ClaybenchError
 from shared_scene.layers import AO, RADIANCE
+from shared_scene.scene import Scene
 
 from .one_bounce import render_one_bounce
 from .render import spp_passes
-
-if TYPE_CHECKING:
-    from .reference import Prepared
 
 PILOT_SEEDS = (0x7FFFFFFF, 0x7FFFFFFE)  # the pilot's two passes: seeds no reference pass uses
 
@@ -108,10 +105,13 @@ def one_bounce_count(spp: int, variance: dict[str, float]) -> int:
     return max(1, math.ceil(spp * max(lights, default=0.0) / radiance))
 
 
-def measure(prepared: Prepared, seeds: int, spp: int, one_bounce_spp: int, brushes: tuple = ()) -> RenderPlan:
-    """The pilot of ``prepared`` (module docstring) and the plan of ``seeds`` × (``spp``, ``one_bounce_spp``), the
-    latter chosen from the pilot where 0."""
-    mi_scene, s = prepared.mi_scene, prepared.settings
+def measure(
+    mi_scene: mi.Scene, surfaces: mi.Scene, scene: Scene, ao_distance: float, counts: tuple[int, int, int], brushes=()
+) -> RenderPlan:
+    """The pilot (module docstring) of the radiance through ``mi_scene`` and of the one-bounce pass of ``scene``
+    through ``surfaces`` (with the splats' ``brushes``), and the plan of ``counts`` = (seeds, spp, one-bounce spp),
+    the last chosen from the pilot where 0."""
+    seeds, spp, one_bounce_spp = counts
     w, h = (int(v) for v in mi_scene.sensors()[0].film().crop_size())
     images, passes = [], []
     for seed in PILOT_SEEDS:
@@ -120,7 +120,7 @@ def measure(prepared: Prepared, seeds: int, spp: int, one_bounce_spp: int, brush
         radiance_s = time.perf_counter() - start
     for seed in PILOT_SEEDS:
         start = time.perf_counter()
-        passes.append(render_one_bounce(prepared.surfaces, prepared.scene, 1, s.ao_distance, seed, brushes))
+        passes.append(render_one_bounce(surfaces, scene, 1, ao_distance, seed, brushes))
         one_bounce_s = time.perf_counter() - start
     variance = {RADIANCE: per_sample_variance(*images)}
     stages = [p.stages() for p in passes]

@@ -216,7 +216,9 @@ def render_reference(
     timing: dict[str, float] = {}
     prepared = prepare(scene, settings, folder, source, on_progress, memory_limit, timing)
     with _clock(timing, "pilot_s"):
-        plan = pilot.measure(prepared, settings.seeds, settings.spp, settings.one_bounce_spp, prepared.brushes)
+        counts = settings.seeds, settings.spp, settings.one_bounce_spp
+        plan = pilot.measure(prepared.mi_scene, prepared.surfaces, prepared.scene, settings.ao_distance, counts,
+                             prepared.brushes)  # fmt: skip
     if on_plan is not None:
         on_plan(plan)
     plan.require_within(max_hours)
