@@ -86,14 +86,13 @@ class ReferenceSet:
     def noise_floors(self) -> dict[str, float]:
         """Each stage's noise floor, and AO's: the rms standard error of its mean over the pixels it covers (a
         non-zero mean or variance; AO: the pixels a camera ray hits), ``sqrt(mean σ²)`` of the variance of the mean,
-        over the three channels."""
+        over the three channels; of the values as the EXR stores them (float32), so a set read back gives the same."""
         out = {}
-        hit = self.aovs.coverage > 0
+        hit = exr_plane(self.aovs.coverage) > 0
         for name, ref in (*self.stages.items(), (AO, self.ao)):
-            var = ref.variance if ref.variance.ndim == 3 else ref.variance[..., None]
-            mean = ref.mean if ref.mean.ndim == 3 else ref.mean[..., None]
+            var, mean = (exr_plane(a).reshape(*a.shape[:2], -1) for a in (ref.variance, ref.mean))
             covered = hit if name == AO else np.any((mean != 0) | (var > 0), axis=-1)
-            out[name] = float(np.sqrt(var[covered].mean())) if covered.any() else 0.0
+            out[name] = float(np.sqrt(var[covered].astype(np.float64).mean())) if covered.any() else 0.0
         return out
 
     def meta(self) -> dict:

@@ -338,7 +338,7 @@ def test_gt_prints_its_plan_and_refuses_one_beyond_max_hours(tmp_path):
     args = ["gt", "tiny", "--spp", "64", "--seeds", "2", "--scale", "0.05", "--mesh-factor", "0.5"]
     r = cli(*args, "--max-hours", "1e-9", "--out", tmp_path / "gt")
     assert r.exit_code == 2, r.output
-    assert "plan: 2 seeds x (radiance 64 spp in 1 passes, one-bounce stages" in r.output
+    assert "plan: 2 seeds x (radiance 64 spp in 2 passes, one-bounce stages" in r.output
     assert "chosen by the pilot) over 576 pixels" in r.output and "expected noise floors" in r.output
     assert "above --max-hours 1e-09" in r.output and "samples/s measured on a 1-spp pilot" in r.output
     assert not (tmp_path / "gt" / "reference.exr").exists()
@@ -353,14 +353,21 @@ def test_gt_takes_a_scheduler_and_refuses_one_that_does_not_answer(tmp_path, mon
 
 def test_a_scene_that_does_not_move_renders_one_reference_for_all_its_frames(monkeypatch):
     """frame_references asks for the ground truth of instant 0 alone for a static scene, of each frame's instant
-    for a moving one."""
+    for a moving one, every instant after the first at the one-bounce count the first's pilot chose."""
+    from types import SimpleNamespace
+
     import claybench.pipeline as pipeline
     from claybench.jobs import Job, TruthJob
 
     asked = []
-    monkeypatch.setattr(pipeline, "cached_reference", lambda scene, job, truth: asked.append(truth.settings.time))
+
+    def cached(scene, job, truth):
+        asked.append((truth.settings.time, truth.settings.one_bounce_spp))
+        return SimpleNamespace(settings=truth.settings.replace(one_bounce_spp=truth.settings.one_bounce_spp or 7))
+
+    monkeypatch.setattr(pipeline, "cached_reference", cached)
     pipeline.frame_references(builtin.get("seq_static"), Job(), TruthJob(), 5, 0.1)
-    assert asked == [0.0]
+    assert asked == [(0.0, 0)]
     asked.clear()
     pipeline.frame_references(builtin.get("seq_orbit"), Job(), TruthJob(), 3, 0.1)
-    assert asked == pytest.approx([0.0, 0.1, 0.2])
+    assert [t for t, _ in asked] == pytest.approx([0.0, 0.1, 0.2]) and [n for _, n in asked] == [0, 7, 7]

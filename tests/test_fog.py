@@ -203,7 +203,8 @@ def test_the_fog_layer_agrees_with_the_reference_fog_stage():
         Sun(direction=(0.2, -1.0, -0.3), irradiance=1.5),
     )
     frames = render_frames(scene, FrameSettings(shadows=False), runs=32)  # jittered, as the reference's pixel filter
-    ref = render_reference(scene, ReferenceSettings(spp=1024, seeds=2, mesh_factor=1.0), Path("."))
+    truth = ReferenceSettings(spp=1, one_bounce_spp=1024, seeds=2, mesh_factor=1.0)  # the radiance is not scored
+    ref = render_reference(scene, truth, Path("."))
     rt = np.stack([layers["fog"] for layers in frames.layers])
     stage = ref.stages["fog"]
     rt_mean, gt_mean = rt.mean((0, 1, 2)), stage.mean.mean((0, 1))
