@@ -232,11 +232,13 @@ def stage_ms(timing: list[dict[str, float]]) -> str:
 def reference_line(reference) -> str:
     """How long a reference set took, its counts and each stage's measured noise floor."""
     s, (w, h) = reference.settings, reference.resolution
-    floors = ", ".join(f"{stage} {floor:.3g}" for stage, floor in reference.noise_floors().items())
+    floors = ", ".join(
+        f"{stage} {f['floor']:.3g} ({f['radiance']:.3g})" for stage, f in reference.noise_floors().items()
+    )
     return (
         f"meshes in {reference.timing['meshes_s']:.1f} s (cached ones are read back); {w}x{h}, {s.seeds} seeds x "
         f"(radiance {s.spp} spp, one-bounce stages {s.one_bounce_spp} spp) in {reference.timing['render_s']:.1f} s; "
-        f"noise floors (rms standard error of the mean): {floors}"
+        f"noise floors (rms standard error of the mean; the radiance's on the same pixels): {floors}"
     )
 
 
@@ -244,12 +246,12 @@ def plan_lines(p) -> list[str]:
     """A reference's plan (:class:`offline.pilot.RenderPlan`): its counts, its time and each stage's expected noise
     floor beside the radiance's."""
     how = "chosen by the pilot" if p.chosen else "given"
-    floors = ", ".join(f"{stage} {floor:.3g}" for stage, floor in p.floors.items())
+    floors = ", ".join(f"{stage} {f.stage:.3g} ({f.radiance:.3g})" for stage, f in p.floors.items())
     return [
         f"plan: {p.seeds} seeds x (radiance {p.spp} spp in {p.passes} passes, one-bounce stages {p.one_bounce_spp} "
         f"spp, {how}) over {p.pixels:,} pixels, about {duration(p.seconds)} (radiance {p.radiance_rate:.3g}, "
         f"one-bounce {p.one_bounce_rate:.3g} samples/s measured on a 1-spp pilot)",
-        f"expected noise floors (rms standard error of the mean): {floors}",
+        f"expected noise floors (rms standard error of the mean; the radiance's on the same pixels): {floors}",
     ]
 
 

@@ -3,15 +3,16 @@ and from it the one-bounce pass's sample count.
 
 Two 1-spp passes of the radiance and two of the one-bounce pass (:mod:`offline.one_bounce`), each pair with two
 seeds no reference pass uses; the second pass of each pair, after its kernels compiled, is timed. For two
-independent one-sample estimates a and b of a pixel, ``E[(a − b)² / 2] = σ²``, the variance of one sample; a
-stage's per-sample variance ``V`` is that mean over the pixels it covers (those either pass gives a non-zero value,
-over the three channels), and its noise floor after N samples a pixel (spp × seeds), the rms standard error of its
-mean, is ``sqrt(V / N)``.
+independent one-sample estimates a and b of a pixel, ``E[(a − b)² / 2] = σ²``, the variance of one sample. A
+stage's per-sample variance ``V_s`` is that mean over the pixels it covers, ``C_s`` (those either pass gives a
+non-zero value; AO: those a camera ray hits), over the three channels, and its noise floor after N samples a pixel
+(spp × seeds), the rms standard error of its mean there, is ``sqrt(V_s / N)``; the radiance's over the same
+pixels, ``V_R(C_s)``, is what it is held to: a stage covering a tenth of the frame is compared where it is, not
+with the sky's noiseless pixels.
 
-The one-bounce pass's count: the least ``spp_b`` whose floor is at most the radiance's for every light stage s
-(``direct.<e>``, ``fog``, ``indirect``): ``spp_b = ⌈spp · max_s V_s / V_radiance⌉`` (at least 1; ``spp`` where the
-radiance has no noise). AO is not in the radiance's units: its floor at that count (over the pixels a camera ray
-hits) is reported, not matched.
+The one-bounce pass's count: the least ``spp_b`` whose floor is at most the radiance's on every light stage's
+pixels (``direct.<e>``, ``fog``, ``indirect``): ``spp_b = ⌈spp · max_s V_s / V_R(C_s)⌉``, at least 1 (``spp``
+without a light stage). AO is not in the radiance's units: its floor at that count is reported, not matched.
 """
 
 from __future__ import annotations
@@ -34,12 +35,20 @@ PILOT_SEEDS = (0x7FFFFFFF, 0x7FFFFFFE)  # the pilot's two passes: seeds no refer
 
 
 @dataclass(frozen=True)
+class Noise:
+    """A stage's per-sample variance over the pixels it covers, and the radiance's over the same pixels."""
+
+    stage: float
+    radiance: float
+
+
+@dataclass(frozen=True)
 class RenderPlan:
     """What a reference set will cost and how noisy each stage will be: ``seeds`` seeds of ``spp`` radiance samples
     (in ``passes`` calls of ``mi.render``) and ``one_bounce_spp`` samples of the one-bounce pass (``chosen`` from
     the pilot, or given) over ``pixels`` pixels, at the measured rates (samples a pixel per second); ``variance``
-    each stage's per-sample variance V and ``floors`` its expected noise floor at these counts (module
-    docstring)."""
+    each stage's :class:`Noise` per sample and ``floors`` its expected noise floor at these counts beside the
+    radiance's on its pixels (module docstring)."""
 
     seeds: int
     spp: int
@@ -49,7 +58,7 @@ class RenderPlan:
     passes: int
     radiance_rate: float
     one_bounce_rate: float
-    variance: dict[str, float] = field(default_factory=dict)
+    variance: dict[str, Noise] = field(default_factory=dict)
 
     @property
     def paths(self) -> int:
@@ -69,9 +78,14 @@ class RenderPlan:
         return self.spp if stage == RADIANCE else self.one_bounce_spp
 
     @property
-    def floors(self) -> dict[str, float]:
-        """Each stage's expected noise floor, ``sqrt(V / (spp · seeds))`` at its own count."""
-        return {s: math.sqrt(v / (self.spp_of(s) * self.seeds)) for s, v in self.variance.items()}
+    def floors(self) -> dict[str, Noise]:
+        """Each stage's expected noise floor, ``sqrt(V / (spp · seeds))`` at its own count, and the radiance's on its
+        pixels."""
+        n = self.seeds
+        return {
+            s: Noise(math.sqrt(v.stage / (self.spp_of(s) * n)), math.sqrt(v.radiance / (self.spp * n)))
+            for s, v in self.variance.items()
+        }
 
     def require_within(self, max_hours: float | None) -> None:
         """Refuse a plan estimated above ``max_hours`` (None: no limit), before its first pass."""
@@ -83,26 +97,31 @@ class RenderPlan:
             )
 
 
-def per_sample_variance(a: np.ndarray, b: np.ndarray, covered: np.ndarray | None = None) -> float:
-    """V of two independent one-sample images (H, W[, 3]): the mean of ``(a − b)² / 2`` over the ``covered``
-    pixels, by default those either gives a non-zero value (module docstring); 0 where none is."""
+def squared_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``(a − b)² / 2`` of two one-sample images (H, W[, 3]), over the channels: each pixel's σ² estimate."""
     a, b = (np.asarray(x, dtype=np.float64) for x in (a, b))
-    if a.ndim == 2:
-        a, b = a[..., None], b[..., None]
-    if covered is None:
-        covered = np.any((a != 0) | (b != 0), axis=-1)
+    d = (a - b) ** 2 / 2.0
+    return d.mean(-1) if d.ndim == 3 else d
+
+
+def covered_by(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The pixels either one-sample image gives a non-zero value (H, W)."""
+    either = (np.asarray(a) != 0) | (np.asarray(b) != 0)
+    return either.any(-1) if either.ndim == 3 else either
+
+
+def noise(stage: np.ndarray, radiance: np.ndarray, covered: np.ndarray) -> Noise:
+    """The :class:`Noise` of per-pixel σ² maps over ``covered`` (zeros where it holds no pixel)."""
     if not covered.any():
-        return 0.0
-    return float(np.mean(((a - b) ** 2 / 2.0)[covered]))
+        return Noise(0.0, 0.0)
+    return Noise(float(stage[covered].mean()), float(radiance[covered].mean()))
 
 
-def one_bounce_count(spp: int, variance: dict[str, float]) -> int:
-    """The least one-bounce count that puts every light stage's floor at most the radiance's (module docstring)."""
-    radiance = variance[RADIANCE]
-    lights = [v for s, v in variance.items() if s not in (RADIANCE, AO)]
-    if radiance <= 0.0:
-        return spp
-    return max(1, math.ceil(spp * max(lights, default=0.0) / radiance))
+def one_bounce_count(spp: int, variance: dict[str, Noise]) -> int:
+    """The least one-bounce count that puts every light stage's floor at most the radiance's on its pixels (module
+    docstring)."""
+    ratios = [v.stage / v.radiance for s, v in variance.items() if s not in (RADIANCE, AO) and v.radiance > 0.0]
+    return max(1, math.ceil(spp * max(ratios))) if ratios else spp
 
 
 def measure(
@@ -122,11 +141,12 @@ def measure(
         start = time.perf_counter()
         passes.append(render_one_bounce(surfaces, scene, 1, ao_distance, seed, brushes))
         one_bounce_s = time.perf_counter() - start
-    variance = {RADIANCE: per_sample_variance(*images)}
-    stages = [p.stages() for p in passes]
-    variance.update({name: per_sample_variance(stages[0][name], stages[1][name]) for name in stages[0]})
+    radiance = squared_difference(*images)
+    variance = {RADIANCE: noise(radiance, radiance, covered_by(*images))}
+    for name, (a, b) in {n: (passes[0].stages()[n], passes[1].stages()[n]) for n in passes[0].stages()}.items():
+        variance[name] = noise(squared_difference(a, b), radiance, covered_by(a, b))
     hit = (passes[0].aovs.coverage > 0) | (passes[1].aovs.coverage > 0)
-    variance[AO] = per_sample_variance(passes[0].ao, passes[1].ao, hit)
+    variance[AO] = noise(squared_difference(passes[0].ao, passes[1].ao), radiance, hit)
     chosen = one_bounce_spp == 0
     count = one_bounce_count(spp, variance) if chosen else one_bounce_spp
     return RenderPlan(

@@ -83,21 +83,25 @@ class ReferenceSet:
         rad = self.radiance
         return Reference(rad.mean - staged, self.residual_variance, rad.spp, rad.seeds)
 
-    def noise_floors(self) -> dict[str, float]:
-        """Each stage's noise floor, and AO's: the rms standard error of its mean over the pixels it covers (a
-        non-zero mean or variance; AO: the pixels a camera ray hits), ``sqrt(mean σ²)`` of the variance of the mean,
-        over the three channels; of the values as the EXR stores them (float32), so a set read back gives the same."""
-        out = {}
+    def noise_floors(self) -> dict[str, dict[str, float]]:
+        """Each stage's noise floor, and AO's, beside the radiance's over the same pixels (``floor``, ``radiance``):
+        the rms standard error of the mean over the pixels the stage covers (a non-zero mean or variance; AO: the
+        pixels a camera ray hits), ``sqrt(mean σ²)`` of the variance of the mean over them and the three channels;
+        of the values as the EXR stores them (float32), so a set read back gives the same."""
         hit = exr_plane(self.aovs.coverage) > 0
+        radiance = exr_plane(self.radiance.variance).astype(np.float64).mean(-1)
+        out = {}
         for name, ref in (*self.stages.items(), (AO, self.ao)):
             var, mean = (exr_plane(a).reshape(*a.shape[:2], -1) for a in (ref.variance, ref.mean))
             covered = hit if name == AO else np.any((mean != 0) | (var > 0), axis=-1)
-            out[name] = float(np.sqrt(var[covered].astype(np.float64).mean())) if covered.any() else 0.0
+            floors = (var[covered].astype(np.float64), radiance[covered]) if covered.any() else (np.zeros(1),) * 2
+            out[name] = {"floor": float(np.sqrt(floors[0].mean())), "radiance": float(np.sqrt(floors[1].mean()))}
         return out
 
     def meta(self) -> dict:
         """The fields of ``reference.json``: the settings (``spp`` the radiance's, ``one_bounce_spp`` the other
-        stages', AO's and the AOVs'), what it renders, and each stage's measured noise floor."""
+        stages', AO's and the AOVs'), what it renders, and each stage's measured noise floor beside the radiance's on
+        its pixels (:meth:`noise_floors`)."""
         s = self.settings
         return {
             "spp": s.spp, "one_bounce_spp": s.one_bounce_spp, "seeds": s.seeds, "ao_distance": s.ao_distance,

@@ -147,12 +147,13 @@ def main(argv=None) -> int:
     floors.add_column("stage")
     for r in references:
         floors.add_column(f"{r['Job']}: floor", justify="right")
-        floors.add_column("x radiance", justify="right")
+        floors.add_column("the radiance's there", justify="right")
+        floors.add_column("ratio", justify="right")
     for stage in references[0]["NoiseFloors"]:
         cells = []
         for r in references:
-            floor = r["NoiseFloors"][stage]
-            cells += [f"{floor:.4g}", f"{floor / r['NoiseFloors']['radiance']:.2f}"]
+            f = r["NoiseFloors"][stage]
+            cells += [f"{f['floor']:.4g}", f"{f['radiance']:.4g}", f"{f['floor'] / max(f['radiance'], 1e-30):.2f}"]
         floors.add_row(stage, *cells)
     console.print(floors)
     if args.json:

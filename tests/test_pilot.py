@@ -12,7 +12,7 @@ import pytest
 from scenes import wall_and_floor
 
 from offline import ReferenceSettings, render_reference
-from offline.pilot import one_bounce_count, per_sample_variance
+from offline.pilot import Noise, covered_by, noise, one_bounce_count, squared_difference
 from offline.reference_cache import reference_key
 from shared_scene import builtin
 from shared_scene.layers import AO, RADIANCE
@@ -22,14 +22,18 @@ SPP, SEEDS = 32, 4
 
 def test_per_sample_variance_is_half_the_mean_squared_difference_of_two_samples():
     """Two independent images of unit-variance noise about a non-zero mean: V ≈ 1 over the covered pixels (those
-    either gives a value), uncovered pixels left out; and the count is ⌈spp · max V_light / V_radiance⌉, AO aside."""
+    either gives a value), uncovered pixels left out, and the radiance's is taken over the same pixels; the count is
+    ⌈spp · max V_light / V_radiance there⌉, AO aside."""
     rng = np.random.default_rng(1)
     a, b = (2.0 + rng.normal(0, 1, (200, 200, 3)) for _ in range(2))
     a[:50], b[:50] = 0.0, 0.0  # a quarter the stage does not reach
-    assert per_sample_variance(a, b) == pytest.approx(1.0, rel=0.02)
-    variance = {RADIANCE: 0.5, "direct.sun": 0.1, "indirect": 0.3, AO: 40.0}
-    assert one_bounce_count(64, variance) == 39  # ⌈64 · 0.3 / 0.5⌉ = ⌈38.4⌉
-    assert one_bounce_count(64, {**variance, RADIANCE: 0.0}) == 64 and one_bounce_count(8, {RADIANCE: 1.0}) == 1
+    radiance = np.zeros((200, 200))
+    radiance[50:] = 4.0  # the radiance's σ² on the stage's pixels; none elsewhere (a noiseless sky)
+    v = noise(squared_difference(a, b), radiance, covered_by(a, b))
+    assert v.stage == pytest.approx(1.0, rel=0.02) and v.radiance == 4.0
+    variance = {RADIANCE: Noise(0.5, 0.5), "direct.sun": Noise(0.1, 0.5), "indirect": Noise(0.3, 0.6), AO: Noise(9, 1)}
+    assert one_bounce_count(64, variance) == 32  # ⌈64 · max(0.1 / 0.5, 0.3 / 0.6)⌉
+    assert one_bounce_count(64, {RADIANCE: Noise(0.5, 0.5)}) == 64 and one_bounce_count(8, variance) == 4
 
 
 @pytest.fixture(scope="module")
@@ -52,15 +56,14 @@ def pairs():
 
 def test_the_chosen_count_puts_every_light_stages_floor_at_or_below_the_radiances(pairs):
     """On each test scene the pilot chooses fewer one-bounce samples than the radiance's, and every light stage's
-    measured noise floor (reference.json's, from the seeds' spread) is at most the radiance's, within the 15 % that
-    four seeds leave the measured floors."""
+    measured noise floor (reference.json's, from the seeds' spread) is at most the radiance's on the same pixels,
+    within the 15 % that four seeds leave the measured floors."""
     for name, (chosen, equal) in pairs.items():
         count = chosen.settings.one_bounce_spp
         assert 1 <= count < SPP, name
-        floors = chosen.noise_floors()
-        for stage, floor in floors.items():
+        for stage, f in chosen.noise_floors().items():
             if stage not in (RADIANCE, AO):
-                assert floor <= 1.15 * floors[RADIANCE], (name, stage, floor, floors[RADIANCE])
+                assert f["floor"] <= 1.15 * f["radiance"], (name, stage, f)
         assert chosen.stages[RADIANCE].spp == SPP and chosen.stages["indirect"].spp == count
         assert chosen.ao.spp == count and equal.settings.one_bounce_spp == SPP
 
