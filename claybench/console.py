@@ -245,10 +245,10 @@ def reference_line(reference) -> str:
 def plan_lines(p) -> list[str]:
     """A reference's plan (:class:`offline.pilot.RenderPlan`): its counts, its time and each stage's expected noise
     floor beside the radiance's."""
-    how = "chosen by the pilot" if p.chosen else "given"
+    s, how = p.settings, "chosen by the pilot" if p.chosen else "given"
     floors = ", ".join(f"{stage} {f.stage:.3g} ({f.radiance:.3g})" for stage, f in p.floors.items())
     return [
-        f"plan: {p.seeds} seeds x (radiance {p.spp} spp in {p.passes} passes, one-bounce stages {p.one_bounce_spp} "
+        f"plan: {s.seeds} seeds x (radiance {s.spp} spp in {p.passes} passes, one-bounce stages {s.one_bounce_spp} "
         f"spp, {how}) over {p.pixels:,} pixels, about {duration(p.seconds)} (radiance {p.radiance_rate:.3g}, "
         f"one-bounce {p.one_bounce_rate:.3g} samples/s measured on a 1-spp pilot)",
         f"expected noise floors (rms standard error of the mean; the radiance's on the same pixels): {floors}",

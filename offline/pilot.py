@@ -30,6 +30,7 @@ from shared_scene.scene import Scene
 
 from .one_bounce import render_one_bounce
 from .render import spp_passes
+from .settings import ReferenceSettings
 
 PILOT_SEEDS = (0x7FFFFFFF, 0x7FFFFFFE)  # the pilot's two passes: seeds no reference pass uses
 
@@ -44,15 +45,13 @@ class Noise:
 
 @dataclass(frozen=True)
 class RenderPlan:
-    """What a reference set will cost and how noisy each stage will be: ``seeds`` seeds of ``spp`` radiance samples
-    (in ``passes`` calls of ``mi.render``) and ``one_bounce_spp`` samples of the one-bounce pass (``chosen`` from
-    the pilot, or given) over ``pixels`` pixels, at the measured rates (samples a pixel per second); ``variance``
-    each stage's :class:`Noise` per sample and ``floors`` its expected noise floor at these counts beside the
-    radiance's on its pixels (module docstring)."""
+    """What a reference set will cost and how noisy each stage will be: ``settings`` with the one-bounce count the
+    set renders (``chosen`` from the pilot, or given), the radiance in ``passes`` calls of ``mi.render``, over
+    ``pixels`` pixels, at the measured rates (samples a pixel per second); ``variance`` each stage's :class:`Noise`
+    per sample and ``floors`` its expected noise floor at these counts beside the radiance's on its pixels (module
+    docstring)."""
 
-    seeds: int
-    spp: int
-    one_bounce_spp: int
+    settings: ReferenceSettings
     chosen: bool
     pixels: int
     passes: int
@@ -63,28 +62,26 @@ class RenderPlan:
     @property
     def paths(self) -> int:
         """Camera paths of both passes."""
-        return self.seeds * self.pixels * (self.spp + self.one_bounce_spp)
+        s = self.settings
+        return s.seeds * self.pixels * (s.spp + s.one_bounce_spp)
 
     @property
     def seconds(self) -> float:
-        return self.seeds * self.pixels * (self.spp / self.radiance_rate + self.one_bounce_spp / self.one_bounce_rate)
+        s = self.settings
+        return s.seeds * self.pixels * (s.spp / self.radiance_rate + s.one_bounce_spp / self.one_bounce_rate)
 
     @property
     def paths_per_second(self) -> float:
         return self.paths / max(self.seconds, 1e-12)
 
-    def spp_of(self, stage: str) -> int:
-        """Samples a pixel of one seed of ``stage``: the radiance's or the one-bounce pass's."""
-        return self.spp if stage == RADIANCE else self.one_bounce_spp
-
     @property
     def floors(self) -> dict[str, Noise]:
         """Each stage's expected noise floor, ``sqrt(V / (spp · seeds))`` at its own count, and the radiance's on its
         pixels."""
-        n = self.seeds
+        s = self.settings
         return {
-            s: Noise(math.sqrt(v.stage / (self.spp_of(s) * n)), math.sqrt(v.radiance / (self.spp * n)))
-            for s, v in self.variance.items()
+            name: Noise(math.sqrt(v.stage / (s.stage_spp(name) * s.seeds)), math.sqrt(v.radiance / (s.spp * s.seeds)))
+            for name, v in self.variance.items()
         }
 
     def require_within(self, max_hours: float | None) -> None:
@@ -125,31 +122,31 @@ def one_bounce_count(spp: int, variance: dict[str, Noise]) -> int:
 
 
 def measure(
-    mi_scene: mi.Scene, surfaces: mi.Scene, scene: Scene, ao_distance: float, counts: tuple[int, int, int], brushes=()
+    mi_scene: mi.Scene, surfaces: mi.Scene, scene: Scene, settings: ReferenceSettings, brushes=()
 ) -> RenderPlan:
     """The pilot (module docstring) of the radiance through ``mi_scene`` and of the one-bounce pass of ``scene``
-    through ``surfaces`` (with the splats' ``brushes``), and the plan of ``counts`` = (seeds, spp, one-bounce spp),
-    the last chosen from the pilot where 0."""
-    seeds, spp, one_bounce_spp = counts
+    through ``surfaces`` (with the splats' ``brushes``), and the plan of ``settings``, its one-bounce count chosen
+    from the pilot where 0."""
     w, h = (int(v) for v in mi_scene.sensors()[0].film().crop_size())
-    images, passes = [], []
+    images, bounces = [], []
     for seed in PILOT_SEEDS:
         start = time.perf_counter()
         images.append(np.asarray(mi.render(mi_scene, spp=1, seed=seed)))
         radiance_s = time.perf_counter() - start
     for seed in PILOT_SEEDS:
         start = time.perf_counter()
-        passes.append(render_one_bounce(surfaces, scene, 1, ao_distance, seed, brushes))
+        bounces.append(render_one_bounce(surfaces, scene, 1, settings.ao_distance, seed, brushes))
         one_bounce_s = time.perf_counter() - start
     radiance = squared_difference(*images)
     variance = {RADIANCE: noise(radiance, radiance, covered_by(*images))}
-    for name, (a, b) in {n: (passes[0].stages()[n], passes[1].stages()[n]) for n in passes[0].stages()}.items():
-        variance[name] = noise(squared_difference(a, b), radiance, covered_by(a, b))
-    hit = (passes[0].aovs.coverage > 0) | (passes[1].aovs.coverage > 0)
-    variance[AO] = noise(squared_difference(passes[0].ao, passes[1].ao), radiance, hit)
-    chosen = one_bounce_spp == 0
-    count = one_bounce_count(spp, variance) if chosen else one_bounce_spp
-    return RenderPlan(
-        seeds, spp, count, chosen, w * h, seeds * len(spp_passes(w * h, spp)), w * h / max(radiance_s, 1e-6),
-        w * h / max(one_bounce_s, 1e-6), variance,
-    )  # fmt: skip
+    first, second = (b.stages() for b in bounces)
+    for name, a in first.items():
+        variance[name] = noise(squared_difference(a, second[name]), radiance, covered_by(a, second[name]))
+    hit = (bounces[0].aovs.coverage > 0) | (bounces[1].aovs.coverage > 0)
+    variance[AO] = noise(squared_difference(bounces[0].ao, bounces[1].ao), radiance, hit)
+    chosen = settings.one_bounce_spp == 0
+    if chosen:
+        settings = settings.replace(one_bounce_spp=one_bounce_count(settings.spp, variance))
+    passes = settings.seeds * len(spp_passes(w * h, settings.spp))
+    rates = (w * h / max(radiance_s, 1e-6), w * h / max(one_bounce_s, 1e-6))
+    return RenderPlan(settings, chosen, w * h, passes, *rates, variance)

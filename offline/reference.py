@@ -219,13 +219,11 @@ def render_reference(
     timing: dict[str, float] = {}
     prepared = prepare(scene, settings, folder, source, on_progress, memory_limit, timing)
     with _clock(timing, "pilot_s"):
-        counts = settings.seeds, settings.spp, settings.one_bounce_spp
-        plan = pilot.measure(prepared.mi_scene, prepared.surfaces, prepared.scene, settings.ao_distance, counts,
-                             prepared.brushes)  # fmt: skip
+        plan = pilot.measure(prepared.mi_scene, prepared.surfaces, prepared.scene, settings, prepared.brushes)
     if on_plan is not None:
         on_plan(plan)
     plan.require_within(max_hours)
-    settings = settings.replace(one_bounce_spp=plan.one_bounce_spp)
+    settings = plan.settings
     prepared = dataclasses.replace(prepared, settings=settings)
     task = (
         f"rendering the radiance x {settings.seeds} seeds x {settings.spp} spp and the one-bounce stages x "
@@ -281,14 +279,14 @@ class Prepared:
         """The passes of ``seeds`` (seed k of the radiance, seed ONE_BOUNCE_SEED + k of the one-bounce pass), their
         seconds added to ``timing`` (``radiance_s``, ``one_bounce_s``)."""
         s, timing = self.settings, {} if timing is None else timing
-        count = s.one_bounce_spp
+        count, brushes = s.one_bounce_spp, self.brushes
         if count == 0:
             raise ValueError("Prepared.render: the one-bounce count is chosen by the pilot first (render_reference)")
         with _clock(timing, "radiance_s"):
             radiance = [render_seed(self.mi_scene, s.spp, k) for k in seeds]
         with _clock(timing, "one_bounce_s"):
             bounce = [
-                render_one_bounce(self.surfaces, self.scene, count, s.ao_distance, ONE_BOUNCE_SEED + k, self.brushes)
+                render_one_bounce(self.surfaces, self.scene, count, s.ao_distance, ONE_BOUNCE_SEED + k, brushes)
                 for k in seeds
             ]
         return [SeedPass(k, r, b) for k, r, b in zip(seeds, radiance, bounce, strict=True)]
