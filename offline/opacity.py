@@ -35,20 +35,11 @@ class Surfaces:
     def colour(self, si, active):
         """The brush's colour at hits ``si`` (white on an opaque surface and on a brush without one): what the
         splat's albedo is multiplied by (:func:`offline.splats.splat_bsdf`)."""
-        out = mi.Color3f(1.0)
-        if self.colours:
-            brush = si.shape.eval_attribute_1("face_brush", si, active)
-            for index, texture in self.colours.items():
-                out = dr.select(brush == index, texture.eval(si, active), out)
-        return out
+        return _per_brush(self.colours, si, active, lambda texture: texture.eval(si, active), mi.Color3f(1.0))
 
     def alpha(self, si, active):
         """The opacity at hits ``si``: 1 on an opaque surface, the brush's alpha at ``si.uv`` on a splat."""
-        brush = si.shape.eval_attribute_1("face_brush", si, active)  # a face attribute: exact, not interpolated
-        out = mi.Float(1.0)
-        for index, texture in self.textures.items():
-            out = dr.select(brush == index, texture.eval_1(si, active), out)
-        return out
+        return _per_brush(self.textures, si, active, lambda texture: texture.eval_1(si, active), mi.Float(1.0))
 
     def intersect(self, ray, active, next_float):
         """The first hit along ``ray`` that is not passed (module docstring); ``si.t`` from ``ray.o``."""
@@ -84,3 +75,14 @@ class Surfaces:
             onward.maxt = ray.maxt - si.t
             ray = dr.select(active, onward, ray)
         return dr.select(active, 0.0, left)
+
+
+def _per_brush(textures: dict, si, active, value, default):
+    """``value(texture)`` of the texture of each hit's brush (``textures``: ``face_brush`` index → texture, a face
+    attribute, exact, not interpolated), ``default`` where its brush has none."""
+    out = default
+    if textures:
+        brush = si.shape.eval_attribute_1("face_brush", si, active)
+        for index, texture in textures.items():
+            out = dr.select(brush == index, value(texture), out)
+    return out
