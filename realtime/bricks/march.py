@@ -16,6 +16,7 @@ from shared_scene.field.dual_grid import CORNERS, trilinear
 from shared_scene.field.sparse import BLOCK, SAMPLES
 from shared_scene.scene import Scene
 
+from ..lanes import BATCHES, batched_lanes, walk
 from ..sampling import uniform
 from ..settings import FrameSettings
 from ..splat.cull import world_sphere
@@ -26,7 +27,6 @@ from .atlas import BrickScene, decode_distance
 _m = array_module()
 Float, UInt8, UInt32, UInt64, Bool, Array3f = _m.Float, _m.UInt8, _m.UInt32, _m.UInt64, _m.Bool, _m.Array3f
 
-BATCHES = 16  # lanes per visible brick, each walking every 16th pixel of its rectangle
 MIN_STEP = 0.25  # voxels: the march's shortest step, where the distance is near 0
 MAX_STEPS = 40  # a brick's diagonal is 4√3 ≈ 6.9 voxels: 28 shortest steps
 REFINE = 2  # regula falsi steps between the last point outside and the first inside
@@ -187,9 +187,7 @@ def march(bricks: BrickScene, view: View, poses: InstancePoses, visible: Visible
     front of the ray's entry into the brick is not marched (that read may race a write: it only ever skips a march
     whose hit could not win)."""
     w, _ = size
-    lane = dr.arange(UInt32, visible.count() * BATCHES)
-    v = lane // BATCHES
-    offset = lane % BATCHES
+    v, offset = batched_lanes(visible.count())
     inst, brick = dr.gather(UInt32, visible.instance, v), dr.gather(UInt32, visible.brick, v)
     x0, y0 = dr.gather(UInt32, visible.x0, v), dr.gather(UInt32, visible.y0, v)
     rw = dr.gather(UInt32, visible.width, v)
@@ -220,10 +218,7 @@ def march(bricks: BrickScene, view: View, poses: InstancePoses, visible: Visible
         hits += dr.select(hit, 1, 0)
         return i + 1, marched, hits
 
-    zeros = dr.zeros(UInt32, dr.width(lane))
-    _, marched, hits = dr.while_loop(
-        (UInt32(0), zeros, UInt32(zeros)), lambda i, marched, hits: i * BATCHES + offset < area, body
-    )
+    marched, hits = walk(offset, area, body)
     dr.eval(marched, hits)
     return int(dr.sum(marched)[0]), int(dr.sum(hits)[0])
 

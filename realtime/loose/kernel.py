@@ -13,6 +13,7 @@ from shared_scene.backend import array_module
 from shared_scene.field import device_array
 from shared_scene.scene import Scene
 
+from ..lanes import BATCHES, batched_lanes, walk
 from ..sampling import uniform
 from ..splat.scene import InstancePoses, apply
 from ..splat.view import View
@@ -23,7 +24,6 @@ _m = array_module()
 Float, UInt32, UInt64, Bool, Array3f, Int32 = _m.Float, _m.UInt32, _m.UInt64, _m.Bool, _m.Array3f, _m.Int32
 
 LOOSE = 0x80000000  # the slot bit of a loose splat's key: its low 31 bits are the visible pair
-BATCHES = 16  # lanes per visible seed, each walking every 16th sample of its mini cloud
 MAX_FOOTPRINT = 16  # pixels: a sample's side when the finest mini cloud is spread wider than a pixel
 
 
@@ -107,9 +107,7 @@ def splat_seeds(loose: LooseScene, view: View, seen: Seen, buffer, size):
     a pixel with probability ``max α`` over its samples there, and written as ``depth bits << 32 | LOOSE | pair``
     into its footprint's pixels; returns the samples drawn and kept (Python ints)."""
     w, h = size
-    lane = dr.arange(UInt32, seen.count() * BATCHES)
-    v = lane // BATCHES
-    offset = lane % BATCHES
+    v, offset = batched_lanes(seen.count())
     seed = dr.gather(UInt32, seen.seed, v)
     level = dr.gather(UInt32, seen.level, v)
     k = UInt32(1) << level
@@ -155,9 +153,6 @@ def splat_seeds(loose: LooseScene, view: View, seen: Seen, buffer, size):
         kept += dr.select(active, 1, 0)
         return i + 1, drawn, kept
 
-    zeros = dr.zeros(UInt32, dr.width(lane))
-    _, drawn, kept = dr.while_loop(
-        (UInt32(0), zeros, UInt32(zeros)), lambda i, drawn, kept: i * BATCHES + offset < count, body
-    )
+    drawn, kept = walk(offset, count, body)
     dr.eval(drawn, kept)
     return int(dr.sum(drawn)[0]), int(dr.sum(kept)[0])

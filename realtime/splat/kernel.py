@@ -9,6 +9,7 @@ import drjit as dr
 
 from shared_scene.backend import array_module
 
+from ..lanes import BATCHES, batched_lanes, walk
 from ..points import CLUSTER_SIZE, POSITION_BITS, geometry_fields
 from ..sampling import uniform
 from ..settings import FrameSettings
@@ -20,7 +21,6 @@ _m = array_module()
 Float, UInt32, UInt64, Bool, Array3f = _m.Float, _m.UInt32, _m.UInt64, _m.Bool, _m.Array3f
 
 MIN_KEEP = 0.25
-BATCHES = 16  # lanes per (instance, cluster) pair, each walking CLUSTER_SIZE / BATCHES points
 GAP_DEPTH_PIXELS = 4.0  # a gap's two neighbours lie on one surface when their depths differ by less than this
 MAX_FOOTPRINT = 16  # pixels: the largest splat side, for points whose voxels cover more than `spacing` pixels
 BACKFACE_MARGIN = 0.05  # cos of 87°: points facing further away than this are dropped (normals carry ~2° of error)
@@ -40,8 +40,7 @@ def splat_points(
     patch of pixels, which keeps the atomics coherent."""
     lanes = visible.lanes
     w, h = size
-    batch = dr.arange(UInt32, visible.width() * BATCHES)
-    vis = batch // BATCHES
+    vis, offset = batched_lanes(visible.width())
     lane = dr.gather(UInt32, visible.index, vis)
     inst = dr.gather(UInt32, lanes.instance, lane)
     cluster = dr.gather(UInt32, lanes.index, lane)
@@ -66,7 +65,6 @@ def splat_points(
     x_scale, y_scale = (0.5 * w) / view.tx, (0.5 * h) / view.ty  # pixels per unit of x / z and y / z
     jx, jy = view.jitter
     fp = settings.footprint
-    offset = batch % BATCHES
 
     def write(key, x, y, on):
         on &= (x >= 0) & (x < w) & (y >= 0) & (y < h)
@@ -123,12 +121,7 @@ def splat_points(
         writes += dr.select(active, side * side, 0)
         return i + 1, kept, writes
 
-    zeros = dr.zeros(UInt32, dr.width(batch))
-    _, kept, writes = dr.while_loop(
-        (UInt32(0), zeros, UInt32(zeros)),
-        lambda i, kept, writes: i * BATCHES + offset < length,
-        body,
-    )
+    kept, writes = walk(offset, length, body)
     visited = dr.select(offset == 0, length, 0)
     dr.eval(kept, writes, visited)  # with the scatters in one kernel: summed one by one, each sum reruns the loop
     return dr.sum(kept), dr.sum(writes), dr.sum(visited)
