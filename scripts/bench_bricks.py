@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
     import drjit as dr
-    from bench_common import c_milliseconds
+    from bench_common import c_milliseconds, synced_ms
     from test_splat import depth_edges, grow
 
     from realtime.bricks.atlas import BRICK_BYTES
@@ -67,17 +67,11 @@ def main(argv=None) -> int:
             (f"bricks {p:g} px", FrameSettings(geometry="bricks", brick_pixels=p)) for p in args.brick_pixels
         ]
         for label, settings in paths:
-            start = time.perf_counter()
-            draw(points, scene, settings, 0, 0)
-            dr.sync_thread()
-            first_ms = (time.perf_counter() - start) * 1e3
+            _, first_ms = synced_ms(draw, points, scene, settings, 0, 0)
             times = []
             for f in range(args.frames):
-                dr.sync_thread()
-                start = time.perf_counter()
-                gb = draw(points, scene, settings, 0, f + 1)
-                dr.sync_thread()
-                times.append((time.perf_counter() - start) * 1e3)
+                gb, ms = synced_ms(draw, points, scene, settings, 0, f + 1)
+                times.append(ms)
             stats = dict(gb.stats)
             quarter = draw(points, small, settings.replace(jitter=False), 0, 0)
             edge = grow(~exact.hit, 1) & exact.hit

@@ -1,13 +1,27 @@
 """What the benchmark scripts share: the in-run reference C and raw ``scatter_reduce(Min)`` of sorted keys
-(:mod:`realtime.scatter_rate`, which the command line's timings use too), and the many-lights scene."""
+(:mod:`realtime.scatter_rate`, which the command line's timings use too), a call timed between syncs, and the
+many-lights scene."""
 
 from __future__ import annotations
 
+import time
+
+import drjit as dr
 import numpy as np
 
 from realtime.scatter_rate import c_milliseconds, raw_scatter_seconds
 
-__all__ = ["c_milliseconds", "lights_scene", "raw_scatter_seconds"]
+__all__ = ["c_milliseconds", "lights_scene", "raw_scatter_seconds", "synced_ms"]
+
+
+def synced_ms(function, *args):
+    """``(function(*args), milliseconds)``: the call timed from a ``dr.sync_thread()`` to the next, so that the
+    Dr.Jit work it launched is inside the time."""
+    dr.sync_thread()
+    start = time.perf_counter()
+    out = function(*args)
+    dr.sync_thread()
+    return out, (time.perf_counter() - start) * 1e3
 
 
 def lights_scene():

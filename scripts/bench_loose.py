@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -35,8 +34,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-    import drjit as dr
+    from bench_common import synced_ms
 
     from claybench.jobs import Job, SequenceJob, TruthJob
     from claybench.pipeline import cached_reference
@@ -63,11 +61,8 @@ def main(argv=None) -> int:
         run_frame(points, full, settings, 0, 0)
         frame_ms, splat_ms = [], []
         for f in range(args.timed):
-            dr.sync_thread()
-            start = time.perf_counter()
-            run = run_frame(points, full, settings, 0, f + 1)
-            dr.sync_thread()
-            frame_ms.append((time.perf_counter() - start) * 1e3)
+            run, ms = synced_ms(run_frame, points, full, settings, 0, f + 1)
+            frame_ms.append(ms)
             splat_ms.append(run.timing_ms["splat"])
         stats = run.gbuffer.stats
         out = args.out / name
